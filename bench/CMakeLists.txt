@@ -1,0 +1,13 @@
+# Benchmarks against CGAL (only with -DUNFOLD_BUILD_BENCH=ON). CGAL is header-only here and
+# heavy to compile: build this target with -j1 on small machines.
+find_package(CGAL 5.5 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)  # sets EIGEN3_FOUND / EIGEN3_INCLUDE_DIR for CGAL
+include(CGAL_Eigen3_support)
+if(NOT TARGET CGAL::Eigen3_support)
+  message(FATAL_ERROR "CGAL::Eigen3_support not available (CGAL's parameterizers need Eigen)")
+endif()
+
+# cgal_parameterize MESH --method lscm|arap [--reps N]: CGAL's LSCM / ARAP, timed, with
+# unfold::compute_metrics on the result, as one JSON line.
+add_executable(cgal_parameterize cgal_parameterize.cc)
+target_link_libraries(cgal_parameterize PRIVATE unfold_solver CGAL::CGAL CGAL::Eigen3_support)

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Release build of everything in build/ and the full test suite.
+#   BUILD_DIR (default build) and JOBS (default 2) can be overridden from the environment.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${BUILD_DIR:-build}"
+JOBS="${JOBS:-2}"
+cd "$ROOT"
+
+"$ROOT/scripts/install-deps.sh"
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
+cmake --build "$BUILD_DIR" -j"$JOBS"
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j"$JOBS"

@@ -1,0 +1,17 @@
+# unfold_solver: the numerical core. No HTTP, JSON or threads in here.
+add_library(unfold_solver
+  src/status.cc
+  src/metrics.cc
+  src/disc_mesh.cc
+  src/conformal_structure.cc
+  src/least_squares.cc
+  src/initialization.cc
+  src/parameterize.cc
+)
+target_include_directories(unfold_solver PUBLIC include PRIVATE src)
+target_link_libraries(unfold_solver
+  PUBLIC unfold_warnings
+  PRIVATE Eigen3::Eigen OpenMeshCore CHOLMOD::CHOLMOD)
+target_compile_definitions(unfold_solver PRIVATE _USE_MATH_DEFINES)
+# GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
+set_source_files_properties(src/disc_mesh.cc PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")

@@ -1,0 +1,445 @@
+// unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--quiet]
+//
+// Reads a mesh (unfold_io), parameterizes it (unfold_solver) with options from JSON
+// (unfold_json), writes the mesh with texture coordinates and prints the stats JSON.
+// Exit codes: 0 success, 1 output not written, 2 bad usage or options, 3 unreadable / invalid
+// mesh, 4 solver failure (or an unexpected internal error). Messages on stderr start "unfold: ".
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "unfold/io/mesh_io.h"
+#include "unfold/json/options_json.h"
+#include "unfold/parameterize.h"
+
+#ifndef UNFOLD_VERSION
+#define UNFOLD_VERSION "unknown"
+#endif
+
+namespace unfold {
+namespace {
+
+using Json = nlohmann::json;
+
+enum ExitCode {
+  kExitOk = 0,
+  kExitWriteFailed = 1,
+  kExitUsage = 2,
+  kExitBadMesh = 3,
+  kExitSolverFailed = 4,
+};
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
+void print_usage(std::FILE* to) {
+  std::fprintf(
+      to,
+      "Usage: unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE]"
+      " [--quiet]\n"
+      "       unfold --help | --version\n"
+      "\n"
+      "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"
+      "with disc topology and writes it as texture coordinates.\n"
+      "\n"
+      "  INPUT                 mesh to flatten: .obj, .off or .ply\n"
+      "  -o, --output OUTPUT   result: .obj (vt + f v/vt[/vn], other statements kept)\n"
+      "                        or .ply (s, t vertex properties)\n"
+      "  --preset NAME         %s\n"
+      "                        (default abf_like); same as the options key \"preset\"\n"
+      "  --options JSON|@FILE  options as a JSON object, inline or read from FILE; its\n"
+      "                        keys override the preset's defaults, e.g.\n"
+      "                        '{\"weights\": {\"area\": 2}, \"solver\": {\"max_iterations\": "
+      "50}}'\n"
+      "  --stats FILE          write the statistics JSON to FILE (default and \"-\": stdout)\n"
+      "  -q, --quiet           no progress display (shown only when stderr is a terminal)\n"
+      "  -h, --help            show this help and exit\n"
+      "  --version             show the version and exit\n"
+      "\n"
+      "Options document (every key optional; explicit keys override the preset):\n"
+      "  {\"preset\": NAME,\n"
+      "   \"weights\": {\"conformal\", \"circle\", \"boundary_length\", \"edge_length\", "
+      "\"area\",\n"
+      "               \"boundary_angle\": NUMBER >= 0},\n"
+      "   \"structure\": \"auto|dual|triangle|quad\",\n"
+      "   \"dual_point\": \"centroid|circumcenter|incenter\",\n"
+      "   \"boundary\": \"free|riemann|fixed_circle\", \"boundary_dual_points\": "
+      "\"free|midpoint\",\n"
+      "   \"pins\": [{\"vertex\": INDEX, \"uv\": [U, V]}, ...],\n"
+      "   \"solver\": {\"algorithm\": \"auto|lbfgs|gauss_newton\", \"max_iterations\": "
+      "1..100000,\n"
+      "              \"tolerance\": (0, 1), \"time_limit_s\": SECONDS (0 = none),\n"
+      "              \"prevent_flips\": true|false, \"initialization\": "
+      "\"auto|lscm|circle|tutte\"}}\n"
+      "\n"
+      "Exit status: 0 success, 1 output could not be written, 2 bad usage or options,\n"
+      "3 unreadable or invalid mesh (or not a disc), 4 the solver failed.\n",
+      join(preset_names()).c_str());
+}
+
+// "unfold: <message>" on stderr.
+void complain(const std::string& message) {
+  std::fprintf(stderr, "unfold: %s\n", message.c_str());
+  std::fflush(stderr);
+}
+
+int usage_error(const std::string& message) {
+  complain(message + " (see unfold --help)");
+  return kExitUsage;
+}
+
+struct Args {
+  std::string input;
+  std::optional<std::string> output, preset, options, stats;
+  bool quiet = false;
+};
+
+// Parses argv into *args. Returns -1 to go on, else the exit code (help/version: 0, errors: 2).
+int parse_args(int argc, char** argv, Args* args) {
+  // --help / --version win over everything else (before a "--").
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--") break;
+    if (a == "-h" || a == "--help") {
+      print_usage(stdout);
+      return kExitOk;
+    }
+    if (a == "--version") {
+      std::printf("unfold %s\n", UNFOLD_VERSION);
+      return kExitOk;
+    }
+  }
+  if (argc <= 1) {
+    return usage_error(
+        "usage: unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] "
+        "[--quiet]");
+  }
+
+  std::vector<std::string> positional;
+  bool options_done = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (options_done || a.empty() || a[0] != '-' || a == "-") {
+      positional.push_back(a);
+      continue;
+    }
+    if (a == "--") {
+      options_done = true;
+      continue;
+    }
+    std::optional<std::string> inline_value;  // --name=value
+    if (a.rfind("--", 0) == 0) {
+      const std::size_t eq = a.find('=');
+      if (eq != std::string::npos) {
+        inline_value = a.substr(eq + 1);
+        a.resize(eq);
+      }
+    }
+    std::optional<std::string>* slot = nullptr;
+    if (a == "-o" || a == "--output")
+      slot = &args->output;
+    else if (a == "--preset")
+      slot = &args->preset;
+    else if (a == "--options")
+      slot = &args->options;
+    else if (a == "--stats")
+      slot = &args->stats;
+
+    if (slot == nullptr) {
+      if (a == "-q" || a == "--quiet") {
+        if (inline_value) return usage_error("option '" + a + "' takes no value");
+        args->quiet = true;
+        continue;
+      }
+      return usage_error("unknown option '" + a + "'");
+    }
+    if (slot->has_value()) return usage_error("option '" + a + "' given more than once");
+    if (inline_value) {
+      *slot = *inline_value;
+    } else {
+      if (i + 1 >= argc) return usage_error("option '" + a + "' needs a value");
+      *slot = std::string(argv[++i]);
+    }
+  }
+
+  if (positional.empty()) return usage_error("missing INPUT mesh file");
+  if (positional.size() > 1) {
+    return usage_error("unexpected argument '" + positional[1] + "' (only one INPUT is allowed)");
+  }
+  args->input = positional[0];
+  if (!args->output) return usage_error("missing -o OUTPUT");
+  if (args->output->empty()) return usage_error("-o: empty output file name");
+  if (args->stats && args->stats->empty()) return usage_error("--stats: empty file name");
+  return -1;
+}
+
+std::string lower_extension(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  const std::size_t dot = base.rfind('.');
+  if (dot == std::string::npos) return "";
+  std::string ext = base.substr(dot);
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+bool read_text_file(const std::string& path, std::string* text, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = std::strerror(errno);
+    return false;
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) {
+    *error = "read error";
+    return false;
+  }
+  *text = buffer.str();
+  return true;
+}
+
+// Builds the effective options from --preset and --options. Returns -1 or an exit code.
+int build_options(const Args& args, ParameterizeOptions* options) {
+  const auto& presets = preset_names();
+  if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
+    return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
+                       join(presets) + ")");
+  }
+
+  Json doc = Json::object();
+  if (args.options) {
+    std::string text = *args.options;
+    if (!text.empty() && text[0] == '@') {
+      const std::string path = text.substr(1);
+      std::string error;
+      if (!read_text_file(path, &text, &error)) {
+        return usage_error("--options: cannot read '" + path + "': " + error);
+      }
+    }
+    doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (doc.is_discarded()) {
+      // Not JSON: let the library produce its message (line, column, key path).
+      ParameterizeOptions unused;
+      const Status s = parse_options(text, &unused);
+      complain(s.ok() ? std::string("options: invalid JSON") : s.message());
+      return kExitUsage;
+    }
+  }
+
+  if (args.preset && doc.is_object()) {
+    auto it = doc.find("preset");
+    if (it != doc.end()) {
+      if (!(it->is_string() && it->get<std::string>() == *args.preset)) {
+        complain("--preset " + *args.preset + " conflicts with options.preset " +
+                 it->dump(-1, ' ', false, Json::error_handler_t::replace) +
+                 " in --options (give the preset once)");
+        return kExitUsage;
+      }
+    } else {
+      doc["preset"] = *args.preset;
+    }
+  }
+
+  const Status s = parse_options(doc, options);
+  if (!s.ok()) {
+    complain(s.code() == StatusCode::kInvalidArgument ? s.message() : s.ToString());
+    return kExitUsage;
+  }
+  return -1;
+}
+
+int exit_code_for_solver(StatusCode code) {
+  switch (code) {
+    case StatusCode::kOk:
+      return kExitOk;
+    case StatusCode::kInvalidArgument:
+      return kExitUsage;  // e.g. a pin past the last vertex
+    case StatusCode::kInvalidMesh:
+    case StatusCode::kNotADisc:
+    case StatusCode::kUnsupported:
+      return kExitBadMesh;
+    case StatusCode::kSolverFailed:
+    case StatusCode::kCancelled:
+      return kExitSolverFailed;
+    case StatusCode::kIoError:
+      return kExitWriteFailed;
+  }
+  return kExitSolverFailed;
+}
+
+// ---- progress on a terminal ----
+
+volatile std::sig_atomic_t g_interrupted = 0;
+
+extern "C" void on_sigint(int) { g_interrupted = 1; }  // SA_RESETHAND: a second ^C kills
+
+void install_sigint_handler() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_sigint;
+  sa.sa_flags = SA_RESETHAND;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+}
+
+// One status line on stderr, rewritten with '\r', at most ~10 updates per second.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled) : enabled_(enabled) {}
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  ~ProgressLine() { clear(); }
+
+  bool update(const Progress& p) {
+    if (g_interrupted) return false;  // the solver returns kCancelled
+    if (!enabled_) return true;
+    const auto now = std::chrono::steady_clock::now();
+    if (shown_ && p.stage == last_stage_ && now - last_ < std::chrono::milliseconds(100)) {
+      return true;
+    }
+    char line[160];
+    if (p.stage == Stage::kSolving) {
+      std::snprintf(line, sizeof line, "unfold: %s  iteration %d  energy %.9g", StageName(p.stage),
+                    p.iteration, p.energy);
+    } else {
+      std::snprintf(line, sizeof line, "unfold: %s", StageName(p.stage));
+    }
+    std::fprintf(stderr, "\r%s\033[K", line);
+    std::fflush(stderr);
+    shown_ = true;
+    last_stage_ = p.stage;
+    last_ = now;
+    return true;
+  }
+
+  // Erases the line (before any other message, and at the end).
+  void clear() {
+    if (!shown_) return;
+    std::fputs("\r\033[K", stderr);
+    std::fflush(stderr);
+    shown_ = false;
+  }
+
+ private:
+  bool enabled_;
+  bool shown_ = false;
+  Stage last_stage_ = Stage::kValidating;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+// "invalid_mesh: in.obj: face 3 repeats vertex 0": the status, naming `path` once.
+std::string describe(const Status& s, const std::string& path) {
+  if (s.message().find(path) != std::string::npos) return s.ToString();
+  return Status(s.code(), path + ": " + s.message()).ToString();
+}
+
+bool all_finite(const std::vector<Vec2d>& uv) {
+  return std::all_of(uv.begin(), uv.end(),
+                     [](const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); });
+}
+
+int run(int argc, char** argv) {
+  Args args;
+  if (const int code = parse_args(argc, argv, &args); code >= 0) return code;
+
+  // Cheap checks first: a typo in the output name or the options should not cost a solve.
+  const std::string ext = lower_extension(*args.output);
+  if (ext == ".off") {
+    return usage_error("output '" + *args.output +
+                       "': OFF cannot store texture coordinates (use .obj or .ply)");
+  }
+  if (ext != ".obj" && ext != ".ply") {
+    return usage_error("output '" + *args.output + "': unknown extension '" + ext +
+                       "' (expected .obj or .ply)");
+  }
+  ParameterizeOptions options;
+  if (const int code = build_options(args, &options); code >= 0) return code;
+
+  StatusOr<io::MeshFile> file = io::read_mesh_file(args.input);
+  if (!file.ok()) {
+    complain(describe(file.status(), args.input));
+    return kExitBadMesh;
+  }
+
+  const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
+  install_sigint_handler();
+  ProgressLine progress(interactive);
+  StatusOr<Parameterization> result = parameterize(
+      file->mesh, options, [&progress](const Progress& p) { return progress.update(p); });
+  progress.clear();
+  if (!result.ok()) {
+    const Status s = result.status();
+    complain(describe(s, args.input));
+    return exit_code_for_solver(s.code());
+  }
+  if (result->uv.size() != file->mesh.num_vertices() || !all_finite(result->uv)) {
+    complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
+    return kExitSolverFailed;
+  }
+
+  if (const Status s = io::write_mesh_file(*file, result->uv, *args.output); !s.ok()) {
+    complain(describe(s, *args.output));
+    return kExitWriteFailed;
+  }
+
+  const std::string stats =
+      stats_to_json(*result).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  if (args.stats && *args.stats != "-") {
+    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
+    out << stats;
+    out.close();
+    if (!out) {
+      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)),
+                        *args.stats));
+      return kExitWriteFailed;
+    }
+  } else {
+    std::fwrite(stats.data(), 1, stats.size(), stdout);
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      complain("io_error: cannot write statistics to stdout");
+      return kExitWriteFailed;
+    }
+  }
+
+  if (interactive) {
+    const Summary& s = result->summary;
+    complain("wrote '" + *args.output + "': " + std::to_string(result->metrics.faces) + " faces, " +
+             std::to_string(s.iterations) + " iterations, " + TerminationName(s.termination));
+  }
+  return kExitOk;
+}
+
+}  // namespace
+}  // namespace unfold
+
+int main(int argc, char** argv) {
+  try {
+    return unfold::run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "unfold: internal error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "unfold: internal error (unknown exception)\n");
+  }
+  return unfold::kExitSolverFailed;
+}

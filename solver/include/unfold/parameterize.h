@@ -1,0 +1,141 @@
+// Generalized discrete conformal maps (Cartade, Mercat, Malgouyres, Samir, J Math Imaging Vis
+// 46:1-11, 2013): the public entry point of the solver library.
+//
+// Data flow: PolygonMesh -> validate (disc?) -> conformal structure (quads, rho; §2, §3)
+// -> energies (§4.1-4.3) -> minimiser (L-BFGS, Gauss-Newton/LM, or one linear solve)
+// -> metrics. No HTTP, JSON or threads in here.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "unfold/mesh.h"
+#include "unfold/metrics.h"
+#include "unfold/status.h"
+
+namespace unfold {
+
+// How the discrete conformal structure is built (method.md §1-2).
+enum class Structure {
+  kAuto,      // quad if every face is a quad, else dual (other faces triangulated)
+  kDual,      // triangles -> one quad per edge through face / boundary-edge dual points (Fig. 2)
+  kTriangle,  // Remark 6: one residual per triangle, no dual points
+  kQuad,      // native quads: rho from the diagonals (Remark 1 for non-planar quads)
+};
+enum class DualPoint { kCentroid, kCircumcenter, kIncenter };
+enum class BoundaryMode {
+  kFree,         // free boundary; rigid motion fixed by one point and the next edge's direction
+  kRiemann,      // discrete Riemann map: boundary on the unit circle via C, two points fixed
+  kFixedCircle,  // boundary fixed on the unit circle by arc length
+};
+// Boundary-edge dual points m_e: free unknowns, or tied to the midpoint of their edge's image
+// (Proposition 1 (iii), the `lscm` preset).
+enum class BoundaryDual { kFree, kMidpoint };
+enum class Algorithm { kAuto, kLbfgs, kGaussNewton };
+// Starting layout: kAuto = free-boundary cotan LSCM, falling back to a Tutte embedding when
+// LSCM flips a triangle; kCircle = the paper's §4.1 (boundary on the circle by arc length,
+// then H with that boundary fixed).
+enum class Initialization { kAuto, kLscm, kCircle, kTutte };
+
+// E = sum_t weight_t * term_t / normaliser_t (method.md §5).
+struct EnergyWeights {
+  double conformal = 100;       // H
+  double circle = 0;            // C
+  double boundary_length = 0;   // L'
+  double edge_length = 0;       // L
+  double area = 1;              // A
+  double boundary_angle = 0;    // B
+};
+
+struct Pin {
+  int vertex = 0;   // input vertex index
+  Vec2d uv{0, 0};
+};
+
+struct SolverOptions {
+  Algorithm algorithm = Algorithm::kAuto;  // auto: one linear solve when E is linear LS, else GN/LM
+  int max_iterations = 200;
+  double tolerance = 1e-5;     // stop when the relative energy decrease of a step is below this
+  double time_limit_s = 0;     // 0 = none
+  bool prevent_flips = true;   // line search never crosses a triangle flip (from a flip-free start)
+  Initialization initialization = Initialization::kAuto;
+};
+
+struct ParameterizeOptions {
+  EnergyWeights weights;
+  Structure structure = Structure::kAuto;
+  DualPoint dual_point = DualPoint::kCentroid;
+  BoundaryMode boundary = BoundaryMode::kFree;
+  BoundaryDual boundary_dual = BoundaryDual::kFree;
+  std::vector<Pin> pins;
+  SolverOptions solver;
+
+  // OK, or kInvalidArgument naming the offending field ("weights.area must be >= 0").
+  Status Validate() const;
+};
+
+// Preset names: abf_like (default), conformal_natural, authalic, riemann, lscm, harmonic.
+const std::vector<std::string>& preset_names();
+// Resets `options` to the preset's defaults. kInvalidArgument for an unknown name.
+Status apply_preset(const std::string& name, ParameterizeOptions* options);
+
+enum class Stage { kValidating, kStructure, kInitializing, kSolving, kMetrics };
+const char* StageName(Stage stage);
+
+struct Progress {
+  Stage stage = Stage::kValidating;
+  int iteration = 0;
+  double energy = 0;
+};
+// Called at every stage change and minimiser iteration; return false to cancel.
+using ProgressCallback = std::function<bool(const Progress&)>;
+
+enum class Termination {
+  kConverged,        // relative decrease below tolerance
+  kLinearSolve,      // E was solved exactly as one linear least-squares problem
+  kMaxIterations,
+  kTimeLimit,
+  kNoProgress,       // no step reduced E (e.g. blocked by the flip barrier)
+  kCancelled,
+};
+const char* TerminationName(Termination t);
+
+// Energy terms at the solution, each already weighted and normalised.
+struct EnergyBreakdown {
+  double conformal = 0, circle = 0, boundary_length = 0, edge_length = 0, area = 0,
+         boundary_angle = 0, total = 0;
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  double energy = 0;
+  double step = 0;     // accepted step fraction (line search / flip barrier)
+  double lambda = 0;   // LM damping (0 for L-BFGS)
+};
+
+struct Summary {
+  Termination termination = Termination::kConverged;
+  std::string algorithm;         // "linear", "gauss_newton", "lbfgs"
+  std::string initialization;    // "lscm", "tutte", "circle"
+  std::string structure;         // "dual", "triangle", "quad"
+  int iterations = 0;
+  int unknowns = 0;              // complex unknowns (vertices + dual points)
+  EnergyBreakdown initial_energy, final_energy;
+  std::vector<IterationRecord> records;
+  std::map<std::string, double> time_ms;  // per stage: validate, structure, initialize, solve, metrics
+  std::vector<std::string> notes;         // e.g. "fanned 3 polygons with >4 sides into triangles"
+  std::string BriefReport() const;
+};
+
+struct Parameterization {
+  std::vector<Vec2d> uv;   // one per input vertex (isolated vertices get (0,0))
+  Summary summary;
+  Metrics metrics;
+};
+
+StatusOr<Parameterization> parameterize(const PolygonMesh& mesh, const ParameterizeOptions& options,
+                                        const ProgressCallback& progress = {});
+
+}  // namespace unfold

@@ -1,0 +1,11 @@
+# unfold_io: OBJ / OFF / PLY reading and writing. Depends only on the neutral mesh and Status
+# headers of unfold_solver; no Eigen, no JSON, no threads.
+add_library(unfold_io
+  src/mesh_io.cc
+  src/obj.cc
+  src/off.cc
+  src/ply.cc
+  src/text_util.cc
+)
+target_include_directories(unfold_io PUBLIC include PRIVATE src)
+target_link_libraries(unfold_io PUBLIC unfold_solver unfold_warnings)
