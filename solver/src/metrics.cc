@@ -251,9 +251,35 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
   };
 
   std::vector<char> overlapping(mesh.num_faces(), 0);
+  // Tests s against t once the pair is known to meet in cell (cx, cy) of level l: only there
+  // if that cell holds the lower corner of the boxes' overlap (so each pair is tested once).
+  auto test_pair = [&](const UvTri& s, const UvTri& t, int l, std::uint64_t cx, std::uint64_t cy) {
+    if (s.face == t.face) return;
+    if (overlapping[s.face] && overlapping[t.face]) return;
+    // Bounding boxes must overlap with positive extent (touching boxes cannot).
+    const double ix0 = std::max(s.lo[0], t.lo[0]), ix1 = std::min(s.hi[0], t.hi[0]);
+    const double iy0 = std::max(s.lo[1], t.lo[1]), iy1 = std::min(s.hi[1], t.hi[1]);
+    if (!(ix0 < ix1 && iy0 < iy1)) return;
+    if (cell_of(ix0, lo[0], l) != cx || cell_of(iy0, lo[1], l) != cy) return;
+    if (interiors_overlap(s, t)) {
+      overlapping[s.face] = 1;
+      overlapping[t.face] = 1;
+    }
+  };
+  // Same level: all pairs within each cell.
+  for (std::size_t c = 0; c < cell_key.size(); ++c) {
+    const std::uint64_t key = cell_key[c];
+    const int l = static_cast<int>(key >> 58);
+    const std::uint64_t cx = (key >> 29) & ((std::uint64_t{1} << 29) - 1);
+    const std::uint64_t cy = key & ((std::uint64_t{1} << 29) - 1);
+    for (std::uint32_t a = cell_start[c]; a < cell_start[c + 1]; ++a)
+      for (std::uint32_t b = a + 1; b < cell_start[c + 1]; ++b)
+        test_pair(ts[entries[a].tri], ts[entries[b].tri], l, cx, cy);
+  }
+  // Across levels: each triangle looks up the cells its box meets on every coarser level.
   for (std::size_t i = 0; i < n; ++i) {
     const UvTri& s = ts[i];
-    for (int l = level[i]; l < kMaxLevels; ++l) {
+    for (int l = level[i] + 1; l < kMaxLevels; ++l) {
       if (!((occupied >> l) & 1)) continue;
       const std::uint64_t x0 = cell_of(s.lo[0], lo[0], l), x1 = cell_of(s.hi[0], lo[0], l);
       const std::uint64_t y0 = cell_of(s.lo[1], lo[1], l), y1 = cell_of(s.hi[1], lo[1], l);
@@ -261,23 +287,8 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
         for (std::uint64_t cx = x0; cx <= x1; ++cx) {
           const std::int32_t c = find_cell(pack(l, cx, cy));
           if (c < 0) continue;
-          for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
-            const std::uint32_t j = entries[k].tri;
-            if (l == level[i] && j <= i) continue;  // same level: the lower index tests
-            const UvTri& t = ts[j];
-            if (s.face == t.face) continue;
-            if (overlapping[s.face] && overlapping[t.face]) continue;
-            // Bounding boxes must overlap with positive extent (touching boxes cannot).
-            const double ix0 = std::max(s.lo[0], t.lo[0]), ix1 = std::min(s.hi[0], t.hi[0]);
-            const double iy0 = std::max(s.lo[1], t.lo[1]), iy1 = std::min(s.hi[1], t.hi[1]);
-            if (!(ix0 < ix1 && iy0 < iy1)) continue;
-            // Once per pair: in the cell of this level holding the boxes' overlap corner.
-            if (cell_of(ix0, lo[0], l) != cx || cell_of(iy0, lo[1], l) != cy) continue;
-            if (interiors_overlap(s, t)) {
-              overlapping[s.face] = 1;
-              overlapping[t.face] = 1;
-            }
-          }
+          for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k)
+            test_pair(s, ts[entries[k].tri], l, cx, cy);
         }
       }
     }

@@ -193,18 +193,21 @@ double intersection_area(std::vector<Eigen::Vector2d> a, std::vector<Eigen::Vect
   return 0.5 * std::abs(area);
 }
 
-int brute_force_overlaps(const PolygonMesh& m, const std::vector<Vec2d>& uv, double min_area) {
+// Faces with a triangle whose intersection with another face's triangle has an area above
+// `rel` times the smaller of the two areas.
+int brute_force_overlaps(const PolygonMesh& m, const std::vector<Vec2d>& uv, double rel) {
   const std::vector<RefTri> tris = ref_triangles(m);
+  std::vector<std::vector<Eigen::Vector2d>> pts(tris.size());
+  std::vector<double> area(tris.size());
+  for (std::size_t i = 0; i < tris.size(); ++i) {
+    for (int k = 0; k < 3; ++k) pts[i].push_back(E2(uv[tris[i].v[k]]));
+    area[i] = intersection_area(pts[i], pts[i]);
+  }
   std::set<int> faces;
   for (std::size_t i = 0; i < tris.size(); ++i) {
     for (std::size_t j = i + 1; j < tris.size(); ++j) {
       if (tris[i].face == tris[j].face) continue;
-      std::vector<Eigen::Vector2d> a, b;
-      for (int k = 0; k < 3; ++k) {
-        a.push_back(E2(uv[tris[i].v[k]]));
-        b.push_back(E2(uv[tris[j].v[k]]));
-      }
-      if (intersection_area(a, b) > min_area) {
+      if (intersection_area(pts[i], pts[j]) > rel * std::min(area[i], area[j])) {
         faces.insert(tris[i].face);
         faces.insert(tris[j].face);
       }
@@ -548,8 +551,59 @@ TEST(Overlap, RandomSoupMatchesBruteForce) {
     }
     std::vector<Vec2d> uv;
     const PolygonMesh m = soup(tris, &uv);
-    EXPECT_EQ(count_overlapping_faces(m, uv), brute_force_overlaps(m, uv, 1e-12)) << trial;
+    EXPECT_EQ(count_overlapping_faces(m, uv), brute_force_overlaps(m, uv, 1e-9)) << trial;
   }
+}
+
+TEST(Overlap, MultiScaleSoupMatchesBruteForce) {
+  // Triangle sizes spanning six orders of magnitude (a small triangle under a big one must be
+  // found although they live on different grid levels).
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> pos(0, 20), unit(-1, 1), logsize(-4, 2);
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<std::array<Vec2d, 3>> tris;
+    for (int i = 0; i < 200; ++i) {
+      const double x = pos(rng), y = pos(rng), h = std::pow(10.0, logsize(rng));
+      tris.push_back({{{x, y}, {x + h * unit(rng), y + h * unit(rng)},
+                       {x + h * unit(rng), y + h * unit(rng)}}});
+    }
+    std::vector<Vec2d> uv;
+    const PolygonMesh m = soup(tris, &uv);
+    const int got = count_overlapping_faces(m, uv);
+    EXPECT_GT(got, 0);
+    EXPECT_EQ(got, brute_force_overlaps(m, uv, 1e-9)) << trial;
+  }
+}
+
+TEST(Overlap, ExponentialScaleLayoutIsFast) {
+  // uv = exp(k z) on a strip: a conformal, injective layout whose triangle sizes vary by e^12
+  // (like free-boundary LSCM on a sack-shaped disc). A single flat grid goes quadratic here.
+  const int nx = 700, ny = 180;
+  PolygonMesh m;
+  std::vector<Vec2d> uv;
+  for (int j = 0; j <= ny; ++j)
+    for (int i = 0; i <= nx; ++i) {
+      const double x = double(i) / nx, y = 0.25 * double(j) / ny;
+      m.positions.push_back({x, y, 0});
+      const double r = std::exp(12 * x), t = 12 * y;  // angle up to 3 rad: no wrap-around
+      uv.push_back({r * std::cos(t), r * std::sin(t)});
+    }
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const int a = j * (nx + 1) + i, b = a + 1, c = a + nx + 2, d = a + nx + 1;
+      m.add_face({a, b, c});
+      m.add_face({a, c, d});
+    }
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(count_overlapping_faces(m, uv), 0);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("count_overlapping_faces, %zu triangles over scales e^12: %.3f s\n", m.num_faces(), s);
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  EXPECT_LT(s, 3.0);
+#endif
+  // Fold one small-scale vertex over its neighbours.
+  uv[50 * (nx + 1) + 20] = uv[52 * (nx + 1) + 23];
+  EXPECT_GT(count_overlapping_faces(m, uv), 0);
 }
 
 TEST(Overlap, DraggedVertexInGridMatchesBruteForce) {
@@ -559,7 +613,7 @@ TEST(Overlap, DraggedVertexInGridMatchesBruteForce) {
     uv[4 * 9 + 3] = target;  // vertex (3,4) dragged across its neighbours
     const int got = count_overlapping_faces(m, uv);
     EXPECT_GT(got, 0);
-    EXPECT_EQ(got, brute_force_overlaps(m, uv, 1e-12));
+    EXPECT_EQ(got, brute_force_overlaps(m, uv, 1e-9)) << target[0] << "," << target[1];
   }
 }
 

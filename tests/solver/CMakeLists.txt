@@ -1,0 +1,9 @@
+# Solver tests reach into solver/src for the internal stages (gradient checks, structure).
+set(solver_test_libs unfold_solver unfold_io Eigen3::Eigen CHOLMOD::CHOLMOD)
+unfold_add_test(energy_gradient_test SOURCES energy_gradient_test.cc LIBS ${solver_test_libs})
+unfold_add_test(proposition1_test SOURCES proposition1_test.cc LIBS ${solver_test_libs})
+unfold_add_test(known_maps_test SOURCES known_maps_test.cc LIBS ${solver_test_libs})
+unfold_add_test(disk_meshes_test SOURCES disk_meshes_test.cc LIBS ${solver_test_libs})
+foreach(t energy_gradient_test proposition1_test known_maps_test disk_meshes_test)
+  target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
+endforeach()
