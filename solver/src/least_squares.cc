@@ -281,7 +281,6 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
   p.to_z(*x, &z);
   Eigen::VectorXd g;
   ne.assemble(z, &g);
-  const double g0 = g.norm();
   Cholesky llt;
   llt.compute(ne.jtj());
   if (llt.info() != Eigen::Success)
@@ -296,12 +295,15 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
     if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
     *x += dx;
   }
-  // The normal equations must hold at the solution; otherwise the system was numerically singular.
+  // The normal equations H x + b = g(x) = 0 must hold at the solution, relative to the size of
+  // their terms; otherwise the system was numerically singular.
   p.to_z(*x, &z);
   ne.assemble(z, &g);
-  if (!(g.norm() <= 1e-6 * std::max(g0, 1e-300)) && g.norm() > 1e-12)
-    return SolverFailed("the linear system is numerically singular (residual of the normal equations " +
-                        std::to_string(g.norm() / std::max(g0, 1e-300)) + ")");
+  const Eigen::VectorXd hx = ne.jtj().selfadjointView<Eigen::Upper>() * *x;
+  const double rel = g.norm() / std::max(hx.norm() + (g - hx).norm(), 1e-300);
+  if (!(rel <= 1e-6))
+    return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
+                        std::to_string(rel) + ")");
   result.iterations = 1;
   result.records.push_back({1, p.total_energy(z), 1.0, 0.0});
   return result;

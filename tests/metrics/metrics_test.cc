@@ -194,7 +194,7 @@ double intersection_area(std::vector<Eigen::Vector2d> a, std::vector<Eigen::Vect
 }
 
 // Faces with a triangle whose intersection with another face's triangle has an area above
-// `rel` times the smaller of the two areas.
+// `rel` times the smaller of the two areas (collapsed triangles have no interior).
 int brute_force_overlaps(const PolygonMesh& m, const std::vector<Vec2d>& uv, double rel) {
   const std::vector<RefTri> tris = ref_triangles(m);
   std::vector<std::vector<Eigen::Vector2d>> pts(tris.size());
@@ -207,6 +207,7 @@ int brute_force_overlaps(const PolygonMesh& m, const std::vector<Vec2d>& uv, dou
   for (std::size_t i = 0; i < tris.size(); ++i) {
     for (std::size_t j = i + 1; j < tris.size(); ++j) {
       if (tris[i].face == tris[j].face) continue;
+      if (std::min(area[i], area[j]) < 1e-12 * std::max(area[i], area[j])) continue;  // no interior
       if (intersection_area(pts[i], pts[j]) > rel * std::min(area[i], area[j])) {
         faces.insert(tris[i].face);
         faces.insert(tris[j].face);

@@ -1,1 +1,155 @@
+// Tests 3-5: surfaces with known conformal maps (Enneper's surface, a cylinder strip, planar
+// meshes), pins, and the Riemann map's circle.
 #include <gtest/gtest.h>
+
+#include <complex>
+#include <map>
+#include <set>
+
+#include "test_meshes.h"
+#include "unfold/parameterize.h"
+
+namespace unfold {
+namespace {
+
+using cplx = std::complex<double>;
+
+Parameterization run(const PolygonMesh& m, const std::string& preset, ParameterizeOptions* custom = nullptr) {
+  ParameterizeOptions o;
+  EXPECT_TRUE(apply_preset(preset, &o).ok());
+  if (custom) {
+    custom->weights = o.weights;  // caller sets pins etc. on top of the preset
+    custom->boundary = o.boundary;
+    custom->dual_point = o.dual_point;
+    custom->boundary_dual = o.boundary_dual;
+    o = *custom;
+  }
+  auto r = parameterize(m, o);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  return r.ok() ? *r : Parameterization{};
+}
+
+std::vector<int> boundary_vertices(const PolygonMesh& m) {
+  std::map<std::pair<int, int>, int> count;
+  for (std::size_t f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < m.face_size(f); ++k)
+      count[{m.face_begin(f)[k], m.face_begin(f)[(k + 1) % m.face_size(f)]}]++;
+  std::set<int> b;
+  for (const auto& [e, n] : count)
+    if (!count.count({e.second, e.first})) { b.insert(e.first); b.insert(e.second); }
+  return {b.begin(), b.end()};
+}
+
+// Best similarity z ~ a w + c (complex least squares); returns the max residual.
+double similarity_residual(const std::vector<Vec2d>& w, const std::vector<Vec2d>& z) {
+  const int n = static_cast<int>(w.size());
+  cplx mw = 0, mz = 0;
+  for (int k = 0; k < n; ++k) { mw += cplx(w[k][0], w[k][1]); mz += cplx(z[k][0], z[k][1]); }
+  mw /= double(n);
+  mz /= double(n);
+  cplx num = 0;
+  double den = 0;
+  for (int k = 0; k < n; ++k) {
+    const cplx a = cplx(w[k][0], w[k][1]) - mw, b = cplx(z[k][0], z[k][1]) - mz;
+    num += std::conj(a) * b;
+    den += std::norm(a);
+  }
+  const cplx s = num / den;
+  double worst = 0;
+  for (int k = 0; k < n; ++k)
+    worst = std::max(worst, std::abs(s * (cplx(w[k][0], w[k][1]) - mw) - (cplx(z[k][0], z[k][1]) - mz)) / std::abs(s));
+  return worst;
+}
+
+// Test 3: the discrete Riemann map of Enneper's surface over a disc is the disc (u, v), up to
+// a disc automorphism (here a rotation: the boundary is parameterized uniformly).
+TEST(KnownMaps, RiemannMapOfEnnepersSurface) {
+  const double R = 0.8;
+  double previous_error = 0;
+  for (int rings : {6, 12, 24}) {
+    std::vector<Vec2d> params;
+    PolygonMesh m = testing::polar_disc(rings, &params);
+    testing::map_positions(&m, params, [&](double u, double v) { return testing::enneper(R * u, R * v); });
+    const Parameterization p = run(m, "riemann");
+    // The exact map's own (sampled) error on this mesh.
+    const Metrics exact = compute_metrics(m, params);
+    const double ours = p.metrics.angle_error_mean_rad;
+    std::cout << "rings " << rings << ": faces " << m.num_faces() << ", angle error " << ours << " (exact map "
+              << exact.angle_error_mean_rad << "), iterations " << p.summary.iterations << "\n";
+    EXPECT_LE(ours, 1.10 * exact.angle_error_mean_rad) << "rings " << rings;
+    if (previous_error > 0) {
+      EXPECT_LE(ours, 0.55 * previous_error) << "at least linear convergence";
+    }
+    previous_error = ours;
+    // Positions: the map agrees with (u, v) rotated so boundary vertex 0's image matches.
+    const std::vector<int> b = boundary_vertices(m);
+    double max_dev = 0;
+    cplx rot = 0;
+    for (int v : b) rot += cplx(p.uv[v][0], p.uv[v][1]) / cplx(params[v][0], params[v][1]);
+    rot /= std::abs(rot);
+    for (std::size_t v = 0; v < params.size(); ++v)
+      max_dev = std::max(max_dev, std::abs(cplx(p.uv[v][0], p.uv[v][1]) - rot * cplx(params[v][0], params[v][1])));
+    std::cout << "  max |z - rot * (u, v)| = " << max_dev << "\n";
+    EXPECT_LT(max_dev, 0.2 / rings);
+  }
+}
+
+// Test 5 (second half): the Riemann map puts the boundary on the unit circle.
+TEST(KnownMaps, RiemannBoundaryOnTheUnitCircle) {
+  std::vector<Vec2d> params;
+  PolygonMesh m = testing::polar_disc(10, &params);
+  testing::map_positions(&m, params, [](double u, double v) { return Vec3d{u, v, 0.4 * std::sin(2 * u) * v}; });
+  const Parameterization p = run(m, "riemann");
+  for (int v : boundary_vertices(m)) EXPECT_NEAR(std::hypot(p.uv[v][0], p.uv[v][1]), 1.0, 1e-3);
+}
+
+// Test 4: a developable cylinder strip unrolls isometrically with conformal_natural.
+TEST(KnownMaps, CylinderStripUnrolls) {
+  std::vector<Vec2d> params;
+  const double r = 1.0, L = 0.75 * 2 * M_PI * r, W = 1.5;
+  PolygonMesh m = testing::grid(48, 12, L, W, &params);
+  testing::map_positions(&m, params, [&](double s, double t) { return Vec3d{r * std::cos(s / r), r * std::sin(s / r), t}; });
+  const Parameterization p = run(m, "conformal_natural");
+  std::cout << "cylinder: angle error " << p.metrics.angle_error_mean_rad << ", length ratio "
+            << p.metrics.length_ratio_mean << "\n";
+  EXPECT_LT(p.metrics.angle_error_mean_rad, 1e-3);
+  EXPECT_GT(p.metrics.length_ratio_mean, 0.999);
+  EXPECT_EQ(p.metrics.flipped_faces, 0);
+}
+
+// Test 4: a planar mesh maps to itself up to a similarity.
+TEST(KnownMaps, PlanarMeshMapsToItself) {
+  std::vector<Vec2d> params;
+  PolygonMesh m = testing::polar_disc(8, &params);
+  // An irregular planar disc: stretch and shear the polar disc in its plane.
+  for (auto& p : m.positions) p = {1.3 * p[0] + 0.4 * p[1] + 0.1 * p[0] * p[0], 0.8 * p[1] - 0.05 * p[0] * p[1], 0};
+  std::vector<Vec2d> plane(m.num_vertices());
+  for (std::size_t v = 0; v < plane.size(); ++v) plane[v] = {m.positions[v][0], m.positions[v][1]};
+  for (const char* preset : {"abf_like", "conformal_natural", "authalic", "lscm"}) {
+    const Parameterization p = run(m, preset);
+    EXPECT_LT(similarity_residual(plane, p.uv), 1e-6) << preset;
+    EXPECT_LT(p.metrics.angle_error_mean_rad, 1e-6) << preset;
+  }
+}
+
+// Test 5: pins end exactly where pinned (constrained texture mapping, Fig. 13-14).
+TEST(KnownMaps, PinsEndWherePinned) {
+  std::vector<Vec2d> params;
+  PolygonMesh m = testing::polar_disc(8, &params);
+  testing::map_positions(&m, params, [](double u, double v) { return Vec3d{u, v, 0.3 * u * v}; });
+  for (const char* preset : {"abf_like", "conformal_natural", "authalic", "lscm", "riemann"}) {
+    ParameterizeOptions o;
+    const int nv = static_cast<int>(m.num_vertices());
+    o.pins = {{0, {0.5, 0.5}}, {nv - 1, {1.7, 0.4}}, {nv / 2, {0.9, 1.1}}};
+    if (std::string(preset) == "riemann") o.pins.pop_back();
+    if (std::string(preset) == "riemann") o.pins = {{nv - 1, {1, 0}}, {nv - 1 - 3 * 8, {-1, 0}}};
+    const Parameterization p = run(m, preset, &o);
+    for (const Pin& pin : o.pins) {
+      EXPECT_EQ(p.uv[pin.vertex][0], pin.uv[0]) << preset;
+      EXPECT_EQ(p.uv[pin.vertex][1], pin.uv[1]) << preset;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace unfold
