@@ -17,11 +17,11 @@
 // original faces, so they follow unfold's split rule.
 //
 // All CGAL headers stay in this file: it is slow to compile.
-#include <CGAL/Simple_cartesian.h>
-#include <CGAL/Surface_mesh.h>
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/measure.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_faces.h>
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_parameterization/ARAP_parameterizer_3.h>
 #include <CGAL/Surface_mesh_parameterization/Error_code.h>
 #include <CGAL/Surface_mesh_parameterization/LSCM_parameterizer_3.h>
@@ -68,10 +68,18 @@ std::string json_string(const std::string& s) {
   std::string out = "\"";
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -101,9 +109,10 @@ std::string json_number(double x) {
 }
 
 void usage() {
-  std::fprintf(stderr,
-               "usage: cgal_parameterize MESH [--method lscm|arap] [--reps N]\n"
-               "                         [--arap-iterations N] [--arap-lambda X] [--uv-out F.obj]\n");
+  std::fprintf(
+      stderr,
+      "usage: cgal_parameterize MESH [--method lscm|arap] [--reps N]\n"
+      "                         [--arap-iterations N] [--arap-lambda X] [--uv-out F.obj]\n");
 }
 
 bool parse_args(int argc, char** argv, Args* a) {
@@ -176,7 +185,8 @@ int main(int argc, char** argv) {
   unfold::PolygonMesh poly;
   poly.positions.reserve(read.number_of_vertices());
   for (VertexDescriptor v : read.vertices()) {
-    if (static_cast<std::size_t>(v.idx()) != poly.positions.size()) fail(args, "vertex indices not contiguous");
+    if (static_cast<std::size_t>(v.idx()) != poly.positions.size())
+      fail(args, "vertex indices not contiguous");
     const Point3& p = read.point(v);
     poly.positions.push_back({p.x(), p.y(), p.z()});
   }
@@ -231,8 +241,8 @@ int main(int argc, char** argv) {
     std::ofstream os(args.uv_out);
     os << std::setprecision(17);
     for (std::size_t i = 0; i < poly.positions.size(); ++i) {
-      os << "v " << poly.positions[i][0] << ' ' << poly.positions[i][1] << ' ' << poly.positions[i][2]
-         << "\nvt " << uv[i][0] << ' ' << uv[i][1] << '\n';
+      os << "v " << poly.positions[i][0] << ' ' << poly.positions[i][1] << ' '
+         << poly.positions[i][2] << "\nvt " << uv[i][0] << ' ' << uv[i][1] << '\n';
     }
     for (std::size_t f = 0; f < poly.num_faces(); ++f) {
       os << 'f';
@@ -246,9 +256,9 @@ int main(int argc, char** argv) {
   }
 
   std::ostringstream js;
-  js << "{\"method\":" << json_string("cgal_" + args.method) << ",\"mesh\":" << json_string(args.mesh)
-     << ",\"status\":\"ok\",\"time_ms\":" << json_number(*std::min_element(runs.begin(), runs.end()))
-     << ",\"time_ms_runs\":[";
+  js << "{\"method\":" << json_string("cgal_" + args.method)
+     << ",\"mesh\":" << json_string(args.mesh) << ",\"status\":\"ok\",\"time_ms\":"
+     << json_number(*std::min_element(runs.begin(), runs.end())) << ",\"time_ms_runs\":[";
   for (std::size_t i = 0; i < runs.size(); ++i) js << (i ? "," : "") << json_number(runs[i]);
   js << "],\"reps\":" << args.reps << ",\"faces\":" << m.faces << ",\"vertices\":" << m.vertices
      << ",\"angle_error_mean_rad\":" << json_number(m.angle_error_mean_rad)
@@ -256,9 +266,10 @@ int main(int argc, char** argv) {
      << ",\"area_ratio_mean\":" << json_number(m.area_ratio_mean)
      << ",\"length_ratio_mean\":" << json_number(m.length_ratio_mean)
      << ",\"stretch_l2\":" << json_number(m.stretch_l2)
-     << ",\"stretch_linf\":" << json_number(m.stretch_linf) << ",\"qc_mean\":" << json_number(m.qc_mean)
-     << ",\"qc_p95\":" << json_number(m.qc_p95) << ",\"flipped_faces\":" << m.flipped_faces
-     << ",\"overlapping_faces\":" << m.overlapping_faces << "}";
+     << ",\"stretch_linf\":" << json_number(m.stretch_linf)
+     << ",\"qc_mean\":" << json_number(m.qc_mean) << ",\"qc_p95\":" << json_number(m.qc_p95)
+     << ",\"flipped_faces\":" << m.flipped_faces << ",\"overlapping_faces\":" << m.overlapping_faces
+     << "}";
   std::printf("%s\n", js.str().c_str());
   return 0;
 }

@@ -6,6 +6,7 @@ add_library(unfold_solver
   src/conformal_structure.cc
   src/least_squares.cc
   src/initialization.cc
+  src/telescoped.cc
   src/parameterize.cc
 )
 target_include_directories(unfold_solver PUBLIC include PRIVATE src)

@@ -294,7 +294,11 @@ volatile std::sig_atomic_t g_interrupted = 0;
 
 extern "C" void on_sigint(int) { g_interrupted = 1; }  // SA_RESETHAND: a second ^C kills
 
+// Ctrl-C cancels through the progress callback (exit 4). An ignored SIGINT (nohup, background
+// jobs of a non-interactive shell) stays ignored.
 void install_sigint_handler() {
+  struct sigaction old;
+  if (sigaction(SIGINT, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) return;
   struct sigaction sa;
   std::memset(&sa, 0, sizeof sa);
   sa.sa_handler = on_sigint;

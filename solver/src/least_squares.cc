@@ -336,7 +336,6 @@ class DampedSolver {
         x += a * p;
         r -= a * Ap;
         if (r.norm() <= 1e-8 * r0) {
-          if (std::getenv("UNFOLD_TRACE")) std::fprintf(stderr, "cg %d its\n", k + 1);
           *dx = x;
           ++cg_solves_;
           return true;
@@ -348,9 +347,7 @@ class DampedSolver {
       }
     }
     for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] += lambda * D[d];
-    const auto tf = Clock::now();
     llt_.factorize(H_);
-    if (std::getenv("UNFOLD_TRACE")) std::fprintf(stderr, "factorize %.1f ms\n", 1e3 * seconds_since(tf));
     for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] -= lambda * D[d];
     ++factorizations_;
     factored_ = llt_.info() == Eigen::Success;

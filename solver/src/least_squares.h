@@ -57,6 +57,9 @@ struct LeastSquaresProblem {
   std::vector<Block> blocks;
   std::array<double, kNumTerms> scale{};  // weight / normaliser per term
   std::vector<CoordMap> coords;         // 2 * num_unknowns
+  // Per unknown, how `coords` came about: free, fixed, or tied to the midpoint of two vertices.
+  enum class UnknownKind : std::uint8_t { kFree, kFixed, kTied, kPartlyFixed };
+  std::vector<UnknownKind> unknown_kind;
   int num_dofs = 0;
   std::vector<std::array<int, 3>> flip_triangles;  // UV triangles that must keep a positive area
   // When set, a step may not make this closed polyline (the disc's boundary) self-intersect:
@@ -73,7 +76,7 @@ struct LeastSquaresProblem {
 struct MinimizeOptions {
   Algorithm algorithm = Algorithm::kGaussNewton;  // kLbfgs or kGaussNewton (kAuto resolved by caller)
   int max_iterations = 200;
-  double tolerance = 1e-5;
+  double tolerance = 1e-4;
   double time_limit_s = 0;
   bool prevent_flips = true;
 };

@@ -55,7 +55,9 @@ double signed_area2(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
 }
 
 // Unsigned angle between two vectors, robust near 0 and pi (0 for a zero vector).
-double angle3(const Vec3d& a, const Vec3d& b) { return std::atan2(norm3(cross3(a, b)), dot3(a, b)); }
+double angle3(const Vec3d& a, const Vec3d& b) {
+  return std::atan2(norm3(cross3(a, b)), dot3(a, b));
+}
 double angle2(const Vec2d& a, const Vec2d& b) {
   return std::atan2(std::fabs(cross2(a, b)), dot2(a, b));
 }
@@ -98,10 +100,9 @@ void singular_values_2x2(double a, double b, double c, double d, double* s1, dou
 // Overlap test.
 
 struct UvTri {
-  Vec2d p[3];        // counter-clockwise
+  Vec2d p[3];  // counter-clockwise
   double lo[2], hi[2];
-  double size;       // longest edge
-  int v[3];
+  double size;  // longest edge
   int face;
 };
 
@@ -138,16 +139,10 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
     for (int k = 0; k < 3; ++k) u.p[k] = uv[t.v[k]];
     if (!finite2(u.p[0]) || !finite2(u.p[1]) || !finite2(u.p[2])) continue;
     const double a2 = signed_area2(u.p[0], u.p[1], u.p[2]);
-    u.size = std::max({norm2(sub2(u.p[1], u.p[0])), norm2(sub2(u.p[2], u.p[1])),
-                       norm2(sub2(u.p[0], u.p[2]))});
+    u.size = std::max(
+        {norm2(sub2(u.p[1], u.p[0])), norm2(sub2(u.p[2], u.p[1])), norm2(sub2(u.p[0], u.p[2]))});
     if (!(std::fabs(a2) > kDegenerateUv * u.size * u.size)) continue;  // no interior
-    u.v[0] = t.v[0];
-    u.v[1] = t.v[1];
-    u.v[2] = t.v[2];
-    if (a2 < 0) {
-      std::swap(u.p[1], u.p[2]);
-      std::swap(u.v[1], u.v[2]);
-    }
+    if (a2 < 0) std::swap(u.p[1], u.p[2]);
     for (int d = 0; d < 2; ++d) {
       u.lo[d] = std::min({u.p[0][d], u.p[1][d], u.p[2][d]});
       u.hi[d] = std::max({u.p[0][d], u.p[1][d], u.p[2][d]});
@@ -301,7 +296,8 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
 }  // namespace
 
 int count_overlapping_faces(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
-  const std::vector<Tri> tris = triangulate(mesh, std::numeric_limits<std::size_t>::max(), uv.size());
+  const std::vector<Tri> tris =
+      triangulate(mesh, std::numeric_limits<std::size_t>::max(), uv.size());
   return count_overlaps(mesh, tris, uv);
 }
 
@@ -418,7 +414,8 @@ Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
     for (double v : qc) qsum += v;
     m.qc_mean = qsum / static_cast<double>(nvalid);
     // Nearest rank: the ceil(0.95 N)-th smallest value.
-    const std::size_t rank = static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(nvalid)));
+    const std::size_t rank =
+        static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(nvalid)));
     const std::size_t k = std::min(nvalid, std::max<std::size_t>(1, rank)) - 1;
     std::nth_element(qc.begin(), qc.begin() + static_cast<std::ptrdiff_t>(k), qc.end());
     m.qc_p95 = qc[k];

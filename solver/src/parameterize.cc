@@ -13,6 +13,7 @@
 #include "disc_mesh.h"
 #include "initialization.h"
 #include "least_squares.h"
+#include "telescoped.h"
 
 namespace unfold {
 
@@ -154,6 +155,13 @@ class CoordinateSetup {
   Eigen::VectorXd apply(const std::vector<cplx>& z0, LeastSquaresProblem* p) const {
     const int n = static_cast<int>(tie_.size());
     p->coords.assign(2 * n, CoordMap{});
+    p->unknown_kind.assign(n, LeastSquaresProblem::UnknownKind::kFree);
+    for (int u = 0; u < n; ++u) {
+      if (is_tied(u)) p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kTied;
+      else if (is_fixed(u)) p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kFixed;
+      else if (kind_[2 * u] == kFixed || kind_[2 * u + 1] == kFixed)
+        p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kPartlyFixed;
+    }
     p->num_dofs = 0;
     std::vector<double> x0;
     for (int c = 0; c < 2 * n; ++c) {
@@ -291,13 +299,34 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   t = Clock::now();
   const double area3d = cs.mean_face_area * mesh.num_faces();
   Initialization init = options.solver.initialization;
+  // Linear energies (H, B) are solved exactly whatever the start: no start layout needed.
+  const bool linear_energy = !metric && w.circle == 0;
   if (init == Initialization::kAuto)
-    init = options.boundary == BoundaryMode::kFree ? Initialization::kLscm : Initialization::kCircle;
-  const double radius = (options.boundary != BoundaryMode::kRiemann && metric) ? std::sqrt(area3d / M_PI) : 1.0;
+    init = linear_energy ? Initialization::kNone
+           : options.boundary == BoundaryMode::kFree ? Initialization::kLscm : Initialization::kCircle;
+  // Scale-free energies with a free boundary and no pins: two automatic pins. With the
+  // Proposition 1 (iii) constraints they are the ends of the longest boundary edge (the square
+  // case, solved exactly); otherwise two boundary points far apart.
   const auto [fa, fb] = far_boundary_pair(mesh);
+  std::pair<int, int> auto_pins{mesh.boundary[fa], mesh.boundary[fb]};
+  if (midpoint) {
+    double best = -1;
+    for (int k = 0; k < nb; ++k) {
+      const int a = mesh.boundary[k], b = mesh.boundary[(k + 1) % nb];
+      const double len = (mesh.X[a] - mesh.X[b]).squaredNorm();
+      if (len > best) { best = len; auto_pins = {a, b}; }
+    }
+  }
+  const bool use_auto_pins = options.boundary == BoundaryMode::kFree && !scale_fixed && pins.size() < 2;
+  const double radius = (options.boundary != BoundaryMode::kRiemann && metric) ? std::sqrt(area3d / M_PI) : 1.0;
   std::vector<cplx> uv;
   std::vector<cplx> circle = circle_boundary(mesh, radius);
-  if (init == Initialization::kLscm) {
+  if (init == Initialization::kNone) {
+    uv.assign(nv, 0.0);
+    const double d = (mesh.X[auto_pins.first] - mesh.X[auto_pins.second]).norm();
+    uv[auto_pins.second] = d;
+    summary.initialization = "none";
+  } else if (init == Initialization::kLscm) {
     int a = mesh.boundary[fa], b = mesh.boundary[fb];
     if (pins.size() >= 2) { a = pins[0].first; b = pins[1].first; }
     auto l = lscm_layout(mesh, a, b);
@@ -352,11 +381,11 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       case BoundaryMode::kFree:
         if (pins.size() >= 2) {
           for (const auto& [v, zz] : pins) setup.fix(v, zz);
-        } else if (!scale_fixed) {
-          // Conformal terms alone are scale invariant: fix two far-apart points (as LSCM does).
-          const int a = pins.empty() ? mesh.boundary[fa] : pins[0].first;
-          int b = mesh.boundary[fb];
-          if (b == a) b = mesh.boundary[fa];
+        } else if (use_auto_pins) {
+          // Conformal terms alone are scale invariant: fix two points (as LSCM does).
+          const int a = pins.empty() ? auto_pins.first : pins[0].first;
+          int b = auto_pins.second;
+          if (b == a) b = auto_pins.first;
           setup.fix(a, layout[a]);
           setup.fix(b, layout[b]);
         } else if (pins.size() == 1) {
@@ -440,7 +469,16 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
                          !problem.is_linear();
   const bool start_folded = count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
   MinimizeResult final_run;
-  if (!(safeguard && start_folded)) {
+  if (is_square_conformal_system(mesh, cs, problem)) {
+    // H alone on a square system (Proposition 1 (ii), or (iii) with the pins at the ends of one
+    // boundary edge): H = 0 exactly, through the primal-only telescoped system.
+    auto zt = solve_square_conformal_system(mesh, cs, problem);
+    if (!zt.ok()) return zt.status();
+    z = *zt;
+    final_run.algorithm = "telescoped";
+    final_run.termination = Termination::kLinearSolve;
+    final_run.iterations = 1;
+  } else if (!(safeguard && start_folded)) {
     auto mr = minimize(problem, &x, mo, progress);
     if (!mr.ok()) return mr.status();
     if (mr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
@@ -494,6 +532,12 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   }
   for (const auto& zz : z)
     if (!std::isfinite(zz.real()) || !std::isfinite(zz.imag())) return SolverFailed("the solution is not finite");
+  if (use_auto_pins && pins.empty()) {
+    // The automatic pins only fix the similarity: give the layout the 3D surface's area.
+    const double a = uv_area(mesh, std::vector<cplx>(z.begin(), z.begin() + nv));
+    if (a > 0)
+      for (auto& zz : z) zz *= std::sqrt(area3d / a);
+  }
   summary.termination = final_run.termination;
   summary.algorithm = final_run.algorithm;
   summary.iterations = final_run.iterations;

@@ -32,6 +32,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
 
 #include "unfold/io/mesh_io.h"
 #include "unfold/mesh.h"
@@ -279,7 +281,9 @@ void ExpectMetricsAgree(const PolygonMesh& mesh, const Parameterization& r, cons
   EXPECT_TRUE(Agrees("area_ratio_mean", m.area_ratio_mean, own.area_ratio));
   EXPECT_TRUE(Agrees("length_ratio_mean", m.length_ratio_mean, own.length_ratio));
   EXPECT_EQ(m.flipped_faces, own.flipped) << "flipped_faces";
-  if (own.overlapping >= 0) EXPECT_EQ(m.overlapping_faces, own.overlapping) << "overlapping_faces";
+  if (own.overlapping >= 0) {
+    EXPECT_EQ(m.overlapping_faces, own.overlapping) << "overlapping_faces";
+  }
   (void)mesh;
 }
 
@@ -349,9 +353,8 @@ std::vector<std::string> DiskFiles() { return mesh_files("disk", false); }
 
 INSTANTIATE_TEST_SUITE_P(Shared, DiskMeshes,
                          ::testing::Combine(::testing::ValuesIn(DiskFiles()), ::testing::ValuesIn(preset_names())),
-                         [](const ::testing::TestParamInfo<DiskParam>& info) {
-                           return sanitize_name(std::get<0>(info.param)) + "__" +
-                                  sanitize_name(std::get<1>(info.param));
+                         [](const ::testing::TestParamInfo<DiskParam>& p) {
+                           return sanitize_name(std::get<0>(p.param)) + "__" + sanitize_name(std::get<1>(p.param));
                          });
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(DiskMeshes);
 
@@ -394,7 +397,7 @@ TEST_P(BadMeshFiles, FailsCleanlyOrMapsFinite) {
 std::vector<std::string> BadFiles() { return mesh_files("bad", true); }
 
 INSTANTIATE_TEST_SUITE_P(Shared, BadMeshFiles, ::testing::ValuesIn(BadFiles()),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return sanitize_name(info.param); });
+                         [](const ::testing::TestParamInfo<std::string>& p) { return sanitize_name(p.param); });
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(BadMeshFiles);
 
 // ---------------------------------------------------------------------------------------------

@@ -34,10 +34,12 @@ enum class BoundaryMode {
 // (Proposition 1 (iii), the `lscm` preset).
 enum class BoundaryDual { kFree, kMidpoint };
 enum class Algorithm { kAuto, kLbfgs, kGaussNewton };
-// Starting layout: kAuto = free-boundary cotan LSCM, falling back to a Tutte embedding when
-// LSCM flips a triangle; kCircle = the paper's §4.1 (boundary on the circle by arc length,
-// then H with that boundary fixed).
-enum class Initialization { kAuto, kLscm, kCircle, kTutte };
+// Starting layout. kAuto: none for linear energies (solved exactly), the free-boundary
+// conformal map (LSCM; for the dual structure the generalized LSCM of the same structure, H = 0)
+// for a free boundary, else kCircle = the paper's §4.1 (boundary on the circle by arc length,
+// then H with that boundary fixed). A start or result that folds triggers the injectivity
+// safeguard (Tutte embedding + flip-free steps), see SolverOptions::prevent_flips.
+enum class Initialization { kAuto, kLscm, kCircle, kTutte, kNone };
 
 // E = sum_t weight_t * term_t / normaliser_t (method.md §5).
 struct EnergyWeights {
@@ -57,7 +59,7 @@ struct Pin {
 struct SolverOptions {
   Algorithm algorithm = Algorithm::kAuto;  // auto: one linear solve when E is linear LS, else GN/LM
   int max_iterations = 200;
-  double tolerance = 1e-5;     // stop when the relative energy decrease of a step is below this
+  double tolerance = 1e-4;     // stop when the relative energy decrease of a step is below this
   double time_limit_s = 0;     // 0 = none
   bool prevent_flips = true;   // line search never crosses a triangle flip (from a flip-free start)
   Initialization initialization = Initialization::kAuto;

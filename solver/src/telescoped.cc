@@ -1,0 +1,168 @@
+#include "telescoped.h"
+
+#include <deque>
+
+#include <Eigen/SparseCore>
+#include <Eigen/SparseLU>
+
+namespace unfold::internal {
+namespace {
+
+enum class Kind { kFixed, kFree, kTied, kOther };
+
+Kind kind_of(const LeastSquaresProblem& p, int u) {
+  if (p.unknown_kind.empty()) return Kind::kOther;
+  switch (p.unknown_kind[u]) {
+    case LeastSquaresProblem::UnknownKind::kFree: return Kind::kFree;
+    case LeastSquaresProblem::UnknownKind::kFixed: return Kind::kFixed;
+    case LeastSquaresProblem::UnknownKind::kTied: return Kind::kTied;
+    case LeastSquaresProblem::UnknownKind::kPartlyFixed: return Kind::kOther;
+  }
+  return Kind::kOther;
+}
+
+cplx fixed_value(const LeastSquaresProblem& p, int u) { return {p.coords[2 * u].constant, p.coords[2 * u + 1].constant}; }
+
+}  // namespace
+
+bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& p) {
+  if (cs.kind != StructureKind::kDual || cs.num_edge_duals == 0) return false;
+  for (int t = 0; t < kNumTerms; ++t)
+    if ((t == kTermConformal) != (p.scale[t] != 0)) return false;
+  std::vector<char> on_boundary(mesh.num_vertices(), 0);
+  for (int v : mesh.boundary) on_boundary[v] = 1;
+  int fixed_boundary = 0, fixed_interior = 0;
+  for (int v = 0; v < cs.num_primal; ++v) {
+    const Kind k = kind_of(p, v);
+    if (k != Kind::kFixed && k != Kind::kFree) return false;
+    if (k == Kind::kFixed) (on_boundary[v] ? fixed_boundary : fixed_interior)++;
+  }
+  for (int f = 0; f < cs.num_face_duals; ++f)
+    if (kind_of(p, cs.num_primal + f) != Kind::kFree) return false;
+  int fixed_duals = 0, free_duals = 0, tied_duals = 0;
+  const int first = cs.num_primal + cs.num_face_duals;
+  for (int k = 0; k < cs.num_edge_duals; ++k) {
+    const Kind kd = kind_of(p, first + k);
+    if (kd == Kind::kFixed) ++fixed_duals;
+    else if (kd == Kind::kTied) ++tied_duals;
+    else if (kd == Kind::kFree) {
+      ++free_duals;
+      const auto& e = cs.edge_dual_ends[k];
+      if (kind_of(p, e[0]) != Kind::kFixed || kind_of(p, e[1]) != Kind::kFixed) {
+        if (fixed_boundary != static_cast<int>(mesh.boundary.size())) return false;
+      }
+    } else {
+      return false;
+    }
+  }
+  if (fixed_interior != 0) return false;
+  const bool all_fixed = fixed_boundary == static_cast<int>(mesh.boundary.size());
+  if (all_fixed) return fixed_duals == 1 && tied_duals == 0;  // Proposition 1 (ii)
+  return fixed_boundary == 2 && free_duals == 1 && fixed_duals == 0;  // Proposition 1 (iii), square case
+}
+
+StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
+                                                          const LeastSquaresProblem& p) {
+  const int nv = cs.num_primal, first = cs.num_primal + cs.num_face_duals;
+  std::vector<int> row(nv, -1);
+  int n = 0;
+  for (int v = 0; v < nv; ++v)
+    if (kind_of(p, v) == Kind::kFree) row[v] = n++;
+  std::vector<cplx> z(cs.num_unknowns(), 0.0);
+  for (int v = 0; v < nv; ++v)
+    if (row[v] < 0) z[v] = fixed_value(p, v);
+  using SpC = Eigen::SparseMatrix<cplx>;
+  std::vector<Eigen::Triplet<cplx>> trip;
+  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
+  // Adds coef * z_u to the equation of vertex i (constants go to the right-hand side).
+  auto add = [&](int i, int u, cplx coef) {
+    if (row[i] < 0) return;
+    if (row[u] >= 0) trip.emplace_back(row[i], row[u], coef);
+    else rhs[row[i]] -= coef * z[u];
+  };
+  for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
+    const MeshEdge& me = mesh.edges[e];
+    const cplx rho = cs.edge_rho[e];
+    // sum_j rho_ij (z_j - z_i) at both ends.
+    add(me.i, me.j, rho);
+    add(me.i, me.i, -rho);
+    add(me.j, me.i, rho);
+    add(me.j, me.j, -rho);
+    if (me.right >= 0) continue;
+    // Boundary edge a -> b: + m_e in a's equation, - m_e in b's; m_e = (z_a + z_b) / 2 when tied.
+    const int m = cs.edge_dual_of_edge[e];
+    const Kind km = kind_of(p, m);
+    for (auto [vert, sign] : {std::pair<int, double>{me.i, 1.0}, std::pair<int, double>{me.j, -1.0}}) {
+      if (row[vert] < 0) continue;
+      if (km == Kind::kTied) {
+        add(vert, me.i, 0.5 * sign);
+        add(vert, me.j, 0.5 * sign);
+      } else if (km == Kind::kFixed) {
+        rhs[row[vert]] -= sign * fixed_value(p, m);
+      } else {
+        return SolverFailed("internal: a free boundary dual point touches a free vertex");
+      }
+    }
+  }
+  if (n > 0) {
+    SpC A(n, n);
+    A.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SparseLU<SpC> lu;
+    lu.compute(A);
+    if (lu.info() != Eigen::Success) return SolverFailed("the telescoped conformal system is singular");
+    const Eigen::VectorXcd x = lu.solve(rhs);
+    if (!x.allFinite()) return SolverFailed("the telescoped conformal system produced non-finite values");
+    for (int v = 0; v < nv; ++v)
+      if (row[v] >= 0) z[v] = x[row[v]];
+  }
+  // Boundary-edge dual points that are tied or fixed are known now.
+  std::vector<char> known(cs.num_unknowns(), 0);
+  for (int v = 0; v < nv; ++v) known[v] = 1;
+  for (int k = 0; k < cs.num_edge_duals; ++k) {
+    const int m = first + k;
+    const Kind km = kind_of(p, m);
+    if (km == Kind::kTied) {
+      z[m] = 0.5 * (z[cs.edge_dual_ends[k][0]] + z[cs.edge_dual_ends[k][1]]);
+      known[m] = 1;
+    } else if (km == Kind::kFixed) {
+      z[m] = fixed_value(p, m);
+      known[m] = 1;
+    }
+  }
+  // Integrate the face dual points across the dual graph: (c_f - c_g) = rho (z_j - z_i).
+  std::vector<std::vector<int>> face_edges(mesh.num_faces());
+  for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
+    face_edges[mesh.edges[e].left].push_back(static_cast<int>(e));
+    if (mesh.edges[e].right >= 0) face_edges[mesh.edges[e].right].push_back(static_cast<int>(e));
+  }
+  std::deque<int> queue;
+  for (std::size_t e = 0; e < mesh.edges.size() && queue.empty(); ++e) {
+    const MeshEdge& me = mesh.edges[e];
+    if (me.right >= 0 || !known[cs.edge_dual_of_edge[e]]) continue;
+    const int cf = nv + me.left;
+    z[cf] = z[cs.edge_dual_of_edge[e]] + cs.edge_rho[e] * (z[me.j] - z[me.i]);
+    known[cf] = 1;
+    queue.push_back(me.left);
+  }
+  while (!queue.empty()) {
+    const int f = queue.front();
+    queue.pop_front();
+    for (int e : face_edges[f]) {
+      const MeshEdge& me = mesh.edges[e];
+      const cplx d = cs.edge_rho[e] * (z[me.j] - z[me.i]);
+      if (me.right < 0) {
+        const int m = cs.edge_dual_of_edge[e];
+        if (!known[m]) { z[m] = z[nv + f] - d; known[m] = 1; }
+        continue;
+      }
+      const int other = me.left == f ? me.right : me.left;
+      if (known[nv + other]) continue;
+      z[nv + other] = me.left == f ? z[nv + f] - d : z[nv + f] + d;
+      known[nv + other] = 1;
+      queue.push_back(other);
+    }
+  }
+  return z;
+}
+
+}  // namespace unfold::internal

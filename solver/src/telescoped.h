@@ -1,0 +1,27 @@
+// Exact H = 0 solutions through the primal-only telescoped system (method.md §4, the step behind
+// paper eq. 7). Summing the quad equations around a primal vertex i cancels the face dual points:
+//   sum_j rho_ij (z_j - z_i) = m_{p i} - m_{i n}
+// (the boundary-edge dual points before and after i; zero for interior vertices). Where the
+// quad system is square (§3) this primal system has the size of a cotan Laplacian, and the dual
+// points follow by integrating c_f - c_g = rho_e (z_j - z_i) across the dual graph.
+#pragma once
+
+#include <vector>
+
+#include "conformal_structure.h"
+#include "least_squares.h"
+
+namespace unfold::internal {
+
+// True when `problem` (dual structure, H only) is one of the square systems this solves:
+// (ii) every primal boundary vertex and one boundary-edge dual point fixed, or (iii) the two ends
+// of one boundary edge fixed, its dual point free and every other boundary-edge dual point at
+// the midpoint of its edge.
+bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem);
+
+// Solves that system; returns every unknown (primal and dual points), or an error when the
+// primal system is singular.
+StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
+                                                          const LeastSquaresProblem& problem);
+
+}  // namespace unfold::internal
