@@ -151,5 +151,72 @@ TEST(KnownMaps, PinsEndWherePinned) {
   }
 }
 
+// The paper's minimiser (L-BFGS) and its two-step circle start reach the same optimum as the
+// default Levenberg-Marquardt from LSCM on a convex curved disc.
+TEST(KnownMaps, LbfgsAndCircleStartAgreeWithGaussNewton) {
+  std::vector<Vec2d> params;
+  PolygonMesh m = testing::polar_disc(6, &params);
+  testing::map_positions(&m, params, [](double u, double v) { return Vec3d{u, v, 0.3 * (u * u - 0.5 * v * v)}; });
+  ParameterizeOptions o;
+  ASSERT_TRUE(apply_preset("abf_like", &o).ok());
+  o.solver.tolerance = 1e-12;
+  o.solver.max_iterations = 5000;
+  auto gn = parameterize(m, o);
+  ASSERT_TRUE(gn.ok()) << gn.status().ToString();
+  EXPECT_EQ(gn->summary.algorithm, "gauss_newton");
+  ParameterizeOptions lb = o;
+  lb.solver.algorithm = Algorithm::kLbfgs;
+  auto l = parameterize(m, lb);
+  ASSERT_TRUE(l.ok()) << l.status().ToString();
+  EXPECT_EQ(l->summary.algorithm, "lbfgs");
+  EXPECT_NEAR(l->summary.final_energy.total, gn->summary.final_energy.total, 1e-4 * gn->summary.final_energy.total);
+  ParameterizeOptions circle = o;
+  circle.solver.initialization = Initialization::kCircle;
+  auto c = parameterize(m, circle);
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ(c->summary.initialization, "circle");
+  EXPECT_NEAR(c->summary.final_energy.total, gn->summary.final_energy.total, 1e-6 * gn->summary.final_energy.total);
+  EXPECT_NEAR(c->metrics.angle_error_mean_rad, gn->metrics.angle_error_mean_rad, 1e-4);
+}
+
+// The Remark 6 per-triangle structure and native quads also map planar meshes to themselves.
+TEST(KnownMaps, TriangleAndQuadStructuresOnPlanarMeshes) {
+  std::vector<Vec2d> params;
+  PolygonMesh tri = testing::polar_disc(5, &params);
+  for (auto& p : tri.positions) p = {1.2 * p[0] + 0.3 * p[1], 0.9 * p[1], 0};
+  std::vector<Vec2d> plane(tri.num_vertices());
+  for (std::size_t v = 0; v < plane.size(); ++v) plane[v] = {tri.positions[v][0], tri.positions[v][1]};
+  ParameterizeOptions o;
+  o.structure = Structure::kTriangle;
+  auto r = parameterize(tri, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->summary.structure, "triangle");
+  EXPECT_LT(similarity_residual(plane, r->uv), 1e-6);
+
+  PolygonMesh quads;
+  const int n = 6;
+  for (int j = 0; j <= n; ++j)
+    for (int i = 0; i <= n; ++i) quads.positions.push_back({i + 0.2 * std::sin(0.7 * j), j + 0.15 * std::cos(0.9 * i), 0});
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i;
+      quads.add_face({a, a + 1, a + n + 2, a + n + 1});
+    }
+  std::vector<Vec2d> qplane(quads.num_vertices());
+  for (std::size_t v = 0; v < qplane.size(); ++v) qplane[v] = {quads.positions[v][0], quads.positions[v][1]};
+  auto q = parameterize(quads, ParameterizeOptions{});
+  ASSERT_TRUE(q.ok()) << q.status().ToString();
+  EXPECT_EQ(q->summary.structure, "quad");
+  EXPECT_LT(similarity_residual(qplane, q->uv), 1e-6);
+  // Curved quads: a cylinder strip of quads unrolls with conformal_natural.
+  for (auto& p : quads.positions) p = {std::cos(p[0] / 4), std::sin(p[0] / 4), p[1] / 4};
+  ParameterizeOptions cn;
+  ASSERT_TRUE(apply_preset("conformal_natural", &cn).ok());
+  auto qc = parameterize(quads, cn);
+  ASSERT_TRUE(qc.ok()) << qc.status().ToString();
+  EXPECT_EQ(qc->metrics.flipped_faces, 0);
+  EXPECT_LT(qc->metrics.angle_error_mean_rad, 0.02);
+}
+
 }  // namespace
 }  // namespace unfold
