@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  curl jq python3
+  curl jq python3 nodejs
 )
 
 missing=()
@@ -19,8 +19,14 @@ for pkg in "${PACKAGES[@]}"; do
   fi
 done
 
+# Node tools for the glTF tests (Khronos validator, gltf-transform) go to tools/node/.
+install_node_tools() {
+  "$(dirname "${BASH_SOURCE[0]}")/install-node-tools.sh"
+}
+
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps: all ${#PACKAGES[@]} packages already installed"
+  install_node_tools
   exit 0
 fi
 
@@ -38,3 +44,4 @@ echo "install-deps: installing ${missing[*]}"
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive apt-get update
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive \
   apt-get install -y --no-install-recommends "${missing[@]}"
+install_node_tools

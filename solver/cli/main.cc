@@ -1,7 +1,10 @@
 // unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--quiet]
+//        [--embed] [--draco | --no-draco]
 //
-// Reads a mesh (unfold_io), parameterizes it (unfold_solver) with options from JSON
-// (unfold_json), writes the mesh with texture coordinates and prints the stats JSON.
+// Reads a mesh (unfold_io, or unfold_gltf for .gltf / .glb assets), parameterizes it
+// (unfold_solver) with options from JSON (unfold_json), writes the mesh with texture
+// coordinates and prints the stats JSON. A glTF asset that was read is written even when some
+// of its primitives could not be parameterized (they pass through, the stats say why).
 // Exit codes: 0 success, 1 output not written, 2 bad usage or options, 3 unreadable / invalid
 // mesh, 4 solver failure (or an unexpected internal error). Messages on stderr start "unfold: ".
 #include <signal.h>
@@ -24,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
@@ -61,9 +65,16 @@ void print_usage(std::FILE* to) {
       "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"
       "with disc topology and writes it as texture coordinates.\n"
       "\n"
-      "  INPUT                 mesh to flatten: .obj, .off or .ply\n"
+      "  INPUT                 mesh to flatten: .obj, .off or .ply, or a glTF 2.0 asset\n"
+      "                        (.gltf with its .bin and images or data URIs, .glb; Draco,\n"
+      "                        quantized and sparse accessors are read)\n"
       "  -o, --output OUTPUT   result: .obj (vt + f v/vt[/vn], other statements kept)\n"
-      "                        or .ply (s, t vertex properties)\n"
+      "                        or .ply (s, t vertex properties); for a glTF input .gltf\n"
+      "                        (.bin and images written beside it) or .glb, with the new\n"
+      "                        UVs in the first free TEXCOORD_n of every triangle primitive\n"
+      "  --embed               .gltf output: buffer and images as data URIs\n"
+      "  --draco, --no-draco   glTF output with or without KHR_draco_mesh_compression\n"
+      "                        (default: Draco out when Draco came in)\n"
       "  --preset NAME         %s\n"
       "                        (default abf_like); same as the options key \"preset\"\n"
       "  --options JSON|@FILE  options as a JSON object, inline or read from FILE; its\n"
@@ -89,10 +100,13 @@ void print_usage(std::FILE* to) {
       "1..100000,\n"
       "              \"tolerance\": (0, 1), \"time_limit_s\": SECONDS (0 = none),\n"
       "              \"prevent_flips\": true|false, \"initialization\": "
-      "\"auto|lscm|circle|tutte\"}}\n"
+      "\"auto|lscm|circle|tutte\"},\n"
+      "   \"overwrite\": true|false}  (glTF only: new UVs become TEXCOORD_0, the old set\n"
+      "                             moves to a free slot with the materials updated)\n"
       "\n"
       "Exit status: 0 success, 1 output could not be written, 2 bad usage or options,\n"
-      "3 unreadable or invalid mesh (or not a disc), 4 the solver failed.\n",
+      "3 unreadable or invalid mesh (or not a disc), 4 the solver failed. A glTF asset\n"
+      "that was read and written exits 0; primitives that are not discs pass through.\n",
       join(preset_names()).c_str());
 }
 
@@ -111,6 +125,8 @@ struct Args {
   std::string input;
   std::optional<std::string> output, preset, options, stats;
   bool quiet = false;
+  bool embed = false;
+  std::optional<bool> draco;  // --draco / --no-draco
 };
 
 // Parses argv into *args. Returns -1 to go on, else the exit code (help/version: 0, errors: 2).
@@ -165,9 +181,19 @@ int parse_args(int argc, char** argv, Args* args) {
       slot = &args->stats;
 
     if (slot == nullptr) {
-      if (a == "-q" || a == "--quiet") {
+      if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco") {
         if (inline_value) return usage_error("option '" + a + "' takes no value");
-        args->quiet = true;
+        if (a == "--embed") {
+          args->embed = true;
+        } else if (a == "--draco" || a == "--no-draco") {
+          const bool on = a == "--draco";
+          if (args->draco.has_value() && *args->draco != on) {
+            return usage_error("--draco and --no-draco are mutually exclusive");
+          }
+          args->draco = on;
+        } else {
+          args->quiet = true;
+        }
         continue;
       }
       return usage_error("unknown option '" + a + "'");
@@ -220,7 +246,10 @@ bool read_text_file(const std::string& path, std::string* text, std::string* err
 }
 
 // Builds the effective options from --preset and --options. Returns -1 or an exit code.
-int build_options(const Args& args, ParameterizeOptions* options) {
+// With `overwrite` (glTF), the top-level key "overwrite" is taken out of the document first;
+// `preset` gets the effective preset name.
+int build_options(const Args& args, ParameterizeOptions* options, bool* overwrite = nullptr,
+                  std::string* preset = nullptr) {
   const auto& presets = preset_names();
   if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
     return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
@@ -261,6 +290,23 @@ int build_options(const Args& args, ParameterizeOptions* options) {
     }
   }
 
+  if (overwrite != nullptr && doc.is_object()) {
+    auto it = doc.find("overwrite");
+    if (it != doc.end()) {
+      if (!it->is_boolean()) {
+        complain("options.overwrite: must be true or false");
+        return kExitUsage;
+      }
+      *overwrite = it->get<bool>();
+      doc.erase(it);
+    }
+  }
+  if (preset != nullptr) {
+    *preset = "abf_like";
+    if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
+      *preset = doc["preset"].get<std::string>();
+    }
+  }
   const Status s = parse_options(doc, options);
   if (!s.ok()) {
     complain(s.code() == StatusCode::kInvalidArgument ? s.message() : s.ToString());
@@ -363,9 +409,80 @@ bool all_finite(const std::vector<Vec2d>& uv) {
                      [](const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); });
 }
 
+// glTF in, glTF out (unfold_gltf): the asset is written when it could be read, whatever
+// happened to its individual primitives.
+int run_gltf(const Args& args) {
+  const std::string out_ext = lower_extension(*args.output);
+  if (!gltf::is_gltf_path(args.input)) {
+    return usage_error("output '" + *args.output + "': glTF output needs a .gltf or .glb INPUT");
+  }
+  if (out_ext != ".gltf" && out_ext != ".glb") {
+    return usage_error("output '" + *args.output + "': a glTF input is written as .gltf or .glb");
+  }
+  if (args.embed && out_ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
+  gltf::UnwrapOptions unwrap;
+  if (const int code = build_options(args, &unwrap.parameterize, &unwrap.overwrite, &unwrap.preset);
+      code >= 0) {
+    return code;
+  }
+
+  StatusOr<gltf::Asset> asset = gltf::read_asset(args.input);
+  if (!asset.ok()) {
+    complain(describe(asset.status(), args.input));
+    return kExitBadMesh;
+  }
+
+  const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
+  install_sigint_handler();
+  ProgressLine progress(interactive);
+  unwrap.progress = [&progress](const Progress& p) { return progress.update(p); };
+  StatusOr<Json> stats = gltf::unwrap_asset(&*asset, unwrap);
+  progress.clear();
+  if (!stats.ok()) {
+    complain(describe(stats.status(), args.input));
+    return stats.status().code() == StatusCode::kCancelled ? kExitSolverFailed : kExitBadMesh;
+  }
+
+  gltf::WriteOptions write;
+  write.embed = args.embed;
+  if (args.draco) write.draco = *args.draco ? gltf::DracoOutput::kOn : gltf::DracoOutput::kOff;
+  if (const Status s = gltf::write_asset(*asset, *args.output, write); !s.ok()) {
+    complain(describe(s, *args.output));
+    return kExitWriteFailed;
+  }
+
+  const std::string text = stats->dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  if (args.stats && *args.stats != "-") {
+    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) {
+      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)),
+                        *args.stats));
+      return kExitWriteFailed;
+    }
+  } else {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      complain("io_error: cannot write statistics to stdout");
+      return kExitWriteFailed;
+    }
+  }
+  if (interactive) {
+    const Json& a = (*stats)["asset"];
+    complain("wrote '" + *args.output + "': " + a["parameterized_primitives"].dump() + " of " +
+             a["primitives"].dump() + " primitives parameterized");
+  }
+  return kExitOk;
+}
+
 int run(int argc, char** argv) {
   Args args;
   if (const int code = parse_args(argc, argv, &args); code >= 0) return code;
+  if (gltf::is_gltf_path(*args.output) || gltf::is_gltf_path(args.input)) return run_gltf(args);
+  if (args.embed || args.draco) {
+    return usage_error("--embed, --draco and --no-draco apply to glTF output only");
+  }
 
   // Cheap checks first: a typo in the output name or the options should not cost a solve.
   const std::string ext = lower_extension(*args.output);

@@ -313,6 +313,8 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
 // and used as the preconditioner of conjugate gradients: J^T J changes little between
 // Gauss-Newton steps (H, the dominant term, is quadratic), so a few CG steps replace a new
 // factorisation. The matrix is refactorised (numeric phase only) when CG stalls.
+constexpr int kBlockedSteps = 8;
+
 class DampedSolver {
  public:
   DampedSolver(SpMat* H, const std::vector<int>& diag_pos) : H_(*H), diag_pos_(diag_pos) {
@@ -381,6 +383,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   DampedSolver solver(&H, ne.diagonal());
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
+  int blocked = 0;    // consecutive steps cut short by the flip barrier that barely lower E
   result.termination = Termination::kMaxIterations;
   for (int it = 1; it <= opt.max_iterations; ++it) {
     if (!fresh) {
@@ -449,6 +452,13 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     const double moved = alpha * dx.lpNorm<Eigen::Infinity>() / std::max(x->lpNorm<Eigen::Infinity>(), 1e-300);
     if (alpha == 1 && (decrease <= opt.tolerance * (energy + decrease) || moved <= 1e-2 * opt.tolerance)) {
       result.termination = Termination::kConverged;
+      break;
+    }
+    // Pressing against the flip barrier: the minimum of E lies beyond a fold. Stop once the
+    // barrier has cut kBlockedSteps steps in a row that each lowered E by less than 0.1%.
+    blocked = (alpha < 1 && decrease <= 1e-3 * (energy + decrease)) ? blocked + 1 : 0;
+    if (blocked >= kBlockedSteps) {
+      result.termination = Termination::kFlipBarrier;
       break;
     }
     if (opt.time_limit_s > 0 && seconds_since(t0) > opt.time_limit_s) {

@@ -37,6 +37,7 @@ const char* TerminationName(Termination t) {
     case Termination::kMaxIterations: return "max_iterations";
     case Termination::kTimeLimit: return "time_limit";
     case Termination::kNoProgress: return "no_progress";
+    case Termination::kFlipBarrier: return "flip_barrier";
     case Termination::kCancelled: return "cancelled";
   }
   return "unknown";
@@ -200,6 +201,22 @@ class CoordinateSetup {
   std::vector<double> value_;
   std::vector<std::array<int, 2>> tie_;
 };
+
+// Area barrier on every flip triangle, target = its 3D area times `area_scale` (the UV/3D area
+// ratio of the layout): residual target / area_uv - 1, infinite at a flip. Not a paper term:
+// it steers the minimiser away from folds (SLIM-like) while its weight vanishes.
+void add_barrier_blocks(const ConformalStructure& cs, double area_scale, LeastSquaresProblem* p) {
+  for (const auto& tri : p->flip_triangles) {
+    Block b;
+    b.type = BlockType::kBarrier;
+    b.term = kTermBarrier;
+    b.nz = 3;
+    b.var = {tri[0], tri[1], tri[2], 0};
+    const Eigen::Vector3d& a = cs.position3d[tri[0]];
+    b.target = (cs.position3d[tri[1]] - a).cross(cs.position3d[tri[2]] - a).norm() * area_scale;
+    p->blocks.push_back(b);
+  }
+}
 
 // Quad-mesh layout from a primal layout: dual points at the same barycentric combination of
 // their face's UV corners, boundary-edge dual points at their edge's UV midpoint.
@@ -500,16 +517,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     safe.boundary_loop = mesh.boundary;
     std::vector<cplx> zs;
     safe.to_z(xs, &zs);
-    const double area_scale = uv_area(mesh, std::vector<cplx>(zs.begin(), zs.begin() + nv)) / area3d;
-    for (const auto& tri : safe.flip_triangles) {
-      Block b;
-      b.type = BlockType::kBarrier;
-      b.term = kTermBarrier;
-      b.nz = 3;
-      b.var = {tri[0], tri[1], tri[2], 0};
-      b.target = (cs.position3d[tri[1]] - cs.position3d[tri[0]]).cross(cs.position3d[tri[2]] - cs.position3d[tri[0]]).norm() * area_scale;
-      safe.blocks.push_back(b);
-    }
+    add_barrier_blocks(cs, uv_area(mesh, std::vector<cplx>(zs.begin(), zs.begin() + nv)) / area3d, &safe);
     int iterations = final_run.iterations;
     MinimizeResult last;
     MinimizeOptions stage = mo;

@@ -99,7 +99,8 @@ enum class Termination {
   kLinearSolve,      // E was solved exactly as one linear least-squares problem
   kMaxIterations,
   kTimeLimit,
-  kNoProgress,       // no step reduced E (e.g. blocked by the flip barrier)
+  kNoProgress,       // no step reduced E
+  kFlipBarrier,      // E's minimum lies beyond a fold: the flip barrier stopped the descent
   kCancelled,
 };
 const char* TerminationName(Termination t);

@@ -1,0 +1,30 @@
+# unfold-server: the HTTP service (issue 4). httplib lives only in http_api.cc and main.cc,
+# which include no Eigen (httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(Threads REQUIRED)
+
+# proto/openapi.json embedded at build time as a byte array (no raw-string delimiter issues).
+set(UNFOLD_OPENAPI_JSON ${CMAKE_SOURCE_DIR}/proto/openapi.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${UNFOLD_OPENAPI_JSON})
+file(READ ${UNFOLD_OPENAPI_JSON} UNFOLD_OPENAPI_HEX HEX)
+string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," UNFOLD_OPENAPI_BYTES "${UNFOLD_OPENAPI_HEX}")
+configure_file(src/openapi_embed.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc @ONLY)
+
+add_library(unfold_service STATIC
+  src/config.cc
+  src/problem.cc
+  src/mesh_codec.cc
+  src/jobs.cc
+  src/service_metrics.cc
+  src/log.cc
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc
+)
+target_include_directories(unfold_service PUBLIC src)
+target_link_libraries(unfold_service
+  PUBLIC unfold_json unfold_io unfold_solver Threads::Threads
+  PRIVATE unfold_warnings)
+
+add_executable(unfold-server src/main.cc src/http_api.cc)
+target_link_libraries(unfold-server PRIVATE unfold_service PkgConfig::HTTPLIB unfold_warnings)
+target_compile_definitions(unfold-server PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,164 @@
+#include "config.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <functional>
+#include <map>
+#include <thread>
+
+namespace unfold::service {
+namespace {
+
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char c : text + ",") {
+    if (c == ',') {
+      while (!item.empty() && item.back() == ' ') item.pop_back();
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else if (!(c == ' ' && item.empty())) {
+      item += c;
+    }
+  }
+  return out;
+}
+
+Status parse_int(const std::string& name, const std::string& text, int lo, int hi, int* out) {
+  errno = 0;
+  char* end = nullptr;
+  const long v = std::strtol(text.c_str(), &end, 10);
+  if (text.empty() || *end != '\0' || errno != 0 || v < lo || v > hi) {
+    return InvalidArgument(name + ": expected an integer in [" + std::to_string(lo) + ", " +
+                           std::to_string(hi) + "], got '" + text + "'");
+  }
+  *out = static_cast<int>(v);
+  return Status::Ok();
+}
+
+Status parse_number(const std::string& name, const std::string& text, double lo, double* out) {
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0' || errno != 0 || !std::isfinite(v) || v < lo) {
+    return InvalidArgument(name + ": expected a number >= " + std::to_string(lo) + ", got '" +
+                           text + "'");
+  }
+  *out = v;
+  return Status::Ok();
+}
+
+using Setter = std::function<Status(const std::string& name, const std::string& value)>;
+
+std::map<std::string, Setter> setters(ServerConfig* c) {
+  return {
+      {"bind", [c](const std::string&, const std::string& v) {
+         c->bind = v;
+         return v.empty() ? InvalidArgument("bind: empty address") : Status::Ok();
+       }},
+      {"port", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 65535, &c->port); }},
+      {"workers", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 1024, &c->workers); }},
+      {"queue", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 1000000, &c->queue); }},
+      {"max-upload-mb", [c](const std::string& n, const std::string& v) {
+         Status s = parse_number(n, v, 0, &c->max_upload_mb);
+         if (s.ok() && c->max_upload_mb <= 0) return InvalidArgument(n + ": must be > 0");
+         return s;
+       }},
+      {"max-faces", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 1, 2000000000, &c->max_faces); }},
+      {"job-timeout-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->job_timeout_s); }},
+      {"result-ttl-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->result_ttl_s); }},
+      {"max-jobs-kept", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 1, 100000000, &c->max_jobs_kept); }},
+      {"shutdown-grace-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->shutdown_grace_s); }},
+      {"token", [c](const std::string&, const std::string& v) { c->token = v; return Status::Ok(); }},
+      {"cors-origins", [c](const std::string&, const std::string& v) { c->cors_origins = split_list(v); return Status::Ok(); }},
+  };
+}
+
+// "max-upload-mb" -> "UNFOLD_MAX_UPLOAD_MB".
+std::string env_name(const std::string& flag) {
+  std::string out = "UNFOLD_";
+  for (char ch : flag) out += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+}  // namespace
+
+int ServerConfig::worker_count() const {
+  if (workers > 0) return workers;
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+nlohmann::json ServerConfig::ToJson() const {
+  return {{"bind", bind},
+          {"port", port},
+          {"workers", worker_count()},
+          {"queue", queue},
+          {"max_upload_mb", max_upload_mb},
+          {"max_faces", max_faces},
+          {"job_timeout_s", job_timeout_s},
+          {"result_ttl_s", result_ttl_s},
+          {"max_jobs_kept", max_jobs_kept},
+          {"shutdown_grace_s", shutdown_grace_s},
+          {"token", token.empty() ? "" : "set"},
+          {"cors_origins", cors_origins}};
+}
+
+std::string usage() {
+  return "Usage: unfold-server [--bind ADDR] [--port N] [--workers N] [--queue N]\n"
+         "                     [--max-upload-mb MB] [--max-faces N] [--job-timeout-s S]\n"
+         "                     [--result-ttl-s S] [--max-jobs-kept N] [--shutdown-grace-s S]\n"
+         "                     [--token TOKEN] [--cors-origins LIST]\n"
+         "\n"
+         "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
+         "Every flag can also be set by an environment variable: --max-upload-mb is\n"
+         "UNFOLD_MAX_UPLOAD_MB, and so on; flags win.\n"
+         "\n"
+         "  --bind ADDR            listen address (default 127.0.0.1)\n"
+         "  --port N               listen port (default 8080; 0 = any free port)\n"
+         "  --workers N            solver threads (default 0 = number of cores)\n"
+         "  --queue N              jobs waiting beyond the running ones (default 64)\n"
+         "  --max-upload-mb MB     request body limit (default 64)\n"
+         "  --max-faces N          faces per job (default 2000000)\n"
+         "  --job-timeout-s S      solve time per job, 0 = none (default 300)\n"
+         "  --result-ttl-s S       how long finished jobs and results are kept (default 3600)\n"
+         "  --max-jobs-kept N      finished jobs kept at most, oldest evicted (default 1000)\n"
+         "  --shutdown-grace-s S   on SIGTERM, time running jobs get to finish (default 10)\n"
+         "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
+         "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n";
+}
+
+Status parse_config(int argc, char** argv, ServerConfig* config, bool* help) {
+  *help = false;
+  auto table = setters(config);
+  for (const auto& [flag, set] : table) {
+    const std::string var = env_name(flag);
+    if (const char* value = std::getenv(var.c_str()); value != nullptr && *value != '\0') {
+      if (Status s = set(var, value); !s.ok()) return s;
+    }
+  }
+  for (int i = 1; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (arg == "-h" || arg == "--help") {
+      *help = true;
+      return Status::Ok();
+    }
+    if (arg.rfind("--", 0) != 0) return InvalidArgument("unexpected argument '" + arg + "'");
+    std::string name = arg.substr(2), value;
+    const std::size_t eq = name.find('=');
+    if (eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name.resize(eq);
+    } else {
+      if (i + 1 >= argc) return InvalidArgument("--" + name + ": needs a value");
+      value = argv[++i];
+    }
+    auto it = table.find(name);
+    if (it == table.end()) return InvalidArgument("unknown flag '--" + name + "' (see --help)");
+    if (Status s = it->second("--" + name, value); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
+}  // namespace unfold::service

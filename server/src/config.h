@@ -1,0 +1,43 @@
+// Service configuration: flags override environment variables (UNFOLD_PORT, ...), which
+// override the defaults below. Printed at start as one JSON line (the token redacted).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "unfold/status.h"
+
+namespace unfold::service {
+
+struct ServerConfig {
+  std::string bind = "127.0.0.1";        // --bind / UNFOLD_BIND
+  int port = 8080;                       // --port / UNFOLD_PORT (0 = any free port)
+  int workers = 0;                       // --workers / UNFOLD_WORKERS (0 = number of cores)
+  int queue = 64;                        // --queue / UNFOLD_QUEUE: queued jobs beyond the running ones
+  double max_upload_mb = 64;             // --max-upload-mb / UNFOLD_MAX_UPLOAD_MB: request body limit
+  int max_faces = 2000000;               // --max-faces / UNFOLD_MAX_FACES: per-job face limit
+  double job_timeout_s = 300;            // --job-timeout-s / UNFOLD_JOB_TIMEOUT_S: solve time (0 = none)
+  double result_ttl_s = 3600;            // --result-ttl-s / UNFOLD_RESULT_TTL_S: finished jobs kept
+  int max_jobs_kept = 1000;              // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
+  double shutdown_grace_s = 10;          // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
+  std::string token;                     // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
+  std::vector<std::string> cors_origins; // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
+
+  std::size_t max_upload_bytes() const {
+    return static_cast<std::size_t>(max_upload_mb * 1024.0 * 1024.0);
+  }
+  // Resolved worker count (workers, or the number of cores when 0).
+  int worker_count() const;
+  // The configuration as printed at start (token shown as "set" / "").
+  nlohmann::json ToJson() const;
+};
+
+// Parses environment then argv into *config. kInvalidArgument names the flag or variable.
+// Sets *help when --help was given (the caller prints usage()).
+Status parse_config(int argc, char** argv, ServerConfig* config, bool* help);
+std::string usage();
+
+}  // namespace unfold::service

@@ -1,0 +1,748 @@
+#include "http_api.h"
+
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <chrono>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "log.h"
+#include "mesh_codec.h"
+#include "problem.h"
+#include "unfold/json/options_json.h"
+
+namespace unfold::service {
+namespace {
+
+using httplib::Request;
+using httplib::Response;
+using HandlerResponse = httplib::Server::HandlerResponse;
+using Json = nlohmann::json;
+
+constexpr const char* kProblemJson = "application/problem+json";
+constexpr const char* kJson = "application/json";
+
+std::string dump(const Json& doc) {
+  return doc.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+void send_json(Response& res, int status, const Json& doc) {
+  res.status = status;
+  res.set_content(dump(doc), kJson);
+}
+
+void send_problem(const Request& req, Response& res, const Problem& p) {
+  res.status = p.status;
+  res.set_content(dump(p.ToJson(req.path)), kProblemJson);
+}
+
+std::string lower(std::string s) {
+  std::transform(s.begin(), s.end(), s.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return s;
+}
+
+// "multipart/form-data; boundary=x" -> "multipart/form-data".
+std::string media_type(const std::string& header) {
+  std::string t = header.substr(0, header.find(';'));
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.pop_back();
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.erase(0, 1);
+  return lower(t);
+}
+
+const char* reason_phrase(int status) {
+  switch (status) {
+    case 400: return "Bad request";
+    case 401: return "Unauthorized";
+    case 404: return "Not found";
+    case 405: return "Method not allowed";
+    case 408: return "Request timeout";
+    case 409: return "Conflict";
+    case 411: return "Length required";
+    case 413: return "Content too large";
+    case 414: return "URI too long";
+    case 415: return "Unsupported media type";
+    case 416: return "Range not satisfiable";
+    case 422: return "Unprocessable content";
+    case 429: return "Too many requests";
+    case 431: return "Request header fields too large";
+    case 503: return "Service unavailable";
+    default: return status >= 500 ? "Internal error" : "Request error";
+  }
+}
+
+// The routes: a path pattern ({id} = one segment) and its methods.
+struct Route {
+  std::vector<std::string> segments;
+  std::vector<std::string> methods;
+};
+
+const std::vector<Route>& routes() {
+  static const std::vector<Route> table = {
+      {{"healthz"}, {"GET"}},
+      {{"readyz"}, {"GET"}},
+      {{"metrics"}, {"GET"}},
+      {{"v1", "openapi.json"}, {"GET"}},
+      {{"v1", "capabilities"}, {"GET"}},
+      {{"v1", "jobs"}, {"GET", "POST"}},
+      {{"v1", "jobs", "{id}"}, {"GET", "DELETE"}},
+      {{"v1", "jobs", "{id}", "result"}, {"GET"}},
+      {{"v1", "jobs", "{id}", "stats"}, {"GET"}},
+      {{"v1", "jobs", "{id}", "events"}, {"GET"}},
+      {{"v1", "parameterize"}, {"POST"}},
+  };
+  return table;
+}
+
+std::vector<std::string> split_path(const std::string& path) {
+  std::vector<std::string> out;
+  std::string seg;
+  for (char c : path + "/") {
+    if (c == '/') {
+      if (!seg.empty()) out.push_back(seg);
+      seg.clear();
+    } else {
+      seg += c;
+    }
+  }
+  return out;
+}
+
+bool valid_id(const std::string& s) {
+  return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](unsigned char c) {
+           return std::isalnum(c) || c == '-' || c == '_';
+         });
+}
+
+struct Match {
+  const Route* route = nullptr;
+  std::string id;
+};
+
+Match match_route(const std::string& path) {
+  const std::vector<std::string> segs = split_path(path);
+  for (const Route& r : routes()) {
+    if (r.segments.size() != segs.size()) continue;
+    Match m;
+    bool ok = true;
+    for (std::size_t i = 0; i < segs.size() && ok; ++i) {
+      if (r.segments[i] == "{id}") {
+        ok = valid_id(segs[i]);
+        m.id = segs[i];
+      } else {
+        ok = r.segments[i] == segs[i];
+      }
+    }
+    if (ok) {
+      m.route = &r;
+      return m;
+    }
+  }
+  return {};
+}
+
+std::string route_key(const Route& r) {
+  std::string key;
+  for (const auto& s : r.segments) key += "/" + s;
+  return key;
+}
+
+std::string allow_header(const Route& r) {
+  std::string allow;
+  for (const auto& m : r.methods) allow += (allow.empty() ? "" : ", ") + m;
+  if (std::find(r.methods.begin(), r.methods.end(), "GET") != r.methods.end()) allow += ", HEAD";
+  return allow + ", OPTIONS";
+}
+
+thread_local std::optional<std::chrono::steady_clock::time_point> t_request_start;
+
+}  // namespace
+
+struct HttpApi::Impl {
+  ServerConfig config;
+  JobService* jobs;
+  ServiceMetrics* metrics;
+  httplib::Server server;
+  std::atomic<bool> draining{false};
+
+  Impl(const ServerConfig& c, JobService* j, ServiceMetrics* m) : config(c), jobs(j), metrics(m) {}
+
+  void setup();
+  HandlerResponse pre_route(const Request& req, Response& res);
+  void dispatch(const std::string& key, const std::string& id, const Request& req, Response& res);
+  bool cors(const Request& req, Response& res) const;
+
+  // Handlers.
+  void capabilities(const Request& req, Response& res);
+  void submit(const Request& req, Response& res, bool synchronous);
+  void get_job(const Request& req, Response& res, const std::string& id);
+  void list_jobs(const Request& req, Response& res);
+  void delete_job(const Request& req, Response& res, const std::string& id);
+  void job_result(const Request& req, Response& res, const std::string& id);
+  void job_stats(const Request& req, Response& res, const std::string& id);
+  void job_events(const Request& req, Response& res, const std::string& id);
+  void send_result(const Request& req, Response& res, const Job& job, const JobState& s);
+
+  std::optional<Problem> parse_submission(const Request& req, JobInput* input,
+                                          std::string* requested_format);
+  void reject(const Request& req, Response& res, const std::string& reason, const Problem& p) {
+    metrics->count_rejected(reason);
+    send_problem(req, res, p);
+  }
+  std::shared_ptr<Job> find_or_404(const Request& req, Response& res, const std::string& id) {
+    auto job = jobs->find(id);
+    if (!job) {
+      send_problem(req, res, MakeProblem(404, "job-not-found", "Job not found",
+                                         "no job '" + id + "' (it may have expired)"));
+    }
+    return job;
+  }
+};
+
+bool HttpApi::Impl::cors(const Request& req, Response& res) const {
+  const std::string origin = req.get_header_value("Origin");
+  if (origin.empty() || config.cors_origins.empty()) return false;
+  const auto& allowed = config.cors_origins;
+  const bool any = std::find(allowed.begin(), allowed.end(), "*") != allowed.end();
+  if (!any && std::find(allowed.begin(), allowed.end(), origin) == allowed.end()) return false;
+  res.set_header("Access-Control-Allow-Origin", any ? "*" : origin.c_str());
+  if (!any) res.set_header("Vary", "Origin");
+  res.set_header("Access-Control-Expose-Headers", "Location, Retry-After, Idempotent-Replayed");
+  return true;
+}
+
+HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
+  t_request_start = std::chrono::steady_clock::now();
+  const bool cors_ok = cors(req, res);
+  const Match m = match_route(req.path);
+  if (req.method == "OPTIONS") {
+    if (m.route == nullptr) {
+      send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+      return HandlerResponse::Handled;
+    }
+    res.status = 204;
+    res.set_header("Allow", allow_header(*m.route));
+    if (cors_ok) {
+      res.set_header("Access-Control-Allow-Methods", allow_header(*m.route));
+      res.set_header("Access-Control-Allow-Headers",
+                     "Authorization, Content-Type, Idempotency-Key");
+      res.set_header("Access-Control-Max-Age", "600");
+    }
+    return HandlerResponse::Handled;
+  }
+  if (m.route == nullptr) {
+    send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+    return HandlerResponse::Handled;
+  }
+  const std::string method = req.method == "HEAD" ? "GET" : req.method;
+  if (std::find(m.route->methods.begin(), m.route->methods.end(), method) == m.route->methods.end()) {
+    res.set_header("Allow", allow_header(*m.route));
+    send_problem(req, res, MakeProblem(405, "method-not-allowed", "Method not allowed",
+                                       req.method + " is not allowed on " + req.path));
+    return HandlerResponse::Handled;
+  }
+  if (!config.token.empty() && req.path.rfind("/v1/", 0) == 0 &&
+      req.get_header_value("Authorization") != "Bearer " + config.token) {
+    res.set_header("WWW-Authenticate", "Bearer realm=\"unfold\"");
+    reject(req, res, "unauthorized", MakeProblem(401, "unauthorized", "Unauthorized",
+                                                 "this server needs 'Authorization: Bearer <token>'"));
+    return HandlerResponse::Handled;
+  }
+  if (method != "POST") {
+    dispatch(route_key(*m.route), m.id, req, res);
+    return HandlerResponse::Handled;
+  }
+  // Uploads: everything that can be refused without the body is refused here, before
+  // httplib reads it. Chunked and length-less bodies are never read (cpp-httplib 0.11.4 does not
+  // bound them), and the connection is closed after the answer.
+  if (req.has_header("Transfer-Encoding")) {
+    res.set_header("Connection", "close");
+    reject(req, res, "chunked", MakeProblem(411, "length-required", "Length required",
+                                            "chunked or other transfer-encoded uploads are not "
+                                            "accepted: send the body with a Content-Length"));
+    return HandlerResponse::Handled;
+  }
+  if (!req.has_header("Content-Length")) {
+    res.set_header("Connection", "close");
+    reject(req, res, "no_length", MakeProblem(411, "length-required", "Length required",
+                                              "uploads need a Content-Length header"));
+    return HandlerResponse::Handled;
+  }
+  const std::string length_text = req.get_header_value("Content-Length");
+  const bool digits = !length_text.empty() && length_text.size() <= 19 &&
+                      std::all_of(length_text.begin(), length_text.end(),
+                                  [](unsigned char c) { return std::isdigit(c); });
+  if (!digits) {
+    res.set_header("Connection", "close");
+    reject(req, res, "bad_length", MakeProblem(400, "bad-request", "Bad request",
+                                               "Content-Length is not a number"));
+    return HandlerResponse::Handled;
+  }
+  const unsigned long long length = std::stoull(length_text);
+  if (length > config.max_upload_bytes()) {
+    res.set_header("Connection", "close");
+    Problem p = MakeProblem(413, "upload-too-large", "Content too large",
+                            "the upload is " + length_text + " bytes; this server accepts at most " +
+                                std::to_string(config.max_upload_bytes()) + " bytes");
+    p.extensions["limit_bytes"] = config.max_upload_bytes();
+    reject(req, res, "too_large", p);
+    return HandlerResponse::Handled;
+  }
+  if (draining || !jobs->accepting()) {
+    res.set_header("Connection", "close");
+    res.set_header("Retry-After", "5");
+    reject(req, res, "shutting_down", MakeProblem(503, "shutting-down", "Service shutting down",
+                                                  "the server is shutting down and takes no new jobs"));
+    return HandlerResponse::Handled;
+  }
+  return HandlerResponse::Unhandled;  // httplib reads the bounded body, then the Post route runs
+}
+
+void HttpApi::Impl::dispatch(const std::string& key, const std::string& id, const Request& req,
+                             Response& res) {
+  if (key == "/healthz") {
+    send_json(res, 200, {{"status", "ok"}});
+  } else if (key == "/readyz") {
+    if (draining || !jobs->accepting()) {
+      send_problem(req, res, MakeProblem(503, "shutting-down", "Service shutting down",
+                                         "not accepting new jobs"));
+    } else {
+      send_json(res, 200, {{"status", "ready"}, {"queue_length", jobs->queue_length()}});
+    }
+  } else if (key == "/metrics") {
+    res.status = 200;
+    res.set_content(metrics->Render(jobs->count_by_status(), jobs->queue_length(),
+                                    jobs->busy_workers(), jobs->workers()),
+                    "text/plain; version=0.0.4; charset=utf-8");
+  } else if (key == "/v1/openapi.json") {
+    res.status = 200;
+    res.set_content(std::string(openapi_json()), kJson);
+  } else if (key == "/v1/capabilities") {
+    capabilities(req, res);
+  } else if (key == "/v1/jobs") {
+    list_jobs(req, res);
+  } else if (key == "/v1/jobs/{id}") {
+    if (req.method == "DELETE") {
+      delete_job(req, res, id);
+    } else {
+      get_job(req, res, id);
+    }
+  } else if (key == "/v1/jobs/{id}/result") {
+    job_result(req, res, id);
+  } else if (key == "/v1/jobs/{id}/stats") {
+    job_stats(req, res, id);
+  } else if (key == "/v1/jobs/{id}/events") {
+    job_events(req, res, id);
+  } else {
+    send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+  }
+}
+
+void HttpApi::Impl::capabilities(const Request&, Response& res) {
+  Json inputs = Json::array(), outputs = Json::array(), formats = Json::array();
+  for (const auto& f : known_formats()) {
+    if (f.input) inputs.push_back(f.name);
+    if (f.output) outputs.push_back(f.name);
+    formats.push_back({{"name", f.name}, {"extensions", f.extensions}, {"media_types", f.media_types},
+                       {"input", f.input}, {"output", f.output}});
+  }
+  send_json(res, 200,
+            {{"api_version", "v1"},
+             {"version", UNFOLD_VERSION},
+             {"input_formats", inputs},
+             {"output_formats", outputs},
+             {"formats", formats},
+             {"presets", preset_names()},
+             {"limits", {{"max_upload_bytes", config.max_upload_bytes()},
+                         {"max_faces", config.max_faces},
+                         {"job_timeout_s", config.job_timeout_s},
+                         {"result_ttl_s", config.result_ttl_s},
+                         {"max_jobs_kept", config.max_jobs_kept},
+                         {"queue", config.queue},
+                         {"workers", jobs->workers()}}},
+             {"auth", config.token.empty() ? "none" : "bearer"}});
+}
+
+std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobInput* input,
+                                                       std::string* requested_format) {
+  MeshUpload upload;
+  std::string options_text;
+  bool has_options = false;
+  const std::string type = media_type(req.get_header_value("Content-Type"));
+  if (req.is_multipart_form_data()) {
+    auto mesh = req.files.find("mesh");
+    if (mesh == req.files.end()) {
+      return MakeProblem(400, "missing-mesh", "Missing mesh",
+                         "the multipart request has no part named 'mesh'");
+    }
+    upload.bytes = mesh->second.content;
+    upload.filename = mesh->second.filename;
+    upload.content_type = media_type(mesh->second.content_type);
+    for (const auto& [name, part] : req.files) {
+      if (name == "mesh") continue;
+      if (name == "options") {
+        options_text = part.content;
+        has_options = true;
+      } else {
+        upload.resources[part.filename.empty() ? name : part.filename] = part.content;
+      }
+    }
+    if (req.has_param("options") && !has_options) {
+      options_text = req.get_param_value("options");
+      has_options = true;
+    }
+  } else {
+    if (type == "multipart/form-data") {
+      return MakeProblem(400, "bad-multipart", "Malformed multipart body",
+                         "multipart/form-data needs a boundary parameter");
+    }
+    if (type == "application/json" || type == "application/x-www-form-urlencoded") {
+      return MakeProblem(415, "unsupported-media-type", "Unsupported media type",
+                         "send the mesh as multipart/form-data (parts 'mesh', 'options') or as a "
+                         "raw body with the mesh's media type; got " + type);
+    }
+    if (req.body.empty()) {
+      return MakeProblem(400, "missing-mesh", "Missing mesh", "the request body is empty");
+    }
+    upload.bytes = req.body;
+    upload.content_type = type;
+    if (req.has_param("filename")) upload.filename = req.get_param_value("filename");
+    if (req.has_param("options")) {
+      options_text = req.get_param_value("options");
+      has_options = true;
+    }
+  }
+  if (req.has_param("format")) *requested_format = req.get_param_value("format");
+
+  // Options first: cheap, and a typo should not cost a decode.
+  ParameterizeOptions options;
+  if (has_options && !options_text.empty()) {
+    Json doc = Json::parse(options_text, nullptr, /*allow_exceptions=*/false);
+    if (doc.is_discarded()) {
+      const Status s = parse_options(options_text, &options);
+      Problem p = MakeProblem(400, "options-not-json", "Options are not valid JSON",
+                              s.ok() ? std::string("options: invalid JSON") : s.message());
+      p.extensions["key"] = "options";
+      return p;
+    }
+    if (const Status s = parse_options(doc, &options); !s.ok()) return OptionsProblem(s);
+  } else if (const Status s = parse_options(Json::object(), &options); !s.ok()) {
+    return OptionsProblem(s);
+  }
+
+  StatusOr<DecodedMesh> decoded = decode_request_mesh(upload);
+  if (!decoded.ok()) return StatusProblem(decoded.status());
+  const std::size_t faces = decoded->mesh().num_faces();
+  if (faces > static_cast<std::size_t>(config.max_faces)) {
+    Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
+                            "the mesh has " + std::to_string(faces) + " faces; this server accepts "
+                            "at most " + std::to_string(config.max_faces));
+    p.extensions["limit_faces"] = config.max_faces;
+    return p;
+  }
+  for (std::size_t i = 0; i < options.pins.size(); ++i) {
+    if (static_cast<std::size_t>(options.pins[i].vertex) >= decoded->mesh().num_vertices()) {
+      Problem p = OptionsProblem(InvalidArgument(
+          "options.pins[" + std::to_string(i) + "].vertex: vertex " +
+          std::to_string(options.pins[i].vertex) + " does not exist (the mesh has " +
+          std::to_string(decoded->mesh().num_vertices()) + " vertices)"));
+      return p;
+    }
+  }
+  if (StatusOr<std::string> f = result_format(*decoded, *requested_format); !f.ok()) {
+    Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", f.status().message());
+    p.extensions["key"] = "format";
+    return p;
+  }
+
+  input->payload_hash = std::hash<std::string>()(upload.bytes) ^
+                        (std::hash<std::string>()(dump(options_to_json(options))) * 31u);
+  input->upload_bytes = upload.bytes.size();
+  input->mesh = std::move(decoded).value();
+  input->options = std::move(options);
+  input->idempotency_key = req.get_header_value("Idempotency-Key");
+  return std::nullopt;
+}
+
+void HttpApi::Impl::submit(const Request& req, Response& res, bool synchronous) {
+  JobInput input;
+  std::string requested_format;
+  if (auto problem = parse_submission(req, &input, &requested_format)) {
+    reject(req, res, "invalid_" + std::to_string(problem->status), *problem);
+    return;
+  }
+  input.synchronous = synchronous;
+  if (synchronous) input.idempotency_key.clear();
+  std::shared_ptr<Job> job;
+  switch (jobs->submit(std::move(input), &job)) {
+    case JobService::Submit::kQueueFull: {
+      res.set_header("Retry-After", "2");
+      reject(req, res, "queue_full", MakeProblem(429, "queue-full", "Too many jobs",
+                                                 "the job queue is full; retry later"));
+      return;
+    }
+    case JobService::Submit::kShuttingDown:
+      res.set_header("Retry-After", "5");
+      reject(req, res, "shutting_down", MakeProblem(503, "shutting-down", "Service shutting down",
+                                                    "the server takes no new jobs"));
+      return;
+    case JobService::Submit::kIdempotencyConflict: {
+      Problem p = MakeProblem(422, "idempotency-key-reused", "Idempotency key reused",
+                              "this Idempotency-Key was used for a different payload");
+      p.extensions["key"] = "Idempotency-Key";
+      reject(req, res, "idempotency_conflict", p);
+      return;
+    }
+    case JobService::Submit::kExisting:
+      res.set_header("Idempotent-Replayed", "true");
+      break;
+    case JobService::Submit::kAccepted:
+      break;
+  }
+  const std::string location = "/v1/jobs/" + job->id();
+  if (!synchronous) {
+    res.set_header("Location", location);
+    send_json(res, 202, jobs->job_json(*job));
+    return;
+  }
+  // Synchronous: the job runs on the pool like any other; this connection thread waits.
+  JobState s = job->state();
+  while (!IsFinal(s.status)) s = job->wait_change(s.version, std::chrono::seconds(1));
+  res.set_header("Content-Location", location);
+  res.set_header("Link", "<" + location + "/stats>; rel=\"stats\"");
+  if (s.status != JobStatus::kSucceeded) {
+    Problem p = s.error ? *s.error : MakeProblem(500, "internal", "Internal error", "job failed");
+    p.extensions["job"] = job->id();
+    send_problem(req, res, p);
+    return;
+  }
+  send_result(req, res, *job, s);
+}
+
+void HttpApi::Impl::send_result(const Request& req, Response& res, const Job& job,
+                                const JobState& s) {
+  const std::string requested = req.has_param("format") ? req.get_param_value("format") : "";
+  StatusOr<std::string> format = result_format(job.input().mesh, requested);
+  if (!format.ok()) {
+    Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", format.status().message());
+    p.extensions["key"] = "format";
+    send_problem(req, res, p);
+    return;
+  }
+  std::shared_ptr<const EncodedAsset> asset = s.result;
+  if (!asset || asset->format != *format) {
+    StatusOr<EncodedAsset> encoded = encode_result(job.input().mesh, *s.uv, *format);
+    if (!encoded.ok()) {
+      Problem p = StatusProblem(encoded.status());
+      p.status = 500;
+      send_problem(req, res, p);
+      return;
+    }
+    asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
+  }
+  res.status = 200;
+  res.set_header("Content-Disposition",
+                 "attachment; filename=\"" + job.id() + "." + asset->format + "\"");
+  res.set_content(asset->bytes, asset->content_type.c_str());
+}
+
+void HttpApi::Impl::get_job(const Request& req, Response& res, const std::string& id) {
+  if (auto job = find_or_404(req, res, id)) send_json(res, 200, jobs->job_json(*job));
+}
+
+void HttpApi::Impl::list_jobs(const Request& req, Response& res) {
+  std::optional<JobStatus> status;
+  if (req.has_param("status")) {
+    status = JobStatusFromName(req.get_param_value("status"));
+    if (!status) {
+      Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter",
+                              "status must be one of queued, running, succeeded, failed, canceled");
+      p.extensions["key"] = "status";
+      send_problem(req, res, p);
+      return;
+    }
+  }
+  std::size_t limit = 100;
+  if (req.has_param("limit")) {
+    const std::string text = req.get_param_value("limit");
+    const bool digits = !text.empty() && text.size() <= 4 &&
+                        std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); });
+    limit = digits ? std::stoul(text) : 0;
+    if (limit < 1 || limit > 1000) {
+      Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter",
+                              "limit must be an integer in [1, 1000]");
+      p.extensions["key"] = "limit";
+      send_problem(req, res, p);
+      return;
+    }
+  }
+  const std::string after = req.has_param("after") ? req.get_param_value("after") : "";
+  bool more = false;
+  Json items = Json::array();
+  for (const auto& job : jobs->list(status, after, limit, &more)) items.push_back(jobs->job_json(*job));
+  Json doc = {{"jobs", items}};
+  doc["next_after"] = more && !items.empty() ? Json(items.back()["id"]) : Json(nullptr);
+  send_json(res, 200, doc);
+}
+
+void HttpApi::Impl::delete_job(const Request& req, Response& res, const std::string& id) {
+  auto job = find_or_404(req, res, id);
+  if (!job) return;
+  if (jobs->cancel_or_delete(job)) {
+    send_json(res, 202, jobs->job_json(*job));
+  } else {
+    res.status = 204;
+  }
+}
+
+void HttpApi::Impl::job_result(const Request& req, Response& res, const std::string& id) {
+  auto job = find_or_404(req, res, id);
+  if (!job) return;
+  const JobState s = job->state();
+  if (s.status != JobStatus::kSucceeded) {
+    Problem p = MakeProblem(409, "job-not-succeeded", "No result",
+                            std::string("the job is ") + JobStatusName(s.status) +
+                                (IsFinal(s.status) ? "" : "; poll /v1/jobs/" + id + " until it succeeds"));
+    p.extensions["job_status"] = JobStatusName(s.status);
+    if (s.error) p.extensions["job_error"] = s.error->ToJson();
+    send_problem(req, res, p);
+    return;
+  }
+  send_result(req, res, *job, s);
+}
+
+void HttpApi::Impl::job_stats(const Request& req, Response& res, const std::string& id) {
+  auto job = find_or_404(req, res, id);
+  if (!job) return;
+  const JobState s = job->state();
+  if (s.status != JobStatus::kSucceeded) {
+    Problem p = MakeProblem(409, "job-not-succeeded", "No stats",
+                            std::string("the job is ") + JobStatusName(s.status));
+    p.extensions["job_status"] = JobStatusName(s.status);
+    send_problem(req, res, p);
+    return;
+  }
+  send_json(res, 200, s.stats);
+}
+
+// Server-sent events: one `job` event per change (at most ~10 a second), a comment every
+// 15 s as keep-alive, the stream ends after the final state.
+void HttpApi::Impl::job_events(const Request& req, Response& res, const std::string& id) {
+  auto job = find_or_404(req, res, id);
+  if (!job) return;
+  res.status = 200;
+  res.set_header("Cache-Control", "no-cache");
+  auto seen = std::make_shared<std::uint64_t>(~std::uint64_t{0});
+  JobService* service = jobs;
+  std::atomic<bool>* stop = &draining;
+  res.set_chunked_content_provider("text/event-stream", [job, seen, service, stop](
+                                                            std::size_t, httplib::DataSink& sink) {
+    JobState s = *seen == ~std::uint64_t{0} ? job->state()
+                                            : job->wait_change(*seen, std::chrono::seconds(15));
+    if (s.version == *seen && !IsFinal(s.status)) {
+      const std::string ping = ": keep-alive\n\n";
+      if (!sink.write(ping.data(), ping.size())) return false;
+      if (*stop) sink.done();
+      return true;
+    }
+    *seen = s.version;
+    const std::string event = "event: job\nid: " + std::to_string(s.version) + "\ndata: " +
+                              dump(service->job_json(*job, s)) + "\n\n";
+    if (!sink.write(event.data(), event.size())) return false;
+    if (IsFinal(s.status)) {
+      sink.done();
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return true;
+  });
+}
+
+void HttpApi::Impl::setup() {
+  server.new_task_queue = [] { return new httplib::ThreadPool(32); };
+  server.set_payload_max_length(config.max_upload_bytes());
+  server.set_read_timeout(30);
+  server.set_keep_alive_timeout(5);
+  server.set_pre_routing_handler([this](const Request& req, Response& res) {
+    try {
+      return pre_route(req, res);
+    } catch (const std::exception& e) {
+      send_problem(req, res, MakeProblem(500, "internal", "Internal error", e.what()));
+      return HandlerResponse::Handled;
+    }
+  });
+  server.Post("/v1/jobs", [this](const Request& req, Response& res) { submit(req, res, false); });
+  server.Post("/v1/parameterize", [this](const Request& req, Response& res) { submit(req, res, true); });
+  // Responses httplib makes itself (malformed requests, broken multipart, payload limit) and any
+  // error left without a body become problem documents.
+  httplib::Server::HandlerWithResponse on_error = [](const Request& req, Response& res) {
+    if (!res.body.empty()) return HandlerResponse::Unhandled;
+    std::string slug = res.status == 413 ? "upload-too-large" : res.status == 400 ? "bad-request" : "http-error";
+    send_problem(req, res, MakeProblem(res.status, slug, reason_phrase(res.status),
+                                       res.status == 400 ? "the request is not well-formed "
+                                                           "(e.g. a broken multipart body)"
+                                                         : ""));
+    return HandlerResponse::Handled;
+  };
+  server.set_error_handler(on_error);
+  server.set_exception_handler([](const Request& req, Response& res, std::exception_ptr ep) {
+    std::string what = "unknown exception";
+    try {
+      if (ep) std::rethrow_exception(ep);
+    } catch (const std::exception& e) {
+      what = e.what();
+    } catch (...) {
+    }
+    send_problem(req, res, MakeProblem(500, "internal", "Internal error", what));
+  });
+  server.set_logger([this](const Request& req, const Response& res) {
+    metrics->count_request(res.status);
+    Json fields = {{"method", req.method}, {"path", req.path}, {"status", res.status},
+                   {"bytes_out", res.body.size()}, {"remote", req.remote_addr}};
+    const std::string length = req.get_header_value("Content-Length");
+    fields["bytes_in"] = req.body.empty() && !length.empty() ? Json(length) : Json(req.body.size());
+    if (t_request_start) {
+      fields["duration_ms"] = std::chrono::duration<double, std::milli>(
+                                  std::chrono::steady_clock::now() - *t_request_start).count();
+      t_request_start.reset();
+    }
+    if (res.has_header("Location")) fields["job"] = res.get_header_value("Location");
+    log_line("info", "request", fields);
+  });
+}
+
+HttpApi::HttpApi(const ServerConfig& config, JobService* jobs, ServiceMetrics* metrics)
+    : impl_(std::make_unique<Impl>(config, jobs, metrics)) {
+  impl_->setup();
+}
+
+HttpApi::~HttpApi() = default;
+
+bool HttpApi::bind(int* port) {
+  const ServerConfig& c = impl_->config;
+  if (c.port == 0) {
+    const int p = impl_->server.bind_to_any_port(c.bind);
+    if (p <= 0) return false;
+    *port = p;
+    return true;
+  }
+  if (!impl_->server.bind_to_port(c.bind, c.port)) return false;
+  *port = c.port;
+  return true;
+}
+
+bool HttpApi::serve() { return impl_->server.listen_after_bind(); }
+
+void HttpApi::drain() { impl_->draining = true; }
+
+void HttpApi::stop() {
+  impl_->draining = true;
+  impl_->server.stop();
+}
+
+}  // namespace unfold::service

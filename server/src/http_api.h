@@ -1,0 +1,39 @@
+// The HTTP edge (API v1): routes, request parsing, problem+json errors, CORS, bearer auth,
+// access logs. Handlers stay thin: they turn requests into JobInput and jobs into responses.
+// Only http_api.cc includes httplib.h (it must never share a translation unit with Eigen).
+#pragma once
+
+#include <memory>
+#include <string_view>
+
+#include "config.h"
+#include "jobs.h"
+#include "service_metrics.h"
+
+namespace unfold::service {
+
+// proto/openapi.json, embedded at build time (openapi_embed.cc).
+std::string_view openapi_json();
+
+class HttpApi {
+ public:
+  HttpApi(const ServerConfig& config, JobService* jobs, ServiceMetrics* metrics);
+  ~HttpApi();
+  HttpApi(const HttpApi&) = delete;
+  HttpApi& operator=(const HttpApi&) = delete;
+
+  // Binds the listening socket; false (and a log line) when that fails. Returns the port.
+  bool bind(int* port);
+  // Serves until stop() (blocking; call from its own thread).
+  bool serve();
+  // Readiness off, new jobs answered 503; reads still served.
+  void drain();
+  // Stops the listener and the connection threads.
+  void stop();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace unfold::service

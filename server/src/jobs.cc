@@ -1,0 +1,473 @@
+#include "jobs.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <random>
+
+#include "log.h"
+#include "unfold/json/options_json.h"
+
+namespace unfold::service {
+namespace {
+
+std::string new_job_id() {
+  static std::mutex mu;
+  static std::mt19937_64 rng{std::random_device{}()};
+  std::lock_guard<std::mutex> lock(mu);
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "j%016llx", static_cast<unsigned long long>(rng()));
+  return buf;
+}
+
+// Rough position of a stage in a job's run, for the progress fraction.
+double stage_fraction(Stage stage) {
+  switch (stage) {
+    case Stage::kValidating: return 0.02;
+    case Stage::kStructure: return 0.05;
+    case Stage::kInitializing: return 0.1;
+    case Stage::kSolving: return 0.15;
+    case Stage::kMetrics: return 0.92;
+  }
+  return 0;
+}
+
+double seconds_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+}  // namespace
+
+const char* JobStatusName(JobStatus status) {
+  switch (status) {
+    case JobStatus::kQueued: return "queued";
+    case JobStatus::kRunning: return "running";
+    case JobStatus::kSucceeded: return "succeeded";
+    case JobStatus::kFailed: return "failed";
+    case JobStatus::kCanceled: return "canceled";
+  }
+  return "unknown";
+}
+
+bool IsFinal(JobStatus status) {
+  return status == JobStatus::kSucceeded || status == JobStatus::kFailed ||
+         status == JobStatus::kCanceled;
+}
+
+std::optional<JobStatus> JobStatusFromName(const std::string& name) {
+  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
+                      JobStatus::kFailed, JobStatus::kCanceled}) {
+    if (name == JobStatusName(s)) return s;
+  }
+  return std::nullopt;
+}
+
+Job::Job(std::string id, JobInput input) : id_(std::move(id)), input_(std::move(input)) {
+  state_.created = Clock::now();
+}
+
+JobState Job::state() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return state_;
+}
+
+JobState Job::wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) const {
+  std::unique_lock<std::mutex> lock(mu_);
+  cv_.wait_for(lock, timeout, [&] { return state_.version != seen || IsFinal(state_.status); });
+  return state_;
+}
+
+bool Job::request_cancel(CancelReason reason) {
+  int expected = static_cast<int>(CancelReason::kNone);
+  return cancel_.compare_exchange_strong(expected, static_cast<int>(reason));
+}
+
+JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics)
+    : config_(config), metrics_(metrics) {
+  const int n = config_.worker_count();
+  threads_.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker_loop(); });
+  janitor_ = std::thread([this] { janitor_loop(); });
+}
+
+JobService::~JobService() {
+  begin_shutdown();
+  finish_shutdown(std::chrono::milliseconds(0));
+}
+
+JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (!accepting_ || stopping_) return Submit::kShuttingDown;
+  if (!input.idempotency_key.empty()) {
+    auto it = idempotency_.find(input.idempotency_key);
+    if (it != idempotency_.end()) {
+      auto seq = by_id_.find(it->second);
+      if (seq != by_id_.end()) {
+        const std::shared_ptr<Job>& existing = jobs_.at(seq->second);
+        if (existing->input().payload_hash != input.payload_hash) return Submit::kIdempotencyConflict;
+        *job = existing;
+        return Submit::kExisting;
+      }
+      idempotency_.erase(it);
+    }
+  }
+  // Workers that are idle take a job at once; beyond them the queue holds config_.queue jobs.
+  const long idle = static_cast<long>(threads_.size()) - busy_;
+  if (static_cast<long>(queue_.size()) >= std::max(0L, idle) + config_.queue) return Submit::kQueueFull;
+  const std::string key = input.idempotency_key;
+  auto created = std::make_shared<Job>(new_job_id(), std::move(input));
+  const std::uint64_t seq = next_seq_++;
+  jobs_[seq] = created;
+  by_id_[created->id()] = seq;
+  if (!key.empty()) idempotency_[key] = created->id();
+  queue_.push_back(created);
+  work_cv_.notify_one();
+  *job = created;
+  log_line("info", "job queued", {{"job", created->id()},
+                                  {"format", created->input().mesh.format},
+                                  {"faces", created->input().mesh.mesh().num_faces()},
+                                  {"bytes", created->input().upload_bytes}});
+  return Submit::kAccepted;
+}
+
+std::shared_ptr<Job> JobService::find(const std::string& id) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = by_id_.find(id);
+  return it == by_id_.end() ? nullptr : jobs_.at(it->second);
+}
+
+bool JobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
+  bool was_queued = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = std::find(queue_.begin(), queue_.end(), job);
+    if (it != queue_.end()) {
+      queue_.erase(it);
+      was_queued = true;
+    }
+  }
+  if (was_queued) {
+    job->request_cancel(CancelReason::kUser);
+    finish_job(*job, JobStatus::kCanceled,
+               MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while queued"),
+               "canceled");
+    return true;
+  }
+  if (!IsFinal(job->state().status)) {
+    job->request_cancel(CancelReason::kUser);  // the progress callback stops the solver
+    return true;
+  }
+  remove(job->id());
+  return false;
+}
+
+void JobService::remove(const std::string& id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = by_id_.find(id);
+  if (it == by_id_.end()) return;
+  jobs_.erase(it->second);
+  by_id_.erase(it);
+}
+
+std::vector<std::shared_ptr<Job>> JobService::list(std::optional<JobStatus> status,
+                                                   const std::string& after, std::size_t limit,
+                                                   bool* more) const {
+  std::vector<std::shared_ptr<Job>> candidates;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto begin = jobs_.begin();
+    if (!after.empty()) {
+      auto it = by_id_.find(after);
+      begin = it == by_id_.end() ? jobs_.end() : jobs_.upper_bound(it->second);
+    }
+    for (auto it = begin; it != jobs_.end(); ++it) {
+      if (!it->second->input().synchronous) candidates.push_back(it->second);
+    }
+  }
+  std::vector<std::shared_ptr<Job>> out;
+  *more = false;
+  for (const auto& job : candidates) {
+    if (status && job->state().status != *status) continue;
+    if (out.size() == limit) {
+      *more = true;
+      break;
+    }
+    out.push_back(job);
+  }
+  return out;
+}
+
+int JobService::queue_position(const Job& job) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  for (std::size_t i = 0; i < queue_.size(); ++i) {
+    if (queue_[i].get() == &job) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+nlohmann::json JobService::job_json(const Job& job) const { return job_json(job, job.state()); }
+
+nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
+  using nlohmann::json;
+  const std::string self = "/v1/jobs/" + job.id();
+  json doc = {{"id", job.id()},
+              {"status", JobStatusName(s.status)},
+              {"created_at", format_time(s.created)},
+              {"input", {{"format", job.input().mesh.format},
+                         {"bytes", job.input().upload_bytes},
+                         {"faces", job.input().mesh.mesh().num_faces()},
+                         {"vertices", job.input().mesh.mesh().num_vertices()}}},
+              {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
+  doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
+  doc["progress"] = {{"fraction", IsFinal(s.status) && s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
+                     {"iteration", s.iteration},
+                     {"energy", s.energy},
+                     {"max_iterations", job.input().options.solver.max_iterations}};
+  if (s.status == JobStatus::kQueued) {
+    const int pos = queue_position(job);
+    doc["queue_position"] = pos < 0 ? json(nullptr) : json(pos);
+  } else {
+    doc["queue_position"] = nullptr;
+  }
+  doc["started_at"] = s.status == JobStatus::kQueued || s.started == Clock::time_point{}
+                          ? json(nullptr) : json(format_time(s.started));
+  doc["finished_at"] = IsFinal(s.status) ? json(format_time(s.finished)) : json(nullptr);
+  doc["error"] = s.error ? s.error->ToJson(self) : json(nullptr);
+  doc["stats"] = s.status == JobStatus::kSucceeded ? s.stats : json(nullptr);
+  if (s.result) doc["result"] = {{"format", s.result->format}, {"content_type", s.result->content_type},
+                                 {"bytes", s.result->bytes.size()}};
+  return doc;
+}
+
+long JobService::queue_length() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return static_cast<long>(queue_.size());
+}
+
+long JobService::busy_workers() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return busy_;
+}
+
+std::map<std::string, long> JobService::count_by_status() const {
+  std::vector<std::shared_ptr<Job>> all;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    for (const auto& [seq, job] : jobs_) all.push_back(job);
+  }
+  std::map<std::string, long> counts;
+  for (JobStatus s : {JobStatus::kQueued, JobStatus::kRunning, JobStatus::kSucceeded,
+                      JobStatus::kFailed, JobStatus::kCanceled}) {
+    counts[JobStatusName(s)] = 0;
+  }
+  for (const auto& job : all) ++counts[JobStatusName(job->state().status)];
+  return counts;
+}
+
+void JobService::begin_shutdown() {
+  accepting_ = false;
+  std::deque<std::shared_ptr<Job>> dropped;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    dropped.swap(queue_);
+  }
+  for (const auto& job : dropped) {
+    job->request_cancel(CancelReason::kShutdown);
+    finish_job(*job, JobStatus::kCanceled,
+               MakeProblem(503, "shutting-down", "Service shutting down",
+                           "the server stopped before the job started"),
+               "canceled");
+  }
+}
+
+void JobService::finish_shutdown(std::chrono::milliseconds grace) {
+  {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (threads_.empty() && !janitor_.joinable()) return;
+    idle_cv_.wait_for(lock, grace, [&] { return busy_ == 0; });
+    for (const auto& [seq, job] : jobs_) {
+      if (!IsFinal(job->state().status)) job->request_cancel(CancelReason::kShutdown);
+    }
+    stopping_ = true;
+  }
+  work_cv_.notify_all();
+  janitor_cv_.notify_all();
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+  if (janitor_.joinable()) janitor_.join();
+}
+
+void JobService::worker_loop() {
+  for (;;) {
+    std::shared_ptr<Job> job;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping
+      job = queue_.front();
+      queue_.pop_front();
+      ++busy_;
+    }
+    try {
+      run_job(*job);
+    } catch (...) {
+      // run_job catches everything itself; this is the last line of defence.
+    }
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      --busy_;
+    }
+    idle_cv_.notify_all();
+  }
+}
+
+void JobService::janitor_loop() {
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_) {
+    janitor_cv_.wait_for(lock, std::chrono::seconds(1));
+    evict_locked(Clock::now());
+  }
+}
+
+// Finished jobs older than the TTL go, then the oldest finished ones beyond max_jobs_kept.
+void JobService::evict_locked(Clock::time_point now) {
+  std::vector<std::uint64_t> finished;
+  for (const auto& [seq, job] : jobs_) {
+    const JobState s = job->state();
+    if (!IsFinal(s.status)) continue;
+    if (seconds_between(s.finished, now) > config_.result_ttl_s) {
+      by_id_.erase(job->id());
+      continue;
+    }
+    finished.push_back(seq);
+  }
+  for (auto it = jobs_.begin(); it != jobs_.end();) {
+    it = by_id_.count(it->second->id()) ? std::next(it) : jobs_.erase(it);
+  }
+  const std::size_t keep = static_cast<std::size_t>(config_.max_jobs_kept);
+  for (std::size_t i = 0; finished.size() > keep && i < finished.size() - keep; ++i) {
+    auto it = jobs_.find(finished[i]);
+    if (it == jobs_.end()) continue;
+    by_id_.erase(it->second->id());
+    jobs_.erase(it);
+  }
+  for (auto it = idempotency_.begin(); it != idempotency_.end();) {
+    it = by_id_.count(it->second) ? std::next(it) : idempotency_.erase(it);
+  }
+}
+
+void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> error,
+                            const char* why) {
+  double seconds = 0;
+  job.update([&](JobState& s) {
+    s.status = status;
+    s.finished = Clock::now();
+    if (s.started == Clock::time_point{}) s.started = s.finished;
+    s.error = std::move(error);
+    seconds = seconds_between(s.started, s.finished);
+    if (status == JobStatus::kSucceeded) s.fraction = 1;
+  });
+  const JobState s = job.state();
+  metrics_->observe_job(JobStatusName(status), seconds,
+                        static_cast<long>(job.input().mesh.mesh().num_faces()));
+  nlohmann::json fields = {{"job", job.id()}, {"status", JobStatusName(status)},
+                           {"seconds", seconds}, {"reason", why}};
+  if (s.error) fields["error"] = s.error->detail;
+  log_line(status == JobStatus::kFailed ? "warn" : "info", "job finished", fields);
+}
+
+void JobService::run_job(Job& job) {
+  if (job.cancel_reason() != CancelReason::kNone) {
+    finish_job(job, JobStatus::kCanceled,
+               MakeProblem(409, "canceled", "Job canceled", "canceled before it started"), "canceled");
+    return;
+  }
+  const auto started = Clock::now();
+  job.update([&](JobState& s) {
+    s.status = JobStatus::kRunning;
+    s.started = started;
+    s.stage = StageName(Stage::kValidating);
+  });
+  log_line("info", "job started", {{"job", job.id()}});
+  const bool has_deadline = config_.job_timeout_s > 0;
+  const auto deadline = started + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(config_.job_timeout_s));
+  const int max_iterations = std::max(1, job.input().options.solver.max_iterations);
+  try {
+    auto progress = [&](const Progress& p) {
+      job.update([&](JobState& s) {
+        s.stage = StageName(p.stage);
+        s.iteration = p.iteration;
+        s.energy = p.energy;
+        double f = stage_fraction(p.stage);
+        if (p.stage == Stage::kSolving) {
+          f += 0.75 * std::min(1.0, static_cast<double>(p.iteration) / max_iterations);
+        }
+        s.fraction = std::max(s.fraction, f);
+      });
+      if (job.cancel_reason() != CancelReason::kNone) return false;
+      if (has_deadline && Clock::now() > deadline) {
+        job.request_cancel(CancelReason::kTimeout);
+        return false;
+      }
+      return true;
+    };
+    StatusOr<Parameterization> solved =
+        parameterize(job.input().mesh.mesh(), job.input().options, progress);
+    const CancelReason reason = job.cancel_reason();
+    if (reason == CancelReason::kTimeout) {
+      Problem p = MakeProblem(504, "job-timeout", "Job timed out",
+                              "the solve took longer than the server's job timeout of " +
+                                  std::to_string(config_.job_timeout_s) + " s");
+      finish_job(job, JobStatus::kFailed, p, "timeout");
+      return;
+    }
+    if (reason == CancelReason::kUser || reason == CancelReason::kShutdown) {
+      const bool user = reason == CancelReason::kUser;
+      finish_job(job, JobStatus::kCanceled,
+                 user ? MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while running")
+                      : MakeProblem(503, "shutting-down", "Service shutting down",
+                                    "the server stopped while the job was running"),
+                 "canceled");
+      return;
+    }
+    if (!solved.ok()) {
+      finish_job(job, JobStatus::kFailed, StatusProblem(solved.status()),
+                 StatusCodeName(solved.status().code()));
+      return;
+    }
+    job.update([&](JobState& s) {
+      s.stage = "encoding";
+      s.fraction = std::max(s.fraction, 0.96);
+    });
+    StatusOr<std::string> format = result_format(job.input().mesh, "");
+    StatusOr<EncodedAsset> encoded = format.ok()
+                                         ? encode_result(job.input().mesh, solved->uv, *format)
+                                         : StatusOr<EncodedAsset>(format.status());
+    if (!encoded.ok()) {
+      Problem p = StatusProblem(encoded.status());
+      p.status = 500;
+      finish_job(job, JobStatus::kFailed, p, "encode_failed");
+      return;
+    }
+    nlohmann::json stats = stats_to_json(*solved);
+    auto asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
+    auto uv = std::make_shared<const std::vector<Vec2d>>(std::move(solved->uv));
+    job.update([&](JobState& s) {
+      s.stats = std::move(stats);
+      s.result = asset;
+      s.uv = uv;
+    });
+    finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
+  } catch (const std::exception& e) {
+    finish_job(job, JobStatus::kFailed,
+               MakeProblem(500, "internal", "Internal error", std::string("internal error: ") + e.what()),
+               "exception");
+  } catch (...) {
+    finish_job(job, JobStatus::kFailed,
+               MakeProblem(500, "internal", "Internal error", "internal error (unknown exception)"),
+               "exception");
+  }
+}
+
+}  // namespace unfold::service

@@ -1,0 +1,163 @@
+// Jobs and the solver pool: a bounded queue feeding a fixed set of std::thread workers,
+// separate from the HTTP connection threads. A job's life: queued -> running (stages
+// validating, structure, initializing, solving, metrics, encoding) -> succeeded | failed |
+// canceled. Workers catch everything: no exception leaves a worker, and a failing job only ever
+// changes its own record.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "config.h"
+#include "mesh_codec.h"
+#include "problem.h"
+#include "service_metrics.h"
+#include "unfold/parameterize.h"
+
+namespace unfold::service {
+
+enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCanceled };
+const char* JobStatusName(JobStatus status);
+bool IsFinal(JobStatus status);
+// nullopt for a name that is none of queued, running, succeeded, failed, canceled.
+std::optional<JobStatus> JobStatusFromName(const std::string& name);
+
+enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown };
+
+// What a job was asked to do; fixed once the job exists.
+struct JobInput {
+  DecodedMesh mesh;
+  ParameterizeOptions options;
+  std::size_t upload_bytes = 0;
+  std::string idempotency_key;     // "" when none
+  std::size_t payload_hash = 0;    // of the mesh bytes and options, for the idempotency key
+  bool synchronous = false;        // POST /v1/parameterize: removed once answered
+};
+
+using Clock = std::chrono::system_clock;
+
+// A consistent copy of a job's mutable state.
+struct JobState {
+  JobStatus status = JobStatus::kQueued;
+  std::string stage;  // while running
+  int iteration = 0;
+  double energy = 0;
+  double fraction = 0;
+  Clock::time_point created, started, finished;
+  std::optional<Problem> error;                // failed / canceled
+  nlohmann::json stats;                        // succeeded: stats_to_json
+  std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
+  std::shared_ptr<const std::vector<Vec2d>> uv;
+  std::uint64_t version = 0;                   // bumped on every change
+};
+
+class Job {
+ public:
+  Job(std::string id, JobInput input);
+  const std::string& id() const { return id_; }
+  const JobInput& input() const { return input_; }
+
+  JobState state() const;
+  // Blocks until the state's version differs from `seen`, the job is final, or `timeout`.
+  JobState wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) const;
+  // Records the first cancel reason; later ones are ignored. True if this call set it.
+  bool request_cancel(CancelReason reason);
+  CancelReason cancel_reason() const { return static_cast<CancelReason>(cancel_.load()); }
+
+  // Mutators for the service: apply `f` to the state under the lock, bump version, notify.
+  template <class F>
+  void update(F&& f) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      f(state_);
+      ++state_.version;
+    }
+    cv_.notify_all();
+  }
+
+ private:
+  const std::string id_;
+  const JobInput input_;
+  std::atomic<int> cancel_{0};
+  mutable std::mutex mu_;
+  mutable std::condition_variable cv_;
+  JobState state_;
+};
+
+class JobService {
+ public:
+  JobService(const ServerConfig& config, ServiceMetrics* metrics);
+  ~JobService();
+  JobService(const JobService&) = delete;
+  JobService& operator=(const JobService&) = delete;
+
+  enum class Submit { kAccepted, kExisting, kQueueFull, kShuttingDown, kIdempotencyConflict };
+  // Queues a new job (or finds the one of the same idempotency key and payload) into *job.
+  Submit submit(JobInput input, std::shared_ptr<Job>* job);
+
+  std::shared_ptr<Job> find(const std::string& id) const;
+  // Cancels a queued or running job; true when it was not final (the caller answers 202).
+  // A final job is removed instead (false).
+  bool cancel_or_delete(const std::shared_ptr<Job>& job);
+  void remove(const std::string& id);
+
+  // Jobs in creation order, after the job `after` ("" = from the first), at most `limit`.
+  std::vector<std::shared_ptr<Job>> list(std::optional<JobStatus> status, const std::string& after,
+                                         std::size_t limit, bool* more) const;
+
+  // The job document (GET /v1/jobs/{id}).
+  nlohmann::json job_json(const Job& job) const;
+  nlohmann::json job_json(const Job& job, const JobState& state) const;
+
+  bool accepting() const { return accepting_.load(); }
+  long queue_length() const;
+  long busy_workers() const;
+  int workers() const { return static_cast<int>(threads_.size()); }
+  std::map<std::string, long> count_by_status() const;
+
+  // SIGTERM: refuse new jobs and cancel the queued ones.
+  void begin_shutdown();
+  // Gives running jobs `grace` to finish, cancels the rest, joins the workers.
+  void finish_shutdown(std::chrono::milliseconds grace);
+
+ private:
+  void worker_loop();
+  void janitor_loop();
+  void run_job(Job& job);
+  void finish_job(Job& job, JobStatus status, std::optional<Problem> error, const char* why);
+  int queue_position(const Job& job) const;
+  void evict_locked(Clock::time_point now);
+
+  const ServerConfig config_;
+  ServiceMetrics* const metrics_;
+  std::atomic<bool> accepting_{true};
+
+  mutable std::mutex mu_;
+  std::condition_variable work_cv_;  // queue non-empty or stopping
+  std::condition_variable idle_cv_;  // a worker finished a job
+  std::condition_variable janitor_cv_;
+  bool stopping_ = false;
+  std::deque<std::shared_ptr<Job>> queue_;
+  long busy_ = 0;
+  std::uint64_t next_seq_ = 0;
+  std::map<std::uint64_t, std::shared_ptr<Job>> jobs_;     // by creation order
+  std::unordered_map<std::string, std::uint64_t> by_id_;
+  std::unordered_map<std::string, std::string> idempotency_;  // key -> job id
+  std::vector<std::thread> threads_;
+  std::thread janitor_;
+};
+
+}  // namespace unfold::service

@@ -1,0 +1,85 @@
+// unfold-server: the Unfold HTTP service (API v1). See server/README-service.md.
+//
+// Threads: httplib's connection pool answers requests; a fixed pool of solver workers
+// (JobService) runs jobs from a bounded queue; this main thread waits for SIGTERM / SIGINT
+// (blocked everywhere else) and then drains: readiness off, new jobs 503, queued jobs canceled,
+// running jobs given --shutdown-grace-s to finish, then canceled; exit 0.
+#include <pthread.h>
+#include <signal.h>
+
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <thread>
+
+#include "config.h"
+#include "http_api.h"
+#include "jobs.h"
+#include "log.h"
+#include "service_metrics.h"
+
+namespace {
+
+int run(int argc, char** argv) {
+  using namespace unfold::service;
+  // Block the stop signals before any thread starts, so every thread inherits the mask and
+  // only sigwait() below sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  ServerConfig config;
+  bool help = false;
+  if (const unfold::Status s = parse_config(argc, argv, &config, &help); !s.ok()) {
+    std::fprintf(stderr, "unfold-server: %s\n", s.message().c_str());
+    return 2;
+  }
+  if (help) {
+    std::fputs(usage().c_str(), stdout);
+    return 0;
+  }
+
+  ServiceMetrics metrics;
+  JobService jobs(config, &metrics);
+  HttpApi api(config, &jobs, &metrics);
+  int port = 0;
+  if (!api.bind(&port)) {
+    log_line("error", "cannot listen", {{"bind", config.bind}, {"port", config.port}});
+    return 1;
+  }
+  nlohmann::json fields = {{"version", UNFOLD_VERSION}, {"address", config.bind}, {"port", port},
+                           {"config", config.ToJson()}};
+  log_line("info", "listening", fields);
+
+  std::thread http([&api] { api.serve(); });
+
+  int signo = 0;
+  sigwait(&stop_signals, &signo);
+  log_line("info", "shutting down", {{"signal", signo == SIGTERM ? "SIGTERM" : "SIGINT"},
+                                     {"grace_s", config.shutdown_grace_s},
+                                     {"running", jobs.busy_workers()},
+                                     {"queued", jobs.queue_length()}});
+  api.drain();
+  jobs.begin_shutdown();
+  jobs.finish_shutdown(std::chrono::milliseconds(static_cast<long>(config.shutdown_grace_s * 1000)));
+  api.stop();
+  http.join();
+  log_line("info", "stopped");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "unfold-server: internal error: %s\n", e.what());
+  } catch (...) {
+    std::fprintf(stderr, "unfold-server: internal error\n");
+  }
+  return 1;
+}

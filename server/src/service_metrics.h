@@ -1,0 +1,35 @@
+// Counters behind GET /metrics (Prometheus text exposition format 0.0.4).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace unfold::service {
+
+class ServiceMetrics {
+ public:
+  void count_request(int status);
+  void count_rejected(const std::string& reason);  // "too_large", "queue_full", "chunked", ...
+  void observe_job(const std::string& outcome, double solve_seconds, long faces);
+
+  // Gauges are read at scrape time: jobs by status, queue length, busy workers.
+  std::string Render(const std::map<std::string, long>& jobs_by_status, long queue_length,
+                     long busy_workers, long workers) const;
+
+ private:
+  mutable std::mutex mu_;
+  std::map<int, std::uint64_t> requests_by_status_;
+  std::map<std::string, std::uint64_t> rejected_by_reason_;
+  std::map<std::string, std::uint64_t> jobs_finished_;
+  std::vector<std::uint64_t> solve_buckets_ = std::vector<std::uint64_t>(kBounds.size(), 0);
+  std::uint64_t solve_count_ = 0;
+  double solve_sum_ = 0;
+  std::uint64_t faces_processed_ = 0;
+  static const std::vector<double> kBounds;
+};
+
+}  // namespace unfold::service

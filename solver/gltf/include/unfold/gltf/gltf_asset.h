@@ -1,0 +1,88 @@
+// glTF 2.0 assets through the unwrapper: read (.gltf + .bin + images, data URIs, .glb; Draco and
+// sparse / quantized accessors decoded) -> unwrap (every triangle primitive gets new UVs, each
+// glTF mesh parameterized once) -> write (.gltf / .glb, optionally Draco-compressed).
+//
+// The stages mirror gltfpack's parse / process / write around one opaque Asset. Nothing here
+// exposes tinygltf or Draco; errors cross as Status (kInvalidMesh names the defect, kUnsupported
+// names the feature, kIoError names the file).
+#pragma once
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "unfold/parameterize.h"
+#include "unfold/status.h"
+
+namespace unfold::gltf {
+
+// A decoded glTF asset. Draco primitives are already decompressed into plain accessors.
+class Asset {
+ public:
+  struct Impl;  // defined in src/model.h
+  explicit Asset(std::unique_ptr<Impl> impl);
+  Asset(Asset&&) noexcept;
+  Asset& operator=(Asset&&) noexcept;
+  ~Asset();
+
+  bool had_draco() const;  // some primitive came in with KHR_draco_mesh_compression
+  int num_meshes() const;
+  Impl& impl() { return *impl_; }
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// True for the extensions this library reads and writes (".gltf", ".glb", any case).
+bool is_gltf_path(const std::string& path);
+
+struct ReadLimits {
+  std::size_t max_file_bytes = std::size_t{1} << 30;  // whole file (GLB or .gltf JSON)
+  int max_json_depth = 64;                            // nesting of the JSON document
+};
+
+// Reads a .gltf (external buffers and images relative to its folder, or data URIs) or a .glb.
+StatusOr<Asset> read_asset(const std::string& path, const ReadLimits& limits = {});
+// Same, from bytes in memory (GLB when they start with "glTF", else JSON). External files are
+// looked up in `base_dir`; an empty base_dir refuses external files (for fuzzing / servers).
+StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const std::string& base_dir,
+                                       const ReadLimits& limits = {});
+
+struct UnwrapOptions {
+  ParameterizeOptions parameterize;
+  std::string preset = "abf_like";  // recorded in the stats and the mesh extras
+  // false: new UVs go to the first free TEXCOORD_n. true: they become TEXCOORD_0 and the old
+  // TEXCOORD_0 moves to a free slot, with the primitive's material texCoord references updated.
+  bool overwrite = false;
+  ProgressCallback progress;
+};
+
+// Parameterizes every glTF mesh once (its triangle primitives welded by position into one
+// surface; when that is not a disc, each primitive on its own) and writes the new UVs into the
+// asset, with the stats in each mesh's extras.unfold. Primitives that cannot be parameterized
+// (not a disc, ...) pass through unchanged with the reason in the stats.
+//
+// Returns the stats document: the CLI's keys for the whole asset at the top level, plus
+// "asset" (counts) and "meshes": [{mesh, name, status, reason?, stats?, primitives: [{primitive,
+// mode, status, reason?, texcoord?, stats?}]}]. Errors: kCancelled (progress callback), or
+// kInvalidMesh for accessor data that cannot be read.
+StatusOr<nlohmann::json> unwrap_asset(Asset* asset, const UnwrapOptions& options);
+
+enum class DracoOutput { kAuto, kOn, kOff };  // kAuto: Draco out when Draco came in
+
+struct WriteOptions {
+  bool embed = false;  // .gltf only: buffer and images as data URIs instead of files beside it
+  DracoOutput draco = DracoOutput::kAuto;
+  int draco_position_bits = 16;
+  int draco_texcoord_bits = 14;  // 12+ keeps the stats on the decoded result
+  int draco_normal_bits = 10;
+  int draco_color_bits = 10;
+  int draco_generic_bits = 12;
+};
+
+// Writes `asset` as .glb (one buffer, images moved into it) or .gltf (the buffer as
+// <name>.bin beside it and external images copied beside it, or everything embedded).
+Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options = {});
+
+}  // namespace unfold::gltf

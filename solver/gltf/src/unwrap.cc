@@ -1,0 +1,540 @@
+// Unwrapping an asset: per glTF mesh, its triangle primitives (TRIANGLES / STRIP / FAN, indexed
+// or not) are expanded to triangle lists, welded by exact position (glTF duplicates vertices at
+// normal and UV seams), parameterized once, and written back: each output vertex keeps the
+// input vertex it came from (xref, as in xatlas), every attribute and morph target is copied
+// through that map, and the new UVs go to the first free TEXCOORD_n (or TEXCOORD_0 with
+// `overwrite`), with v measured from the top (glTF convention).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <set>
+
+#include "model.h"
+#include "unfold/json/options_json.h"
+#include "unfold/metrics.h"
+
+namespace unfold::gltf {
+namespace {
+
+using Json = nlohmann::json;
+
+struct TrianglePrim {
+  int index = 0;                  // primitive index in its mesh
+  AccessorData positions;
+  std::vector<uint32_t> corners;  // 3 per triangle, input vertex indices, no index repeated
+};
+
+const char* mode_name(int mode) {
+  switch (mode) {
+    case TINYGLTF_MODE_POINTS: return "points";
+    case TINYGLTF_MODE_LINE: return "lines";
+    case TINYGLTF_MODE_LINE_LOOP: return "line_loop";
+    case TINYGLTF_MODE_LINE_STRIP: return "line_strip";
+    case TINYGLTF_MODE_TRIANGLES: return "triangles";
+    case TINYGLTF_MODE_TRIANGLE_STRIP: return "triangle_strip";
+    case TINYGLTF_MODE_TRIANGLE_FAN: return "triangle_fan";
+    default: return "unknown";
+  }
+}
+
+// Triangle list of a primitive (glTF 2.0 §3.7.2.1: strips alternate winding, fans share the
+// first vertex). Triangles that repeat an index (strip restarts) are dropped.
+Status collect(const tinygltf::Model& model, int m, int p, TrianglePrim* out) {
+  const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
+  const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+  out->index = p;
+  if (Status s = read_accessor(model, prim.attributes.at("POSITION"), what + " POSITION",
+                               &out->positions);
+      !s.ok()) {
+    return s;
+  }
+  std::vector<uint32_t> order;
+  if (prim.indices >= 0) {
+    AccessorData idx;
+    if (Status s = read_accessor(model, prim.indices, what + " indices", &idx); !s.ok()) return s;
+    order.resize(idx.count);
+    for (int i = 0; i < idx.count; ++i) order[i] = idx.get_uint(i, 0);
+  } else {
+    order.resize(out->positions.count);
+    for (int i = 0; i < out->positions.count; ++i) order[i] = static_cast<uint32_t>(i);
+  }
+  auto add = [&](uint32_t a, uint32_t b, uint32_t c) {
+    if (a == b || b == c || a == c) return;
+    out->corners.insert(out->corners.end(), {a, b, c});
+  };
+  const std::size_t n = order.size();
+  if (prim.mode == TINYGLTF_MODE_TRIANGLES) {
+    for (std::size_t i = 0; i + 2 < n; i += 3) add(order[i], order[i + 1], order[i + 2]);
+  } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+    for (std::size_t i = 0; i + 2 < n; ++i) {
+      if (i % 2 == 0) {
+        add(order[i], order[i + 1], order[i + 2]);
+      } else {
+        add(order[i + 1], order[i], order[i + 2]);
+      }
+    }
+  } else {
+    for (std::size_t i = 1; i + 1 < n; ++i) add(order[0], order[i], order[i + 1]);
+  }
+  return Status::Ok();
+}
+
+// One welded surface made of some triangle primitives of a mesh, and its layout.
+struct Surface {
+  PolygonMesh mesh;                              // welded vertices, non-collapsed triangles
+  std::vector<std::vector<int>> weld;            // per member: input vertex -> welded vertex
+  std::vector<std::vector<std::array<int, 3>>> faces;  // per member: its solver triangles
+  Parameterization result;
+  std::vector<Vec2d> texcoord;                   // per welded vertex: in [0,1]^2, v from the top
+};
+
+Status solve_surface(const std::vector<const TrianglePrim*>& members,
+                     const UnwrapOptions& options, Surface* out) {
+  std::map<std::array<double, 3>, int> by_position;
+  out->weld.resize(members.size());
+  out->faces.resize(members.size());
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const TrianglePrim& tp = *members[k];
+    std::vector<int>& weld = out->weld[k];
+    weld.assign(tp.positions.count, -1);
+    for (uint32_t v : tp.corners) {
+      if (weld[v] >= 0) continue;
+      const std::array<double, 3> key = {tp.positions.get(v, 0), tp.positions.get(v, 1),
+                                         tp.positions.get(v, 2)};
+      auto [it, inserted] = by_position.emplace(key, static_cast<int>(out->mesh.positions.size()));
+      if (inserted) out->mesh.positions.push_back({key[0], key[1], key[2]});
+      weld[v] = it->second;
+    }
+    for (std::size_t t = 0; t + 2 < tp.corners.size(); t += 3) {
+      const std::array<int, 3> f = {weld[tp.corners[t]], weld[tp.corners[t + 1]],
+                                    weld[tp.corners[t + 2]]};
+      if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;  // collapsed by welding
+      out->mesh.add_face({f[0], f[1], f[2]});
+      out->faces[k].push_back(f);
+    }
+  }
+  StatusOr<Parameterization> result =
+      parameterize(out->mesh, options.parameterize, options.progress);
+  if (!result.ok()) return result.status();
+  out->result = std::move(result).value();
+  const auto& uv = out->result.uv;
+  if (uv.size() != out->mesh.num_vertices()) {
+    return SolverFailed("the solver returned the wrong number of texture coordinates");
+  }
+  double lo[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[2] = {-lo[0], -lo[1]};
+  for (const auto& face : out->faces) {
+    for (const auto& f : face) {
+      for (int v : f) {
+        for (int c = 0; c < 2; ++c) {
+          if (!std::isfinite(uv[v][c])) return SolverFailed("the solver returned non-finite UVs");
+          lo[c] = std::min(lo[c], uv[v][c]);
+          hi[c] = std::max(hi[c], uv[v][c]);
+        }
+      }
+    }
+  }
+  const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+  const double scale = extent > 0 ? 1.0 / extent : 1.0;
+  out->texcoord.resize(uv.size(), Vec2d{0, 0});
+  for (std::size_t v = 0; v < uv.size(); ++v) {
+    if (!std::isfinite(uv[v][0]) || !std::isfinite(uv[v][1])) continue;  // isolated
+    out->texcoord[v] = {(uv[v][0] - lo[0]) * scale, 1.0 - (uv[v][1] - lo[1]) * scale};
+  }
+  return Status::Ok();
+}
+
+bool has_float_bounds(const tinygltf::Accessor& a) {
+  return !a.minValues.empty() && a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+}
+
+AccessorData gather(const AccessorData& src, const std::vector<uint32_t>& xref) {
+  AccessorData out = src;
+  out.count = static_cast<int>(xref.size());
+  const std::size_t e = src.element_size();
+  out.bytes.assign(e * xref.size(), 0);
+  for (std::size_t i = 0; i < xref.size(); ++i) {
+    std::copy_n(src.bytes.begin() + xref[i] * e, e, out.bytes.begin() + i * e);
+  }
+  return out;
+}
+
+int first_free_texcoord(const std::map<std::string, int>& attributes, int skip) {
+  for (int n = 0;; ++n) {
+    if (n != skip && !attributes.count("TEXCOORD_" + std::to_string(n))) return n;
+  }
+}
+
+// Rewrites primitive `member` of `surface` with the new UVs. Returns the TEXCOORD slot used;
+// *moved_from0 gets the slot the old TEXCOORD_0 moved to (overwrite), else -1.
+StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
+                         const Surface& surface, std::size_t member, bool overwrite,
+                         int* moved_from0) {
+  *moved_from0 = -1;
+  const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(tp.index);
+  // Output vertices, keyed by (input vertex, solver vertex) so that a future seam splits them.
+  std::map<std::pair<uint32_t, int>, uint32_t> out_of;
+  std::vector<uint32_t> xref;
+  std::vector<int> solver_vertex;
+  std::vector<uint32_t> indices(tp.corners.size());
+  for (std::size_t c = 0; c < tp.corners.size(); ++c) {
+    const uint32_t v = tp.corners[c];
+    const int s = surface.weld[member][v];
+    auto [it, inserted] = out_of.emplace(std::make_pair(v, s), static_cast<uint32_t>(xref.size()));
+    if (inserted) {
+      xref.push_back(v);
+      solver_vertex.push_back(s);
+    }
+    indices[c] = it->second;
+  }
+
+  tinygltf::Primitive old = model->meshes[m].primitives[tp.index];
+  std::map<std::string, int> attributes;
+  for (const auto& [name, accessor] : old.attributes) {
+    AccessorData data;
+    if (Status s = read_accessor(*model, accessor, what + " " + name, &data); !s.ok()) return s;
+    const int type = model->accessors[accessor].type;
+    const bool bounds = name == "POSITION" || has_float_bounds(model->accessors[accessor]);
+    std::string out_name = name;
+    if (overwrite && name == "TEXCOORD_0") {
+      *moved_from0 = first_free_texcoord(old.attributes, 0);
+      out_name = "TEXCOORD_" + std::to_string(*moved_from0);
+    }
+    attributes[out_name] = add_accessor(model, gather(data, xref), type, true, bounds);
+  }
+  std::vector<std::map<std::string, int>> targets;
+  for (const auto& target : old.targets) {
+    std::map<std::string, int> t;
+    for (const auto& [name, accessor] : target) {
+      AccessorData data;
+      if (Status s = read_accessor(*model, accessor, what + " target " + name, &data); !s.ok()) {
+        return s;
+      }
+      const bool bounds = name == "POSITION" || has_float_bounds(model->accessors[accessor]);
+      t[name] = add_accessor(model, gather(data, xref), model->accessors[accessor].type, true, bounds);
+    }
+    targets.push_back(std::move(t));
+  }
+
+  const int slot = overwrite ? 0 : first_free_texcoord(old.attributes, -1);
+  AccessorData uv;
+  uv.count = static_cast<int>(xref.size());
+  uv.components = 2;
+  uv.component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
+  uv.component_size = 4;
+  uv.bytes.resize(xref.size() * 8);
+  for (std::size_t i = 0; i < xref.size(); ++i) {
+    const Vec2d& t = surface.texcoord[solver_vertex[i]];
+    const float f[2] = {static_cast<float>(t[0]), static_cast<float>(t[1])};
+    std::memcpy(uv.bytes.data() + i * 8, f, 8);
+  }
+  attributes["TEXCOORD_" + std::to_string(slot)] =
+      add_accessor(model, uv, TINYGLTF_TYPE_VEC2, true, true);
+
+  AccessorData idx;
+  idx.count = static_cast<int>(indices.size());
+  idx.components = 1;
+  const bool wide = xref.size() > 65535;  // 65535 itself is the primitive-restart value
+  idx.component_type = wide ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+  idx.component_size = wide ? 4 : 2;
+  idx.bytes.resize(indices.size() * idx.component_size);
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    if (wide) {
+      std::memcpy(idx.bytes.data() + i * 4, &indices[i], 4);
+    } else {
+      const auto v = static_cast<uint16_t>(indices[i]);
+      std::memcpy(idx.bytes.data() + i * 2, &v, 2);
+    }
+  }
+  const int index_accessor = add_accessor(model, idx, TINYGLTF_TYPE_SCALAR, false, false);
+
+  tinygltf::Primitive& prim = model->meshes[m].primitives[tp.index];
+  prim.attributes = std::move(attributes);
+  prim.targets = std::move(targets);
+  prim.indices = index_accessor;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  return slot;
+}
+
+// ---- stats ----
+
+Json empty_stats() {
+  Parameterization none;
+  Json j = stats_to_json(none);
+  j["termination"] = "not_run";
+  j["notes"] = Json::array({"no triangle primitive could be parameterized"});
+  return j;
+}
+
+double num(const Json& j, const char* key) {
+  auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : 0.0;
+}
+
+// Whole-asset (or whole-mesh) stats from parts with the same keys: counts summed, means
+// weighted by faces, maxima and percentiles as maxima, L2 stretch as a face-weighted RMS.
+Json aggregate(const std::vector<Json>& parts) {
+  if (parts.empty()) return empty_stats();
+  if (parts.size() == 1) return parts[0];
+  Json out = parts[0];
+  double faces = 0;
+  for (const Json& p : parts) faces += num(p, "faces");
+  const double w = faces > 0 ? faces : 1;
+  auto weighted = [&](const char* key) {
+    double s = 0;
+    for (const Json& p : parts) s += num(p, key) * num(p, "faces");
+    out[key] = s / w;
+  };
+  auto maximum = [&](const char* key) {
+    double s = 0;
+    for (const Json& p : parts) s = std::max(s, num(p, key));
+    out[key] = s;
+  };
+  auto sum = [&](const char* key) {
+    double s = 0;
+    for (const Json& p : parts) s += num(p, key);
+    out[key] = static_cast<long long>(std::llround(s));
+  };
+  sum("faces");
+  sum("vertices");
+  sum("flipped_faces");
+  sum("overlapping_faces");
+  sum("iterations");
+  sum("unknowns");
+  for (const char* k : {"angle_error_mean_rad", "area_ratio_mean", "length_ratio_mean", "qc_mean"}) {
+    weighted(k);
+  }
+  for (const char* k : {"angle_error_max_rad", "stretch_linf", "qc_p95"}) maximum(k);
+  double l2 = 0;
+  for (const Json& p : parts) l2 += num(p, "stretch_l2") * num(p, "stretch_l2") * num(p, "faces");
+  out["stretch_l2"] = std::sqrt(l2 / w);
+  Json energy = Json::object(), time = Json::object(), notes = Json::array();
+  for (const Json& p : parts) {
+    if (p.contains("energy") && p["energy"].is_object()) {
+      for (const auto& [k, v] : p["energy"].items()) {
+        energy[k] = energy.value(k, 0.0) + (v.is_number() ? v.get<double>() : 0.0);
+      }
+    }
+    if (p.contains("time_ms") && p["time_ms"].is_object()) {
+      for (const auto& [k, v] : p["time_ms"].items()) {
+        time[k] = time.value(k, 0.0) + (v.is_number() ? v.get<double>() : 0.0);
+      }
+    }
+    if (p.contains("notes") && p["notes"].is_array()) {
+      for (const auto& n : p["notes"]) notes.push_back(n);
+    }
+  }
+  out["energy"] = energy;
+  out["time_ms"] = time;
+  out["notes"] = notes;
+  for (const char* k : {"termination", "algorithm", "initialization", "structure"}) {
+    for (const Json& p : parts) {
+      if (p.value(k, "") != parts[0].value(k, "")) out[k] = "mixed";
+    }
+  }
+  return out;
+}
+
+// Overwrite mode: textures of the primitive's material that used TEXCOORD_0 now use the slot
+// the old set moved to. A material shared with primitives that need a different mapping is
+// cloned first. (Textures in material extensions are objects with an "index": their texCoord,
+// 0 when absent, is remapped the same way.)
+tinygltf::Value remap_extension_texcoords(const tinygltf::Value& v, int to) {
+  if (v.IsObject()) {
+    tinygltf::Value::Object o = v.Get<tinygltf::Value::Object>();
+    const bool texture_info = o.count("index") > 0;
+    for (auto& [k, child] : o) {
+      if (k == "texCoord" && child.IsInt() && child.Get<int>() == 0) {
+        child = tinygltf::Value(to);
+      } else {
+        child = remap_extension_texcoords(child, to);
+      }
+    }
+    if (texture_info && !o.count("texCoord")) o["texCoord"] = tinygltf::Value(to);
+    return tinygltf::Value(std::move(o));
+  }
+  if (v.IsArray()) {
+    tinygltf::Value::Array a = v.Get<tinygltf::Value::Array>();
+    for (auto& child : a) child = remap_extension_texcoords(child, to);
+    return tinygltf::Value(std::move(a));
+  }
+  return v;
+}
+
+void remap_material(tinygltf::Material* mat, int to) {
+  auto fix = [to](int* tc) {
+    if (*tc == 0) *tc = to;
+  };
+  fix(&mat->pbrMetallicRoughness.baseColorTexture.texCoord);
+  fix(&mat->pbrMetallicRoughness.metallicRoughnessTexture.texCoord);
+  fix(&mat->normalTexture.texCoord);
+  fix(&mat->occlusionTexture.texCoord);
+  fix(&mat->emissiveTexture.texCoord);
+  for (auto& [name, ext] : mat->extensions) ext = remap_extension_texcoords(ext, to);
+}
+
+void apply_material_remaps(tinygltf::Model* model,
+                           const std::map<std::pair<int, int>, int>& moved) {  // (m,p) -> slot
+  // material -> the distinct targets its primitives need (-1: unchanged).
+  std::map<int, std::set<int>> needs;
+  for (std::size_t m = 0; m < model->meshes.size(); ++m) {
+    for (std::size_t p = 0; p < model->meshes[m].primitives.size(); ++p) {
+      const int mat = model->meshes[m].primitives[p].material;
+      if (mat < 0 || mat >= int(model->materials.size())) continue;
+      auto it = moved.find({int(m), int(p)});
+      needs[mat].insert(it == moved.end() ? -1 : it->second);
+    }
+  }
+  std::map<std::pair<int, int>, int> material_for;  // (material, slot) -> material index
+  for (const auto& [mat, slots] : needs) {
+    bool in_place = !slots.count(-1) && slots.size() == 1;
+    for (int slot : slots) {
+      if (slot < 0) continue;
+      if (in_place) {
+        remap_material(&model->materials[mat], slot);
+        material_for[{mat, slot}] = mat;
+      } else {
+        tinygltf::Material copy = model->materials[mat];
+        remap_material(&copy, slot);
+        model->materials.push_back(std::move(copy));
+        material_for[{mat, slot}] = static_cast<int>(model->materials.size()) - 1;
+      }
+    }
+  }
+  for (const auto& [mp, slot] : moved) {
+    tinygltf::Primitive& prim = model->meshes[mp.first].primitives[mp.second];
+    if (prim.material >= 0 && material_for.count({prim.material, slot})) {
+      prim.material = material_for[{prim.material, slot}];
+    }
+  }
+}
+
+}  // namespace
+
+StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
+  Asset::Impl& impl = asset->impl();
+  tinygltf::Model& model = impl.model;
+  Json meshes = Json::array();
+  std::vector<Json> solved_stats;
+  int n_prims = 0, n_param = 0, n_pass = 0;
+  std::map<std::pair<int, int>, int> moved;
+
+  for (int m = 0; m < int(model.meshes.size()); ++m) {
+    Json mesh_json = {{"mesh", m}, {"name", model.meshes[m].name}};
+    std::vector<TrianglePrim> prims;
+    Json prim_json = Json::array();
+    std::map<int, std::size_t> slot_of;  // primitive -> index in prim_json
+    for (int p = 0; p < int(model.meshes[m].primitives.size()); ++p) {
+      const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
+      ++n_prims;
+      slot_of[p] = prim_json.size();
+      Json pj = {{"primitive", p}, {"mode", mode_name(prim.mode)}};
+      const bool triangles = prim.mode == TINYGLTF_MODE_TRIANGLES ||
+                             prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP ||
+                             prim.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+      if (!triangles) {
+        pj["status"] = "passed_through";
+        pj["reason"] = std::string("not triangles (") + mode_name(prim.mode) + ")";
+        ++n_pass;
+      } else {
+        TrianglePrim tp;
+        if (Status s = collect(model, m, p, &tp); !s.ok()) return s;
+        if (tp.corners.empty()) {
+          pj["status"] = "passed_through";
+          pj["reason"] = "no non-degenerate triangles";
+          ++n_pass;
+        } else {
+          prims.push_back(std::move(tp));
+        }
+      }
+      prim_json.push_back(pj);
+    }
+
+    // The whole mesh as one surface first; when that fails, each primitive on its own.
+    std::vector<std::vector<const TrianglePrim*>> groups;
+    if (!prims.empty()) {
+      std::vector<const TrianglePrim*> all;
+      for (const auto& tp : prims) all.push_back(&tp);
+      groups.push_back(all);
+    }
+    std::vector<Json> mesh_parts;
+    std::string whole_reason;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      Surface surface;
+      const Status s = solve_surface(groups[g], options, &surface);
+      if (s.code() == StatusCode::kCancelled) return s;
+      if (!s.ok()) {
+        if (g == 0 && groups[0].size() > 1) {
+          whole_reason = s.ToString();
+          for (const TrianglePrim* tp : groups[0]) groups.push_back({tp});
+          continue;
+        }
+        for (const TrianglePrim* tp : groups[g]) {
+          Json& pj = prim_json[slot_of[tp->index]];
+          pj["status"] = "passed_through";
+          pj["reason"] = s.ToString();
+          ++n_pass;
+        }
+        continue;
+      }
+      mesh_parts.push_back(stats_to_json(surface.result));
+      for (std::size_t k = 0; k < groups[g].size(); ++k) {
+        const TrianglePrim& tp = *groups[g][k];
+        int from0 = -1;
+        StatusOr<int> slot = write_back(&model, m, tp, surface, k, options.overwrite, &from0);
+        if (!slot.ok()) return slot.status();
+        if (from0 >= 0) moved[{m, tp.index}] = from0;
+        PolygonMesh sub;
+        sub.positions = surface.mesh.positions;
+        for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});
+        Parameterization part;
+        part.summary = surface.result.summary;
+        part.metrics = compute_metrics(sub, surface.result.uv);
+        Json& pj = prim_json[slot_of[tp.index]];
+        pj["status"] = "parameterized";
+        pj["texcoord"] = *slot;
+        pj["texcoord_attribute"] = "TEXCOORD_" + std::to_string(*slot);
+        if (from0 >= 0) pj["old_texcoord_0_moved_to"] = from0;
+        if (groups[g].size() > 1) pj["welded_with_mesh"] = true;
+        pj["stats"] = stats_to_json(part);
+        ++n_param;
+      }
+    }
+
+    int done = 0;
+    for (const auto& pj : prim_json) done += pj.value("status", "") == "parameterized";
+    mesh_json["status"] = done == 0 ? "passed_through"
+                          : done == static_cast<int>(prim_json.size()) ? "parameterized"
+                                                                       : "partial";
+    if (!whole_reason.empty()) mesh_json["whole_mesh_reason"] = whole_reason;
+    if (!mesh_parts.empty()) {
+      mesh_json["stats"] = aggregate(mesh_parts);
+      solved_stats.insert(solved_stats.end(), mesh_parts.begin(), mesh_parts.end());
+    }
+    mesh_json["primitives"] = prim_json;
+    meshes.push_back(mesh_json);
+
+    if (done > 0) {
+      Json extras = {{"method", "generalized discrete conformal map (Cartade et al. 2013)"},
+                     {"preset", options.preset},
+                     {"stats", mesh_json["stats"]},
+                     {"primitives", prim_json}};
+      impl.mesh_extras[m] = extras.dump(-1, ' ', false, Json::error_handler_t::replace);
+    }
+  }
+  if (!moved.empty()) apply_material_remaps(&model, moved);
+
+  Json stats = aggregate(solved_stats);
+  stats["asset"] = {{"meshes", model.meshes.size()},
+                    {"primitives", n_prims},
+                    {"parameterized_primitives", n_param},
+                    {"passed_through_primitives", n_pass},
+                    {"draco_input", impl.had_draco},
+                    {"preset", options.preset}};
+  stats["meshes"] = meshes;
+  return stats;
+}
+
+}  // namespace unfold::gltf

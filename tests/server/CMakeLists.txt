@@ -1,0 +1,12 @@
+# Integration test: the real unfold-server on a free loopback port, driven by real curl
+# (and the client example client_examples/curl.sh).
+find_program(UNFOLD_CURL curl)
+find_program(UNFOLD_JQ jq)
+if(TARGET unfold-server AND UNFOLD_CURL AND UNFOLD_JQ)
+  add_test(NAME server_test
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server_test.sh $<TARGET_FILE:unfold-server>
+                   ${CMAKE_SOURCE_DIR} ${UNFOLD_MESH_DIR})
+  set_tests_properties(server_test PROPERTIES TIMEOUT 120)
+else()
+  message(STATUS "server_test skipped (needs the unfold-server target, curl and jq)")
+endif()
