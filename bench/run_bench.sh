@@ -248,14 +248,18 @@ def metric(res, key):
     return None
 
 def times(row):
-    """(time_ms, solve_ms) for a row: CGAL best call time; unfold time_ms.total / .solve."""
+    """(time_ms, solve_ms) for a row: CGAL's best parameterize() call; unfold's time_ms.total less
+    time_ms.metrics (CGAL's time has no metrics either), and time_ms.solve."""
     res = row.get("result") or {}
     if row["method"].startswith("cgal_"):
         t = res.get("time_ms") if isinstance(res, dict) else None
         return t, t
     tm = metric(res, "time_ms")
     if isinstance(tm, dict):
-        return tm.get("total"), tm.get("solve")
+        total = tm.get("total")
+        if total is not None:
+            total -= tm.get("metrics", 0) or 0
+        return total, tm.get("solve")
     if isinstance(tm, (int, float)):
         return tm, None
     return None, None

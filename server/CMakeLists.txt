@@ -28,3 +28,8 @@ target_link_libraries(unfold_service
 add_executable(unfold-server src/main.cc src/http_api.cc)
 target_link_libraries(unfold-server PRIVATE unfold_service PkgConfig::HTTPLIB unfold_warnings)
 target_compile_definitions(unfold-server PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")
+
+# The C++ client example (client_examples/cpp_client.cc), exercised by tests/server.
+add_executable(unfold-client-example ${CMAKE_SOURCE_DIR}/client_examples/cpp_client.cc)
+target_link_libraries(unfold-client-example PRIVATE PkgConfig::HTTPLIB nlohmann_json::nlohmann_json
+                      unfold_warnings)

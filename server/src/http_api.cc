@@ -176,6 +176,7 @@ struct HttpApi::Impl {
   HandlerResponse pre_route(const Request& req, Response& res);
   void dispatch(const std::string& key, const std::string& id, const Request& req, Response& res);
   bool cors(const Request& req, Response& res) const;
+  bool early_reject(const Request& req, Response& res);
 
   // Handlers.
   void capabilities(const Request& req, Response& res);
@@ -257,21 +258,29 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
     dispatch(route_key(*m.route), m.id, req, res);
     return HandlerResponse::Handled;
   }
-  // Uploads: everything that can be refused without the body is refused here, before
-  // httplib reads it. Chunked and length-less bodies are never read (cpp-httplib 0.11.4 does not
-  // bound them), and the connection is closed after the answer.
+  if (early_reject(req, res)) return HandlerResponse::Handled;
+  return HandlerResponse::Unhandled;  // httplib reads the bounded body, then the Post route runs
+}
+
+// Uploads: everything that can be refused without the body is refused here, before httplib
+// reads it. Chunked and length-less bodies are never read (cpp-httplib 0.11.4 does not bound
+// them). True when `res` now holds the refusal. (Not done from an Expect: 100-continue handler:
+// httplib 0.11.4 writes such an answer without Content-Length.) httplib keeps the connection
+// open after the answer whatever its Connection header says; the unread body then fails to parse
+// as requests and the connection ends after at most keep_alive_max_count of them.
+bool HttpApi::Impl::early_reject(const Request& req, Response& res) {
   if (req.has_header("Transfer-Encoding")) {
     res.set_header("Connection", "close");
     reject(req, res, "chunked", MakeProblem(411, "length-required", "Length required",
                                             "chunked or other transfer-encoded uploads are not "
                                             "accepted: send the body with a Content-Length"));
-    return HandlerResponse::Handled;
+    return true;
   }
   if (!req.has_header("Content-Length")) {
     res.set_header("Connection", "close");
     reject(req, res, "no_length", MakeProblem(411, "length-required", "Length required",
                                               "uploads need a Content-Length header"));
-    return HandlerResponse::Handled;
+    return true;
   }
   const std::string length_text = req.get_header_value("Content-Length");
   const bool digits = !length_text.empty() && length_text.size() <= 19 &&
@@ -281,7 +290,7 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
     res.set_header("Connection", "close");
     reject(req, res, "bad_length", MakeProblem(400, "bad-request", "Bad request",
                                                "Content-Length is not a number"));
-    return HandlerResponse::Handled;
+    return true;
   }
   const unsigned long long length = std::stoull(length_text);
   if (length > config.max_upload_bytes()) {
@@ -291,16 +300,16 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
                                 std::to_string(config.max_upload_bytes()) + " bytes");
     p.extensions["limit_bytes"] = config.max_upload_bytes();
     reject(req, res, "too_large", p);
-    return HandlerResponse::Handled;
+    return true;
   }
   if (draining || !jobs->accepting()) {
     res.set_header("Connection", "close");
     res.set_header("Retry-After", "5");
     reject(req, res, "shutting_down", MakeProblem(503, "shutting-down", "Service shutting down",
                                                   "the server is shutting down and takes no new jobs"));
-    return HandlerResponse::Handled;
+    return true;
   }
-  return HandlerResponse::Unhandled;  // httplib reads the bounded body, then the Post route runs
+  return false;
 }
 
 void HttpApi::Impl::dispatch(const std::string& key, const std::string& id, const Request& req,
@@ -667,7 +676,7 @@ void HttpApi::Impl::setup() {
   server.new_task_queue = [] { return new httplib::ThreadPool(32); };
   server.set_payload_max_length(config.max_upload_bytes());
   server.set_read_timeout(30);
-  server.set_keep_alive_timeout(5);
+  server.set_keep_alive_timeout(3);
   server.set_pre_routing_handler([this](const Request& req, Response& res) {
     try {
       return pre_route(req, res);
@@ -705,7 +714,9 @@ void HttpApi::Impl::setup() {
     Json fields = {{"method", req.method}, {"path", req.path}, {"status", res.status},
                    {"bytes_out", res.body.size()}, {"remote", req.remote_addr}};
     const std::string length = req.get_header_value("Content-Length");
-    fields["bytes_in"] = req.body.empty() && !length.empty() ? Json(length) : Json(req.body.size());
+    const bool numeric = !length.empty() && length.size() <= 19 &&
+                         std::all_of(length.begin(), length.end(), [](unsigned char c) { return std::isdigit(c); });
+    fields["bytes_in"] = req.body.empty() && numeric ? Json(std::stoull(length)) : Json(req.body.size());
     if (t_request_start) {
       fields["duration_ms"] = std::chrono::duration<double, std::milli>(
                                   std::chrono::steady_clock::now() - *t_request_start).count();

@@ -96,6 +96,17 @@ JobService::~JobService() {
 }
 
 JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job) {
+  const Submit result = submit_locked(std::move(input), job);
+  if (result == Submit::kAccepted) {
+    log_line("info", "job queued", {{"job", (*job)->id()},
+                                    {"format", (*job)->input().mesh.format},
+                                    {"faces", (*job)->input().mesh.mesh().num_faces()},
+                                    {"bytes", (*job)->input().upload_bytes}});
+  }
+  return result;
+}
+
+JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!accepting_ || stopping_) return Submit::kShuttingDown;
   if (!input.idempotency_key.empty()) {
@@ -123,10 +134,6 @@ JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job)
   queue_.push_back(created);
   work_cv_.notify_one();
   *job = created;
-  log_line("info", "job queued", {{"job", created->id()},
-                                  {"format", created->input().mesh.format},
-                                  {"faces", created->input().mesh.mesh().num_faces()},
-                                  {"bytes", created->input().upload_bytes}});
   return Submit::kAccepted;
 }
 

@@ -134,6 +134,7 @@ class JobService {
   void finish_shutdown(std::chrono::milliseconds grace);
 
  private:
+  Submit submit_locked(JobInput input, std::shared_ptr<Job>* job);
   void worker_loop();
   void janitor_loop();
   void run_job(Job& job);

@@ -36,17 +36,6 @@ std::pair<int, int> far_boundary_pair(const DiscMesh& mesh) {
   return {a, c};
 }
 
-int count_layout_flips(const DiscMesh& mesh, const std::vector<cplx>& uv) {
-  int flips = 0;
-  for (int f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 1; k + 1 < mesh.face_size; ++k) {
-      const cplx p = uv[mesh.corner(f, k)] - uv[mesh.corner(f, 0)];
-      const cplx q = uv[mesh.corner(f, k + 1)] - uv[mesh.corner(f, 0)];
-      flips += p.real() * q.imag() - p.imag() * q.real() <= 0;
-    }
-  return flips;
-}
-
 StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b) {
   // Per triangle, in its own 2D frame (p0 = 0, p1 on the x axis), the holomorphy residual
   // sum_k W_k z_k / sqrt(2 area) with W_k = p_{k+2} - p_{k+1}: zero exactly for similarities.

@@ -26,7 +26,5 @@ StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b);
 // Tutte embedding (mean-value weights) with the boundary on the circle `boundary`.
 StatusOr<std::vector<cplx>> tutte_layout(const DiscMesh& mesh, const std::vector<cplx>& boundary);
 
-// Number of working triangles (quads: both fan triangles) with non-positive signed area.
-int count_layout_flips(const DiscMesh& mesh, const std::vector<cplx>& uv);
 
 }  // namespace unfold::internal

@@ -370,10 +370,16 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     EnergyWeights h_only{1, 0, 0, 0, 0, 0};
     add_energy_blocks(cs, h_only, [&](int u) { return step1.is_fixed(u); }, &p1);
     Eigen::VectorXd x1 = step1.apply(z0, &p1);
-    auto r1 = minimize(p1, &x1, MinimizeOptions{}, {});
-    if (!r1.ok()) return r1.status();
     std::vector<cplx> z1;
-    p1.to_z(x1, &z1);
+    if (is_square_conformal_system(mesh, cs, p1)) {
+      auto zt = solve_square_conformal_system(mesh, cs, p1);
+      if (!zt.ok()) return zt.status();
+      z1 = *zt;
+    } else {
+      auto r1 = minimize(p1, &x1, MinimizeOptions{}, {});
+      if (!r1.ok()) return r1.status();
+      p1.to_z(x1, &z1);
+    }
     uv.assign(z1.begin(), z1.begin() + nv);
     summary.initialization = "circle";
   }

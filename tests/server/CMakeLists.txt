@@ -1,11 +1,12 @@
-# Integration test: the real unfold-server on a free loopback port, driven by real curl
-# (and the client example client_examples/curl.sh).
+# Integration test: the real unfold-server on a free loopback port, driven by real curl and
+# the client examples (curl.sh, python_client.py, node_client.mjs when node is there, the C++
+# client). JSON bodies are checked against proto/schemas when Python's jsonschema is installed.
 find_program(UNFOLD_CURL curl)
 find_program(UNFOLD_JQ jq)
 if(TARGET unfold-server AND UNFOLD_CURL AND UNFOLD_JQ)
   add_test(NAME server_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server_test.sh $<TARGET_FILE:unfold-server>
-                   ${CMAKE_SOURCE_DIR} ${UNFOLD_MESH_DIR})
+                   ${CMAKE_SOURCE_DIR} ${UNFOLD_MESH_DIR} $<TARGET_FILE:unfold-client-example>)
   set_tests_properties(server_test PROPERTIES TIMEOUT 120)
 else()
   message(STATUS "server_test skipped (needs the unfold-server target, curl and jq)")

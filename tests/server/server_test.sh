@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Integration test of unfold-server: starts the real binary on a free loopback port (--port 0,
 # the port read back from the "listening" log line) and talks to it with real curl.
-#   server_test.sh SERVER_BIN SOURCE_DIR MESH_DIR
+#   server_test.sh SERVER_BIN SOURCE_DIR MESH_DIR [CPP_CLIENT_BIN]
 # Self-terminating: every curl has a timeout, every poll a deadline, and the servers are killed
 # (by their pid) on exit.
 set -uo pipefail
 
-BIN="$1"; SRC="$2"; MESHES="$3"
+BIN="$1"; SRC="$2"; MESHES="$3"; CPP_CLIENT="${4:-}"
 WORK="$(mktemp -d)"
 PIDS=()
 cleanup() {
@@ -140,6 +140,27 @@ request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary 
 check "sync: 200" 200 "$STATUS"
 check "sync: vt lines" 131 "$(grep -c '^vt ' "$WORK/body")"
 
+# 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
+CLI="$(dirname "$BIN")/unfold"
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$CAT" -o "$WORK/cli.obj" --quiet >/dev/null
+  SUBMITS=()
+  for i in $(seq 20); do
+    "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$CAT" "$BASE/v1/jobs" &
+    SUBMITS+=($!)
+  done
+  wait "${SUBMITS[@]}"
+  SAME=0
+  for i in $(seq 20); do
+    id="$(jq -r .id "$WORK/sub$i.json")"
+    wait_final "$BASE" "$id" 30
+    [[ "$JOB_STATUS" == succeeded ]] || continue
+    "${CURL[@]}" -o "$WORK/res$i.obj" "$BASE/v1/jobs/$id/result"
+    cmp -s "$WORK/res$i.obj" "$WORK/cli.obj" && SAME=$((SAME + 1))
+  done
+  check "20 concurrent jobs identical to the CLI's result" 20 "$SAME"
+fi
+
 # The curl client example.
 if UNFOLD_URL="$BASE" "$SRC/client_examples/curl.sh" "$CAT" "$WORK/curl_out.obj" >"$WORK/curl_stats.json" 2>"$WORK/curl_err"; then
   check "curl.sh: result has vt" 131 "$(grep -c '^vt ' "$WORK/curl_out.obj")"
@@ -147,6 +168,36 @@ if UNFOLD_URL="$BASE" "$SRC/client_examples/curl.sh" "$CAT" "$WORK/curl_out.obj"
 else
   fail "curl.sh exited non-zero: $(cat "$WORK/curl_err")"
 fi
+
+# The Python (standard library) and Node (fetch) clients.
+if python3 "$SRC/client_examples/python_client.py" "$CAT" "$WORK/py_out.obj" --url "$BASE" >"$WORK/py_stats.json" 2>"$WORK/py_err"; then
+  check "python_client: result has vt" 131 "$(grep -c '^vt ' "$WORK/py_out.obj")"
+else
+  fail "python_client exited non-zero: $(cat "$WORK/py_err")"
+fi
+if command -v node >/dev/null; then
+  if UNFOLD_URL="$BASE" node "$SRC/client_examples/node_client.mjs" "$CAT" "$WORK/node_out.obj" >"$WORK/node_stats.json" 2>"$WORK/node_err"; then
+    check "node_client: result has vt" 131 "$(grep -c '^vt ' "$WORK/node_out.obj")"
+  else
+    fail "node_client exited non-zero: $(cat "$WORK/node_err")"
+  fi
+fi
+
+if [[ -n "$CPP_CLIENT" && -x "$CPP_CLIENT" ]]; then
+  if UNFOLD_URL="$BASE" "$CPP_CLIENT" "$CAT" "$WORK/cpp_out.obj" >"$WORK/cpp_stats.json" 2>"$WORK/cpp_err"; then
+    check "cpp client: result has vt" 131 "$(grep -c '^vt ' "$WORK/cpp_out.obj")"
+  else
+    fail "cpp client exited non-zero: $(cat "$WORK/cpp_err")"
+  fi
+fi
+
+# Idempotency-Key: same key and payload -> the same job; another payload -> 422.
+request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$CAT"
+IDEM_ID="$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$CAT"
+check "idempotency: same job" "$IDEM_ID" "$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$MESHES/disk/grid.off"
+expect_problem "idempotency: other payload" 422
 
 # Errors, all problem+json.
 request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F "options=<$SRC/proto/examples/options-unknown-key.json"
@@ -221,8 +272,12 @@ grep -q '"msg":"request"' "$WORK/server.log" && pass "JSON access log lines" || 
 jq -e . "$WORK/server.log" >/dev/null && pass "every log line is JSON" || fail "non-JSON log line"
 
 # ---------------------------------------------------------------- queue full, SIGTERM mid-job
-start_server "$WORK/small.log" --workers 1 --queue 1 --shutdown-grace-s 0.5
+start_server "$WORK/small.log" --workers 1 --queue 1 --shutdown-grace-s 0.5 --token s3cret
 BASE="http://127.0.0.1:$PORT"
+request GET "$BASE/v1/capabilities"
+expect_problem "no bearer token" 401
+request GET "$BASE/healthz"; check "healthz needs no token" 200 "$STATUS"
+CURL+=(-H "Authorization: Bearer s3cret")
 request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
 A="$(jq -r .id <<<"$BODY")"
 wait_status "$BASE" "$A" running 10 || fail "job A never ran"

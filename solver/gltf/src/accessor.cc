@@ -215,6 +215,29 @@ Status read_accessor(const tinygltf::Model& model, int index, const std::string&
   return Status::Ok();
 }
 
+namespace {
+void bounds_of(const AccessorData& data, std::vector<double>* lo, std::vector<double>* hi) {
+  lo->assign(data.components, std::numeric_limits<double>::infinity());
+  hi->assign(data.components, -std::numeric_limits<double>::infinity());
+  AccessorData raw = data;  // bounds are raw integers for normalized types
+  raw.normalized = false;
+  for (int i = 0; i < data.count; ++i) {
+    for (int c = 0; c < data.components; ++c) {
+      const double v = raw.get(i, c);
+      (*lo)[c] = std::min((*lo)[c], v);
+      (*hi)[c] = std::max((*hi)[c], v);
+    }
+  }
+}
+}  // namespace
+
+void recompute_bounds(tinygltf::Model* model, int index) {
+  AccessorData data;
+  if (!read_accessor(*model, index, "accessor", &data).ok()) return;
+  tinygltf::Accessor& a = model->accessors[index];
+  bounds_of(data, &a.minValues, &a.maxValues);
+}
+
 int add_accessor(tinygltf::Model* model, const AccessorData& data, int type, bool vertex_attribute,
                  bool with_bounds) {
   const int element = data.element_size();
@@ -242,20 +265,7 @@ int add_accessor(tinygltf::Model* model, const AccessorData& data, int type, boo
   a.normalized = data.normalized;
   a.count = static_cast<std::size_t>(data.count);
   a.type = type;
-  if (with_bounds && data.count > 0) {
-    a.minValues.assign(data.components, std::numeric_limits<double>::infinity());
-    a.maxValues.assign(data.components, -std::numeric_limits<double>::infinity());
-    // Bounds are in the component type's own units (raw integers for normalized types).
-    AccessorData raw = data;
-    raw.normalized = false;
-    for (int i = 0; i < data.count; ++i) {
-      for (int c = 0; c < data.components; ++c) {
-        const double v = raw.get(i, c);
-        a.minValues[c] = std::min(a.minValues[c], v);
-        a.maxValues[c] = std::max(a.maxValues[c], v);
-      }
-    }
-  }
+  if (with_bounds && data.count > 0) bounds_of(data, &a.minValues, &a.maxValues);
   model->accessors.push_back(std::move(a));
   return static_cast<int>(model->accessors.size()) - 1;
 }

@@ -186,8 +186,12 @@ Status decode_primitive(tinygltf::Model* model, tinygltf::Primitive* prim, const
   }
   replace_accessor_data(model, prim->indices, std::move(index_bytes), num_indices,
                         TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+  if (!model->accessors[prim->indices].minValues.empty()) recompute_bounds(model, prim->indices);
   for (Decoded& d : decoded_attributes) {
     replace_accessor_data(model, d.accessor, std::move(d.bytes), points, TINYGLTF_TARGET_ARRAY_BUFFER);
+    // The file's bounds are those of the data before quantization: make them the decoded data's.
+    const tinygltf::Accessor& a = model->accessors[d.accessor];
+    if (!a.minValues.empty() || !a.maxValues.empty()) recompute_bounds(model, d.accessor);
   }
   prim->extensions.erase(kDraco);
   return Status::Ok();

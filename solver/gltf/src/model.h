@@ -56,6 +56,9 @@ int component_byte_size(int component_type);  // 0 when unknown
 Status read_accessor(const tinygltf::Model& model, int index, const std::string& what,
                      AccessorData* out);
 
+// Recomputes min/max of accessor `index` from its data (component-type units).
+void recompute_bounds(tinygltf::Model* model, int index);
+
 // Appends `data` as a new buffer view (in a new buffer of its own) and accessor; returns the
 // accessor index. Vertex attributes get a 4-byte aligned stride. min/max are set when
 // `with_bounds` (required for POSITION).

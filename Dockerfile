@@ -1,0 +1,25 @@
+# syntax=docker/dockerfile:1
+# Unfold service image: build with the same install script and CMake commands as the README
+# and CI, run unfold-server as a numeric non-root user on 0.0.0.0:8080.
+#   docker build -t unfold . && docker run --rm -p 8080:8080 unfold
+
+FROM debian:bookworm-slim AS build
+WORKDIR /src
+COPY scripts/install-deps.sh scripts/install-deps.sh
+RUN scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+COPY . .
+RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DUNFOLD_BUILD_TESTS=OFF \
+ && cmake --build build -j2 --target unfold-server unfold
+
+FROM debian:bookworm-slim AS runtime
+# Runtime libraries only: SuiteSparse (CHOLMOD), OpenMesh, cpp-httplib and what they pull in.
+RUN apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+      libcholmod3 libopenmesh1 libopenblas0-serial libcpp-httplib0.11 curl ca-certificates \
+ && rm -rf /var/lib/apt/lists/*
+COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /usr/local/bin/
+USER 10001:10001
+EXPOSE 8080
+HEALTHCHECK --interval=30s --timeout=3s --start-period=5s --retries=3 \
+  CMD ["curl", "-fsS", "http://127.0.0.1:8080/healthz"]
+ENTRYPOINT ["/usr/local/bin/unfold-server", "--bind", "0.0.0.0", "--port", "8080"]

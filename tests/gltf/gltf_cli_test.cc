@@ -1,0 +1,126 @@
+// The `unfold` CLI with glTF assets: .glb / .gltf in and out, --embed, --draco / --no-draco,
+// the "overwrite" option, exit codes (0 when an asset was written, 3 when nothing could be
+// read, 2 for bad usage).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+
+#include "gltf_test_util.h"
+
+namespace unfold::gltf::test {
+namespace {
+
+const std::string kUnfold = UNFOLD_BIN_DIR "/unfold";
+const fs::path kGltf = fs::path(UNFOLD_MESH_DIR) / "gltf";
+
+struct CliRun {
+  int rc;
+  std::string out, err;
+};
+
+CliRun run_unfold(const std::string& args, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  CliRun r;
+  r.out = run_capture(kUnfold + " " + args + " -q 2>" + err.string(), &r.rc);
+  r.err = read_file(err);
+  return r;
+}
+
+TEST(GltfCli, GlbInGlbOutWithStats) {
+  const fs::path dir = temp_dir("cli_glb");
+  write_file(dir / "disc.glb", make_disc_glb());
+  const CliRun r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string(), dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const Json stats = Json::parse(r.out, nullptr, false);
+  ASSERT_TRUE(stats.is_object()) << r.out;
+  for (const char* key : {"faces", "vertices", "angle_error_mean_rad", "stretch_l2", "iterations",
+                          "termination", "energy", "time_ms", "notes", "asset", "meshes"}) {
+    EXPECT_TRUE(stats.contains(key)) << key;
+  }
+  EXPECT_EQ(stats["asset"]["parameterized_primitives"], 2);
+  EXPECT_TRUE(read_asset((dir / "out.glb").string()).ok());
+}
+
+TEST(GltfCli, NonDiscSamplesPassThroughAndExitZero) {
+  const fs::path dir = temp_dir("cli_duck");
+  const fs::path src = kGltf / "Duck/glTF-Binary/Duck.glb";
+  if (!fs::exists(src)) GTEST_SKIP();
+  const CliRun r = run_unfold(src.string() + " -o " + (dir / "duck.glb").string(), dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const Json stats = Json::parse(r.out);
+  EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "passed_through");
+  EXPECT_FALSE(stats["meshes"][0]["primitives"][0]["reason"].get<std::string>().empty());
+}
+
+TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {
+  const fs::path dir = temp_dir("cli_gltf");
+  const fs::path src = kGltf / "CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf";
+  if (!fs::exists(src)) GTEST_SKIP();
+  const CliRun r = run_unfold(src.string() + " -o " + (dir / "truck.gltf").string(), dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "truck.bin"));
+  EXPECT_TRUE(fs::exists(dir / "CesiumMilkTruck.png"));
+  EXPECT_NE(read_file(dir / "truck.gltf").find("KHR_draco_mesh_compression"), std::string::npos);
+  // --no-draco, --embed: one file, no Draco.
+  const CliRun e = run_unfold(src.string() + " -o " + (dir / "embedded.gltf").string() +
+                               " --embed --no-draco",
+                           dir);
+  ASSERT_EQ(e.rc, 0) << e.err;
+  const std::string text = read_file(dir / "embedded.gltf");
+  EXPECT_EQ(text.find("KHR_draco_mesh_compression"), std::string::npos);
+  EXPECT_NE(text.find("data:image/png;base64,"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "embedded.bin"));
+}
+
+TEST(GltfCli, DracoOnRequest) {
+  const fs::path dir = temp_dir("cli_draco");
+  write_file(dir / "disc.glb", make_disc_glb());
+  const CliRun r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() + " --draco", dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(read_file(dir / "out.glb").find("KHR_draco_mesh_compression"), std::string::npos);
+}
+
+TEST(GltfCli, OverwriteOption) {
+  const fs::path dir = temp_dir("cli_overwrite");
+  write_file(dir / "disc.glb", make_disc_glb());
+  CliRun r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() +
+                         " --options '{\"overwrite\": true}'",
+                     dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_EQ(Json::parse(r.out)["meshes"][0]["primitives"][0]["texcoord"], 0);
+  r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() +
+                     " --options '{\"overwrite\": 1}'",
+                 dir);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("options.overwrite"), std::string::npos) << r.err;
+}
+
+TEST(GltfCli, UsageAndBadFiles) {
+  const fs::path dir = temp_dir("cli_bad");
+  const std::string glb = make_disc_glb();
+  write_file(dir / "disc.glb", glb);
+  write_file(dir / "truncated.glb", glb.substr(0, glb.size() / 2));
+  CliRun r = run_unfold((dir / "truncated.glb").string() + " -o " + (dir / "out.glb").string(), dir);
+  EXPECT_EQ(r.rc, 3);
+  EXPECT_NE(r.err.find("truncated.glb"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("GLB"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+  r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.obj").string(), dir);
+  EXPECT_EQ(r.rc, 2) << r.err;
+  r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() + " --embed", dir);
+  EXPECT_EQ(r.rc, 2) << r.err;
+  r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() +
+                     " --draco --no-draco",
+                 dir);
+  EXPECT_EQ(r.rc, 2) << r.err;
+  const std::string obj = std::string(UNFOLD_MESH_DIR) + "/disk/cat_head.obj";
+  r = run_unfold(obj + " -o " + (dir / "out.obj").string() + " --draco", dir);
+  EXPECT_EQ(r.rc, 2) << r.err;
+  r = run_unfold(obj + " -o " + (dir / "out.glb").string(), dir);
+  EXPECT_EQ(r.rc, 2) << r.err;
+  r = run_unfold((dir / "missing.glb").string() + " -o " + (dir / "out.glb").string(), dir);
+  EXPECT_EQ(r.rc, 3) << r.err;
+}
+
+}  // namespace
+}  // namespace unfold::gltf::test

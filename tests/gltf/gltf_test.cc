@@ -1,0 +1,465 @@
+// glTF round trips through the library API: every sample of ../shared/meshes/gltf is read,
+// unwrapped and written (plain and, for Draco inputs, Draco), then checked with the Khronos
+// validator, re-read, compared attribute by attribute through the triangle corners, and its
+// stats recomputed from the written file (for Draco: from gltf-transform's decoding). A
+// generated disc covers what the samples lack (multi-primitive welding, padded strides, sparse
+// morph targets, overwrite). Bad files must give clear errors, never crash (run under ASan).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <set>
+
+#include "gltf_test_util.h"
+#include "unfold/gltf/gltf_asset.h"
+#include "unfold/metrics.h"
+
+namespace unfold::gltf::test {
+namespace {
+
+const std::vector<std::string> kCompared = {"faces", "angle_error_mean_rad", "area_ratio_mean",
+                                            "stretch_l2", "flipped_faces"};
+
+UnwrapOptions fast_options() {
+  UnwrapOptions o;
+  o.parameterize.solver.max_iterations = 50;
+  return o;
+}
+
+// Metrics recomputed from written positions, triangle corners and glTF UVs (v from the top).
+Metrics recompute(const std::vector<std::array<double, 3>>& positions,
+                  const std::vector<std::array<double, 2>>& texcoords,
+                  const std::vector<uint32_t>& corners) {
+  PolygonMesh mesh;
+  std::map<std::array<double, 3>, int> weld;
+  std::vector<Vec2d> uv;
+  std::vector<int> id(positions.size(), -1);
+  for (uint32_t v : corners) {
+    if (id[v] >= 0) continue;
+    auto [it, inserted] = weld.emplace(positions[v], int(mesh.positions.size()));
+    if (inserted) {
+      mesh.positions.push_back({positions[v][0], positions[v][1], positions[v][2]});
+      uv.push_back({texcoords[v][0], 1.0 - texcoords[v][1]});
+    }
+    id[v] = it->second;
+  }
+  for (std::size_t t = 0; t + 2 < corners.size(); t += 3) {
+    const int a = id[corners[t]], b = id[corners[t + 1]], c = id[corners[t + 2]];
+    if (a != b && b != c && a != c) mesh.add_face({a, b, c});
+  }
+  return compute_metrics(mesh, uv);
+}
+
+void expect_metrics_agree(const Metrics& m, const Json& stats, double tol, const std::string& what) {
+  EXPECT_EQ(m.faces, stats["faces"].get<int>()) << what;
+  EXPECT_EQ(m.flipped_faces, stats["flipped_faces"].get<int>()) << what;
+  EXPECT_NEAR(m.angle_error_mean_rad, stats["angle_error_mean_rad"].get<double>(), tol) << what;
+  EXPECT_NEAR(m.area_ratio_mean, stats["area_ratio_mean"].get<double>(), tol) << what;
+  EXPECT_NEAR(m.stretch_l2, stats["stretch_l2"].get<double>(), tol * 10) << what;
+}
+
+struct Counts {
+  std::size_t nodes, meshes, materials, textures, images, animations, skins, cameras;
+  std::vector<std::size_t> primitives;
+  bool operator==(const Counts& o) const {
+    return nodes == o.nodes && meshes == o.meshes && materials == o.materials &&
+           textures == o.textures && images == o.images && animations == o.animations &&
+           skins == o.skins && cameras == o.cameras && primitives == o.primitives;
+  }
+};
+Counts counts(const tinygltf::Model& m) {
+  Counts c{m.nodes.size(), m.meshes.size(), m.materials.size(), m.textures.size(),
+           m.images.size(), m.animations.size(), m.skins.size(), m.cameras.size(), {}};
+  for (const auto& mesh : m.meshes) c.primitives.push_back(mesh.primitives.size());
+  return c;
+}
+
+// The written asset against the source: same counts; every parameterized primitive has its
+// new UVs in [0,1] and every other attribute (and morph target) equal corner by corner; every
+// other primitive unchanged. Returns the number of parameterized primitives checked.
+void check_round_trip_into(const tinygltf::Model& in, const tinygltf::Model& out,
+                           const Json& stats, bool overwrite, int* count) {
+  EXPECT_TRUE(counts(in) == counts(out) || overwrite);
+  int& parameterized = *count;
+  for (std::size_t m = 0; m < in.meshes.size() && m < out.meshes.size(); ++m) {
+    for (std::size_t p = 0; p < in.meshes[m].primitives.size(); ++p) {
+      const auto& pi = in.meshes[m].primitives[p];
+      const auto& po = out.meshes[m].primitives[p];
+      const Json& pj = stats["meshes"][m]["primitives"][p];
+      const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+      if (pj["status"] != "parameterized") {
+        EXPECT_TRUE(pj.contains("reason")) << what;
+        EXPECT_EQ(pi.mode, po.mode) << what;
+        EXPECT_EQ(pi.attributes.size(), po.attributes.size()) << what;
+        for (const auto& [name, a] : pi.attributes) {
+          AccessorData x, y;
+          ASSERT_TRUE(read_accessor(in, a, what, &x).ok());
+          ASSERT_TRUE(read_accessor(out, po.attributes.at(name), what, &y).ok()) << what << name;
+          EXPECT_EQ(x.bytes, y.bytes) << what << " " << name;
+        }
+        continue;
+      }
+      ++parameterized;
+      const int slot = pj["texcoord"].get<int>();
+      const std::string uv_name = "TEXCOORD_" + std::to_string(slot);
+      EXPECT_EQ(po.mode, TINYGLTF_MODE_TRIANGLES) << what;
+      EXPECT_EQ(po.attributes.size(), pi.attributes.size() + 1) << what;
+      const auto ci = triangle_corners(in, pi), co = triangle_corners(out, po);
+      ASSERT_EQ(ci.size(), co.size()) << what;
+      AccessorData uv;
+      ASSERT_TRUE(read_accessor(out, po.attributes.at(uv_name), what, &uv).ok()) << what;
+      EXPECT_EQ(uv.component_type, TINYGLTF_COMPONENT_TYPE_FLOAT);
+      EXPECT_EQ(uv.components, 2);
+      for (int i = 0; i < uv.count; ++i) {
+        for (int c = 0; c < 2; ++c) {
+          ASSERT_TRUE(std::isfinite(uv.get(i, c)));
+          EXPECT_GE(uv.get(i, c), -1e-6);
+          EXPECT_LE(uv.get(i, c), 1 + 1e-6);
+        }
+      }
+      for (const auto& [name, a] : pi.attributes) {
+        std::string out_name = name;
+        if (overwrite && name == "TEXCOORD_0") out_name = "TEXCOORD_" + std::to_string(pj["old_texcoord_0_moved_to"].get<int>());
+        ASSERT_TRUE(po.attributes.count(out_name)) << what << " lost " << name;
+        AccessorData x, y;
+        ASSERT_TRUE(read_accessor(in, a, what, &x).ok());
+        ASSERT_TRUE(read_accessor(out, po.attributes.at(out_name), what, &y).ok());
+        for (std::size_t k = 0; k < ci.size(); ++k) {
+          ASSERT_EQ(element(x, ci[k]), element(y, co[k])) << what << " " << name << " corner " << k;
+        }
+      }
+      ASSERT_EQ(pi.targets.size(), po.targets.size()) << what;
+      for (std::size_t t = 0; t < pi.targets.size(); ++t) {
+        for (const auto& [name, a] : pi.targets[t]) {
+          AccessorData x, y;
+          ASSERT_TRUE(read_accessor(in, a, what, &x).ok());
+          ASSERT_TRUE(read_accessor(out, po.targets[t].at(name), what, &y).ok());
+          for (std::size_t k = 0; k < ci.size(); ++k) {
+            ASSERT_EQ(element(x, ci[k]), element(y, co[k])) << what << " target " << name;
+          }
+        }
+      }
+      // Stats recomputed from the written file.
+      AccessorData pos;
+      ASSERT_TRUE(read_accessor(out, po.attributes.at("POSITION"), what, &pos).ok());
+      std::vector<std::array<double, 3>> positions(pos.count);
+      std::vector<std::array<double, 2>> tex(uv.count);
+      for (int i = 0; i < pos.count; ++i) positions[i] = {pos.get(i, 0), pos.get(i, 1), pos.get(i, 2)};
+      for (int i = 0; i < uv.count; ++i) tex[i] = {uv.get(i, 0), uv.get(i, 1)};
+      expect_metrics_agree(recompute(positions, tex, co), pj["stats"], 2e-3, what);
+    }
+  }
+}
+int check_round_trip(const tinygltf::Model& in, const tinygltf::Model& out, const Json& stats,
+                     bool overwrite = false) {
+  int count = 0;
+  check_round_trip_into(in, out, stats, overwrite, &count);
+  return count;
+}
+
+// Stats recomputed from gltf-transform's decoding of a (Draco) file.
+int check_decoded_stats(const fs::path& file, const Json& stats) {
+  const Json decoded = decode_with_gltf_transform(file);
+  EXPECT_FALSE(decoded.is_null()) << "gltf-transform cannot read " << file;
+  if (decoded.is_null()) return 0;
+  int checked = 0;
+  for (std::size_t m = 0; m < stats["meshes"].size(); ++m) {
+    for (std::size_t p = 0; p < stats["meshes"][m]["primitives"].size(); ++p) {
+      const Json& pj = stats["meshes"][m]["primitives"][p];
+      if (pj["status"] != "parameterized") continue;
+      const Json& dp = decoded["meshes"][m]["primitives"][p];
+      const std::string uv_name = pj["texcoord_attribute"];
+      EXPECT_TRUE(dp["attributes"].contains(uv_name)) << file;
+      if (!dp["attributes"].contains(uv_name)) continue;
+      const auto& pv = dp["attributes"]["POSITION"]["values"];
+      const auto& tv = dp["attributes"][uv_name]["values"];
+      std::vector<std::array<double, 3>> positions(pv.size() / 3);
+      std::vector<std::array<double, 2>> tex(tv.size() / 2);
+      for (std::size_t i = 0; i < positions.size(); ++i) {
+        positions[i] = {pv[3 * i].get<double>(), pv[3 * i + 1].get<double>(), pv[3 * i + 2].get<double>()};
+      }
+      for (std::size_t i = 0; i < tex.size(); ++i) tex[i] = {tv[2 * i].get<double>(), tv[2 * i + 1].get<double>()};
+      std::vector<uint32_t> corners;
+      for (const auto& i : dp["indices"]) corners.push_back(i.get<uint32_t>());
+      expect_metrics_agree(recompute(positions, tex, corners), pj["stats"], 5e-3,
+                           file.string() + " mesh " + std::to_string(m));
+      ++checked;
+    }
+  }
+  return checked;
+}
+
+bool has_draco(const fs::path& file) {
+  return read_file(file).find("KHR_draco_mesh_compression") != std::string::npos;
+}
+
+class GltfSample : public ::testing::TestWithParam<fs::path> {};
+
+TEST_P(GltfSample, RoundTripsValidAndIntact) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path src = GetParam();
+  const std::string ext = src.extension().string();
+  if (small_tests() && fs::file_size(src) > 1000000) GTEST_SKIP() << "large sample (UNFOLD_SMALL_TESTS)";
+  StatusOr<Asset> original = read_asset(src.string());
+  ASSERT_TRUE(original.ok()) << original.status().ToString();
+  StatusOr<Asset> asset = read_asset(src.string());
+  ASSERT_TRUE(asset.ok());
+  StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
+  ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+  for (const auto& key : {"faces", "angle_error_mean_rad", "termination", "notes", "asset", "meshes"}) {
+    EXPECT_TRUE(stats->contains(key)) << key;
+  }
+  const fs::path dir = temp_dir(sample_name(src));
+
+  // Plain output, same container.
+  const fs::path plain = dir / ("plain" + ext);
+  WriteOptions wo;
+  wo.draco = DracoOutput::kOff;
+  ASSERT_TRUE(write_asset(*asset, plain.string(), wo).ok());
+  const Json report = validate(plain);
+  EXPECT_EQ(report["errors"], 0) << report.dump();
+  EXPECT_FALSE(has_draco(plain));
+  StatusOr<Asset> back = read_asset(plain.string());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  const int parameterized = check_round_trip(original->impl().model, back->impl().model, *stats);
+  EXPECT_EQ(parameterized, (*stats)["asset"]["parameterized_primitives"].get<int>());
+  // The stats are in the asset too.
+  const std::string text = read_file(plain);
+  if (parameterized > 0) {
+    EXPECT_NE(text.find("\"unfold\""), std::string::npos);
+  }
+
+  // Draco in -> Draco out (the default), decodable by gltf-transform with the same stats.
+  if (original->had_draco()) {
+    const fs::path draco = dir / ("draco" + ext);
+    ASSERT_TRUE(write_asset(*asset, draco.string()).ok());
+    EXPECT_TRUE(has_draco(draco));
+    const Json dreport = validate(draco);
+    EXPECT_EQ(dreport["errors"], 0) << dreport.dump();
+    StatusOr<Asset> dback = read_asset(draco.string());
+    ASSERT_TRUE(dback.ok()) << dback.status().ToString();
+    EXPECT_TRUE(counts(original->impl().model) == counts(dback->impl().model));
+    EXPECT_EQ(check_decoded_stats(draco, *stats), parameterized);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Samples, GltfSample, ::testing::ValuesIn(sample_files()),
+                         [](const ::testing::TestParamInfo<fs::path>& p) { return sample_name(p.param); });
+
+TEST(GltfSamples, FixtureIsThere) { EXPECT_GE(sample_files().size(), 10u); }
+
+// ---- the generated disc ----
+
+TEST(GltfDisc, WeldsPrimitivesAndCarriesEveryAttribute) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("disc");
+  write_file(dir / "disc.glb", make_disc_glb());
+  StatusOr<Asset> original = read_asset((dir / "disc.glb").string());
+  ASSERT_TRUE(original.ok()) << original.status().ToString();
+  EXPECT_EQ(validate(dir / "disc.glb")["errors"], 0) << validate(dir / "disc.glb").dump();
+  StatusOr<Asset> asset = read_asset((dir / "disc.glb").string());
+  StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
+  ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+  const Json& prims = (*stats)["meshes"][0]["primitives"];
+  ASSERT_EQ(prims.size(), 2u);
+  for (const auto& pj : prims) {
+    EXPECT_EQ(pj["status"], "parameterized") << stats->dump(1);
+    EXPECT_EQ(pj["texcoord"], 2);  // 0 and 1 are taken
+    EXPECT_EQ(pj["welded_with_mesh"], true);
+    EXPECT_EQ(pj["stats"]["flipped_faces"], 0);
+  }
+  EXPECT_EQ((*stats)["meshes"][0]["status"], "parameterized");
+  EXPECT_EQ((*stats)["faces"], 2 * 11 * 11);
+  for (const char* ext : {".glb", ".gltf"}) {
+    const fs::path out = dir / (std::string("out") + ext);
+    ASSERT_TRUE(write_asset(*asset, out.string()).ok());
+    const Json report = validate(out);
+    EXPECT_EQ(report["errors"], 0) << report.dump();
+    EXPECT_EQ(report["warnings"], 0) << report.dump();
+    StatusOr<Asset> back = read_asset(out.string());
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(check_round_trip(original->impl().model, back->impl().model, *stats), 2);
+    // The material still samples TEXCOORD_0.
+    EXPECT_EQ(back->impl().model.materials[0].pbrMetallicRoughness.baseColorTexture.texCoord, 0);
+  }
+  // --embed: one self-contained file.
+  WriteOptions embed;
+  embed.embed = true;
+  ASSERT_TRUE(write_asset(*asset, (dir / "embedded.gltf").string(), embed).ok());
+  const std::string text = read_file(dir / "embedded.gltf");
+  EXPECT_NE(text.find("data:application/octet-stream;base64,"), std::string::npos);
+  EXPECT_EQ(validate(dir / "embedded.gltf")["errors"], 0);
+}
+
+TEST(GltfDisc, OverwriteMovesTheOldSetAndUpdatesTheMaterial) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("disc_overwrite");
+  write_file(dir / "disc.glb", make_disc_glb());
+  StatusOr<Asset> original = read_asset((dir / "disc.glb").string());
+  StatusOr<Asset> asset = read_asset((dir / "disc.glb").string());
+  UnwrapOptions o = fast_options();
+  o.overwrite = true;
+  StatusOr<Json> stats = unwrap_asset(&*asset, o);
+  ASSERT_TRUE(stats.ok());
+  for (const auto& pj : (*stats)["meshes"][0]["primitives"]) {
+    EXPECT_EQ(pj["texcoord"], 0);
+    EXPECT_EQ(pj["old_texcoord_0_moved_to"], 2);
+  }
+  ASSERT_TRUE(write_asset(*asset, (dir / "out.glb").string()).ok());
+  EXPECT_EQ(validate(dir / "out.glb")["errors"], 0) << validate(dir / "out.glb").dump();
+  StatusOr<Asset> back = read_asset((dir / "out.glb").string());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->impl().model.materials.size(), 1u);
+  EXPECT_EQ(back->impl().model.materials[0].pbrMetallicRoughness.baseColorTexture.texCoord, 2);
+  check_round_trip(original->impl().model, back->impl().model, *stats, /*overwrite=*/true);
+}
+
+TEST(GltfDisc, DracoOutputDecodesWithTheSameStats) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("disc_draco");
+  DiscOptions d;
+  d.morph_target = false;  // KHR_draco_mesh_compression has no morph targets
+  write_file(dir / "disc.glb", make_disc_glb(d));
+  StatusOr<Asset> asset = read_asset((dir / "disc.glb").string());
+  ASSERT_TRUE(asset.ok());
+  StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
+  ASSERT_TRUE(stats.ok());
+  WriteOptions wo;
+  wo.draco = DracoOutput::kOn;
+  for (const char* ext : {".glb", ".gltf"}) {
+    const fs::path out = dir / (std::string("out") + ext);
+    ASSERT_TRUE(write_asset(*asset, out.string(), wo).ok());
+    EXPECT_TRUE(has_draco(out));
+    EXPECT_EQ(validate(out)["errors"], 0) << validate(out).dump();
+    StatusOr<Asset> back = read_asset(out.string());
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_TRUE(back->had_draco());
+    EXPECT_EQ(check_decoded_stats(out, *stats), 2);
+  }
+}
+
+// ---- bad files ----
+
+Status read_bytes(const std::string& bytes) { return read_asset_from_memory(bytes, "").status(); }
+
+void expect_error(const std::string& bytes, const std::string& needle) {
+  const Status s = read_bytes(bytes);
+  EXPECT_FALSE(s.ok()) << needle;
+  EXPECT_NE(s.message().find(needle), std::string::npos) << s.ToString() << " (expected " << needle << ")";
+}
+
+TEST(GltfBadFiles, TruncatedAndWrongChunkLengths) {
+  const std::string glb = make_disc_glb();
+  for (std::size_t n : {std::size_t(0), std::size_t(4), std::size_t(11), std::size_t(12),
+                        std::size_t(19), std::size_t(20), std::size_t(100), glb.size() / 2,
+                        glb.size() - 1}) {
+    const Status s = read_bytes(glb.substr(0, n));
+    EXPECT_FALSE(s.ok()) << n;
+  }
+  expect_error(glb.substr(0, glb.size() - 4), "truncated");
+  std::string wrong = glb;
+  const uint32_t big = 1u << 30;
+  std::memcpy(&wrong[12], &big, 4);  // JSON chunk length
+  expect_error(wrong, "JSON chunk length");
+  wrong = glb;
+  const uint32_t v1 = 1;
+  std::memcpy(&wrong[4], &v1, 4);
+  expect_error(wrong, "only glTF 2.0");
+}
+
+TEST(GltfBadFiles, ClearErrorsNamingTheDefect) {
+  expect_error(R"({"asset": {"version": "1.0"}})", "glTF 1.0");
+  expect_error(R"({"meshes": []})", "asset.version");
+  expect_error(std::string(100000, '[') + std::string(100000, ']'), "nests deeper");
+  expect_error("{\"asset\": {\"version\": \"2.0\"", "invalid JSON");
+  expect_error(R"({"asset": {"version": "2.0"}, "extensionsRequired": ["EXT_meshopt_compression"],
+                  "extensionsUsed": ["EXT_meshopt_compression"]})",
+               "EXT_meshopt_compression");
+  DiscOptions nan;
+  nan.nan_position = true;
+  expect_error(make_disc_glb(nan), "not finite");
+  DiscOptions past;
+  past.index_past_end = 7;
+  expect_error(make_disc_glb(past), "past the vertex count");
+  // An accessor reaching past its buffer view.
+  expect_error(R"({"asset": {"version": "2.0"},
+    "buffers": [{"byteLength": 12, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAA"}],
+    "bufferViews": [{"buffer": 0, "byteLength": 12}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "VEC3"}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}]})",
+               "needs bytes up to 24");
+  // Missing external buffer and image (read from a folder).
+  const fs::path dir = temp_dir("missing");
+  write_file(dir / "a.gltf", R"({"asset": {"version": "2.0"},
+    "buffers": [{"byteLength": 12, "uri": "missing.bin"}]})");
+  StatusOr<Asset> a = read_asset((dir / "a.gltf").string());
+  ASSERT_FALSE(a.ok());
+  EXPECT_NE(a.status().message().find("missing.bin"), std::string::npos) << a.status().ToString();
+  write_file(dir / "b.gltf", R"({"asset": {"version": "2.0"}, "images": [{"uri": "missing.png"}]})");
+  StatusOr<Asset> b = read_asset((dir / "b.gltf").string());
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("missing.png"), std::string::npos) << b.status().ToString();
+  EXPECT_FALSE(read_asset((dir / "nothing.glb").string()).ok());
+}
+
+TEST(GltfBadFiles, CorruptDracoIsAnErrorNotAnEmptyMesh) {
+  const fs::path src = fs::path(UNFOLD_MESH_DIR) / "gltf/Box/glTF-Draco-Binary/Box_Draco.glb";
+  if (!fs::exists(src)) GTEST_SKIP() << src << " missing";
+  std::string bytes = read_file(src);
+  ASSERT_TRUE(read_bytes(bytes).ok());
+  // Zero the BIN chunk (the Draco data) after its header.
+  uint32_t json_length;
+  std::memcpy(&json_length, &bytes[12], 4);
+  const std::size_t bin = 20 + json_length + 8;
+  for (std::size_t i = bin; i < bytes.size(); ++i) bytes[i] = 0;
+  expect_error(bytes, "Draco");
+}
+
+// Deterministic corruptions of every small sample: each must be refused or processed
+// without crashing (the sanitizer build checks for out-of-bounds reads).
+TEST(GltfBadFiles, CorruptVariantsNeverCrash) {
+  std::vector<std::string> inputs = {make_disc_glb()};
+  for (const auto& f : sample_files()) {
+    if (f.extension() == ".glb" && fs::file_size(f) < 300000) inputs.push_back(read_file(f));
+  }
+  uint64_t state = 12345;
+  auto next = [&]() {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<uint32_t>(state >> 33);
+  };
+  const int variants = small_tests() ? 20 : 60;
+  int read_ok = 0, total = 0;
+  const fs::path dir = temp_dir("corrupt");
+  for (const std::string& original : inputs) {
+    uint32_t json_length = 0;
+    std::memcpy(&json_length, original.data() + 12, 4);
+    for (int v = 0; v < variants; ++v) {
+      std::string bytes = original;
+      const int flips = 1 + next() % 4;
+      for (int k = 0; k < flips; ++k) {
+        // Mostly in the JSON (numbers, lengths), sometimes in the binary data.
+        const std::size_t span = (v % 3 == 0) ? bytes.size() : std::min<std::size_t>(bytes.size(), 20 + json_length);
+        const std::size_t at = next() % span;
+        bytes[at] = (v % 2) ? static_cast<char>(next()) : static_cast<char>('0' + next() % 10);
+      }
+      if (v % 7 == 0) bytes.resize(next() % bytes.size());
+      ++total;
+      StatusOr<Asset> asset = read_asset_from_memory(bytes, "");
+      if (!asset.ok()) {
+        EXPECT_FALSE(asset.status().message().empty());
+        continue;
+      }
+      ++read_ok;
+      UnwrapOptions o = fast_options();
+      o.parameterize.solver.max_iterations = 5;
+      StatusOr<Json> stats = unwrap_asset(&*asset, o);
+      if (stats.ok()) {
+        (void)write_asset(*asset, (dir / "out.glb").string());
+      }
+    }
+  }
+  std::printf("corrupt variants: %d of %d read\n", read_ok, total);
+}
+
+}  // namespace
+}  // namespace unfold::gltf::test
