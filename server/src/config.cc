@@ -70,6 +70,12 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
       {"result-ttl-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->result_ttl_s); }},
       {"max-jobs-kept", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 1, 100000000, &c->max_jobs_kept); }},
       {"shutdown-grace-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->shutdown_grace_s); }},
+      {"concurrent-solves", [c](const std::string& n, const std::string& v) {
+         int on = 0;
+         Status st = parse_int(n, v, 0, 1, &on);
+         c->concurrent_solves = on == 1;
+         return st;
+       }},
       {"token", [c](const std::string&, const std::string& v) { c->token = v; return Status::Ok(); }},
       {"cors-origins", [c](const std::string&, const std::string& v) { c->cors_origins = split_list(v); return Status::Ok(); }},
   };
@@ -101,6 +107,7 @@ nlohmann::json ServerConfig::ToJson() const {
           {"result_ttl_s", result_ttl_s},
           {"max_jobs_kept", max_jobs_kept},
           {"shutdown_grace_s", shutdown_grace_s},
+          {"concurrent_solves", concurrent_solves},
           {"token", token.empty() ? "" : "set"},
           {"cors_origins", cors_origins}};
 }
@@ -109,7 +116,7 @@ std::string usage() {
   return "Usage: unfold-server [--bind ADDR] [--port N] [--workers N] [--queue N]\n"
          "                     [--max-upload-mb MB] [--max-faces N] [--job-timeout-s S]\n"
          "                     [--result-ttl-s S] [--max-jobs-kept N] [--shutdown-grace-s S]\n"
-         "                     [--token TOKEN] [--cors-origins LIST]\n"
+         "                     [--concurrent-solves 0|1] [--token TOKEN] [--cors-origins LIST]\n"
          "\n"
          "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
          "Every flag can also be set by an environment variable: --max-upload-mb is\n"
@@ -125,6 +132,8 @@ std::string usage() {
          "  --result-ttl-s S       how long finished jobs and results are kept (default 3600)\n"
          "  --max-jobs-kept N      finished jobs kept at most, oldest evicted (default 1000)\n"
          "  --shutdown-grace-s S   on SIGTERM, time running jobs get to finish (default 10)\n"
+         "  --concurrent-solves 0|1  1: solves run in parallel (needs a thread-safe BLAS;\n"
+         "                         Debian's openblas-serial is not), default 0: one at a time\n"
          "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
          "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n";
 }

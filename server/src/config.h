@@ -23,6 +23,11 @@ struct ServerConfig {
   double result_ttl_s = 3600;            // --result-ttl-s / UNFOLD_RESULT_TTL_S: finished jobs kept
   int max_jobs_kept = 1000;              // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
   double shutdown_grace_s = 10;          // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
+  // Debian's openblas-serial (0.3.21) is not safe for concurrent calls from several threads (no
+  // USE_LOCKING): concurrent CHOLMOD factorisations then give non-deterministic, sometimes wrong
+  // results. So by default one solve runs at a time (the workers still queue, cancel, time out and
+  // encode independently); set this with a thread-safe BLAS (openblas-pthread, reference BLAS).
+  bool concurrent_solves = false;        // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (0 | 1)
   std::string token;                     // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
   std::vector<std::string> cors_origins; // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
 

@@ -419,8 +419,11 @@ void JobService::run_job(Job& job) {
       }
       return true;
     };
+    std::unique_lock<std::mutex> blas_lock(solve_mu_, std::defer_lock);
+    if (!config_.concurrent_solves) blas_lock.lock();
     StatusOr<Parameterization> solved =
         parameterize(job.input().mesh.mesh(), job.input().options, progress);
+    if (blas_lock.owns_lock()) blas_lock.unlock();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {
       Problem p = MakeProblem(504, "job-timeout", "Job timed out",

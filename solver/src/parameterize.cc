@@ -321,19 +321,10 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   if (init == Initialization::kAuto)
     init = linear_energy ? Initialization::kNone
            : options.boundary == BoundaryMode::kFree ? Initialization::kLscm : Initialization::kCircle;
-  // Scale-free energies with a free boundary and no pins: two automatic pins. With the
-  // Proposition 1 (iii) constraints they are the ends of the longest boundary edge (the square
-  // case, solved exactly); otherwise two boundary points far apart.
+  // Scale-free energies with a free boundary and no pins: two boundary points far apart are
+  // pinned (as LSCM does); the result is then scaled to the 3D area.
   const auto [fa, fb] = far_boundary_pair(mesh);
-  std::pair<int, int> auto_pins{mesh.boundary[fa], mesh.boundary[fb]};
-  if (midpoint) {
-    double best = -1;
-    for (int k = 0; k < nb; ++k) {
-      const int a = mesh.boundary[k], b = mesh.boundary[(k + 1) % nb];
-      const double len = (mesh.X[a] - mesh.X[b]).squaredNorm();
-      if (len > best) { best = len; auto_pins = {a, b}; }
-    }
-  }
+  const std::pair<int, int> auto_pins{mesh.boundary[fa], mesh.boundary[fb]};
   const bool use_auto_pins = options.boundary == BoundaryMode::kFree && !scale_fixed && pins.size() < 2;
   const double radius = (options.boundary != BoundaryMode::kRiemann && metric) ? std::sqrt(area3d / M_PI) : 1.0;
   std::vector<cplx> uv;

@@ -1,8 +1,8 @@
 #include "telescoped.h"
 
-#include <deque>
 
 #include <Eigen/SparseCore>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 
 namespace unfold::internal {
@@ -58,7 +58,9 @@ bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& 
   if (fixed_interior != 0) return false;
   const bool all_fixed = fixed_boundary == static_cast<int>(mesh.boundary.size());
   if (all_fixed) return fixed_duals == 1 && tied_duals == 0;  // Proposition 1 (ii)
-  return fixed_boundary == 2 && free_duals == 1 && fixed_duals == 0;  // Proposition 1 (iii), square case
+  // Proposition 1 (iii): two boundary vertices fixed, every other boundary-edge dual point at
+  // its edge's midpoint (a free one may only join the two fixed vertices).
+  return fixed_boundary == 2 && free_duals <= 1 && fixed_duals == 0;
 }
 
 StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
@@ -129,38 +131,38 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
       known[m] = 1;
     }
   }
-  // Integrate the face dual points across the dual graph: (c_f - c_g) = rho (z_j - z_i).
-  std::vector<std::vector<int>> face_edges(mesh.num_faces());
-  for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
-    face_edges[mesh.edges[e].left].push_back(static_cast<int>(e));
-    if (mesh.edges[e].right >= 0) face_edges[mesh.edges[e].right].push_back(static_cast<int>(e));
-  }
-  std::deque<int> queue;
-  for (std::size_t e = 0; e < mesh.edges.size() && queue.empty(); ++e) {
-    const MeshEdge& me = mesh.edges[e];
-    if (me.right >= 0 || !known[cs.edge_dual_of_edge[e]]) continue;
-    const int cf = nv + me.left;
-    z[cf] = z[cs.edge_dual_of_edge[e]] + cs.edge_rho[e] * (z[me.j] - z[me.i]);
-    known[cf] = 1;
-    queue.push_back(me.left);
-  }
-  while (!queue.empty()) {
-    const int f = queue.front();
-    queue.pop_front();
-    for (int e : face_edges[f]) {
+  // The dual points that are still unknown (face duals, free boundary-edge duals) minimise H
+  // with the primal vertices fixed: a least-squares problem on the dual graph whose normal
+  // matrix is a real graph Laplacian. Where the quad system is consistent (Proposition 1 (ii),
+  // (iii) with the fixed vertices at the ends of one boundary edge) this integrates
+  // c_f - c_g = rho_e (z_j - z_i) exactly and H = 0; otherwise H keeps the residual of the
+  // fixed vertices' stars.
+  std::vector<int> col(cs.num_unknowns(), -1);
+  int nd = 0;
+  for (int u = nv; u < cs.num_unknowns(); ++u)
+    if (!known[u]) col[u] = nd++;
+  if (nd > 0) {
+    std::vector<Eigen::Triplet<double>> at;
+    Eigen::VectorXcd atb = Eigen::VectorXcd::Zero(nd);
+    for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
       const MeshEdge& me = mesh.edges[e];
-      const cplx d = cs.edge_rho[e] * (z[me.j] - z[me.i]);
-      if (me.right < 0) {
-        const int m = cs.edge_dual_of_edge[e];
-        if (!known[m]) { z[m] = z[nv + f] - d; known[m] = 1; }
-        continue;
-      }
-      const int other = me.left == f ? me.right : me.left;
-      if (known[nv + other]) continue;
-      z[nv + other] = me.left == f ? z[nv + f] - d : z[nv + f] + d;
-      known[nv + other] = 1;
-      queue.push_back(other);
+      const int plus = nv + me.left, minus = me.right >= 0 ? nv + me.right : cs.edge_dual_of_edge[e];
+      // Residual z_plus - z_minus - t = 0 with t = rho (z_j - z_i).
+      cplx b = cs.edge_rho[e] * (z[me.j] - z[me.i]);
+      if (col[plus] < 0) b -= z[plus];
+      if (col[minus] < 0) b += z[minus];
+      const int cp = col[plus], cm = col[minus];
+      if (cp >= 0) { at.emplace_back(cp, cp, 1.0); atb[cp] += b; }
+      if (cm >= 0) { at.emplace_back(cm, cm, 1.0); atb[cm] -= b; }
+      if (cp >= 0 && cm >= 0) { at.emplace_back(cp, cm, -1.0); at.emplace_back(cm, cp, -1.0); }
     }
+    Eigen::SparseMatrix<double> L(nd, nd);
+    L.setFromTriplets(at.begin(), at.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(L);
+    if (ldlt.info() != Eigen::Success) return SolverFailed("the dual-point system is singular");
+    const Eigen::VectorXd re = ldlt.solve(atb.real()), im = ldlt.solve(atb.imag());
+    for (int u = nv; u < cs.num_unknowns(); ++u)
+      if (col[u] >= 0) z[u] = cplx(re[col[u]], im[col[u]]);
   }
   return z;
 }

@@ -13,14 +13,15 @@
 
 namespace unfold::internal {
 
-// True when `problem` (dual structure, H only) is one of the square systems this solves:
-// (ii) every primal boundary vertex and one boundary-edge dual point fixed, or (iii) the two ends
-// of one boundary edge fixed, its dual point free and every other boundary-edge dual point at
-// the midpoint of its edge.
+// True when `problem` (dual structure, H only) has a square primal telescoped system:
+// (ii) every primal boundary vertex and one boundary-edge dual point fixed, or (iii) two boundary
+// vertices fixed and every boundary-edge dual point at the midpoint of its edge (the one joining
+// the two fixed vertices, if they are neighbours, may be free). Proposition 1: with
+// circumcenters these are the cotan harmonic map and exactly LSCM.
 bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem);
 
-// Solves that system; returns every unknown (primal and dual points), or an error when the
-// primal system is singular.
+// Solves that system for the primal vertices, then the dual points by least squares on H
+// with the primal vertices fixed; returns every unknown, or an error when singular.
 StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
                                                           const LeastSquaresProblem& problem);
 

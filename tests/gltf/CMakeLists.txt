@@ -16,3 +16,30 @@ target_compile_definitions(gltf_cli_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
   UNFOLD_GLTF_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(gltf_cli_test unfold)
+
+# The fuzz target. Always built as a corpus replayer over the samples (runs in every build,
+# sanitizers included); with clang and UNFOLD_BUILD_FUZZERS=ON also as a libFuzzer binary that
+# ctest runs for a short, fixed time from the same corpus.
+add_executable(gltf_fuzz_replay gltf_fuzzer.cc)
+target_include_directories(gltf_fuzz_replay PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
+target_link_libraries(gltf_fuzz_replay PRIVATE unfold_gltf unfold_warnings)
+add_test(NAME gltf_fuzz_replay COMMAND gltf_fuzz_replay ${UNFOLD_MESH_DIR}/gltf)
+set_tests_properties(gltf_fuzz_replay PROPERTIES TIMEOUT 600)
+
+option(UNFOLD_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
+if(UNFOLD_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "UNFOLD_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_executable(gltf_fuzzer gltf_fuzzer.cc)
+  target_include_directories(gltf_fuzzer PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
+  target_compile_definitions(gltf_fuzzer PRIVATE UNFOLD_LIBFUZZER)
+  target_compile_options(gltf_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(gltf_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(gltf_fuzzer PRIVATE unfold_gltf)
+  set(UNFOLD_FUZZ_SECONDS 30 CACHE STRING "How long ctest runs each fuzzer")
+  add_test(NAME gltf_fuzzer
+           COMMAND gltf_fuzzer -max_total_time=${UNFOLD_FUZZ_SECONDS} -seed=1 -max_len=262144
+                   -rss_limit_mb=2048 ${UNFOLD_MESH_DIR}/gltf/special)
+  set_tests_properties(gltf_fuzzer PROPERTIES TIMEOUT 300)
+endif()

@@ -74,7 +74,9 @@ TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {
 
 TEST(GltfCli, DracoOnRequest) {
   const fs::path dir = temp_dir("cli_draco");
-  write_file(dir / "disc.glb", make_disc_glb());
+  DiscOptions no_morph;
+  no_morph.morph_target = false;  // primitives with morph targets stay uncompressed
+  write_file(dir / "disc.glb", make_disc_glb(no_morph));
   const CliRun r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "out.glb").string() + " --draco", dir);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(read_file(dir / "out.glb").find("KHR_draco_mesh_compression"), std::string::npos);

@@ -189,6 +189,14 @@ int check_decoded_stats(const fs::path& file, const Json& stats) {
   return checked;
 }
 
+Status read_bytes(const std::string& bytes) { return read_asset_from_memory(bytes, "").status(); }
+
+void expect_error(const std::string& bytes, const std::string& needle) {
+  const Status s = read_bytes(bytes);
+  EXPECT_FALSE(s.ok()) << needle;
+  EXPECT_NE(s.message().find(needle), std::string::npos) << s.ToString() << " (expected " << needle << ")";
+}
+
 bool has_draco(const fs::path& file) {
   return read_file(file).find("KHR_draco_mesh_compression") != std::string::npos;
 }
@@ -338,15 +346,55 @@ TEST(GltfDisc, DracoOutputDecodesWithTheSameStats) {
   }
 }
 
+// EXT_meshopt_compression (+ KHR_mesh_quantization, as gltf-transform writes it): decoded,
+// unwrapped, written uncompressed and valid.
+TEST(GltfMeshopt, DecodesAndWritesUncompressed) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("meshopt");
+  write_file(dir / "disc.glb", make_disc_glb());
+  for (const char* ext : {".glb", ".gltf"}) {
+    const fs::path packed = dir / (std::string("packed") + ext);
+    int rc = 0;
+    const std::string log = run_capture(std::string(UNFOLD_NODE_MODULES) + "/.bin/gltf-transform meshopt " +
+                                            (dir / "disc.glb").string() + " " + packed.string() + " 2>&1",
+                                        &rc);
+    ASSERT_EQ(rc, 0) << log;
+    ASSERT_NE(read_file(packed).find("EXT_meshopt_compression"), std::string::npos);
+    StatusOr<Asset> asset = read_asset(packed.string());
+    ASSERT_TRUE(asset.ok()) << asset.status().ToString();
+    StatusOr<Asset> original = read_asset(packed.string());
+    StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
+    ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+    EXPECT_EQ((*stats)["asset"]["parameterized_primitives"], 2) << stats->dump(1);
+    const fs::path out = dir / (std::string("out") + ext);
+    ASSERT_TRUE(write_asset(*asset, out.string()).ok());
+    EXPECT_EQ(read_file(out).find("EXT_meshopt_compression"), std::string::npos);
+    const Json report = validate(out);
+    EXPECT_EQ(report["errors"], 0) << report.dump();
+    StatusOr<Asset> back = read_asset(out.string());
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    EXPECT_EQ(check_round_trip(original->impl().model, back->impl().model, *stats), 2);
+  }
+}
+
+TEST(GltfBadFiles, CorruptMeshoptIsAnError) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("meshopt_bad");
+  write_file(dir / "disc.glb", make_disc_glb());
+  int rc = 0;
+  run_capture(std::string(UNFOLD_NODE_MODULES) + "/.bin/gltf-transform meshopt " +
+                  (dir / "disc.glb").string() + " " + (dir / "packed.glb").string() + " 2>&1",
+              &rc);
+  ASSERT_EQ(rc, 0);
+  std::string bytes = read_file(dir / "packed.glb");
+  uint32_t json_length;
+  std::memcpy(&json_length, &bytes[12], 4);
+  for (std::size_t i = 20 + json_length + 8; i < bytes.size(); ++i) bytes[i] = char(0xff);
+  expect_error(bytes, "meshopt");
+}
+
 // ---- bad files ----
 
-Status read_bytes(const std::string& bytes) { return read_asset_from_memory(bytes, "").status(); }
-
-void expect_error(const std::string& bytes, const std::string& needle) {
-  const Status s = read_bytes(bytes);
-  EXPECT_FALSE(s.ok()) << needle;
-  EXPECT_NE(s.message().find(needle), std::string::npos) << s.ToString() << " (expected " << needle << ")";
-}
 
 TEST(GltfBadFiles, TruncatedAndWrongChunkLengths) {
   const std::string glb = make_disc_glb();

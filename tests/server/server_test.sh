@@ -71,7 +71,7 @@ wait_final() {
   JOB_STATUS=""
   while ((SECONDS < deadline)); do
     JOB_STATUS="$("${CURL[@]}" "$base/v1/jobs/$id" | jq -r .status)"
-    case "$JOB_STATUS" in succeeded | failed | canceled) return 0 ;; esac
+    case "$JOB_STATUS" in succeeded | failed | canceled | null | "") return 0 ;; esac
     sleep 0.1
   done
 }
@@ -86,7 +86,7 @@ wait_status() {  # wait_status BASE ID WANTED SECONDS
 }
 
 # ---------------------------------------------------------------- main server
-start_server "$WORK/server.log" --workers 2 --queue 8 --max-upload-mb 1 --job-timeout-s 60 \
+start_server "$WORK/server.log" --workers 2 --queue 32 --max-upload-mb 1 --job-timeout-s 60 \
   --cors-origins http://example.test
 BASE="http://127.0.0.1:$PORT"
 echo "# server on $BASE"
@@ -269,7 +269,11 @@ check "metrics: chunked rejection counted" "1" "$(grep -c '^unfold_requests_reje
 kill -TERM "$SERVER_PID"; wait "$SERVER_PID"; RC=$?
 check "SIGTERM: exit 0" 0 "$RC"
 grep -q '"msg":"request"' "$WORK/server.log" && pass "JSON access log lines" || fail "no access log"
-jq -e . "$WORK/server.log" >/dev/null && pass "every log line is JSON" || fail "non-JSON log line"
+if jq -e . "$WORK/server.log" >/dev/null; then
+  pass "every log line is JSON"
+else
+  fail "non-JSON log line: $(grep -v '^{' "$WORK/server.log" | head -3)"
+fi
 
 # ---------------------------------------------------------------- queue full, SIGTERM mid-job
 start_server "$WORK/small.log" --workers 1 --queue 1 --shutdown-grace-s 0.5 --token s3cret

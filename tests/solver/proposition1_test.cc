@@ -166,6 +166,7 @@ TEST(Proposition1, LscmPresetIsLscmWhenPinsAreTheEndsOfOneBoundaryEdge) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   const auto ref = reference_lscm(m, a, {0, 0}, b, {d.norm(), 0});
   EXPECT_LT(rel_diff(r->uv, ref), 1e-8);
+  EXPECT_LT(r->summary.final_energy.conformal, 1e-20);  // the square case: H = 0 exactly
 }
 
 TEST(Proposition1, LscmPresetIsCloseToLscmWithPinsFarApart) {
@@ -186,9 +187,13 @@ TEST(Proposition1, LscmPresetIsCloseToLscmWithPinsFarApart) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   const auto ref = reference_lscm(m, a, {0, 0}, b, {best, 0});
   const double diff = rel_diff(r->uv, ref);
-  std::cout << "lscm preset vs LSCM, pins far apart: relative difference " << diff << "\n";
-  EXPECT_LT(diff, 1e-3);
-  EXPECT_GT(diff, 0.0);  // over-determined by one complex equation: not exact (method.md §4)
+  std::cout << "lscm preset vs LSCM, pins far apart: relative difference " << diff << ", H "
+            << r->summary.final_energy.conformal << "\n";
+  // The primal telescoped system at the free vertices is LSCM's normal equations, so the primal
+  // positions are exactly LSCM's (better than the 1e-3 of a least-squares solve over all quads);
+  // the quad system is over-determined by one complex equation, so H keeps a residual there.
+  EXPECT_LT(diff, 1e-8);
+  EXPECT_GT(r->summary.final_energy.conformal, 1e-12);
 }
 
 }  // namespace

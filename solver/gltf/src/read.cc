@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "draco_codec.h"
+#include "meshopt_codec.h"
 #include "model.h"
 
 namespace unfold::gltf {
@@ -117,9 +118,26 @@ Status check_json(const std::string& text, const ReadLimits& limits, Json* out) 
   return Status::Ok();
 }
 
-// Moves "indices" of every Draco primitive into its extension object (kDracoIndicesKey).
-bool hide_draco_indices(Json* doc) {
+// Rewrites what tinygltf would refuse although it is valid glTF: the "indices" of every Draco
+// primitive (an accessor without a bufferView) move into its extension object
+// (kDracoIndicesKey); an EXT_meshopt_compression fallback buffer (no data) gets one placeholder
+// byte, its byteLength kept in the extension (kMeshoptLengthKey).
+bool rewrite_for_tinygltf(Json* doc) {
   bool changed = false;
+  auto buffers = doc->find("buffers");
+  if (buffers != doc->end() && buffers->is_array()) {
+    for (Json& b : *buffers) {
+      if (!b.is_object() || b.contains("uri") || !b.contains("extensions") ||
+          !b["extensions"].is_object() || !b["extensions"].contains("EXT_meshopt_compression") ||
+          !b["extensions"]["EXT_meshopt_compression"].is_object()) {
+        continue;
+      }
+      b["extensions"]["EXT_meshopt_compression"][kMeshoptLengthKey] = b.value("byteLength", 0);
+      b["byteLength"] = 1;
+      b["uri"] = "data:application/octet-stream;base64,AA==";
+      changed = true;
+    }
+  }
   auto meshes = doc->find("meshes");
   if (meshes == doc->end() || !meshes->is_array()) return false;
   for (Json& mesh : *meshes) {
@@ -177,6 +195,7 @@ bool read_bytes(const fs::path& path, std::string* out) {
 bool can_pass_required(const std::string& name) {
   static const std::set<std::string> kOk = {
       "KHR_draco_mesh_compression", "KHR_mesh_quantization", "KHR_texture_transform",
+      "EXT_meshopt_compression",
       "KHR_texture_basisu",         "EXT_texture_webp",      "KHR_materials_unlit",
       "KHR_lights_punctual",        "EXT_mesh_gpu_instancing", "KHR_materials_variants"};
   return kOk.count(name) > 0 || name.rfind("KHR_materials_", 0) == 0;
@@ -274,10 +293,9 @@ StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir,
   }
   Json doc;
   if (Status s = check_json(json_text, limits, &doc); !s.ok()) return s;
-  // tinygltf refuses an indices accessor without a bufferView, which is how Draco primitives
-  // come. Their "indices" move into the extension object, where draco_codec.cc finds them.
+  // Valid glTF that tinygltf refuses (Draco indices, meshopt fallback buffers) is rewritten.
   std::string rewritten;
-  if (hide_draco_indices(&doc)) {
+  if (rewrite_for_tinygltf(&doc)) {
     const std::string new_json = doc.dump();
     if (binary) {
       const uint64_t bin_at = (uint64_t{20} + json_text.size() + 3) / 4 * 4;
@@ -360,6 +378,8 @@ StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir,
     image.image.clear();
   }
 
+  bool meshopt = false;
+  if (Status s = decode_meshopt_views(&model, &meshopt); !s.ok()) return s;
   bool draco = false;
   if (Status s = decode_draco_primitives(&model, &draco); !s.ok()) return s;
   impl->had_draco = draco;

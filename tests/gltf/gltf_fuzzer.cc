@@ -1,0 +1,72 @@
+// Fuzz target for the glTF / GLB reader (and through it the Draco decoder), plus the raw Draco
+// decoder. The first byte picks the target: 'D' raw Draco bytes, anything else a glTF asset
+// (GLB when it starts with "glTF") that is read and, when it reads, unwrapped.
+//
+// With clang and -DUNFOLD_BUILD_FUZZERS=ON this is a libFuzzer binary (CI runs it for a fixed
+// time, see tests/gltf/CMakeLists.txt). Without libFuzzer the same function is driven by a
+// main() that replays the files and folders given on the command line (a regression test that
+// runs under the sanitizer build).
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "draco_codec.h"
+#include "unfold/gltf/gltf_asset.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+  using namespace unfold::gltf;
+  if (size > 0 && data[0] == 'D') {
+    std::vector<uint8_t> bytes(data + 1, data + size);
+    int points = 0, faces = 0;
+    (void)decode_draco_bytes(bytes, &points, &faces);
+    return 0;
+  }
+  ReadLimits limits;
+  limits.max_file_bytes = 1 << 20;
+  StatusOr<Asset> asset =
+      read_asset_from_memory(std::string(reinterpret_cast<const char*>(data), size), "", limits);
+  if (!asset.ok()) return 0;
+  UnwrapOptions options;
+  options.parameterize.solver.max_iterations = 3;
+  (void)unwrap_asset(&*asset, options);
+  return 0;
+}
+
+#ifndef UNFOLD_LIBFUZZER
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+int main(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  int files = 0;
+  auto run = [&files](const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    const std::string bytes = s.str();
+    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+    // Also every prefix length class (truncations) and the raw-Draco path on the same bytes.
+    for (std::size_t cut : {bytes.size() / 3, bytes.size() / 2, bytes.size() - bytes.size() / 10}) {
+      LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), cut);
+    }
+    const std::string draco = "D" + bytes;
+    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
+    ++files;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const fs::path p = argv[i];
+    if (fs::is_directory(p)) {
+      for (const auto& e : fs::recursive_directory_iterator(p)) {
+        if (e.is_regular_file()) run(e.path());
+      }
+    } else {
+      run(p);
+    }
+  }
+  std::printf("gltf_fuzzer: replayed %d files\n", files);
+  return 0;
+}
+#endif
