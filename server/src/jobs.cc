@@ -384,9 +384,21 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
 }
 
 void JobService::run_job(Job& job) {
+  // The job counts as queued until it holds the solve lock (when solves are serialised); a
+  // cancel or shutdown meanwhile ends it without solving.
+  std::unique_lock<std::timed_mutex> solve_lock(solve_mu_, std::defer_lock);
+  if (!config_.concurrent_solves) {
+    while (!solve_lock.try_lock_for(std::chrono::milliseconds(50)) &&
+           job.cancel_reason() == CancelReason::kNone) {
+    }
+  }
   if (job.cancel_reason() != CancelReason::kNone) {
     finish_job(job, JobStatus::kCanceled,
-               MakeProblem(409, "canceled", "Job canceled", "canceled before it started"), "canceled");
+               job.cancel_reason() == CancelReason::kShutdown
+                   ? MakeProblem(503, "shutting-down", "Service shutting down",
+                                 "the server stopped before the job started")
+                   : MakeProblem(409, "canceled", "Job canceled", "canceled before it started"),
+               "canceled");
     return;
   }
   const auto started = Clock::now();
@@ -419,11 +431,9 @@ void JobService::run_job(Job& job) {
       }
       return true;
     };
-    std::unique_lock<std::mutex> blas_lock(solve_mu_, std::defer_lock);
-    if (!config_.concurrent_solves) blas_lock.lock();
     StatusOr<Parameterization> solved =
         parameterize(job.input().mesh.mesh(), job.input().options, progress);
-    if (blas_lock.owns_lock()) blas_lock.unlock();
+    if (solve_lock.owns_lock()) solve_lock.unlock();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {
       Problem p = MakeProblem(504, "job-timeout", "Job timed out",

@@ -146,7 +146,7 @@ class JobService {
   ServiceMetrics* const metrics_;
   std::atomic<bool> accepting_{true};
 
-  std::mutex solve_mu_;  // one solve at a time unless config_.concurrent_solves (see config.h)
+  std::timed_mutex solve_mu_;  // one solve at a time unless config_.concurrent_solves (see config.h)
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  // queue non-empty or stopping
   std::condition_variable idle_cv_;  // a worker finished a job

@@ -31,7 +31,7 @@ SLOW_OPTIONS='{"solver": {"algorithm": "lbfgs", "max_iterations": 100000, "toler
 # start_server LOG ARGS... -> sets PORT and SERVER_PID
 start_server() {
   local log="$1"; shift
-  "$BIN" --port 0 "$@" >"$log" 2>&1 &
+  "$BIN" --port 0 "$@" >"$log" 2>"$log.stderr" &
   SERVER_PID=$!
   PIDS+=("$SERVER_PID")
   PORT=""
@@ -40,7 +40,7 @@ start_server() {
     [[ -n "$PORT" && "$PORT" != "null" ]] && return 0
     sleep 0.05
   done
-  echo "server did not start:"; cat "$log"; exit 1
+  echo "server did not start:"; cat "$log" "$log.stderr"; exit 1
 }
 
 # request METHOD URL [curl args...] -> STATUS, CTYPE, BODY (file $WORK/body), HEADERS ($WORK/headers)

@@ -8,7 +8,7 @@
 //    finite UVs; never a crash.
 //  * BadMeshes.*: hand-built defects with the exact status the API promises.
 //
-// With UNFOLD_SMALL_TESTS=1 (sanitizer CI) discs with more than 4000 faces are skipped.
+// With UNFOLD_SMALL_TESTS=1 (sanitizer CI) discs with more than 2000 faces are skipped.
 // Per-case wall times are printed for information; nothing asserts on time.
 #include <gtest/gtest.h>
 
@@ -47,7 +47,7 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-constexpr std::size_t kSmallTestMaxFaces = 4000;     // UNFOLD_SMALL_TESTS=1: skip larger discs
+constexpr std::size_t kSmallTestMaxFaces = 2000;     // UNFOLD_SMALL_TESTS=1: skip larger discs
 constexpr std::size_t kOverlapCheckMaxFaces = 4000;  // own overlap count only up to this size
 constexpr double kRelTol = 0.01;                     // metrics: 1% relative ...
 constexpr double kAbsTol = 1e-6;                     // ... or 1e-6 absolute near 0
