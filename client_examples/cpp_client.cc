@@ -11,11 +11,10 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 int main(int argc, char** argv) {
   if (argc < 3) {
@@ -44,13 +43,15 @@ int main(int argc, char** argv) {
   auto res = client.Post("/v1/jobs", parts);
   if (!res || res->status != 202) {
     std::cerr << "unfold-client-example: submit failed: "
-              << (res ? std::to_string(res->status) + " " + res->body : httplib::to_string(res.error()))
+              << (res ? std::to_string(res->status) + " " + res->body
+                      : httplib::to_string(res.error()))
               << "\n";
     return 1;
   }
   nlohmann::json job = nlohmann::json::parse(res->body);
   const std::string id = job["id"];
-  std::cerr << "unfold-client-example: job " << id << " " << job["status"].get<std::string>() << "\n";
+  std::cerr << "unfold-client-example: job " << id << " " << job["status"].get<std::string>()
+            << "\n";
   for (;;) {
     const std::string status = job["status"];
     if (status == "succeeded") break;

@@ -53,38 +53,68 @@ using Setter = std::function<Status(const std::string& name, const std::string& 
 
 std::map<std::string, Setter> setters(ServerConfig* c) {
   return {
-      {"bind", [c](const std::string&, const std::string& v) {
+      {"bind",
+       [c](const std::string&, const std::string& v) {
          c->bind = v;
          return v.empty() ? InvalidArgument("bind: empty address") : Status::Ok();
        }},
-      {"port", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 65535, &c->port); }},
-      {"workers", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 1024, &c->workers); }},
-      {"queue", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 0, 1000000, &c->queue); }},
-      {"max-upload-mb", [c](const std::string& n, const std::string& v) {
+      {"port", [c](const std::string& n,
+                   const std::string& v) { return parse_int(n, v, 0, 65535, &c->port); }},
+      {"workers", [c](const std::string& n,
+                      const std::string& v) { return parse_int(n, v, 0, 1024, &c->workers); }},
+      {"queue", [c](const std::string& n,
+                    const std::string& v) { return parse_int(n, v, 0, 1000000, &c->queue); }},
+      {"max-upload-mb",
+       [c](const std::string& n, const std::string& v) {
          Status s = parse_number(n, v, 0, &c->max_upload_mb);
          if (s.ok() && c->max_upload_mb <= 0) return InvalidArgument(n + ": must be > 0");
          return s;
        }},
-      {"max-faces", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 1, 2000000000, &c->max_faces); }},
-      {"job-timeout-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->job_timeout_s); }},
-      {"result-ttl-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->result_ttl_s); }},
-      {"max-jobs-kept", [c](const std::string& n, const std::string& v) { return parse_int(n, v, 1, 100000000, &c->max_jobs_kept); }},
-      {"shutdown-grace-s", [c](const std::string& n, const std::string& v) { return parse_number(n, v, 0, &c->shutdown_grace_s); }},
-      {"concurrent-solves", [c](const std::string& n, const std::string& v) {
+      {"max-faces",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 2000000000, &c->max_faces);
+       }},
+      {"job-timeout-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->job_timeout_s);
+       }},
+      {"result-ttl-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->result_ttl_s);
+       }},
+      {"max-jobs-kept",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 100000000, &c->max_jobs_kept);
+       }},
+      {"shutdown-grace-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->shutdown_grace_s);
+       }},
+      {"concurrent-solves",
+       [c](const std::string& n, const std::string& v) {
          int on = 0;
          Status st = parse_int(n, v, 0, 1, &on);
          c->concurrent_solves = on == 1;
          return st;
        }},
-      {"token", [c](const std::string&, const std::string& v) { c->token = v; return Status::Ok(); }},
-      {"cors-origins", [c](const std::string&, const std::string& v) { c->cors_origins = split_list(v); return Status::Ok(); }},
+      {"token",
+       [c](const std::string&, const std::string& v) {
+         c->token = v;
+         return Status::Ok();
+       }},
+      {"cors-origins",
+       [c](const std::string&, const std::string& v) {
+         c->cors_origins = split_list(v);
+         return Status::Ok();
+       }},
   };
 }
 
 // "max-upload-mb" -> "UNFOLD_MAX_UPLOAD_MB".
 std::string env_name(const std::string& flag) {
   std::string out = "UNFOLD_";
-  for (char ch : flag) out += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
+  for (char ch : flag)
+    out += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
   return out;
 }
 

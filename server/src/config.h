@@ -3,33 +3,32 @@
 #pragma once
 
 #include <cstddef>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "unfold/status.h"
 
 namespace unfold::service {
 
 struct ServerConfig {
-  std::string bind = "127.0.0.1";        // --bind / UNFOLD_BIND
-  int port = 8080;                       // --port / UNFOLD_PORT (0 = any free port)
-  int workers = 0;                       // --workers / UNFOLD_WORKERS (0 = number of cores)
-  int queue = 64;                        // --queue / UNFOLD_QUEUE: queued jobs beyond the running ones
-  double max_upload_mb = 64;             // --max-upload-mb / UNFOLD_MAX_UPLOAD_MB: request body limit
-  int max_faces = 2000000;               // --max-faces / UNFOLD_MAX_FACES: per-job face limit
-  double job_timeout_s = 300;            // --job-timeout-s / UNFOLD_JOB_TIMEOUT_S: solve time (0 = none)
-  double result_ttl_s = 3600;            // --result-ttl-s / UNFOLD_RESULT_TTL_S: finished jobs kept
-  int max_jobs_kept = 1000;              // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
-  double shutdown_grace_s = 10;          // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
+  std::string bind = "127.0.0.1";  // --bind / UNFOLD_BIND
+  int port = 8080;                 // --port / UNFOLD_PORT (0 = any free port)
+  int workers = 0;                 // --workers / UNFOLD_WORKERS (0 = number of cores)
+  int queue = 64;                  // --queue / UNFOLD_QUEUE: queued jobs beyond the running ones
+  double max_upload_mb = 64;       // --max-upload-mb / UNFOLD_MAX_UPLOAD_MB: request body limit
+  int max_faces = 2000000;         // --max-faces / UNFOLD_MAX_FACES: per-job face limit
+  double job_timeout_s = 300;      // --job-timeout-s / UNFOLD_JOB_TIMEOUT_S: solve time (0 = none)
+  double result_ttl_s = 3600;      // --result-ttl-s / UNFOLD_RESULT_TTL_S: finished jobs kept
+  int max_jobs_kept = 1000;      // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
+  double shutdown_grace_s = 10;  // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
   // Debian's openblas-serial (0.3.21) is not safe for concurrent calls from several threads (no
   // USE_LOCKING): concurrent CHOLMOD factorisations then give non-deterministic, sometimes wrong
   // results. So by default one solve runs at a time (the workers still queue, cancel, time out and
   // encode independently); set this with a thread-safe BLAS (openblas-pthread, reference BLAS).
-  bool concurrent_solves = false;        // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (0 | 1)
-  std::string token;                     // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
-  std::vector<std::string> cors_origins; // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
+  bool concurrent_solves = false;         // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (0 | 1)
+  std::string token;                      // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
+  std::vector<std::string> cors_origins;  // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
 
   std::size_t max_upload_bytes() const {
     return static_cast<std::size_t>(max_upload_mb * 1024.0 * 1024.0);

@@ -57,22 +57,38 @@ std::string media_type(const std::string& header) {
 
 const char* reason_phrase(int status) {
   switch (status) {
-    case 400: return "Bad request";
-    case 401: return "Unauthorized";
-    case 404: return "Not found";
-    case 405: return "Method not allowed";
-    case 408: return "Request timeout";
-    case 409: return "Conflict";
-    case 411: return "Length required";
-    case 413: return "Content too large";
-    case 414: return "URI too long";
-    case 415: return "Unsupported media type";
-    case 416: return "Range not satisfiable";
-    case 422: return "Unprocessable content";
-    case 429: return "Too many requests";
-    case 431: return "Request header fields too large";
-    case 503: return "Service unavailable";
-    default: return status >= 500 ? "Internal error" : "Request error";
+    case 400:
+      return "Bad request";
+    case 401:
+      return "Unauthorized";
+    case 404:
+      return "Not found";
+    case 405:
+      return "Method not allowed";
+    case 408:
+      return "Request timeout";
+    case 409:
+      return "Conflict";
+    case 411:
+      return "Length required";
+    case 413:
+      return "Content too large";
+    case 414:
+      return "URI too long";
+    case 415:
+      return "Unsupported media type";
+    case 416:
+      return "Range not satisfiable";
+    case 422:
+      return "Unprocessable content";
+    case 429:
+      return "Too many requests";
+    case 431:
+      return "Request header fields too large";
+    case 503:
+      return "Service unavailable";
+    default:
+      return status >= 500 ? "Internal error" : "Request error";
   }
 }
 
@@ -115,8 +131,8 @@ std::vector<std::string> split_path(const std::string& path) {
 
 bool valid_id(const std::string& s) {
   return !s.empty() && s.size() <= 64 && std::all_of(s.begin(), s.end(), [](unsigned char c) {
-           return std::isalnum(c) || c == '-' || c == '_';
-         });
+    return std::isalnum(c) || c == '-' || c == '_';
+  });
 }
 
 struct Match {
@@ -198,8 +214,9 @@ struct HttpApi::Impl {
   std::shared_ptr<Job> find_or_404(const Request& req, Response& res, const std::string& id) {
     auto job = jobs->find(id);
     if (!job) {
-      send_problem(req, res, MakeProblem(404, "job-not-found", "Job not found",
-                                         "no job '" + id + "' (it may have expired)"));
+      send_problem(req, res,
+                   MakeProblem(404, "job-not-found", "Job not found",
+                               "no job '" + id + "' (it may have expired)"));
     }
     return job;
   }
@@ -223,7 +240,8 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
   const Match m = match_route(req.path);
   if (req.method == "OPTIONS") {
     if (m.route == nullptr) {
-      send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+      send_problem(req, res,
+                   MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
       return HandlerResponse::Handled;
     }
     res.status = 204;
@@ -237,21 +255,25 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
     return HandlerResponse::Handled;
   }
   if (m.route == nullptr) {
-    send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+    send_problem(req, res,
+                 MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
     return HandlerResponse::Handled;
   }
   const std::string method = req.method == "HEAD" ? "GET" : req.method;
-  if (std::find(m.route->methods.begin(), m.route->methods.end(), method) == m.route->methods.end()) {
+  if (std::find(m.route->methods.begin(), m.route->methods.end(), method) ==
+      m.route->methods.end()) {
     res.set_header("Allow", allow_header(*m.route));
-    send_problem(req, res, MakeProblem(405, "method-not-allowed", "Method not allowed",
-                                       req.method + " is not allowed on " + req.path));
+    send_problem(req, res,
+                 MakeProblem(405, "method-not-allowed", "Method not allowed",
+                             req.method + " is not allowed on " + req.path));
     return HandlerResponse::Handled;
   }
   if (!config.token.empty() && req.path.rfind("/v1/", 0) == 0 &&
       req.get_header_value("Authorization") != "Bearer " + config.token) {
     res.set_header("WWW-Authenticate", "Bearer realm=\"unfold\"");
-    reject(req, res, "unauthorized", MakeProblem(401, "unauthorized", "Unauthorized",
-                                                 "this server needs 'Authorization: Bearer <token>'"));
+    reject(req, res, "unauthorized",
+           MakeProblem(401, "unauthorized", "Unauthorized",
+                       "this server needs 'Authorization: Bearer <token>'"));
     return HandlerResponse::Handled;
   }
   if (method != "POST") {
@@ -271,15 +293,17 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
 bool HttpApi::Impl::early_reject(const Request& req, Response& res) {
   if (req.has_header("Transfer-Encoding")) {
     res.set_header("Connection", "close");
-    reject(req, res, "chunked", MakeProblem(411, "length-required", "Length required",
-                                            "chunked or other transfer-encoded uploads are not "
-                                            "accepted: send the body with a Content-Length"));
+    reject(req, res, "chunked",
+           MakeProblem(411, "length-required", "Length required",
+                       "chunked or other transfer-encoded uploads are not "
+                       "accepted: send the body with a Content-Length"));
     return true;
   }
   if (!req.has_header("Content-Length")) {
     res.set_header("Connection", "close");
-    reject(req, res, "no_length", MakeProblem(411, "length-required", "Length required",
-                                              "uploads need a Content-Length header"));
+    reject(req, res, "no_length",
+           MakeProblem(411, "length-required", "Length required",
+                       "uploads need a Content-Length header"));
     return true;
   }
   const std::string length_text = req.get_header_value("Content-Length");
@@ -288,16 +312,17 @@ bool HttpApi::Impl::early_reject(const Request& req, Response& res) {
                                   [](unsigned char c) { return std::isdigit(c); });
   if (!digits) {
     res.set_header("Connection", "close");
-    reject(req, res, "bad_length", MakeProblem(400, "bad-request", "Bad request",
-                                               "Content-Length is not a number"));
+    reject(req, res, "bad_length",
+           MakeProblem(400, "bad-request", "Bad request", "Content-Length is not a number"));
     return true;
   }
   const unsigned long long length = std::stoull(length_text);
   if (length > config.max_upload_bytes()) {
     res.set_header("Connection", "close");
-    Problem p = MakeProblem(413, "upload-too-large", "Content too large",
-                            "the upload is " + length_text + " bytes; this server accepts at most " +
-                                std::to_string(config.max_upload_bytes()) + " bytes");
+    Problem p =
+        MakeProblem(413, "upload-too-large", "Content too large",
+                    "the upload is " + length_text + " bytes; this server accepts at most " +
+                        std::to_string(config.max_upload_bytes()) + " bytes");
     p.extensions["limit_bytes"] = config.max_upload_bytes();
     reject(req, res, "too_large", p);
     return true;
@@ -305,8 +330,9 @@ bool HttpApi::Impl::early_reject(const Request& req, Response& res) {
   if (draining || !jobs->accepting()) {
     res.set_header("Connection", "close");
     res.set_header("Retry-After", "5");
-    reject(req, res, "shutting_down", MakeProblem(503, "shutting-down", "Service shutting down",
-                                                  "the server is shutting down and takes no new jobs"));
+    reject(req, res, "shutting_down",
+           MakeProblem(503, "shutting-down", "Service shutting down",
+                       "the server is shutting down and takes no new jobs"));
     return true;
   }
   return false;
@@ -318,8 +344,9 @@ void HttpApi::Impl::dispatch(const std::string& key, const std::string& id, cons
     send_json(res, 200, {{"status", "ok"}});
   } else if (key == "/readyz") {
     if (draining || !jobs->accepting()) {
-      send_problem(req, res, MakeProblem(503, "shutting-down", "Service shutting down",
-                                         "not accepting new jobs"));
+      send_problem(
+          req, res,
+          MakeProblem(503, "shutting-down", "Service shutting down", "not accepting new jobs"));
     } else {
       send_json(res, 200, {{"status", "ready"}, {"queue_length", jobs->queue_length()}});
     }
@@ -348,7 +375,8 @@ void HttpApi::Impl::dispatch(const std::string& key, const std::string& id, cons
   } else if (key == "/v1/jobs/{id}/events") {
     job_events(req, res, id);
   } else {
-    send_problem(req, res, MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+    send_problem(req, res,
+                 MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
   }
 }
 
@@ -357,8 +385,11 @@ void HttpApi::Impl::capabilities(const Request&, Response& res) {
   for (const auto& f : known_formats()) {
     if (f.input) inputs.push_back(f.name);
     if (f.output) outputs.push_back(f.name);
-    formats.push_back({{"name", f.name}, {"extensions", f.extensions}, {"media_types", f.media_types},
-                       {"input", f.input}, {"output", f.output}});
+    formats.push_back({{"name", f.name},
+                       {"extensions", f.extensions},
+                       {"media_types", f.media_types},
+                       {"input", f.input},
+                       {"output", f.output}});
   }
   send_json(res, 200,
             {{"api_version", "v1"},
@@ -367,13 +398,14 @@ void HttpApi::Impl::capabilities(const Request&, Response& res) {
              {"output_formats", outputs},
              {"formats", formats},
              {"presets", preset_names()},
-             {"limits", {{"max_upload_bytes", config.max_upload_bytes()},
-                         {"max_faces", config.max_faces},
-                         {"job_timeout_s", config.job_timeout_s},
-                         {"result_ttl_s", config.result_ttl_s},
-                         {"max_jobs_kept", config.max_jobs_kept},
-                         {"queue", config.queue},
-                         {"workers", jobs->workers()}}},
+             {"limits",
+              {{"max_upload_bytes", config.max_upload_bytes()},
+               {"max_faces", config.max_faces},
+               {"job_timeout_s", config.job_timeout_s},
+               {"result_ttl_s", config.result_ttl_s},
+               {"max_jobs_kept", config.max_jobs_kept},
+               {"queue", config.queue},
+               {"workers", jobs->workers()}}},
              {"auth", config.token.empty() ? "none" : "bearer"}});
 }
 
@@ -413,7 +445,8 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
     if (type == "application/json" || type == "application/x-www-form-urlencoded") {
       return MakeProblem(415, "unsupported-media-type", "Unsupported media type",
                          "send the mesh as multipart/form-data (parts 'mesh', 'options') or as a "
-                         "raw body with the mesh's media type; got " + type);
+                         "raw body with the mesh's media type; got " +
+                             type);
     }
     if (req.body.empty()) {
       return MakeProblem(400, "missing-mesh", "Missing mesh", "the request body is empty");
@@ -449,8 +482,10 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
   const std::size_t faces = decoded->mesh().num_faces();
   if (faces > static_cast<std::size_t>(config.max_faces)) {
     Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
-                            "the mesh has " + std::to_string(faces) + " faces; this server accepts "
-                            "at most " + std::to_string(config.max_faces));
+                            "the mesh has " + std::to_string(faces) +
+                                " faces; this server accepts "
+                                "at most " +
+                                std::to_string(config.max_faces));
     p.extensions["limit_faces"] = config.max_faces;
     return p;
   }
@@ -491,14 +526,15 @@ void HttpApi::Impl::submit(const Request& req, Response& res, bool synchronous) 
   switch (jobs->submit(std::move(input), &job)) {
     case JobService::Submit::kQueueFull: {
       res.set_header("Retry-After", "2");
-      reject(req, res, "queue_full", MakeProblem(429, "queue-full", "Too many jobs",
-                                                 "the job queue is full; retry later"));
+      reject(req, res, "queue_full",
+             MakeProblem(429, "queue-full", "Too many jobs", "the job queue is full; retry later"));
       return;
     }
     case JobService::Submit::kShuttingDown:
       res.set_header("Retry-After", "5");
-      reject(req, res, "shutting_down", MakeProblem(503, "shutting-down", "Service shutting down",
-                                                    "the server takes no new jobs"));
+      reject(req, res, "shutting_down",
+             MakeProblem(503, "shutting-down", "Service shutting down",
+                         "the server takes no new jobs"));
       return;
     case JobService::Submit::kIdempotencyConflict: {
       Problem p = MakeProblem(422, "idempotency-key-reused", "Idempotency key reused",
@@ -538,7 +574,8 @@ void HttpApi::Impl::send_result(const Request& req, Response& res, const Job& jo
   const std::string requested = req.has_param("format") ? req.get_param_value("format") : "";
   StatusOr<std::string> format = result_format(job.input().mesh, requested);
   if (!format.ok()) {
-    Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", format.status().message());
+    Problem p =
+        MakeProblem(400, "invalid-parameter", "Invalid parameter", format.status().message());
     p.extensions["key"] = "format";
     send_problem(req, res, p);
     return;
@@ -579,8 +616,9 @@ void HttpApi::Impl::list_jobs(const Request& req, Response& res) {
   std::size_t limit = 100;
   if (req.has_param("limit")) {
     const std::string text = req.get_param_value("limit");
-    const bool digits = !text.empty() && text.size() <= 4 &&
-                        std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); });
+    const bool digits =
+        !text.empty() && text.size() <= 4 &&
+        std::all_of(text.begin(), text.end(), [](unsigned char c) { return std::isdigit(c); });
     limit = digits ? std::stoul(text) : 0;
     if (limit < 1 || limit > 1000) {
       Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter",
@@ -593,7 +631,8 @@ void HttpApi::Impl::list_jobs(const Request& req, Response& res) {
   const std::string after = req.has_param("after") ? req.get_param_value("after") : "";
   bool more = false;
   Json items = Json::array();
-  for (const auto& job : jobs->list(status, after, limit, &more)) items.push_back(jobs->job_json(*job));
+  for (const auto& job : jobs->list(status, after, limit, &more))
+    items.push_back(jobs->job_json(*job));
   Json doc = {{"jobs", items}};
   doc["next_after"] = more && !items.empty() ? Json(items.back()["id"]) : Json(nullptr);
   send_json(res, 200, doc);
@@ -614,9 +653,10 @@ void HttpApi::Impl::job_result(const Request& req, Response& res, const std::str
   if (!job) return;
   const JobState s = job->state();
   if (s.status != JobStatus::kSucceeded) {
-    Problem p = MakeProblem(409, "job-not-succeeded", "No result",
-                            std::string("the job is ") + JobStatusName(s.status) +
-                                (IsFinal(s.status) ? "" : "; poll /v1/jobs/" + id + " until it succeeds"));
+    Problem p =
+        MakeProblem(409, "job-not-succeeded", "No result",
+                    std::string("the job is ") + JobStatusName(s.status) +
+                        (IsFinal(s.status) ? "" : "; poll /v1/jobs/" + id + " until it succeeds"));
     p.extensions["job_status"] = JobStatusName(s.status);
     if (s.error) p.extensions["job_error"] = s.error->ToJson();
     send_problem(req, res, p);
@@ -649,27 +689,27 @@ void HttpApi::Impl::job_events(const Request& req, Response& res, const std::str
   auto seen = std::make_shared<std::uint64_t>(~std::uint64_t{0});
   JobService* service = jobs;
   std::atomic<bool>* stop = &draining;
-  res.set_chunked_content_provider("text/event-stream", [job, seen, service, stop](
-                                                            std::size_t, httplib::DataSink& sink) {
-    JobState s = *seen == ~std::uint64_t{0} ? job->state()
-                                            : job->wait_change(*seen, std::chrono::seconds(15));
-    if (s.version == *seen && !IsFinal(s.status)) {
-      const std::string ping = ": keep-alive\n\n";
-      if (!sink.write(ping.data(), ping.size())) return false;
-      if (*stop) sink.done();
-      return true;
-    }
-    *seen = s.version;
-    const std::string event = "event: job\nid: " + std::to_string(s.version) + "\ndata: " +
-                              dump(service->job_json(*job, s)) + "\n\n";
-    if (!sink.write(event.data(), event.size())) return false;
-    if (IsFinal(s.status)) {
-      sink.done();
-    } else {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return true;
-  });
+  res.set_chunked_content_provider(
+      "text/event-stream", [job, seen, service, stop](std::size_t, httplib::DataSink& sink) {
+        JobState s = *seen == ~std::uint64_t{0} ? job->state()
+                                                : job->wait_change(*seen, std::chrono::seconds(15));
+        if (s.version == *seen && !IsFinal(s.status)) {
+          const std::string ping = ": keep-alive\n\n";
+          if (!sink.write(ping.data(), ping.size())) return false;
+          if (*stop) sink.done();
+          return true;
+        }
+        *seen = s.version;
+        const std::string event = "event: job\nid: " + std::to_string(s.version) +
+                                  "\ndata: " + dump(service->job_json(*job, s)) + "\n\n";
+        if (!sink.write(event.data(), event.size())) return false;
+        if (IsFinal(s.status)) {
+          sink.done();
+        } else {
+          std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        }
+        return true;
+      });
 }
 
 void HttpApi::Impl::setup() {
@@ -686,16 +726,20 @@ void HttpApi::Impl::setup() {
     }
   });
   server.Post("/v1/jobs", [this](const Request& req, Response& res) { submit(req, res, false); });
-  server.Post("/v1/parameterize", [this](const Request& req, Response& res) { submit(req, res, true); });
+  server.Post("/v1/parameterize",
+              [this](const Request& req, Response& res) { submit(req, res, true); });
   // Responses httplib makes itself (malformed requests, broken multipart, payload limit) and any
   // error left without a body become problem documents.
   httplib::Server::HandlerWithResponse on_error = [](const Request& req, Response& res) {
     if (!res.body.empty()) return HandlerResponse::Unhandled;
-    std::string slug = res.status == 413 ? "upload-too-large" : res.status == 400 ? "bad-request" : "http-error";
-    send_problem(req, res, MakeProblem(res.status, slug, reason_phrase(res.status),
-                                       res.status == 400 ? "the request is not well-formed "
-                                                           "(e.g. a broken multipart body)"
-                                                         : ""));
+    std::string slug = res.status == 413   ? "upload-too-large"
+                       : res.status == 400 ? "bad-request"
+                                           : "http-error";
+    send_problem(req, res,
+                 MakeProblem(res.status, slug, reason_phrase(res.status),
+                             res.status == 400 ? "the request is not well-formed "
+                                                 "(e.g. a broken multipart body)"
+                                               : ""));
     return HandlerResponse::Handled;
   };
   server.set_error_handler(on_error);
@@ -711,15 +755,21 @@ void HttpApi::Impl::setup() {
   });
   server.set_logger([this](const Request& req, const Response& res) {
     metrics->count_request(res.status);
-    Json fields = {{"method", req.method}, {"path", req.path}, {"status", res.status},
-                   {"bytes_out", res.body.size()}, {"remote", req.remote_addr}};
+    Json fields = {{"method", req.method},
+                   {"path", req.path},
+                   {"status", res.status},
+                   {"bytes_out", res.body.size()},
+                   {"remote", req.remote_addr}};
     const std::string length = req.get_header_value("Content-Length");
-    const bool numeric = !length.empty() && length.size() <= 19 &&
-                         std::all_of(length.begin(), length.end(), [](unsigned char c) { return std::isdigit(c); });
-    fields["bytes_in"] = req.body.empty() && numeric ? Json(std::stoull(length)) : Json(req.body.size());
+    const bool numeric =
+        !length.empty() && length.size() <= 19 &&
+        std::all_of(length.begin(), length.end(), [](unsigned char c) { return std::isdigit(c); });
+    fields["bytes_in"] =
+        req.body.empty() && numeric ? Json(std::stoull(length)) : Json(req.body.size());
     if (t_request_start) {
       fields["duration_ms"] = std::chrono::duration<double, std::milli>(
-                                  std::chrono::steady_clock::now() - *t_request_start).count();
+                                  std::chrono::steady_clock::now() - *t_request_start)
+                                  .count();
       t_request_start.reset();
     }
     if (res.has_header("Location")) fields["job"] = res.get_header_value("Location");

@@ -23,11 +23,16 @@ std::string new_job_id() {
 // Rough position of a stage in a job's run, for the progress fraction.
 double stage_fraction(Stage stage) {
   switch (stage) {
-    case Stage::kValidating: return 0.02;
-    case Stage::kStructure: return 0.05;
-    case Stage::kInitializing: return 0.1;
-    case Stage::kSolving: return 0.15;
-    case Stage::kMetrics: return 0.92;
+    case Stage::kValidating:
+      return 0.02;
+    case Stage::kStructure:
+      return 0.05;
+    case Stage::kInitializing:
+      return 0.1;
+    case Stage::kSolving:
+      return 0.15;
+    case Stage::kMetrics:
+      return 0.92;
   }
   return 0;
 }
@@ -40,11 +45,16 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
 
 const char* JobStatusName(JobStatus status) {
   switch (status) {
-    case JobStatus::kQueued: return "queued";
-    case JobStatus::kRunning: return "running";
-    case JobStatus::kSucceeded: return "succeeded";
-    case JobStatus::kFailed: return "failed";
-    case JobStatus::kCanceled: return "canceled";
+    case JobStatus::kQueued:
+      return "queued";
+    case JobStatus::kRunning:
+      return "running";
+    case JobStatus::kSucceeded:
+      return "succeeded";
+    case JobStatus::kFailed:
+      return "failed";
+    case JobStatus::kCanceled:
+      return "canceled";
   }
   return "unknown";
 }
@@ -98,10 +108,11 @@ JobService::~JobService() {
 JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job) {
   const Submit result = submit_locked(std::move(input), job);
   if (result == Submit::kAccepted) {
-    log_line("info", "job queued", {{"job", (*job)->id()},
-                                    {"format", (*job)->input().mesh.format},
-                                    {"faces", (*job)->input().mesh.mesh().num_faces()},
-                                    {"bytes", (*job)->input().upload_bytes}});
+    log_line("info", "job queued",
+             {{"job", (*job)->id()},
+              {"format", (*job)->input().mesh.format},
+              {"faces", (*job)->input().mesh.mesh().num_faces()},
+              {"bytes", (*job)->input().upload_bytes}});
   }
   return result;
 }
@@ -115,7 +126,8 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
       auto seq = by_id_.find(it->second);
       if (seq != by_id_.end()) {
         const std::shared_ptr<Job>& existing = jobs_.at(seq->second);
-        if (existing->input().payload_hash != input.payload_hash) return Submit::kIdempotencyConflict;
+        if (existing->input().payload_hash != input.payload_hash)
+          return Submit::kIdempotencyConflict;
         *job = existing;
         return Submit::kExisting;
       }
@@ -124,7 +136,8 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
   }
   // Workers that are idle take a job at once; beyond them the queue holds config_.queue jobs.
   const long idle = static_cast<long>(threads_.size()) - busy_;
-  if (static_cast<long>(queue_.size()) >= std::max(0L, idle) + config_.queue) return Submit::kQueueFull;
+  if (static_cast<long>(queue_.size()) >= std::max(0L, idle) + config_.queue)
+    return Submit::kQueueFull;
   const std::string key = input.idempotency_key;
   auto created = std::make_shared<Job>(new_job_id(), std::move(input));
   const std::uint64_t seq = next_seq_++;
@@ -217,19 +230,22 @@ nlohmann::json JobService::job_json(const Job& job) const { return job_json(job,
 nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
   using nlohmann::json;
   const std::string self = "/v1/jobs/" + job.id();
-  json doc = {{"id", job.id()},
-              {"status", JobStatusName(s.status)},
-              {"created_at", format_time(s.created)},
-              {"input", {{"format", job.input().mesh.format},
-                         {"bytes", job.input().upload_bytes},
-                         {"faces", job.input().mesh.mesh().num_faces()},
-                         {"vertices", job.input().mesh.mesh().num_vertices()}}},
-              {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
+  json doc = {
+      {"id", job.id()},
+      {"status", JobStatusName(s.status)},
+      {"created_at", format_time(s.created)},
+      {"input",
+       {{"format", job.input().mesh.format},
+        {"bytes", job.input().upload_bytes},
+        {"faces", job.input().mesh.mesh().num_faces()},
+        {"vertices", job.input().mesh.mesh().num_vertices()}}},
+      {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
   doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
-  doc["progress"] = {{"fraction", IsFinal(s.status) && s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
-                     {"iteration", s.iteration},
-                     {"energy", s.energy},
-                     {"max_iterations", job.input().options.solver.max_iterations}};
+  doc["progress"] = {
+      {"fraction", IsFinal(s.status) && s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
+      {"iteration", s.iteration},
+      {"energy", s.energy},
+      {"max_iterations", job.input().options.solver.max_iterations}};
   if (s.status == JobStatus::kQueued) {
     const int pos = queue_position(job);
     doc["queue_position"] = pos < 0 ? json(nullptr) : json(pos);
@@ -237,12 +253,15 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
     doc["queue_position"] = nullptr;
   }
   doc["started_at"] = s.status == JobStatus::kQueued || s.started == Clock::time_point{}
-                          ? json(nullptr) : json(format_time(s.started));
+                          ? json(nullptr)
+                          : json(format_time(s.started));
   doc["finished_at"] = IsFinal(s.status) ? json(format_time(s.finished)) : json(nullptr);
   doc["error"] = s.error ? s.error->ToJson(self) : json(nullptr);
   doc["stats"] = s.status == JobStatus::kSucceeded ? s.stats : json(nullptr);
-  if (s.result) doc["result"] = {{"format", s.result->format}, {"content_type", s.result->content_type},
-                                 {"bytes", s.result->bytes.size()}};
+  if (s.result)
+    doc["result"] = {{"format", s.result->format},
+                     {"content_type", s.result->content_type},
+                     {"bytes", s.result->bytes.size()}};
   return doc;
 }
 
@@ -377,8 +396,8 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
   const JobState s = job.state();
   metrics_->observe_job(JobStatusName(status), seconds,
                         static_cast<long>(job.input().mesh.mesh().num_faces()));
-  nlohmann::json fields = {{"job", job.id()}, {"status", JobStatusName(status)},
-                           {"seconds", seconds}, {"reason", why}};
+  nlohmann::json fields = {
+      {"job", job.id()}, {"status", JobStatusName(status)}, {"seconds", seconds}, {"reason", why}};
   if (s.error) fields["error"] = s.error->detail;
   log_line(status == JobStatus::kFailed ? "warn" : "info", "job finished", fields);
 }
@@ -444,11 +463,12 @@ void JobService::run_job(Job& job) {
     }
     if (reason == CancelReason::kUser || reason == CancelReason::kShutdown) {
       const bool user = reason == CancelReason::kUser;
-      finish_job(job, JobStatus::kCanceled,
-                 user ? MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while running")
-                      : MakeProblem(503, "shutting-down", "Service shutting down",
-                                    "the server stopped while the job was running"),
-                 "canceled");
+      finish_job(
+          job, JobStatus::kCanceled,
+          user ? MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while running")
+               : MakeProblem(503, "shutting-down", "Service shutting down",
+                             "the server stopped while the job was running"),
+          "canceled");
       return;
     }
     if (!solved.ok()) {
@@ -480,9 +500,10 @@ void JobService::run_job(Job& job) {
     });
     finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
   } catch (const std::exception& e) {
-    finish_job(job, JobStatus::kFailed,
-               MakeProblem(500, "internal", "Internal error", std::string("internal error: ") + e.what()),
-               "exception");
+    finish_job(
+        job, JobStatus::kFailed,
+        MakeProblem(500, "internal", "Internal error", std::string("internal error: ") + e.what()),
+        "exception");
   } catch (...) {
     finish_job(job, JobStatus::kFailed,
                MakeProblem(500, "internal", "Internal error", "internal error (unknown exception)"),

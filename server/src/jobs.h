@@ -13,13 +13,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <thread>
 #include <unordered_map>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "config.h"
 #include "mesh_codec.h"
@@ -42,9 +41,9 @@ struct JobInput {
   DecodedMesh mesh;
   ParameterizeOptions options;
   std::size_t upload_bytes = 0;
-  std::string idempotency_key;     // "" when none
-  std::size_t payload_hash = 0;    // of the mesh bytes and options, for the idempotency key
-  bool synchronous = false;        // POST /v1/parameterize: removed once answered
+  std::string idempotency_key;   // "" when none
+  std::size_t payload_hash = 0;  // of the mesh bytes and options, for the idempotency key
+  bool synchronous = false;      // POST /v1/parameterize: removed once answered
 };
 
 using Clock = std::chrono::system_clock;
@@ -61,7 +60,7 @@ struct JobState {
   nlohmann::json stats;                        // succeeded: stats_to_json
   std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
   std::shared_ptr<const std::vector<Vec2d>> uv;
-  std::uint64_t version = 0;                   // bumped on every change
+  std::uint64_t version = 0;  // bumped on every change
 };
 
 class Job {
@@ -146,7 +145,8 @@ class JobService {
   ServiceMetrics* const metrics_;
   std::atomic<bool> accepting_{true};
 
-  std::timed_mutex solve_mu_;  // one solve at a time unless config_.concurrent_solves (see config.h)
+  std::timed_mutex
+      solve_mu_;  // one solve at a time unless config_.concurrent_solves (see config.h)
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  // queue non-empty or stopping
   std::condition_variable idle_cv_;  // a worker finished a job
@@ -155,7 +155,7 @@ class JobService {
   std::deque<std::shared_ptr<Job>> queue_;
   long busy_ = 0;
   std::uint64_t next_seq_ = 0;
-  std::map<std::uint64_t, std::shared_ptr<Job>> jobs_;     // by creation order
+  std::map<std::uint64_t, std::shared_ptr<Job>> jobs_;  // by creation order
   std::unordered_map<std::string, std::uint64_t> by_id_;
   std::unordered_map<std::string, std::string> idempotency_;  // key -> job id
   std::vector<std::thread> threads_;

@@ -27,7 +27,8 @@ void log_line(const std::string& level, const std::string& msg, nlohmann::json f
   if (fields.is_object()) {
     for (auto it = fields.begin(); it != fields.end(); ++it) line[it.key()] = it.value();
   }
-  const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  const std::string text =
+      line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   static std::mutex mu;
   std::lock_guard<std::mutex> lock(mu);
   std::fwrite(text.data(), 1, text.size(), stdout);

@@ -50,7 +50,9 @@ int run(int argc, char** argv) {
     log_line("error", "cannot listen", {{"bind", config.bind}, {"port", config.port}});
     return 1;
   }
-  nlohmann::json fields = {{"version", UNFOLD_VERSION}, {"address", config.bind}, {"port", port},
+  nlohmann::json fields = {{"version", UNFOLD_VERSION},
+                           {"address", config.bind},
+                           {"port", port},
                            {"config", config.ToJson()}};
   log_line("info", "listening", fields);
 
@@ -58,13 +60,15 @@ int run(int argc, char** argv) {
 
   int signo = 0;
   sigwait(&stop_signals, &signo);
-  log_line("info", "shutting down", {{"signal", signo == SIGTERM ? "SIGTERM" : "SIGINT"},
-                                     {"grace_s", config.shutdown_grace_s},
-                                     {"running", jobs.busy_workers()},
-                                     {"queued", jobs.queue_length()}});
+  log_line("info", "shutting down",
+           {{"signal", signo == SIGTERM ? "SIGTERM" : "SIGINT"},
+            {"grace_s", config.shutdown_grace_s},
+            {"running", jobs.busy_workers()},
+            {"queued", jobs.queue_length()}});
   api.drain();
   jobs.begin_shutdown();
-  jobs.finish_shutdown(std::chrono::milliseconds(static_cast<long>(config.shutdown_grace_s * 1000)));
+  jobs.finish_shutdown(
+      std::chrono::milliseconds(static_cast<long>(config.shutdown_grace_s * 1000)));
   api.stop();
   http.join();
   log_line("info", "stopped");

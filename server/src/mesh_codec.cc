@@ -36,7 +36,8 @@ const FormatInfo* by_extension(const std::string& ext) {
 
 const FormatInfo* by_media_type(const std::string& type) {
   for (const auto& f : known_formats()) {
-    if (std::find(f.media_types.begin(), f.media_types.end(), type) != f.media_types.end()) return &f;
+    if (std::find(f.media_types.begin(), f.media_types.end(), type) != f.media_types.end())
+      return &f;
   }
   return nullptr;
 }
@@ -61,8 +62,8 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
   if (const FormatInfo* f = by_extension(ext)) return f;
   if (!generic_media_type(upload.content_type)) {
     if (const FormatInfo* f = by_media_type(upload.content_type)) return f;
-    return Unsupported("media type '" + upload.content_type + "' is not a mesh format (supported: " +
-                       supported_input_names() + ")");
+    return Unsupported("media type '" + upload.content_type +
+                       "' is not a mesh format (supported: " + supported_input_names() + ")");
   }
   const std::string_view bytes(upload.bytes);
   if (bytes.substr(0, 4) == "glTF") return by_name("glb");
@@ -73,11 +74,13 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
     return by_name("gltf");
   }
   if (!ext.empty()) {
-    return Unsupported("file extension '" + ext + "' is not a mesh format (supported: " +
-                       supported_input_names() + ")");
+    return Unsupported("file extension '" + ext +
+                       "' is not a mesh format (supported: " + supported_input_names() + ")");
   }
-  return Unsupported("the mesh format could not be recognised from the name or the bytes "
-                     "(supported: " + supported_input_names() + ")");
+  return Unsupported(
+      "the mesh format could not be recognised from the name or the bytes "
+      "(supported: " +
+      supported_input_names() + ")");
 }
 
 }  // namespace
@@ -85,7 +88,11 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
 const std::vector<FormatInfo>& known_formats() {
   static const std::vector<FormatInfo> formats = {
       {"obj", {".obj"}, {"model/obj", "application/x-tgif", "text/x-obj"}, true, true},
-      {"ply", {".ply"}, {"application/x-ply", "model/x-ply", "application/ply", "model/ply"}, true, true},
+      {"ply",
+       {".ply"},
+       {"application/x-ply", "model/x-ply", "application/ply", "model/ply"},
+       true,
+       true},
       {"off", {".off"}, {"model/x-off", "application/x-off", "application/off"}, true, false},
       // glTF / GLB: recognised so they are refused with 415 until unfold_gltf is plugged in.
       {"glb", {".glb"}, {"model/gltf-binary"}, false, false},
@@ -99,8 +106,8 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
   if (!format.ok()) return format.status();
   const FormatInfo& info = **format;
   if (!info.input) {
-    return Unsupported("format '" + info.name + "' is not supported yet (supported: " +
-                       supported_input_names() + ")");
+    return Unsupported("format '" + info.name +
+                       "' is not supported yet (supported: " + supported_input_names() + ")");
   }
   if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
   StatusOr<io::MeshFile> file = io::read_mesh_bytes(upload.bytes, info.name);

@@ -16,11 +16,11 @@
 namespace unfold::service {
 
 struct FormatInfo {
-  std::string name;                       // "obj"
-  std::vector<std::string> extensions;    // ".obj"
-  std::vector<std::string> media_types;   // first one is used for results
-  bool input = false;                     // decode_request_mesh reads it
-  bool output = false;                    // encode_result writes it
+  std::string name;                      // "obj"
+  std::vector<std::string> extensions;   // ".obj"
+  std::vector<std::string> media_types;  // first one is used for results
+  bool input = false;                    // decode_request_mesh reads it
+  bool output = false;                   // encode_result writes it
 };
 // Every format the service knows of, supported or not yet (inputs and outputs flagged).
 const std::vector<FormatInfo>& known_formats();

@@ -24,7 +24,8 @@ Problem MakeProblem(int status, std::string slug, std::string title, std::string
 Problem OptionsProblem(const Status& status) {
   Problem p = MakeProblem(422, "invalid-options", "Invalid options", status.message());
   const std::size_t colon = status.message().find(':');
-  if (colon != std::string::npos && colon > 0) p.extensions["key"] = status.message().substr(0, colon);
+  if (colon != std::string::npos && colon > 0)
+    p.extensions["key"] = status.message().substr(0, colon);
   return p;
 }
 

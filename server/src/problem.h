@@ -2,9 +2,8 @@
 // A Status from the solver or the codecs becomes a Problem here; the HTTP edge only serialises.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "unfold/status.h"
 

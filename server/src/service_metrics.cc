@@ -35,17 +35,21 @@ std::string ServiceMetrics::Render(const std::map<std::string, long>& jobs_by_st
   std::lock_guard<std::mutex> lock(mu_);
   std::ostringstream o;
   o << "# HELP unfold_jobs Jobs currently held, by status.\n# TYPE unfold_jobs gauge\n";
-  for (const auto& [status, n] : jobs_by_status) o << "unfold_jobs{status=\"" << status << "\"} " << n << "\n";
+  for (const auto& [status, n] : jobs_by_status)
+    o << "unfold_jobs{status=\"" << status << "\"} " << n << "\n";
   o << "# HELP unfold_jobs_finished_total Jobs that reached a final status.\n"
        "# TYPE unfold_jobs_finished_total counter\n";
   for (const char* s : {"succeeded", "failed", "canceled"}) {
     auto it = jobs_finished_.find(s);
-    o << "unfold_jobs_finished_total{status=\"" << s << "\"} " << (it == jobs_finished_.end() ? 0 : it->second) << "\n";
+    o << "unfold_jobs_finished_total{status=\"" << s << "\"} "
+      << (it == jobs_finished_.end() ? 0 : it->second) << "\n";
   }
   o << "# HELP unfold_queue_length Jobs waiting for a worker.\n# TYPE unfold_queue_length gauge\n"
     << "unfold_queue_length " << queue_length << "\n";
-  o << "# HELP unfold_workers Solver threads.\n# TYPE unfold_workers gauge\nunfold_workers " << workers << "\n";
-  o << "# HELP unfold_workers_busy Solver threads running a job.\n# TYPE unfold_workers_busy gauge\n"
+  o << "# HELP unfold_workers Solver threads.\n# TYPE unfold_workers gauge\nunfold_workers "
+    << workers << "\n";
+  o << "# HELP unfold_workers_busy Solver threads running a job.\n# TYPE unfold_workers_busy "
+       "gauge\n"
     << "unfold_workers_busy " << busy_workers << "\n";
   o << "# HELP unfold_solve_seconds Wall time of succeeded jobs (solve and encode).\n"
        "# TYPE unfold_solve_seconds histogram\n";

@@ -194,14 +194,32 @@ class NormalEquations {
         }
       coord_begin_[bi + 1] = static_cast<int>(coord_local_.size());
     }
-    // Pattern: every (a <= c) pair of each block's dofs, plus the full diagonal.
-    std::vector<Eigen::Triplet<double>> trip;
-    for (int d = 0; d < p_.num_dofs; ++d) trip.emplace_back(d, d, 1.0);
+    // Pattern: every (a <= c) pair of each block's dofs, plus the full diagonal, built column
+    // by column (counting sort of the pairs by column, then sort + unique within each column).
+    const int n = p_.num_dofs;
+    std::vector<int> count(n + 1, 0);
+    for (int d = 0; d < n; ++d) ++count[d + 1];
     for (std::size_t bi = 0; bi < blocks.size(); ++bi)
       for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a)
-        for (int c = a; c < dof_begin_[bi + 1]; ++c) trip.emplace_back(dofs_[a], dofs_[c], 1.0);
-    jtj_.resize(p_.num_dofs, p_.num_dofs);
-    jtj_.setFromTriplets(trip.begin(), trip.end());
+        for (int c = a; c < dof_begin_[bi + 1]; ++c) ++count[dofs_[c] + 1];
+    for (int d = 0; d < n; ++d) count[d + 1] += count[d];
+    std::vector<int> rows(count[n]), fill(count.begin(), count.end() - 1);
+    for (int d = 0; d < n; ++d) rows[fill[d]++] = d;
+    for (std::size_t bi = 0; bi < blocks.size(); ++bi)
+      for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a)
+        for (int c = a; c < dof_begin_[bi + 1]; ++c) rows[fill[dofs_[c]]++] = dofs_[a];
+    std::vector<int> outer(n + 1, 0), inner;
+    inner.reserve(rows.size() / 2);
+    for (int col = 0; col < n; ++col) {
+      auto first = rows.begin() + count[col], last = rows.begin() + count[col + 1];
+      std::sort(first, last);
+      last = std::unique(first, last);
+      inner.insert(inner.end(), first, last);
+      outer[col + 1] = static_cast<int>(inner.size());
+    }
+    std::vector<double> values(inner.size(), 0.0);
+    jtj_ = Eigen::Map<const SpMat>(n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
+                                   values.data());
     jtj_.makeCompressed();
     auto find = [&](int row, int col) {
       const int* begin = jtj_.innerIndexPtr() + jtj_.outerIndexPtr()[col];
@@ -342,6 +360,7 @@ class DampedSolver {
           ++cg_solves_;
           return true;
         }
+        if (k == 4 && r.norm() > 1e-3 * r0) break;  // too slow to beat a fresh factorisation
         z = llt_.solve(r);
         const double rz_new = r.dot(z);
         p = z + (rz_new / rz) * p;

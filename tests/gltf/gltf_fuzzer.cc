@@ -15,6 +15,7 @@
 #include "unfold/gltf/gltf_asset.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+  using namespace unfold;
   using namespace unfold::gltf;
   if (size > 0 && data[0] == 'D') {
     std::vector<uint8_t> bytes(data + 1, data + size);

@@ -420,9 +420,9 @@ TEST(GltfBadFiles, ClearErrorsNamingTheDefect) {
   expect_error(R"({"meshes": []})", "asset.version");
   expect_error(std::string(100000, '[') + std::string(100000, ']'), "nests deeper");
   expect_error("{\"asset\": {\"version\": \"2.0\"", "invalid JSON");
-  expect_error(R"({"asset": {"version": "2.0"}, "extensionsRequired": ["EXT_meshopt_compression"],
-                  "extensionsUsed": ["EXT_meshopt_compression"]})",
-               "EXT_meshopt_compression");
+  expect_error(R"({"asset": {"version": "2.0"}, "extensionsRequired": ["EXT_unknown_compression"],
+                  "extensionsUsed": ["EXT_unknown_compression"]})",
+               "required extension EXT_unknown_compression");
   DiscOptions nan;
   nan.nan_position = true;
   expect_error(make_disc_glb(nan), "not finite");

@@ -16,7 +16,11 @@
 #define TINYGLTF_NO_INCLUDE_JSON
 #endif
 #include <nlohmann/json.hpp>
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wshadow=local"
+#endif
 #include "tiny_gltf.h"
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
