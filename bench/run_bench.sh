@@ -182,23 +182,31 @@ run_cgal() {  # MESH METHOD REPS
     "$([[ -s $out ]] && echo "$out")"
 }
 
-run_unfold() {  # MESH PRESET
-  local mesh="$1" preset="$2" stats="$WORK/stats.json" t0 t1 rc status ext
-  ext="${mesh##*.}"
+run_unfold() {  # MESH PRESET: best of $REPS runs (as for CGAL LSCM), by time_ms.total - time_ms.metrics
+  local mesh="$1" preset="$2" stats="$WORK/stats.json" t0 t1 rc status best="" rep try
   rm -f "$stats"
-  t0=$(now_ns)
-  # shellcheck disable=SC2086
-  timeout "$TIMEOUT" "$UNFOLD" "$mesh" -o "$WORK/uv.obj" --preset "$preset" --stats "$stats" \
-    --quiet $UNFOLD_ARGS >"$WORK/unfold.log" 2>&1
-  rc=$?
-  t1=$(now_ns)
+  for ((rep = 1; rep <= REPS; rep++)); do
+    t0=$(now_ns)
+    # shellcheck disable=SC2086
+    timeout "$TIMEOUT" "$UNFOLD" "$mesh" -o "$WORK/uv.obj" --preset "$preset" --stats "$WORK/try.json" \
+      --quiet $UNFOLD_ARGS >"$WORK/unfold.log" 2>&1
+    rc=$?
+    t1=$(now_ns)
+    [[ $rc -eq 0 && -s "$WORK/try.json" ]] || break
+    try="$(jq '.time_ms.total - (.time_ms.metrics // 0)' "$WORK/try.json")"
+    if [[ -z "$best" ]] || awk -v a="$try" -v b="$best" 'BEGIN { exit !(a < b) }'; then
+      best="$try"
+      cp "$WORK/try.json" "$stats"
+      wall="$(ms_between "$t0" "$t1")"
+    fi
+  done
   case $rc in
     0) status=ok ;;
     124|137) status=timeout ;;
     *) status="failed (rc $rc)" ;;
   esac
   [[ $rc -eq 0 ]] || log "unfold $preset on $(basename "$mesh"): $status $(tail -c 300 "$WORK/unfold.log" | tr '\n' ' ')"
-  record "$mesh" "unfold_$preset" "$status" "$(ms_between "$t0" "$t1")" "$rc" \
+  record "$mesh" "unfold_$preset" "$status" "${wall:-$(ms_between "$t0" "$t1")}" "$rc" \
     "$([[ -s $stats ]] && echo "$stats")"
 }
 
@@ -317,7 +325,7 @@ for r in rows:
     print("| " + " | ".join(cells) + " |")
 print()
 print("time ms: CGAL = best parameterize() call (Surface_mesh_parameterization, default solvers);"
-      " unfold = stats time_ms.total (whole in-process pipeline). solve ms: unfold time_ms.solve."
+      " unfold = best of the same number of runs of stats time_ms.total less time_ms.metrics (validation, structure, start layout, solve). solve ms: unfold time_ms.solve."
       " wall ms: the whole process (file IO and metrics included). x CGAL LSCM: time ms /"
       " CGAL LSCM time ms on the same mesh. Metrics per method.md section 8 (unfold::compute_metrics).")
 if not have_unfold:
