@@ -1,14 +1,24 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Unfold builds and tests against. Idempotent: when every package
 # is already installed (checked with dpkg-query) it does nothing, so repeated runs are fast.
+# Then, for the glTF tests, node + npm (any install: Debian's or NodeSource's) and the Node tools
+# in tools/node/ (scripts/install-node-tools.sh; skipped when that script is not beside this one,
+# as in the Docker build, or with UNFOLD_SKIP_NODE_TOOLS=1).
 set -euo pipefail
+
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+WANT_NODE_TOOLS=0
+if [[ -f "$HERE/install-node-tools.sh" && "${UNFOLD_SKIP_NODE_TOOLS:-0}" != 1 ]]; then
+  WANT_NODE_TOOLS=1
+fi
 
 PACKAGES=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  curl jq python3 nodejs
+  curl jq python3
+  clang libclang-rt-14-dev
 )
 
 missing=()
@@ -19,9 +29,16 @@ for pkg in "${PACKAGES[@]}"; do
   fi
 done
 
+if [[ $WANT_NODE_TOOLS -eq 1 ]]; then
+  command -v node >/dev/null 2>&1 || missing+=(nodejs)
+  command -v npm >/dev/null 2>&1 || missing+=(npm)
+fi
+
 # Node tools for the glTF tests (Khronos validator, gltf-transform) go to tools/node/.
 install_node_tools() {
-  "$(dirname "${BASH_SOURCE[0]}")/install-node-tools.sh"
+  if [[ $WANT_NODE_TOOLS -eq 1 ]]; then
+    bash "$HERE/install-node-tools.sh"
+  fi
 }
 
 if [[ ${#missing[@]} -eq 0 ]]; then

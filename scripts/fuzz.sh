@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Builds the glTF / Draco / meshopt decoder fuzz target with clang's libFuzzer (+ ASan/UBSan) in
+# build-fuzz/ and runs it for a short, fixed time (UNFOLD_FUZZ_SECONDS, default 30) from the
+# special glTF samples. BUILD_DIR and JOBS can be overridden from the environment.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${BUILD_DIR:-build-fuzz}"
+JOBS="${JOBS:-2}"
+FUZZ_SECONDS="${UNFOLD_FUZZ_SECONDS:-30}"
+cd "$ROOT"
+
+"$ROOT/scripts/install-deps.sh"
+# Warnings are errors in the GCC builds; clang's own extra warnings are not gated here.
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
+  -DCMAKE_CXX_COMPILER=clang++ -DUNFOLD_BUILD_FUZZERS=ON -DUNFOLD_WERROR=OFF \
+  -DUNFOLD_FUZZ_SECONDS="$FUZZ_SECONDS"
+cmake --build "$BUILD_DIR" -j"$JOBS" --target gltf_fuzzer
+ctest --test-dir "$BUILD_DIR" --output-on-failure -R '^gltf_fuzzer$'
