@@ -12,10 +12,12 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DUNFOLD_BUILD_TESTS=OFF \
  && cmake --build build -j2 --target unfold-server unfold
 
 FROM debian:bookworm-slim AS runtime
-# Runtime libraries only: SuiteSparse (CHOLMOD), OpenMesh, cpp-httplib and what they pull in.
+# Runtime libraries only: SuiteSparse (CHOLMOD), OpenMesh, cpp-httplib, Draco and meshoptimizer
+# (glTF in the CLI) and what they pull in.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libcholmod3 libopenmesh1 libopenblas0-serial libcpp-httplib0.11 curl ca-certificates \
+      libcholmod3 libopenmesh1 libopenblas0-serial libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
+      curl ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /usr/local/bin/
 USER 10001:10001

@@ -86,6 +86,10 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
        [c](const std::string& n, const std::string& v) {
          return parse_int(n, v, 1, 100000000, &c->max_jobs_kept);
        }},
+      {"max-results-mb",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->max_results_mb);
+       }},
       {"shutdown-grace-s",
        [c](const std::string& n, const std::string& v) {
          return parse_number(n, v, 0, &c->shutdown_grace_s);
@@ -136,6 +140,7 @@ nlohmann::json ServerConfig::ToJson() const {
           {"job_timeout_s", job_timeout_s},
           {"result_ttl_s", result_ttl_s},
           {"max_jobs_kept", max_jobs_kept},
+          {"max_results_mb", max_results_mb},
           {"shutdown_grace_s", shutdown_grace_s},
           {"concurrent_solves", concurrent_solves},
           {"token", token.empty() ? "" : "set"},
@@ -145,7 +150,8 @@ nlohmann::json ServerConfig::ToJson() const {
 std::string usage() {
   return "Usage: unfold-server [--bind ADDR] [--port N] [--workers N] [--queue N]\n"
          "                     [--max-upload-mb MB] [--max-faces N] [--job-timeout-s S]\n"
-         "                     [--result-ttl-s S] [--max-jobs-kept N] [--shutdown-grace-s S]\n"
+         "                     [--result-ttl-s S] [--max-jobs-kept N] [--max-results-mb MB]\n"
+         "                     [--shutdown-grace-s S]\n"
          "                     [--concurrent-solves 0|1] [--token TOKEN] [--cors-origins LIST]\n"
          "\n"
          "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
@@ -161,6 +167,7 @@ std::string usage() {
          "  --job-timeout-s S      solve time per job, 0 = none (default 300)\n"
          "  --result-ttl-s S       how long finished jobs and results are kept (default 3600)\n"
          "  --max-jobs-kept N      finished jobs kept at most, oldest evicted (default 1000)\n"
+         "  --max-results-mb MB    result bytes kept in all, oldest evicted (default 1024)\n"
          "  --shutdown-grace-s S   on SIGTERM, time running jobs get to finish (default 10)\n"
          "  --concurrent-solves 0|1  1: solves run in parallel (needs a thread-safe BLAS;\n"
          "                         Debian's openblas-serial is not), default 0: one at a time\n"

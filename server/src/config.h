@@ -21,6 +21,7 @@ struct ServerConfig {
   double job_timeout_s = 300;      // --job-timeout-s / UNFOLD_JOB_TIMEOUT_S: solve time (0 = none)
   double result_ttl_s = 3600;      // --result-ttl-s / UNFOLD_RESULT_TTL_S: finished jobs kept
   int max_jobs_kept = 1000;      // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
+  double max_results_mb = 1024;  // --max-results-mb / UNFOLD_MAX_RESULTS_MB: results kept, in all
   double shutdown_grace_s = 10;  // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
   // Debian's openblas-serial (0.3.21) is not safe for concurrent calls from several threads (no
   // USE_LOCKING): concurrent CHOLMOD factorisations then give non-deterministic, sometimes wrong

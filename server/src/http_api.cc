@@ -175,6 +175,15 @@ std::string allow_header(const Route& r) {
   return allow + ", OPTIONS";
 }
 
+// Compares without an early exit, so the time taken does not reveal a matching prefix.
+bool constant_time_equal(const std::string& a, const std::string& b) {
+  unsigned char diff = a.size() == b.size() ? 0 : 1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
+  }
+  return diff == 0;
+}
+
 thread_local std::optional<std::chrono::steady_clock::time_point> t_request_start;
 
 }  // namespace
@@ -269,7 +278,7 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
     return HandlerResponse::Handled;
   }
   if (!config.token.empty() && req.path.rfind("/v1/", 0) == 0 &&
-      req.get_header_value("Authorization") != "Bearer " + config.token) {
+      !constant_time_equal(req.get_header_value("Authorization"), "Bearer " + config.token)) {
     res.set_header("WWW-Authenticate", "Bearer realm=\"unfold\"");
     reject(req, res, "unauthorized",
            MakeProblem(401, "unauthorized", "Unauthorized",
@@ -391,22 +400,24 @@ void HttpApi::Impl::capabilities(const Request&, Response& res) {
                        {"input", f.input},
                        {"output", f.output}});
   }
-  send_json(res, 200,
-            {{"api_version", "v1"},
-             {"version", UNFOLD_VERSION},
-             {"input_formats", inputs},
-             {"output_formats", outputs},
-             {"formats", formats},
-             {"presets", preset_names()},
-             {"limits",
-              {{"max_upload_bytes", config.max_upload_bytes()},
-               {"max_faces", config.max_faces},
-               {"job_timeout_s", config.job_timeout_s},
-               {"result_ttl_s", config.result_ttl_s},
-               {"max_jobs_kept", config.max_jobs_kept},
-               {"queue", config.queue},
-               {"workers", jobs->workers()}}},
-             {"auth", config.token.empty() ? "none" : "bearer"}});
+  send_json(
+      res, 200,
+      {{"api_version", "v1"},
+       {"version", UNFOLD_VERSION},
+       {"input_formats", inputs},
+       {"output_formats", outputs},
+       {"formats", formats},
+       {"presets", preset_names()},
+       {"limits",
+        {{"max_upload_bytes", config.max_upload_bytes()},
+         {"max_faces", config.max_faces},
+         {"job_timeout_s", config.job_timeout_s},
+         {"result_ttl_s", config.result_ttl_s},
+         {"max_jobs_kept", config.max_jobs_kept},
+         {"max_results_bytes", static_cast<std::uint64_t>(config.max_results_mb * 1024 * 1024)},
+         {"queue", config.queue},
+         {"workers", jobs->workers()}}},
+       {"auth", config.token.empty() ? "none" : "bearer"}});
 }
 
 std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobInput* input,

@@ -241,11 +241,10 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
         {"vertices", job.input().mesh.mesh().num_vertices()}}},
       {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
   doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
-  doc["progress"] = {
-      {"fraction", IsFinal(s.status) && s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
-      {"iteration", s.iteration},
-      {"energy", s.energy},
-      {"max_iterations", job.input().options.solver.max_iterations}};
+  doc["progress"] = {{"fraction", s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
+                     {"iteration", s.iteration},
+                     {"energy", s.energy},
+                     {"max_iterations", job.input().options.solver.max_iterations}};
   if (s.status == JobStatus::kQueued) {
     const int pos = queue_position(job);
     doc["queue_position"] = pos < 0 ? json(nullptr) : json(pos);
@@ -355,27 +354,35 @@ void JobService::janitor_loop() {
   }
 }
 
-// Finished jobs older than the TTL go, then the oldest finished ones beyond max_jobs_kept.
+// Finished jobs older than the TTL go, then the oldest finished ones beyond max_jobs_kept or
+// beyond max_results_mb of result bytes in all.
 void JobService::evict_locked(Clock::time_point now) {
-  std::vector<std::uint64_t> finished;
-  for (const auto& [seq, job] : jobs_) {
-    const JobState s = job->state();
-    if (!IsFinal(s.status)) continue;
-    if (seconds_between(s.finished, now) > config_.result_ttl_s) {
-      by_id_.erase(job->id());
-      continue;
-    }
-    finished.push_back(seq);
-  }
+  std::vector<std::pair<std::uint64_t, std::size_t>> finished;  // seq, result bytes; oldest first
+  std::size_t result_bytes = 0;
   for (auto it = jobs_.begin(); it != jobs_.end();) {
-    it = by_id_.count(it->second->id()) ? std::next(it) : jobs_.erase(it);
+    const JobState s = it->second->state();
+    if (!IsFinal(s.status)) {
+      ++it;
+    } else if (seconds_between(s.finished, now) > config_.result_ttl_s) {
+      by_id_.erase(it->second->id());
+      it = jobs_.erase(it);
+    } else {
+      const std::size_t bytes = s.result ? s.result->bytes.size() : 0;
+      finished.emplace_back(it->first, bytes);
+      result_bytes += bytes;
+      ++it;
+    }
   }
   const std::size_t keep = static_cast<std::size_t>(config_.max_jobs_kept);
-  for (std::size_t i = 0; finished.size() > keep && i < finished.size() - keep; ++i) {
-    auto it = jobs_.find(finished[i]);
-    if (it == jobs_.end()) continue;
+  const double budget = config_.max_results_mb * 1024.0 * 1024.0;
+  std::size_t count = finished.size();
+  for (const auto& [seq, bytes] : finished) {
+    if (count <= keep && static_cast<double>(result_bytes) <= budget) break;
+    auto it = jobs_.find(seq);
     by_id_.erase(it->second->id());
     jobs_.erase(it);
+    --count;
+    result_bytes -= bytes;
   }
   for (auto it = idempotency_.begin(); it != idempotency_.end();) {
     it = by_id_.count(it->second) ? std::next(it) : idempotency_.erase(it);
@@ -402,15 +409,45 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
   log_line(status == JobStatus::kFailed ? "warn" : "info", "job finished", fields);
 }
 
-void JobService::run_job(Job& job) {
-  // The job counts as queued until it holds the solve lock (when solves are serialised); a
-  // cancel or shutdown meanwhile ends it without solving.
-  std::unique_lock<std::timed_mutex> solve_lock(solve_mu_, std::defer_lock);
-  if (!config_.concurrent_solves) {
-    while (!solve_lock.try_lock_for(std::chrono::milliseconds(50)) &&
-           job.cancel_reason() == CancelReason::kNone) {
+// One solve at a time (see ServerConfig::concurrent_solves). A mutex and condition variable
+// rather than std::timed_mutex, whose pthread_mutex_clocklock ThreadSanitizer does not see.
+class JobService::SolveSlot {
+ public:
+  explicit SolveSlot(JobService* service) : service_(service) {}
+  SolveSlot(const SolveSlot&) = delete;
+  SolveSlot& operator=(const SolveSlot&) = delete;
+  ~SolveSlot() { release(); }
+
+  // Waits for the slot, or until the job is canceled (then the slot is not held).
+  void acquire(const Job& job) {
+    std::unique_lock<std::mutex> lock(service_->slot_mu_);
+    while (service_->slot_busy_ && job.cancel_reason() == CancelReason::kNone) {
+      service_->slot_cv_.wait_for(lock, std::chrono::milliseconds(50));
     }
+    if (job.cancel_reason() != CancelReason::kNone) return;
+    service_->slot_busy_ = true;
+    held_ = true;
   }
+  void release() {
+    if (!held_) return;
+    {
+      std::lock_guard<std::mutex> lock(service_->slot_mu_);
+      service_->slot_busy_ = false;
+    }
+    held_ = false;
+    service_->slot_cv_.notify_one();
+  }
+
+ private:
+  JobService* service_;
+  bool held_ = false;
+};
+
+void JobService::run_job(Job& job) {
+  // The job counts as queued until it holds the solve slot (when solves are serialised); a
+  // cancel or shutdown meanwhile ends it without solving.
+  SolveSlot slot(this);
+  if (!config_.concurrent_solves) slot.acquire(job);
   if (job.cancel_reason() != CancelReason::kNone) {
     finish_job(job, JobStatus::kCanceled,
                job.cancel_reason() == CancelReason::kShutdown
@@ -452,7 +489,7 @@ void JobService::run_job(Job& job) {
     };
     StatusOr<Parameterization> solved =
         parameterize(job.input().mesh.mesh(), job.input().options, progress);
-    if (solve_lock.owns_lock()) solve_lock.unlock();
+    slot.release();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {
       Problem p = MakeProblem(504, "job-timeout", "Job timed out",

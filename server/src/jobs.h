@@ -145,8 +145,11 @@ class JobService {
   ServiceMetrics* const metrics_;
   std::atomic<bool> accepting_{true};
 
-  std::timed_mutex
-      solve_mu_;  // one solve at a time unless config_.concurrent_solves (see config.h)
+  class SolveSlot;
+  // One solve at a time unless config_.concurrent_solves (see config.h).
+  std::mutex slot_mu_;
+  std::condition_variable slot_cv_;
+  bool slot_busy_ = false;
   mutable std::mutex mu_;
   std::condition_variable work_cv_;  // queue non-empty or stopping
   std::condition_variable idle_cv_;  // a worker finished a job

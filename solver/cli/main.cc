@@ -60,6 +60,7 @@ void print_usage(std::FILE* to) {
       to,
       "Usage: unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE]"
       " [--quiet]\n"
+      "              [--embed] [--draco | --no-draco]   (glTF output)\n"
       "       unfold --help | --version\n"
       "\n"
       "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -207,7 +209,6 @@ TEST_P(GltfSample, RoundTripsValidAndIntact) {
   UNFOLD_REQUIRE_NODE_TOOLS();
   const fs::path src = GetParam();
   const std::string ext = src.extension().string();
-  if (small_tests() && fs::file_size(src) > 1000000) GTEST_SKIP() << "large sample (UNFOLD_SMALL_TESTS)";
   StatusOr<Asset> original = read_asset(src.string());
   ASSERT_TRUE(original.ok()) << original.status().ToString();
   StatusOr<Asset> asset = read_asset(src.string());
@@ -322,6 +323,58 @@ TEST(GltfDisc, OverwriteMovesTheOldSetAndUpdatesTheMaterial) {
   check_round_trip(original->impl().model, back->impl().model, *stats, /*overwrite=*/true);
 }
 
+// The JSON chunk of a GLB edited by `edit`, the BIN chunk kept.
+std::string edit_glb_json(const std::string& glb, const std::function<void(Json*)>& edit) {
+  uint32_t json_length;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  Json doc = Json::parse(glb.substr(20, json_length));
+  edit(&doc);
+  std::string json = doc.dump();
+  while (json.size() % 4) json += ' ';
+  const std::string rest = glb.substr(20 + json_length);
+  std::string out = glb.substr(0, 20);
+  const uint32_t total = static_cast<uint32_t>(20 + json.size() + rest.size());
+  const uint32_t length = static_cast<uint32_t>(json.size());
+  std::memcpy(&out[8], &total, 4);
+  std::memcpy(&out[12], &length, 4);
+  return out + json + rest;
+}
+
+TEST(GltfDisc, OverwriteClonesAMaterialSharedWithAnUnchangedPrimitive) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("disc_overwrite_shared");
+  // A third primitive: the first one's vertices as POINTS, same material; it passes through.
+  write_file(dir / "disc.glb", edit_glb_json(make_disc_glb(), [](Json* doc) {
+               Json points = (*doc)["meshes"][0]["primitives"][0];
+               points.erase("indices");
+               points.erase("targets");
+               points["mode"] = 0;
+               (*doc)["meshes"][0]["primitives"].push_back(points);
+               (*doc)["meshes"][0].erase("weights");
+               (*doc)["meshes"][0]["primitives"][0].erase("targets");
+               (*doc)["meshes"][0]["primitives"][1].erase("targets");
+             }));
+  ASSERT_EQ(validate(dir / "disc.glb")["errors"], 0) << validate(dir / "disc.glb").dump();
+  StatusOr<Asset> asset = read_asset((dir / "disc.glb").string());
+  ASSERT_TRUE(asset.ok()) << asset.status().ToString();
+  UnwrapOptions o = fast_options();
+  o.overwrite = true;
+  StatusOr<Json> stats = unwrap_asset(&*asset, o);
+  ASSERT_TRUE(stats.ok());
+  EXPECT_EQ((*stats)["meshes"][0]["primitives"][2]["status"], "passed_through");
+  ASSERT_TRUE(write_asset(*asset, (dir / "out.glb").string()).ok());
+  EXPECT_EQ(validate(dir / "out.glb")["errors"], 0) << validate(dir / "out.glb").dump();
+  StatusOr<Asset> back = read_asset((dir / "out.glb").string());
+  ASSERT_TRUE(back.ok());
+  const tinygltf::Model& m = back->impl().model;
+  ASSERT_EQ(m.materials.size(), 2u);
+  const auto& prims = m.meshes[0].primitives;
+  EXPECT_EQ(prims[0].material, prims[1].material);
+  EXPECT_NE(prims[0].material, prims[2].material);
+  EXPECT_EQ(m.materials[prims[0].material].pbrMetallicRoughness.baseColorTexture.texCoord, 2);
+  EXPECT_EQ(m.materials[prims[2].material].pbrMetallicRoughness.baseColorTexture.texCoord, 0);
+}
+
 TEST(GltfDisc, DracoOutputDecodesWithTheSameStats) {
   UNFOLD_REQUIRE_NODE_TOOLS();
   const fs::path dir = temp_dir("disc_draco");
@@ -355,7 +408,7 @@ TEST(GltfMeshopt, DecodesAndWritesUncompressed) {
   for (const char* ext : {".glb", ".gltf"}) {
     const fs::path packed = dir / (std::string("packed") + ext);
     int rc = 0;
-    const std::string log = run_capture(std::string(UNFOLD_NODE_MODULES) + "/.bin/gltf-transform meshopt " +
+    const std::string log = run_capture(node_modules() + "/.bin/gltf-transform meshopt " +
                                             (dir / "disc.glb").string() + " " + packed.string() + " 2>&1",
                                         &rc);
     ASSERT_EQ(rc, 0) << log;
@@ -382,7 +435,7 @@ TEST(GltfBadFiles, CorruptMeshoptIsAnError) {
   const fs::path dir = temp_dir("meshopt_bad");
   write_file(dir / "disc.glb", make_disc_glb());
   int rc = 0;
-  run_capture(std::string(UNFOLD_NODE_MODULES) + "/.bin/gltf-transform meshopt " +
+  run_capture(node_modules() + "/.bin/gltf-transform meshopt " +
                   (dir / "disc.glb").string() + " " + (dir / "packed.glb").string() + " 2>&1",
               &rc);
   ASSERT_EQ(rc, 0);

@@ -13,7 +13,9 @@
 namespace unfold::gltf::test {
 
 namespace {
-const std::string kNodeModules = UNFOLD_NODE_MODULES;
+// The env var UNFOLD_NODE_MODULES overrides the configured folder.
+const std::string kNodeModules =
+    std::getenv("UNFOLD_NODE_MODULES") ? std::getenv("UNFOLD_NODE_MODULES") : UNFOLD_NODE_MODULES;
 const std::string kScripts = UNFOLD_GLTF_TEST_DIR;
 
 std::string quote(const std::string& s) {
@@ -49,12 +51,15 @@ bool small_tests() {
   return v != nullptr && std::string(v) == "1";
 }
 
+std::string node_modules() { return kNodeModules; }
+
 std::string node_tools_missing() {
   int rc = 0;
   run_capture("node --version", &rc);
   if (rc != 0) return "node is not installed";
   for (const char* m : {"gltf-validator/package.json", "@gltf-transform/core/package.json",
-                        "@gltf-transform/extensions/package.json", "draco3dgltf/package.json"}) {
+                        "@gltf-transform/extensions/package.json", "draco3dgltf/package.json",
+                        ".bin/gltf-transform"}) {
     if (!fs::exists(fs::path(kNodeModules) / m)) return kNodeModules + "/" + m + " is missing";
   }
   return "";

@@ -21,6 +21,8 @@ std::vector<fs::path> sample_files();
 std::string sample_name(const fs::path& path);
 bool small_tests();  // UNFOLD_SMALL_TESTS=1
 
+// The node_modules folder with the tools (UNFOLD_NODE_MODULES env var, else as configured).
+std::string node_modules();
 // Empty when node, gltf-validator and @gltf-transform are there, else why not.
 std::string node_tools_missing();
 // FAILs under CI=true, else skips, when the Node tools are missing.

@@ -85,6 +85,11 @@ wait_status() {  # wait_status BASE ID WANTED SECONDS
   return 1
 }
 
+# ---------------------------------------------------------------- flags
+"$BIN" --help >/dev/null; check "--help exits 0" 0 "$?"
+"$BIN" --port nope >/dev/null 2>&1; check "bad flag value exits 2" 2 "$?"
+UNFOLD_WORKERS=x "$BIN" >/dev/null 2>&1; check "bad environment value exits 2" 2 "$?"
+
 # ---------------------------------------------------------------- main server
 start_server "$WORK/server.log" --workers 2 --queue 32 --max-upload-mb 1 --job-timeout-s 60 \
   --cors-origins http://example.test
@@ -139,6 +144,8 @@ check "raw result: obj with vt" 145 "$(grep -c '^vt ' "$WORK/body")"
 request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary "@$CAT"
 check "sync: 200" 200 "$STATUS"
 check "sync: vt lines" 131 "$(grep -c '^vt ' "$WORK/body")"
+request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/closed/sphere.obj"
+expect_problem "sync: not a disc" 422
 
 # 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
 CLI="$(dirname "$BIN")/unfold"
@@ -276,7 +283,7 @@ else
 fi
 
 # ---------------------------------------------------------------- queue full, SIGTERM mid-job
-start_server "$WORK/small.log" --workers 1 --queue 1 --shutdown-grace-s 0.5 --token s3cret
+start_server "$WORK/small.log" --workers 1 --queue 1 --shutdown-grace-s 3 --token s3cret
 BASE="http://127.0.0.1:$PORT"
 request GET "$BASE/v1/capabilities"
 expect_problem "no bearer token" 401
@@ -292,9 +299,30 @@ request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
 expect_problem "queue full" 429
 check "429 has Retry-After" "1" "$(grep -ci '^retry-after:' "$WORK/headers")"
 START=$SECONDS
-kill -TERM "$SERVER_PID"; wait "$SERVER_PID"; RC=$?
+kill -TERM "$SERVER_PID"
+sleep 0.3  # within the grace period: still answering, taking no work
+request GET "$BASE/readyz"
+expect_problem "readyz while shutting down" 503
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+expect_problem "new job while shutting down" 503
+wait "$SERVER_PID"; RC=$?
 check "SIGTERM mid-job: exit 0" 0 "$RC"
 ((SECONDS - START <= 5)) && pass "SIGTERM mid-job: prompt exit" || fail "SIGTERM took $((SECONDS - START)) s"
+
+# ---------------------------------------------------------------- job timeout, result TTL
+start_server "$WORK/timeout.log" --workers 1 --job-timeout-s 0.5 --result-ttl-s 1
+BASE="http://127.0.0.1:$PORT"
+CURL=(curl -sS --max-time 20)
+request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
+T_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$T_ID" 15
+check "job over the timeout failed" failed "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$T_ID"
+check "timeout error type" "urn:unfold:problem:job-timeout" "$(jq -r .error.type <<<"$BODY")"
+sleep 2.2  # past --result-ttl-s: the finished job is evicted
+request GET "$BASE/v1/jobs/$T_ID"
+expect_problem "finished job evicted after the TTL" 404
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
 
 if ((FAILURES > 0)); then
   echo "# $FAILURES failure(s); server log:"; tail -20 "$WORK/server.log"

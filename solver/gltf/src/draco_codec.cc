@@ -234,9 +234,10 @@ Status decode_draco_primitives(tinygltf::Model* model, bool* found) {
       if (it == prim.extensions.end()) continue;
       *found = true;
       const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
-      const tinygltf::Value& view = it->second.Get("bufferView");
-      if (view.IsInt() && decoded_views.count(view.Get<int>())) {
-        const auto [m0, p0] = decoded_views[view.Get<int>()];
+      // A copy: decoding erases the extension value.
+      const int view = it->second.Get("bufferView").IsInt() ? it->second.Get("bufferView").Get<int>() : -1;
+      if (view >= 0 && decoded_views.count(view)) {
+        const auto [m0, p0] = decoded_views[view];
         const tinygltf::Primitive& first = model->meshes[m0].primitives[p0];
         if (first.attributes != prim.attributes) {
           return InvalidMesh(what + ": shares a Draco bufferView with mesh " + std::to_string(m0) +
@@ -247,7 +248,7 @@ Status decode_draco_primitives(tinygltf::Model* model, bool* found) {
         continue;
       }
       if (Status s = decode_primitive(model, &prim, what); !s.ok()) return s;
-      if (view.IsInt()) decoded_views[view.Get<int>()] = {int(m), int(p)};
+      if (view >= 0) decoded_views[view] = {int(m), int(p)};
     }
   }
   erase_name(&model->extensionsUsed, kDraco);
