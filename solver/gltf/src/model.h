@@ -65,4 +65,7 @@ void recompute_bounds(tinygltf::Model* model, int index);
 int add_accessor(tinygltf::Model* model, const AccessorData& data, int type, bool vertex_attribute,
                  bool with_bounds);
 
+// URI percent-decoding ("a%20b.bin" -> "a b.bin"), shared by the reader and the writer.
+std::string percent_decode(const std::string& s);
+
 }  // namespace unfold::gltf

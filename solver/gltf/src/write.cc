@@ -50,20 +50,6 @@ std::string guess_mime(const tinygltf::Image& image, const std::vector<uint8_t>&
   return "application/octet-stream";
 }
 
-std::string percent_decode(const std::string& s) {
-  std::string out;
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-        std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-      out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
-      i += 2;
-    } else {
-      out += s[i];
-    }
-  }
-  return out;
-}
-
 int add_view(tinygltf::Model* model, std::vector<uint8_t> bytes) {
   tinygltf::Buffer buffer;
   buffer.data = std::move(bytes);
