@@ -40,6 +40,13 @@ std::vector<int> boundary_vertices(const PolygonMesh& m) {
   return {b.begin(), b.end()};
 }
 
+// The (x, y) of every vertex of a planar mesh: its identity layout.
+std::vector<Vec2d> xy_of(const PolygonMesh& m) {
+  std::vector<Vec2d> xy(m.num_vertices());
+  for (std::size_t v = 0; v < xy.size(); ++v) xy[v] = {m.positions[v][0], m.positions[v][1]};
+  return xy;
+}
+
 // Best similarity z ~ a w + c (complex least squares); returns the max residual.
 double similarity_residual(const std::vector<Vec2d>& w, const std::vector<Vec2d>& z) {
   const int n = static_cast<int>(w.size());
@@ -123,8 +130,7 @@ TEST(KnownMaps, PlanarMeshMapsToItself) {
   PolygonMesh m = testing::polar_disc(8, &params);
   // An irregular planar disc: stretch and shear the polar disc in its plane.
   for (auto& p : m.positions) p = {1.3 * p[0] + 0.4 * p[1] + 0.1 * p[0] * p[0], 0.8 * p[1] - 0.05 * p[0] * p[1], 0};
-  std::vector<Vec2d> plane(m.num_vertices());
-  for (std::size_t v = 0; v < plane.size(); ++v) plane[v] = {m.positions[v][0], m.positions[v][1]};
+  const std::vector<Vec2d> plane = xy_of(m);
   for (const char* preset : {"abf_like", "conformal_natural", "authalic", "lscm"}) {
     const Parameterization p = run(m, preset);
     EXPECT_LT(similarity_residual(plane, p.uv), 1e-6) << preset;
@@ -184,8 +190,7 @@ TEST(KnownMaps, TriangleAndQuadStructuresOnPlanarMeshes) {
   std::vector<Vec2d> params;
   PolygonMesh tri = testing::polar_disc(5, &params);
   for (auto& p : tri.positions) p = {1.2 * p[0] + 0.3 * p[1], 0.9 * p[1], 0};
-  std::vector<Vec2d> plane(tri.num_vertices());
-  for (std::size_t v = 0; v < plane.size(); ++v) plane[v] = {tri.positions[v][0], tri.positions[v][1]};
+  const std::vector<Vec2d> plane = xy_of(tri);
   ParameterizeOptions o;
   o.structure = Structure::kTriangle;
   auto r = parameterize(tri, o);
@@ -202,8 +207,7 @@ TEST(KnownMaps, TriangleAndQuadStructuresOnPlanarMeshes) {
       const int a = j * (n + 1) + i;
       quads.add_face({a, a + 1, a + n + 2, a + n + 1});
     }
-  std::vector<Vec2d> qplane(quads.num_vertices());
-  for (std::size_t v = 0; v < qplane.size(); ++v) qplane[v] = {quads.positions[v][0], quads.positions[v][1]};
+  const std::vector<Vec2d> qplane = xy_of(quads);
   auto q = parameterize(quads, ParameterizeOptions{});
   ASSERT_TRUE(q.ok()) << q.status().ToString();
   EXPECT_EQ(q->summary.structure, "quad");

@@ -51,16 +51,9 @@ bool convert_attribute(const draco::Mesh& mesh, const draco::PointAttribute& att
 // Points the accessor at `bytes` in a new buffer and buffer view.
 void replace_accessor_data(tinygltf::Model* model, int accessor, std::vector<uint8_t> bytes,
                            std::size_t count, int target) {
-  tinygltf::Buffer buffer;
-  buffer.data = std::move(bytes);
-  model->buffers.push_back(std::move(buffer));
-  tinygltf::BufferView view;
-  view.buffer = static_cast<int>(model->buffers.size()) - 1;
-  view.byteLength = model->buffers.back().data.size();
-  view.target = target;
-  model->bufferViews.push_back(std::move(view));
+  const int view = add_buffer_view(model, std::move(bytes), target);
   tinygltf::Accessor& a = model->accessors[accessor];
-  a.bufferView = static_cast<int>(model->bufferViews.size()) - 1;
+  a.bufferView = view;
   a.byteOffset = 0;
   a.count = count;
   a.sparse = tinygltf::Accessor().sparse;

@@ -68,4 +68,8 @@ int add_accessor(tinygltf::Model* model, const AccessorData& data, int type, boo
 // URI percent-decoding ("a%20b.bin" -> "a b.bin"), shared by the reader and the writer.
 std::string percent_decode(const std::string& s);
 
+// Appends a buffer holding `bytes` and a buffer view over all of it (with `target`, 0 = none);
+// returns the view's index.
+int add_buffer_view(tinygltf::Model* model, std::vector<uint8_t> bytes, int target = 0);
+
 }  // namespace unfold::gltf

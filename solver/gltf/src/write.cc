@@ -50,17 +50,6 @@ std::string guess_mime(const tinygltf::Image& image, const std::vector<uint8_t>&
   return "application/octet-stream";
 }
 
-int add_view(tinygltf::Model* model, std::vector<uint8_t> bytes) {
-  tinygltf::Buffer buffer;
-  buffer.data = std::move(bytes);
-  model->buffers.push_back(std::move(buffer));
-  tinygltf::BufferView view;
-  view.buffer = static_cast<int>(model->buffers.size()) - 1;
-  view.byteLength = model->buffers.back().data.size();
-  model->bufferViews.push_back(std::move(view));
-  return static_cast<int>(model->bufferViews.size()) - 1;
-}
-
 struct DracoPrimitive {
   int view;
   std::map<std::string, int> ids;
@@ -84,7 +73,7 @@ Status encode_draco(tinygltf::Model* model, const WriteOptions& options,
       DracoEncoded enc;
       const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
       if (Status s = encode_draco_primitive(*model, prim, bits, what, &enc); !s.ok()) return s;
-      const int view = add_view(model, std::move(enc.bytes));
+      const int view = add_buffer_view(model, std::move(enc.bytes));
       for (auto& [name, accessor] : prim.attributes) {
         tinygltf::Accessor a = model->accessors[accessor];
         a.bufferView = -1;
@@ -255,6 +244,18 @@ Status write_file(const fs::path& path, const char* data, std::size_t size) {
 
 }  // namespace
 
+int add_buffer_view(tinygltf::Model* model, std::vector<uint8_t> bytes, int target) {
+  tinygltf::Buffer buffer;
+  buffer.data = std::move(bytes);
+  model->buffers.push_back(std::move(buffer));
+  tinygltf::BufferView view;
+  view.buffer = static_cast<int>(model->buffers.size()) - 1;
+  view.byteLength = model->buffers.back().data.size();
+  view.target = target;
+  model->bufferViews.push_back(std::move(view));
+  return static_cast<int>(model->bufferViews.size()) - 1;
+}
+
 Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -283,7 +284,7 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
     if (src.origin == ImageOrigin::kBufferView) continue;
     if (glb) {
       image.mimeType = guess_mime(image, src.bytes);
-      image.bufferView = add_view(&model, src.bytes);
+      image.bufferView = add_buffer_view(&model, src.bytes);
       image.uri.clear();
     } else if (options.embed || src.origin == ImageOrigin::kDataUri) {
       image.uri = "data:" + guess_mime(image, src.bytes) + ";base64," + base64(src.bytes);
