@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
@@ -195,26 +196,34 @@ class NormalEquations {
       coord_begin_[bi + 1] = static_cast<int>(coord_local_.size());
     }
     // Pattern: every (a <= c) pair of each block's dofs, plus the full diagonal, built column
-    // by column (counting sort of the pairs by column, then sort + unique within each column).
+    // by column: the blocks touching dof c (a CSR of dof -> blocks) give column c's rows,
+    // deduplicated with a marker array; then each block pair's value slot.
     const int n = p_.num_dofs;
-    std::vector<int> count(n + 1, 0);
-    for (int d = 0; d < n; ++d) ++count[d + 1];
-    for (std::size_t bi = 0; bi < blocks.size(); ++bi)
-      for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a)
-        for (int c = a; c < dof_begin_[bi + 1]; ++c) ++count[dofs_[c] + 1];
-    for (int d = 0; d < n; ++d) count[d + 1] += count[d];
-    std::vector<int> rows(count[n]), fill(count.begin(), count.end() - 1);
-    for (int d = 0; d < n; ++d) rows[fill[d]++] = d;
-    for (std::size_t bi = 0; bi < blocks.size(); ++bi)
-      for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a)
-        for (int c = a; c < dof_begin_[bi + 1]; ++c) rows[fill[dofs_[c]]++] = dofs_[a];
-    std::vector<int> outer(n + 1, 0), inner;
-    inner.reserve(rows.size() / 2);
+    const int nb = static_cast<int>(blocks.size());
+    std::vector<int> touch_begin(n + 1, 0);
+    for (int d : dofs_) ++touch_begin[d + 1];
+    for (int d = 0; d < n; ++d) touch_begin[d + 1] += touch_begin[d];
+    std::vector<int> touch(dofs_.size()), fill(touch_begin.begin(), touch_begin.end() - 1);
+    for (int bi = 0; bi < nb; ++bi)
+      for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a) touch[fill[dofs_[a]]++] = bi;
+    std::vector<int> outer(n + 1, 0), inner, marker(n, -1);
+    inner.reserve(static_cast<std::size_t>(n) * 12);
     for (int col = 0; col < n; ++col) {
-      auto first = rows.begin() + count[col], last = rows.begin() + count[col + 1];
-      std::sort(first, last);
-      last = std::unique(first, last);
-      inner.insert(inner.end(), first, last);
+      const std::size_t first = inner.size();
+      inner.push_back(col);
+      marker[col] = col;
+      for (int t = touch_begin[col]; t < touch_begin[col + 1]; ++t) {
+        const int bi = touch[t];
+        for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a) {
+          const int row = dofs_[a];
+          if (row >= col) break;  // a block's dofs are sorted
+          if (marker[row] != col) {
+            marker[row] = col;
+            inner.push_back(row);
+          }
+        }
+      }
+      std::sort(inner.begin() + static_cast<std::ptrdiff_t>(first), inner.end());
       outer[col + 1] = static_cast<int>(inner.size());
     }
     std::vector<double> values(inner.size(), 0.0);
@@ -227,6 +236,12 @@ class NormalEquations {
       return static_cast<int>(std::lower_bound(begin, end, row) - jtj_.innerIndexPtr());
     };
     pos_begin_.assign(blocks.size() + 1, 0);
+    std::size_t num_pos = 0;
+    for (int bi = 0; bi < nb; ++bi) {
+      const int nd = dof_begin_[bi + 1] - dof_begin_[bi];
+      num_pos += static_cast<std::size_t>(nd) * (nd + 1) / 2;
+    }
+    pos_.reserve(num_pos);
     for (std::size_t bi = 0; bi < blocks.size(); ++bi) {
       for (int a = dof_begin_[bi]; a < dof_begin_[bi + 1]; ++a)
         for (int c = a; c < dof_begin_[bi + 1]; ++c) pos_.push_back(find(dofs_[a], dofs_[c]));
@@ -288,12 +303,271 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
+// UNFOLD_TRACE=1 in the environment prints the minimiser's phases and timings to stderr.
+bool trace_enabled() {
+  static const bool on = [] {
+    const char* v = std::getenv("UNFOLD_TRACE");
+    return v != nullptr && v[0] == '1';
+  }();
+  return on;
+}
+class TraceTimer {
+ public:
+  explicit TraceTimer(const char* what) : what_(what) {}
+  ~TraceTimer() {
+    if (trace_enabled()) std::fprintf(stderr, "[unfold] %-20s %9.2f ms\n", what_, 1e3 * seconds_since(t0_));
+  }
+
+ private:
+  const char* what_;
+  Clock::time_point t0_ = Clock::now();
+};
+
 using Cholesky = Eigen::CholmodSupernodalLLT<SpMat, Eigen::Upper>;
+
+// The complex-linear part of J^T J as a Hermitian matrix over one complex variable per
+// unknown: the preconditioner of the Gauss-Newton solves. H and B are complex-linear in z
+// (method.md §1: |(z3 - z1) - rho (z2 - z0)|^2), so their part of J^T J is exactly the real
+// form of a Hermitian matrix; a real residual row with gradient w_k = dr/dx_k + i dr/dy_k
+// contributes its rotation-invariant part w w^H / 2 (the rest, Re((w^H dz)^2) / 2, is left
+// out). The complex factorisation has half the entries and half the flops of the real one of
+// the same matrix, and CG with it converges in a few steps when H dominates (abf_like: 100 H + A).
+class ComplexPreconditioner {
+ public:
+  using CSpMat = Eigen::SparseMatrix<std::complex<double>>;
+
+  explicit ComplexPreconditioner(const LeastSquaresProblem& p) : p_(p) {
+    // A complex variable per unknown with an own real variable (free or partly fixed).
+    const int nu = p.num_unknowns;
+    std::vector<int> cdof_of_real(p.num_dofs, -1);
+    std::vector<int> cdof(nu, -1);
+    for (int u = 0; u < nu; ++u)
+      for (int d = 0; d < 2; ++d) {
+        const CoordMap& m = p.coords[2 * u + d];
+        if (m.n == 1 && m.w[0] == 1.0 && m.constant == 0.0) {
+          if (cdof[u] < 0) {
+            cdof[u] = m_++;
+            real_of_.push_back({-1, -1});
+          }
+          real_of_[cdof[u]][d] = m.dof[0];
+          cdof_of_real[m.dof[0]] = cdof[u];
+        }
+      }
+    // Per unknown: its complex variables and weights (tied unknowns: their parents').
+    cmap_.resize(nu);
+    for (int u = 0; u < nu; ++u) {
+      CMap& c = cmap_[u];
+      if (cdof[u] >= 0) {
+        c.n = 1;
+        c.dof[0] = cdof[u];
+        c.w[0] = 1;
+        continue;
+      }
+      const CoordMap& m = p.coords[2 * u].n >= p.coords[2 * u + 1].n ? p.coords[2 * u] : p.coords[2 * u + 1];
+      for (int t = 0; t < m.n; ++t) {
+        if (cdof_of_real[m.dof[t]] < 0) continue;
+        c.dof[c.n] = cdof_of_real[m.dof[t]];
+        c.w[c.n] = m.w[t];
+        ++c.n;
+      }
+    }
+    // Exact (the real form of M is J^T J itself) when every residual is complex-linear and
+    // every unknown's two coordinates map alike: both own, both fixed, or tied alike.
+    exact_ = true;
+    for (const Block& b : p.blocks)
+      if (b.type != BlockType::kLinear && p.scale[b.term] != 0) exact_ = false;
+    for (int u = 0; u < nu && exact_; ++u) {
+      const CoordMap &mx = p.coords[2 * u], &my = p.coords[2 * u + 1];
+      if (mx.n != my.n) exact_ = false;
+      for (int t = 0; t < mx.n && exact_; ++t)
+        if (mx.w[t] != my.w[t] || cdof_of_real[mx.dof[t]] < 0 || cdof_of_real[mx.dof[t]] != cdof_of_real[my.dof[t]])
+          exact_ = false;
+    }
+    build_pattern();
+    TraceTimer t("complex analyze");
+    llt_.analyzePattern(M_);
+    if (trace_enabled()) std::fprintf(stderr, "[unfold] complex n %d nnz(L) %.0f flops %.3g\n", m_, llt_.cholmod().lnz, llt_.cholmod().fl);
+  }
+
+  // Assembles the complex-linear part of J^T J + lambda D at z and factorises it.
+  bool factorize(const std::vector<cplx>& z, double lambda, const Eigen::VectorXd& D) {
+    TraceTimer t("complex factorize");
+    std::complex<double>* val = M_.valuePtr();
+    std::fill(val, val + M_.nonZeros(), std::complex<double>(0));
+    double r[2], g[2][8];
+    std::complex<double> w[8];
+    for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
+      const Block& b = p_.blocks[bi];
+      const double s = p_.scale[b.term];
+      if (s == 0) continue;
+      const int rows = eval_block(b, z, r, g);
+      const int d0 = local_begin_[bi], nd = local_begin_[bi + 1] - d0;
+      for (int row = 0; row < rows; ++row) {
+        std::fill(w, w + nd, std::complex<double>(0));
+        for (int k = 0; k < b.nz; ++k) {
+          const CMap& c = cmap_[b.var[k]];
+          const std::complex<double> gk(g[row][2 * k], g[row][2 * k + 1]);
+          for (int q = 0; q < c.n; ++q) w[local_index_[map_begin_[bi] + 2 * k + q]] += c.w[q] * gk;
+        }
+        const int* pos = &pos_[pos_begin_[bi]];
+        for (int a = 0; a < nd; ++a)
+          for (int c = a; c < nd; ++c) val[*pos++] += 0.5 * s * w[a] * std::conj(w[c]);
+      }
+    }
+    for (int k = 0; k < m_; ++k) {
+      double dsum = 0;
+      int count = 0;
+      for (int d : real_of_[k])
+        if (d >= 0) {
+          dsum += D[d];
+          ++count;
+        }
+      val[diag_[k]] += lambda * dsum / std::max(count, 1);
+    }
+    llt_.factorize(M_);
+    return llt_.info() == Eigen::Success;
+  }
+
+  bool exact() const { return exact_; }
+
+  // Approximates (J^T J + lambda D)^{-1} r.
+  Eigen::VectorXd solve(const Eigen::VectorXd& r) const {
+    Eigen::VectorXcd rho(m_);
+    for (int k = 0; k < m_; ++k)
+      rho[k] = std::complex<double>(real_of_[k][0] >= 0 ? r[real_of_[k][0]] : 0.0,
+                                    real_of_[k][1] >= 0 ? r[real_of_[k][1]] : 0.0);
+    const Eigen::VectorXcd zeta = llt_.solve(rho);
+    Eigen::VectorXd out(r.size());
+    for (int k = 0; k < m_; ++k) {
+      if (real_of_[k][0] >= 0) out[real_of_[k][0]] = zeta[k].real();
+      if (real_of_[k][1] >= 0) out[real_of_[k][1]] = zeta[k].imag();
+    }
+    return out;
+  }
+
+ private:
+  struct CMap {
+    int n = 0;
+    std::array<int, 2> dof{};
+    std::array<double, 2> w{};
+  };
+
+  void build_pattern() {
+    const auto& blocks = p_.blocks;
+    const int nb = static_cast<int>(blocks.size());
+    local_begin_.assign(nb + 1, 0);
+    map_begin_.assign(nb + 1, 0);
+    std::vector<int> local;
+    for (int bi = 0; bi < nb; ++bi) {
+      const Block& b = blocks[bi];
+      local.clear();
+      for (int k = 0; k < b.nz; ++k)
+        for (int t = 0; t < cmap_[b.var[k]].n; ++t) local.push_back(cmap_[b.var[k]].dof[t]);
+      std::sort(local.begin(), local.end());
+      local.erase(std::unique(local.begin(), local.end()), local.end());
+      dofs_.insert(dofs_.end(), local.begin(), local.end());
+      local_begin_[bi + 1] = static_cast<int>(dofs_.size());
+      for (int k = 0; k < b.nz; ++k)
+        for (int t = 0; t < 2; ++t)
+          local_index_.push_back(t < cmap_[b.var[k]].n
+                                     ? static_cast<std::int8_t>(std::lower_bound(local.begin(), local.end(),
+                                                                                 cmap_[b.var[k]].dof[t]) -
+                                                                local.begin())
+                                     : std::int8_t{0});
+      map_begin_[bi + 1] = static_cast<int>(local_index_.size());
+    }
+    // Column by column, as NormalEquations::build.
+    std::vector<int> touch_begin(m_ + 1, 0);
+    for (int d : dofs_) ++touch_begin[d + 1];
+    for (int d = 0; d < m_; ++d) touch_begin[d + 1] += touch_begin[d];
+    std::vector<int> touch(dofs_.size()), fill(touch_begin.begin(), touch_begin.end() - 1);
+    for (int bi = 0; bi < nb; ++bi)
+      for (int a = local_begin_[bi]; a < local_begin_[bi + 1]; ++a) touch[fill[dofs_[a]]++] = bi;
+    std::vector<int> outer(m_ + 1, 0), inner, marker(m_, -1);
+    for (int col = 0; col < m_; ++col) {
+      const std::size_t first = inner.size();
+      inner.push_back(col);
+      marker[col] = col;
+      for (int t = touch_begin[col]; t < touch_begin[col + 1]; ++t)
+        for (int a = local_begin_[touch[t]]; a < local_begin_[touch[t] + 1]; ++a) {
+          const int row = dofs_[a];
+          if (row >= col) break;
+          if (marker[row] != col) {
+            marker[row] = col;
+            inner.push_back(row);
+          }
+        }
+      std::sort(inner.begin() + static_cast<std::ptrdiff_t>(first), inner.end());
+      outer[col + 1] = static_cast<int>(inner.size());
+    }
+    std::vector<std::complex<double>> values(inner.size());
+    M_ = Eigen::Map<const CSpMat>(m_, m_, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(),
+                                  values.data());
+    M_.makeCompressed();
+    auto find = [&](int row, int col) {
+      const int* begin = M_.innerIndexPtr() + M_.outerIndexPtr()[col];
+      const int* end = M_.innerIndexPtr() + M_.outerIndexPtr()[col + 1];
+      return static_cast<int>(std::lower_bound(begin, end, row) - M_.innerIndexPtr());
+    };
+    // Entry (a, c) of a block, a <= c in local order, is M(row a, column c): upper triangle.
+    pos_begin_.assign(nb + 1, 0);
+    for (int bi = 0; bi < nb; ++bi) {
+      for (int a = local_begin_[bi]; a < local_begin_[bi + 1]; ++a)
+        for (int c = a; c < local_begin_[bi + 1]; ++c) pos_.push_back(find(dofs_[a], dofs_[c]));
+      pos_begin_[bi + 1] = static_cast<int>(pos_.size());
+    }
+    diag_.resize(m_);
+    for (int k = 0; k < m_; ++k) diag_[k] = find(k, k);
+  }
+
+  const LeastSquaresProblem& p_;
+  int m_ = 0;
+  bool exact_ = false;
+  std::vector<std::array<int, 2>> real_of_;  // complex variable -> its real variables (x, y), -1: none
+  std::vector<CMap> cmap_;                   // unknown -> complex variables
+  std::vector<int> local_begin_, dofs_, map_begin_, pos_begin_, pos_, diag_;
+  std::vector<std::int8_t> local_index_;
+  CSpMat M_;
+  Eigen::CholmodSupernodalLLT<CSpMat, Eigen::Upper> llt_;
+};
 
 StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::VectorXd* x) {
   MinimizeResult result;
   result.algorithm = "linear";
   result.termination = Termination::kLinearSolve;
+  TraceTimer trace("linear solve");
+  if (p.num_dofs >= 2000) {
+    // Complex-linear problems (LSCM, H with complex pins): the exact complex factorisation,
+    // half the work of the real one.
+    ComplexPreconditioner cp(p);
+    if (cp.exact()) {
+      std::vector<cplx> z;
+      Eigen::VectorXd g, b;
+      Eigen::VectorXd x0 = Eigen::VectorXd::Zero(p.num_dofs);
+      p.to_z(x0, &z);
+      energy_and_gradient(p, z, &b);  // g(0) = b
+      if (!cp.factorize(z, 0.0, x0))
+        return SolverFailed("the linear system is singular (the boundary conditions leave the map undetermined)");
+      p.to_z(*x, &z);
+      energy_and_gradient(p, z, &g);
+      double rel = 1;
+      for (int round = 0; round < 3; ++round) {
+        const Eigen::VectorXd dx = cp.solve(-0.5 * g);  // energy_and_gradient: 2 J^T r
+        if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
+        *x += dx;
+        p.to_z(*x, &z);
+        energy_and_gradient(p, z, &g);
+        rel = g.norm() / std::max((g - b).norm() + b.norm(), 1e-300);
+        if (rel <= 1e-10) break;
+      }
+      if (!(rel <= 1e-6))
+        return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
+                            std::to_string(rel) + ")");
+      result.iterations = 1;
+      result.records.push_back({1, p.total_energy(z), 1.0, 0.0});
+      return result;
+    }
+  }
   NormalEquations ne(p);
   std::vector<cplx> z;
   p.to_z(*x, &z);
@@ -301,24 +575,23 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
   ne.assemble(z, &g);
   Cholesky llt;
   llt.compute(ne.jtj());
+
   if (llt.info() != Eigen::Success)
     return SolverFailed("the linear system is singular (the boundary conditions leave the map undetermined)");
-  // Solve, then two rounds of iterative refinement against the exact normal equations.
+  // Solve, then iterative refinement against the exact normal equations while they are not
+  // met to 1e-10. They must hold to 1e-6 at the end, relative to the size of their terms:
+  // H x + b = g(x) = 0; otherwise the system was numerically singular.
+  double rel = 1;
   for (int round = 0; round < 3; ++round) {
-    if (round > 0) {
-      p.to_z(*x, &z);
-      ne.assemble(z, &g);
-    }
     const Eigen::VectorXd dx = llt.solve(-g);
     if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
     *x += dx;
+    p.to_z(*x, &z);
+    ne.assemble(z, &g);
+    const Eigen::VectorXd hx = ne.jtj().selfadjointView<Eigen::Upper>() * *x;
+    rel = g.norm() / std::max(hx.norm() + (g - hx).norm(), 1e-300);
+    if (rel <= 1e-10) break;
   }
-  // The normal equations H x + b = g(x) = 0 must hold at the solution, relative to the size of
-  // their terms; otherwise the system was numerically singular.
-  p.to_z(*x, &z);
-  ne.assemble(z, &g);
-  const Eigen::VectorXd hx = ne.jtj().selfadjointView<Eigen::Upper>() * *x;
-  const double rel = g.norm() / std::max(hx.norm() + (g - hx).norm(), 1e-300);
   if (!(rel <= 1e-6))
     return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
                         std::to_string(rel) + ")");
@@ -331,42 +604,55 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
 // and used as the preconditioner of conjugate gradients: J^T J changes little between
 // Gauss-Newton steps (H, the dominant term, is quadratic), so a few CG steps replace a new
 // factorisation. The matrix is refactorised (numeric phase only) when CG stalls.
+// With `inexact`, CG stops at the relative residual set_forcing() asks for (an inexact Newton
+// step; Levenberg-Marquardt's acceptance test still guards every step); otherwise at 1e-8.
 constexpr int kBlockedSteps = 8;
 
 class DampedSolver {
  public:
-  DampedSolver(SpMat* H, const std::vector<int>& diag_pos) : H_(*H), diag_pos_(diag_pos) {
-    llt_.analyzePattern(H_);
+  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, bool inexact)
+      : H_(*H), diag_pos_(diag_pos), inexact_(inexact) {
+    if (p.num_dofs >= kComplexMinDofs)
+      complex_ = std::make_unique<ComplexPreconditioner>(p);
   }
 
-  bool solve(const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
+  // z: the current iterate (H and g belong to it); `point` numbers the iterates.
+  bool solve(const std::vector<cplx>& z, int point, const Eigen::VectorXd& D, double lambda,
+             const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
     auto apply = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
       return H_.selfadjointView<Eigen::Upper>() * v + lambda * D.cwiseProduct(v);
     };
-    if (factored_) {
-      // Preconditioned CG, warm-started at zero, relative residual 1e-8.
-      Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = llt_.solve(r), p = z;
-      double rz = r.dot(z);
-      const double r0 = r.norm();
-      for (int k = 0; k < kMaxCg; ++k) {
-        const Eigen::VectorXd Ap = apply(p);
-        const double pAp = p.dot(Ap);
-        if (!(pAp > 0)) break;
-        const double a = rz / pAp;
-        x += a * p;
-        r -= a * Ap;
-        if (r.norm() <= 1e-8 * r0) {
-          *dx = x;
-          ++cg_solves_;
-          return true;
+    if (complex_ && complex_ok_) {
+      TraceTimer t("complex cg");
+      auto precondition = [&](const Eigen::VectorXd& r) { return complex_->solve(r); };
+      // The kept factorisation first (from an earlier iterate), a fresh one if CG is too slow.
+      for (int attempt = 0; attempt < 2; ++attempt) {
+        if (complex_point_ < 0 || attempt == 1) {
+          complex_ok_ = complex_->factorize(z, lambda, D);
+          complex_point_ = point;
+          if (!complex_ok_) break;
         }
-        if (k == 4 && r.norm() > 1e-3 * r0) break;  // too slow to beat a fresh factorisation
-        z = llt_.solve(r);
-        const double rz_new = r.dot(z);
-        p = z + (rz_new / rz) * p;
-        rz = rz_new;
+        if (pcg(apply, precondition, g, kMaxComplexCg, dx)) return true;
+        if (complex_point_ == point) {
+          // Fresh and still too slow: the real residuals (C, L, or A at a high weight)
+          // dominate J^T J here; the real factorisation from now on.
+          complex_ok_ = false;
+          break;
+        }
       }
     }
+    if (!analyzed_) {
+      TraceTimer t("analyze pattern");
+      llt_.analyzePattern(H_);
+      analyzed_ = true;
+    }
+    if (factored_) {
+      TraceTimer t("cg");
+      if (pcg(apply, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g,
+              inexact_ ? kMaxInexactCg : kMaxCg, dx))
+        return true;
+    }
+    TraceTimer t("factorize");
     for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] += lambda * D[d];
     llt_.factorize(H_);
     for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] -= lambda * D[d];
@@ -377,14 +663,56 @@ class DampedSolver {
     return dx->allFinite();
   }
   int factorizations() const { return factorizations_; }
+  // Inexact Newton forcing term: CG's relative residual target for the next solves (clamped).
+  void set_forcing(double eta) { forcing_ = std::clamp(eta, kMinForcing, kMaxForcing); }
 
  private:
+  // Preconditioned conjugate gradients from zero. False when it converges too slowly to beat
+  // a fresh factorisation.
+  template <typename Apply, typename Precondition>
+  bool pcg(const Apply& A, const Precondition& M, const Eigen::VectorXd& g, int max_it, Eigen::VectorXd* dx) const {
+    const double tol = inexact_ ? forcing_ : 1e-8;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = M(r), p = z;
+    double rz = r.dot(z);
+    const double r0 = r.norm();
+    for (int k = 0; k < max_it; ++k) {
+      const Eigen::VectorXd Ap = A(p);
+      const double pAp = p.dot(Ap);
+      if (!(pAp > 0)) return false;
+      const double a = rz / pAp;
+      x += a * p;
+      r -= a * Ap;
+      const double rn = r.norm();
+      if (rn <= tol * r0) {
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: %d iterations\n", k + 1);
+        *dx = x;
+        return dx->allFinite();
+      }
+      if (k == 6 && rn > std::pow(tol, 0.2) * r0) break;  // too slow to beat a fresh factorisation
+      z = M(r);
+      const double rz_new = r.dot(z);
+      p = z + (rz_new / rz) * p;
+      rz = rz_new;
+    }
+    if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: too slow\n");
+    return false;
+  }
+
+  static constexpr int kComplexMinDofs = 2000;
   static constexpr int kMaxCg = 12;
+  static constexpr int kMaxInexactCg = 25;
+  static constexpr int kMaxComplexCg = 40;
+  static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
+  double forcing_ = 1e-3;
   SpMat& H_;
   const std::vector<int>& diag_pos_;
+  const bool inexact_;
+  std::unique_ptr<ComplexPreconditioner> complex_;
+  bool complex_ok_ = true;
+  int complex_point_ = -1;
   Cholesky llt_;
-  bool factored_ = false;
-  int factorizations_ = 0, cg_solves_ = 0;
+  bool analyzed_ = false, factored_ = false;
+  int factorizations_ = 0;
 };
 
 StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p, Eigen::VectorXd* x,
@@ -392,17 +720,27 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   const auto t0 = Clock::now();
   MinimizeResult result;
   result.algorithm = "gauss_newton";
-  NormalEquations ne(p);
+  std::unique_ptr<NormalEquations> ne_ptr;
+  {
+    TraceTimer t("normal eq. pattern");
+    ne_ptr = std::make_unique<NormalEquations>(p);
+  }
+  NormalEquations& ne = *ne_ptr;
   std::vector<cplx> z, dz, z_new;
   p.to_z(*x, &z);
   const bool barrier = opt.prevent_flips && !p.flip_triangles.empty() && count_flips(p, z) == 0;
   Eigen::VectorXd g, D(p.num_dofs), dx;
   double energy = ne.assemble(z, &g);
   SpMat& H = ne.jtj();
-  DampedSolver solver(&H, ne.diagonal());
+  // Inexact steps unless the area barrier (the injectivity safeguard) is on: its curvature
+  // changes fast, and its stages want accurate steps.
+  DampedSolver solver(p, &H, ne.diagonal(), p.scale[kTermBarrier] == 0);
+  int point = 0;  // numbers the accepted iterates
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
   int blocked = 0;    // consecutive steps cut short by the flip barrier that barely lower E
+  int blocked_below_tolerance = 0;
+  double previous_full_step_decrease = 0;  // relative decrease of the previous step if unblocked
   result.termination = Termination::kMaxIterations;
   for (int it = 1; it <= opt.max_iterations; ++it) {
     if (!fresh) {
@@ -420,7 +758,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     bool accepted = false;
     double alpha = 1, e_new = energy;
     while (!accepted) {
-      if (solver.solve(D, lambda, g, &dx)) {
+      if (solver.solve(z, point, D, lambda, g, &dx)) {
         alpha = 1;
         if (barrier) {
           step_to_dz(p, dx, &dz);
@@ -443,8 +781,11 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
           accepted = true;
           *x = x_new;
           z.swap(z_new);
+          ++point;
           lambda *= std::max(1.0 / 3.0, 1.0 - std::pow(2 * rho - 1, 3));
-          if (alpha < 1) lambda *= 4;  // blocked by the flip barrier: take shorter, bending steps
+          // Blocked by the flip barrier: take shorter, bending steps, the more so the shorter
+          // the cut (a step cut to alpha asks for about 1/alpha more damping).
+          if (alpha < 1) lambda *= std::max(4.0, 1.0 / alpha);
           lambda = std::max(lambda, 1e-15);
           nu = 2;
           break;
@@ -460,6 +801,9 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       break;
     }
     result.records.push_back({it, e_new, alpha, lambda});
+    if (trace_enabled())
+      std::fprintf(stderr, "[unfold] iteration %d: E %.10g (relative decrease %.2e), step %.3g, lambda %.2e\n", it, e_new,
+                   (energy - e_new) / energy, alpha, lambda);
     const double decrease = energy - e_new;
     fresh = false;
     if (progress && !progress({Stage::kSolving, it, e_new})) {
@@ -467,16 +811,27 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       break;
     }
     energy = e_new;
-    // Converged: an unblocked step that barely lowers E, or that barely moves the layout.
+    // Converged: an unblocked step that barely lowers E, or that barely moves the layout; or
+    // two full steps in a row whose relative decreases shrink so fast (ratio q <= 0.1, the
+    // Gauss-Newton regime) that the next one, about q times this one, would be below the
+    // tolerance: computing it would only confirm convergence.
     const double moved = alpha * dx.lpNorm<Eigen::Infinity>() / std::max(x->lpNorm<Eigen::Infinity>(), 1e-300);
-    if (alpha == 1 && (decrease <= opt.tolerance * (energy + decrease) || moved <= 1e-2 * opt.tolerance)) {
+    const double rel_decrease = decrease / (energy + decrease);
+    const double q = previous_full_step_decrease > 0 ? rel_decrease / previous_full_step_decrease : 1.0;
+    if (alpha == 1 && (rel_decrease <= opt.tolerance || moved <= 1e-2 * opt.tolerance ||
+                       (q <= 0.1 && q * rel_decrease <= opt.tolerance))) {
       result.termination = Termination::kConverged;
       break;
     }
+    previous_full_step_decrease = alpha == 1 ? rel_decrease : 0.0;
+    // The next step needs to be about as accurate as this step's decrease is small.
+    solver.set_forcing(0.1 * rel_decrease);
     // Pressing against the flip barrier: the minimum of E lies beyond a fold. Stop once the
     // barrier has cut kBlockedSteps steps in a row that each lowered E by less than 0.1%.
+    // Two blocked steps in a row below the tolerance are enough.
     blocked = (alpha < 1 && decrease <= 1e-3 * (energy + decrease)) ? blocked + 1 : 0;
-    if (blocked >= kBlockedSteps) {
+    blocked_below_tolerance = (alpha < 1 && rel_decrease <= opt.tolerance) ? blocked_below_tolerance + 1 : 0;
+    if (blocked >= kBlockedSteps || blocked_below_tolerance >= 2) {
       result.termination = Termination::kFlipBarrier;
       break;
     }
