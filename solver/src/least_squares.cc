@@ -531,12 +531,16 @@ class ComplexPreconditioner {
   Eigen::CholmodSupernodalLLT<CSpMat, Eigen::Upper> llt_;
 };
 
+// Problem sizes (real variables) from which the complex factorisations pay off (measured on
+// shared/meshes/disk: below, the real one is as fast or faster).
+constexpr int kComplexLinearMinDofs = 20000;
+
 StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::VectorXd* x) {
   MinimizeResult result;
   result.algorithm = "linear";
   result.termination = Termination::kLinearSolve;
   TraceTimer trace("linear solve");
-  if (p.num_dofs >= 2000) {
+  if (p.num_dofs >= kComplexLinearMinDofs) {
     // Complex-linear problems (LSCM, H with complex pins): the exact complex factorisation,
     // half the work of the real one.
     ComplexPreconditioner cp(p);
@@ -604,14 +608,15 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
 // and used as the preconditioner of conjugate gradients: J^T J changes little between
 // Gauss-Newton steps (H, the dominant term, is quadratic), so a few CG steps replace a new
 // factorisation. The matrix is refactorised (numeric phase only) when CG stalls.
-// With `inexact`, CG stops at the relative residual set_forcing() asks for (an inexact Newton
-// step; Levenberg-Marquardt's acceptance test still guards every step); otherwise at 1e-8.
+// CG stops at the relative residual set_forcing() asks for: an inexact Newton step, which
+// Levenberg-Marquardt's acceptance test still guards (on camel_b's safeguard stages inexact
+// steps also end lower than steps solved to 1e-8: E = 8.9e4 against 1.6e5).
 constexpr int kBlockedSteps = 8;
 
 class DampedSolver {
  public:
-  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, bool inexact)
-      : H_(*H), diag_pos_(diag_pos), inexact_(inexact) {
+  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos)
+      : H_(*H), diag_pos_(diag_pos) {
     if (p.num_dofs >= kComplexMinDofs)
       complex_ = std::make_unique<ComplexPreconditioner>(p);
   }
@@ -644,12 +649,13 @@ class DampedSolver {
     if (!analyzed_) {
       TraceTimer t("analyze pattern");
       llt_.analyzePattern(H_);
+      if (trace_enabled()) std::fprintf(stderr, "[unfold] real n %d nnz(L) %.0f flops %.3g ordering %d\n", int(H_.rows()), llt_.cholmod().lnz, llt_.cholmod().fl, llt_.cholmod().method[llt_.cholmod().selected].ordering);
       analyzed_ = true;
     }
     if (factored_) {
       TraceTimer t("cg");
       if (pcg(apply, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g,
-              inexact_ ? kMaxInexactCg : kMaxCg, dx))
+              kMaxCg, dx))
         return true;
     }
     TraceTimer t("factorize");
@@ -671,7 +677,7 @@ class DampedSolver {
   // a fresh factorisation.
   template <typename Apply, typename Precondition>
   bool pcg(const Apply& A, const Precondition& M, const Eigen::VectorXd& g, int max_it, Eigen::VectorXd* dx) const {
-    const double tol = inexact_ ? forcing_ : 1e-8;
+    const double tol = forcing_;
     Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = M(r), p = z;
     double rz = r.dot(z);
     const double r0 = r.norm();
@@ -698,15 +704,13 @@ class DampedSolver {
     return false;
   }
 
-  static constexpr int kComplexMinDofs = 2000;
-  static constexpr int kMaxCg = 12;
-  static constexpr int kMaxInexactCg = 25;
+  static constexpr int kComplexMinDofs = 50000;  // below: the real factorisation is faster (measured)
+  static constexpr int kMaxCg = 25;
   static constexpr int kMaxComplexCg = 40;
   static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
   double forcing_ = 1e-3;
   SpMat& H_;
   const std::vector<int>& diag_pos_;
-  const bool inexact_;
   std::unique_ptr<ComplexPreconditioner> complex_;
   bool complex_ok_ = true;
   int complex_point_ = -1;
@@ -732,9 +736,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   Eigen::VectorXd g, D(p.num_dofs), dx;
   double energy = ne.assemble(z, &g);
   SpMat& H = ne.jtj();
-  // Inexact steps unless the area barrier (the injectivity safeguard) is on: its curvature
-  // changes fast, and its stages want accurate steps.
-  DampedSolver solver(p, &H, ne.diagonal(), p.scale[kTermBarrier] == 0);
+  DampedSolver solver(p, &H, ne.diagonal());
   int point = 0;  // numbers the accepted iterates
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
@@ -747,7 +749,9 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       energy = ne.assemble(z, &g);
       fresh = true;
     }
-    if (energy <= 1e-30) {
+    // Converged at once when E vanishes to rounding: about 1e-10 relative per residual
+    // (the terms are normalised, method.md §5), e.g. a planar disc from its exact LSCM start.
+    if (energy <= 1e-20 * static_cast<double>(p.blocks.size())) {
       result.termination = Termination::kConverged;
       break;
     }
