@@ -5,6 +5,7 @@
 // constraints). A flip barrier limits every step so no UV triangle changes orientation
 // (the step bound of Smith & Schaefer 2015), starting from a flip-free layout.
 #include "least_squares.h"
+#include "trace.h"
 
 #include <algorithm>
 #include <chrono>
@@ -302,26 +303,6 @@ double flip_free_step(const LeastSquaresProblem& p, const std::vector<cplx>& z, 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-// UNFOLD_TRACE=1 in the environment prints the minimiser's phases and timings to stderr.
-bool trace_enabled() {
-  static const bool on = [] {
-    const char* v = std::getenv("UNFOLD_TRACE");
-    return v != nullptr && v[0] == '1';
-  }();
-  return on;
-}
-class TraceTimer {
- public:
-  explicit TraceTimer(const char* what) : what_(what) {}
-  ~TraceTimer() {
-    if (trace_enabled()) std::fprintf(stderr, "[unfold] %-20s %9.2f ms\n", what_, 1e3 * seconds_since(t0_));
-  }
-
- private:
-  const char* what_;
-  Clock::time_point t0_ = Clock::now();
-};
 
 using Cholesky = Eigen::CholmodSupernodalLLT<SpMat, Eigen::Upper>;
 

@@ -1,4 +1,5 @@
 #include "telescoped.h"
+#include "trace.h"
 
 
 #include <Eigen/SparseCore>
@@ -108,39 +109,29 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
     }
   }
   if (n > 0) {
+    TraceTimer trace("telescoped primal");
     SpC A(n, n);
     A.setFromTriplets(trip.begin(), trip.end());
     Eigen::VectorXcd x;
-    // With circumcenters every rho is i w (w real, the cotan weights): i A is then a real
+    // With circumcenters every rho is i w (w real, the cotan weights; up to rounding in the
+    // hinge unfolding, about 1e-10 relative on face.obj): i A is then a real
     // symmetric positive semi-definite matrix plus an antisymmetric real part from the midpoints,
     // whose real 2n x 2n form is symmetric (the cotan Laplacian, or LSCM's E_D - A): a Cholesky
     // solve. Other dual points give a general complex matrix: sparse LU.
     bool imaginary = true;
-    for (const cplx& r : cs.edge_rho) imaginary = imaginary && std::abs(r.real()) <= 1e-12 * std::abs(r);
+    for (const cplx& r : cs.edge_rho) imaginary = imaginary && std::abs(r.real()) <= 1e-8 * std::abs(r);
     bool solved = false;
     if (imaginary) {
-      const SpC M = cplx(0, 1) * A;
-      std::vector<Eigen::Triplet<double>> real;
-      for (int k = 0; k < M.outerSize(); ++k)
-        for (SpC::InnerIterator it(M, k); it; ++it) {
-          const int r = static_cast<int>(it.row()), c = static_cast<int>(it.col());
-          const double re = it.value().real(), im = it.value().imag();
-          // [Re -Im; Im Re], upper triangle only (the lower off-diagonal block is its transpose).
-          if (r <= c) { real.emplace_back(r, c, re); real.emplace_back(n + r, n + c, re); }
-          if (im != 0) real.emplace_back(r, n + c, -im);
-        }
-      Eigen::SparseMatrix<double> S(2 * n, 2 * n);
-      S.setFromTriplets(real.begin(), real.end());
-      Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Upper> llt(S);
+      // i A: real part symmetric, imaginary part antisymmetric, i.e. Hermitian: a complex
+      // Cholesky factorisation of its upper triangle (half the work of the real 2n x 2n form).
+      const SpC M = SpC((cplx(0, 1) * A).triangularView<Eigen::Upper>());
+      Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt(M);
       if (llt.info() == Eigen::Success) {
-        const Eigen::VectorXcd b = cplx(0, 1) * rhs;
-        Eigen::VectorXd bb(2 * n);
-        bb << b.real(), b.imag();
-        const Eigen::VectorXd xx = llt.solve(bb);
-        x = xx.head(n) + cplx(0, 1) * xx.tail(n);
+        x = llt.solve(cplx(0, 1) * rhs);
         // Guard against a numerically indefinite matrix: accept only a true solution.
         solved = x.allFinite() && (A * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300);
       }
+      if (trace_enabled()) std::fprintf(stderr, "[unfold] telescoped: Cholesky %s\n", solved ? "solved" : "failed");
     }
     if (!solved) {
       Eigen::SparseLU<SpC> lu;
@@ -177,6 +168,7 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
   for (int u = nv; u < cs.num_unknowns(); ++u)
     if (!known[u]) col[u] = nd++;
   if (nd > 0) {
+    TraceTimer trace("telescoped duals");
     std::vector<Eigen::Triplet<double>> at;
     Eigen::VectorXcd atb = Eigen::VectorXcd::Zero(nd);
     for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
