@@ -593,6 +593,7 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
 // Levenberg-Marquardt's acceptance test still guards (on camel_b's safeguard stages inexact
 // steps also end lower than steps solved to 1e-8: E = 8.9e4 against 1.6e5).
 constexpr int kBlockedSteps = 8;
+constexpr double kNegligibleEnergyPerBlock = 1e-12;
 
 class DampedSolver {
  public:
@@ -675,7 +676,7 @@ class DampedSolver {
         *dx = x;
         return dx->allFinite();
       }
-      if (k == 6 && rn > std::pow(tol, 0.2) * r0) break;  // too slow to beat a fresh factorisation
+      if (k == 5 && rn > std::sqrt(tol) * r0) break;  // too slow to beat a fresh factorisation
       z = M(r);
       const double rz_new = r.dot(z);
       p = z + (rz_new / rz) * p;
@@ -686,7 +687,7 @@ class DampedSolver {
   }
 
   static constexpr int kComplexMinDofs = 50000;  // below: the real factorisation is faster (measured)
-  static constexpr int kMaxCg = 25;
+  static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
   static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
   double forcing_ = 1e-3;
@@ -705,6 +706,15 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   const auto t0 = Clock::now();
   MinimizeResult result;
   result.algorithm = "gauss_newton";
+  {
+    // Converged at once when E is negligible (below), before any set-up.
+    std::vector<cplx> z0;
+    p.to_z(*x, &z0);
+    if (p.total_energy(z0) <= kNegligibleEnergyPerBlock * static_cast<double>(p.blocks.size())) {
+      result.termination = Termination::kConverged;
+      return result;
+    }
+  }
   std::unique_ptr<NormalEquations> ne_ptr;
   {
     TraceTimer t("normal eq. pattern");
@@ -730,9 +740,10 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       energy = ne.assemble(z, &g);
       fresh = true;
     }
-    // Converged at once when E vanishes to rounding: about 1e-10 relative per residual
-    // (the terms are normalised, method.md §5), e.g. a planar disc from its exact LSCM start.
-    if (energy <= 1e-20 * static_cast<double>(p.blocks.size())) {
+    // Converged at once when E is negligible: below kNegligibleEnergyPerBlock per residual
+    // block (the terms are normalised, method.md §5: about 1e-6 relative per residual, angle
+    // errors of 1e-6 rad), e.g. a planar disc from its exact LSCM start.
+    if (energy <= kNegligibleEnergyPerBlock * static_cast<double>(p.blocks.size())) {
       result.termination = Termination::kConverged;
       break;
     }
