@@ -239,7 +239,7 @@ bool HttpApi::Impl::cors(const Request& req, Response& res) const {
   if (!any && std::find(allowed.begin(), allowed.end(), origin) == allowed.end()) return false;
   res.set_header("Access-Control-Allow-Origin", any ? "*" : origin.c_str());
   if (!any) res.set_header("Vary", "Origin");
-  res.set_header("Access-Control-Expose-Headers", "Location, Retry-After, Idempotent-Replayed");
+  res.set_header("Access-Control-Expose-Headers", "Location, Retry-After, Idempotent-Replayed, Unfold-Parameterized-Primitives");
   return true;
 }
 
@@ -474,6 +474,7 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
 
   // Options first: cheap, and a typo should not cost a decode.
   ParameterizeOptions options;
+  std::string preset = "abf_like";
   if (has_options && !options_text.empty()) {
     Json doc = Json::parse(options_text, nullptr, /*allow_exceptions=*/false);
     if (doc.is_discarded()) {
@@ -484,13 +485,16 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
       return p;
     }
     if (const Status s = parse_options(doc, &options); !s.ok()) return OptionsProblem(s);
+    if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
+      preset = doc["preset"].get<std::string>();
+    }
   } else if (const Status s = parse_options(Json::object(), &options); !s.ok()) {
     return OptionsProblem(s);
   }
 
   StatusOr<DecodedMesh> decoded = decode_request_mesh(upload);
   if (!decoded.ok()) return StatusProblem(decoded.status());
-  const std::size_t faces = decoded->mesh().num_faces();
+  const std::size_t faces = decoded->faces;
   if (faces > static_cast<std::size_t>(config.max_faces)) {
     Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
                             "the mesh has " + std::to_string(faces) +
@@ -500,12 +504,13 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
     p.extensions["limit_faces"] = config.max_faces;
     return p;
   }
-  for (std::size_t i = 0; i < options.pins.size(); ++i) {
-    if (static_cast<std::size_t>(options.pins[i].vertex) >= decoded->mesh().num_vertices()) {
+  // glTF pins index the vertices of each welded glTF mesh: not checked here.
+  for (std::size_t i = 0; i < options.pins.size() && !decoded->is_gltf(); ++i) {
+    if (static_cast<std::size_t>(options.pins[i].vertex) >= decoded->vertices) {
       Problem p = OptionsProblem(InvalidArgument(
           "options.pins[" + std::to_string(i) + "].vertex: vertex " +
           std::to_string(options.pins[i].vertex) + " does not exist (the mesh has " +
-          std::to_string(decoded->mesh().num_vertices()) + " vertices)"));
+          std::to_string(decoded->vertices) + " vertices)"));
       return p;
     }
   }
@@ -515,11 +520,17 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
     return p;
   }
 
-  input->payload_hash = std::hash<std::string>()(upload.bytes) ^
+  std::size_t files_hash = 0;
+  for (const auto& [name, data] : upload.resources) {
+    files_hash = files_hash * 1000003u ^ std::hash<std::string>()(name) ^
+                 (std::hash<std::string>()(data) * 7u);
+  }
+  input->payload_hash = std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
                         (std::hash<std::string>()(dump(options_to_json(options))) * 31u);
   input->upload_bytes = upload.bytes.size();
   input->mesh = std::move(decoded).value();
   input->options = std::move(options);
+  input->preset = preset;
   input->idempotency_key = req.get_header_value("Idempotency-Key");
   return std::nullopt;
 }
@@ -593,16 +604,22 @@ void HttpApi::Impl::send_result(const Request& req, Response& res, const Job& jo
   }
   std::shared_ptr<const EncodedAsset> asset = s.result;
   if (!asset || asset->format != *format) {
-    StatusOr<EncodedAsset> encoded = encode_result(job.input().mesh, *s.uv, *format);
+    StatusOr<EncodedAsset> encoded = encode_result(job.input().mesh, *s.solved, *format);
     if (!encoded.ok()) {
+      // A conversion this result cannot make is the request's problem (422); anything else ours.
       Problem p = StatusProblem(encoded.status());
-      p.status = 500;
+      if (encoded.status().code() != StatusCode::kInvalidArgument) p.status = 500;
       send_problem(req, res, p);
       return;
     }
     asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
   }
   res.status = 200;
+  if (s.solved && s.solved->asset) {
+    // glTF: how much of the asset got new UVs (the rest passed through, reasons in the stats).
+    res.set_header("Unfold-Parameterized-Primitives",
+                   std::to_string(s.solved->parameterized_primitives));
+  }
   res.set_header("Content-Disposition",
                  "attachment; filename=\"" + job.id() + "." + asset->format + "\"");
   res.set_content(asset->bytes, asset->content_type.c_str());

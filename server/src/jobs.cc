@@ -111,7 +111,7 @@ JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job)
     log_line("info", "job queued",
              {{"job", (*job)->id()},
               {"format", (*job)->input().mesh.format},
-              {"faces", (*job)->input().mesh.mesh().num_faces()},
+              {"faces", (*job)->input().mesh.faces},
               {"bytes", (*job)->input().upload_bytes}});
   }
   return result;
@@ -237,8 +237,8 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
       {"input",
        {{"format", job.input().mesh.format},
         {"bytes", job.input().upload_bytes},
-        {"faces", job.input().mesh.mesh().num_faces()},
-        {"vertices", job.input().mesh.mesh().num_vertices()}}},
+        {"faces", job.input().mesh.faces},
+        {"vertices", job.input().mesh.vertices}}},
       {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
   doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
   doc["progress"] = {{"fraction", s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
@@ -402,7 +402,7 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
   });
   const JobState s = job.state();
   metrics_->observe_job(JobStatusName(status), seconds,
-                        static_cast<long>(job.input().mesh.mesh().num_faces()));
+                        static_cast<long>(job.input().mesh.faces));
   nlohmann::json fields = {
       {"job", job.id()}, {"status", JobStatusName(status)}, {"seconds", seconds}, {"reason", why}};
   if (s.error) fields["error"] = s.error->detail;
@@ -487,8 +487,8 @@ void JobService::run_job(Job& job) {
       }
       return true;
     };
-    StatusOr<Parameterization> solved =
-        parameterize(job.input().mesh.mesh(), job.input().options, progress);
+    StatusOr<SolvedMesh> solved =
+        solve_mesh(job.input().mesh, job.input().options, job.input().preset, progress);
     slot.release();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {
@@ -517,9 +517,10 @@ void JobService::run_job(Job& job) {
       s.stage = "encoding";
       s.fraction = std::max(s.fraction, 0.96);
     });
+    auto result = std::make_shared<const SolvedMesh>(std::move(solved).value());
     StatusOr<std::string> format = result_format(job.input().mesh, "");
     StatusOr<EncodedAsset> encoded = format.ok()
-                                         ? encode_result(job.input().mesh, solved->uv, *format)
+                                         ? encode_result(job.input().mesh, *result, *format)
                                          : StatusOr<EncodedAsset>(format.status());
     if (!encoded.ok()) {
       Problem p = StatusProblem(encoded.status());
@@ -527,13 +528,11 @@ void JobService::run_job(Job& job) {
       finish_job(job, JobStatus::kFailed, p, "encode_failed");
       return;
     }
-    nlohmann::json stats = stats_to_json(*solved);
     auto asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
-    auto uv = std::make_shared<const std::vector<Vec2d>>(std::move(solved->uv));
     job.update([&](JobState& s) {
-      s.stats = std::move(stats);
+      s.stats = result->stats;
       s.result = asset;
-      s.uv = uv;
+      s.solved = result;
     });
     finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
   } catch (const std::exception& e) {

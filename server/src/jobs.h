@@ -40,6 +40,7 @@ enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown };
 struct JobInput {
   DecodedMesh mesh;
   ParameterizeOptions options;
+  std::string preset = "abf_like";  // the options' preset, recorded in glTF stats
   std::size_t upload_bytes = 0;
   std::string idempotency_key;   // "" when none
   std::size_t payload_hash = 0;  // of the mesh bytes and options, for the idempotency key
@@ -57,9 +58,9 @@ struct JobState {
   double fraction = 0;
   Clock::time_point created, started, finished;
   std::optional<Problem> error;                // failed / canceled
-  nlohmann::json stats;                        // succeeded: stats_to_json
+  nlohmann::json stats;                        // succeeded: stats_to_json / unwrap stats
   std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
-  std::shared_ptr<const std::vector<Vec2d>> uv;
+  std::shared_ptr<const SolvedMesh> solved;    // succeeded: for results in other formats
   std::uint64_t version = 0;  // bumped on every change
 };
 

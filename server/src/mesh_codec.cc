@@ -1,8 +1,15 @@
 #include "mesh_codec.h"
 
 #include <algorithm>
+#include <array>
 #include <cctype>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
 #include <string_view>
+
+#include "unfold/json/options_json.h"
 
 namespace unfold::service {
 namespace {
@@ -83,6 +90,148 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
       supported_input_names() + ")");
 }
 
+std::string base64(const std::string& in) {
+  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < in.size(); i += 3) {
+    const auto b = [&](std::size_t j) {
+      return j < in.size() ? static_cast<uint32_t>(static_cast<unsigned char>(in[j])) : 0u;
+    };
+    const uint32_t v = b(i) << 16 | b(i + 1) << 8 | b(i + 2);
+    out += k[v >> 18 & 63];
+    out += k[v >> 12 & 63];
+    out += i + 1 < in.size() ? k[v >> 6 & 63] : '=';
+    out += i + 2 < in.size() ? k[v & 63] : '=';
+  }
+  return out;
+}
+
+template <class T>
+void append_raw(std::string* out, T value) {
+  char b[sizeof(T)];
+  std::memcpy(b, &value, sizeof(T));
+  out->append(b, sizeof(T));
+}
+
+// A mesh with one UV per vertex as a minimal glTF 2.0 asset: one node, one triangle primitive
+// (polygons fanned from their first corner) with POSITION, TEXCOORD_0 (scaled into [0,1]^2
+// keeping the aspect ratio, v from the top as glTF wants, like unfold_gltf's unwrapper) and
+// 32-bit indices. GLB, or .gltf with the buffer as a data URI.
+std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, bool glb) {
+  using Json = nlohmann::json;
+  const std::size_t n = mesh.num_vertices();
+  std::string positions, texcoords, indices;
+  std::array<float, 3> lo{}, hi{};
+  for (int c = 0; c < 3; ++c) {
+    lo[c] = std::numeric_limits<float>::max();
+    hi[c] = std::numeric_limits<float>::lowest();
+  }
+  for (const Vec3d& p : mesh.positions) {
+    for (int c = 0; c < 3; ++c) {
+      const float f = static_cast<float>(p[c]);
+      append_raw(&positions, f);
+      lo[c] = std::min(lo[c], f);
+      hi[c] = std::max(hi[c], f);
+    }
+  }
+  double ulo[2] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
+  double uhi[2] = {std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest()};
+  for (const Vec2d& t : uv) {
+    for (int c = 0; c < 2; ++c) {
+      ulo[c] = std::min(ulo[c], t[c]);
+      uhi[c] = std::max(uhi[c], t[c]);
+    }
+  }
+  const double extent = std::max(uhi[0] - ulo[0], uhi[1] - ulo[1]);
+  const double scale = extent > 0 ? 1.0 / extent : 1.0;
+  std::array<float, 2> tlo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+  std::array<float, 2> thi{std::numeric_limits<float>::lowest(),
+                           std::numeric_limits<float>::lowest()};
+  for (const Vec2d& t : uv) {
+    const float f[2] = {static_cast<float>((t[0] - ulo[0]) * scale),
+                        static_cast<float>(1.0 - (t[1] - ulo[1]) * scale)};
+    for (int c = 0; c < 2; ++c) {
+      append_raw(&texcoords, f[c]);
+      tlo[c] = std::min(tlo[c], f[c]);
+      thi[c] = std::max(thi[c], f[c]);
+    }
+  }
+  std::size_t index_count = 0;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* v = mesh.face_begin(f);
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
+      for (int corner : {v[0], v[k], v[k + 1]}) append_raw(&indices, static_cast<uint32_t>(corner));
+      index_count += 3;
+    }
+  }
+  std::string bin = positions + texcoords + indices;  // each a multiple of 4 bytes
+  Json doc = {
+      {"asset", {{"version", "2.0"}, {"generator", "unfold-server"}}},
+      {"scene", 0},
+      {"scenes", Json::array({{{"nodes", {0}}}})},
+      {"nodes", Json::array({{{"mesh", 0}}})},
+      {"meshes", Json::array({{{"primitives", Json::array({{{"attributes",
+                                                             {{"POSITION", 0}, {"TEXCOORD_0", 1}}},
+                                                            {"indices", 2},
+                                                            {"mode", 4}}})}}})},
+      {"bufferViews",
+       Json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", positions.size()},
+                     {"target", 34962}},
+                    {{"buffer", 0}, {"byteOffset", positions.size()},
+                     {"byteLength", texcoords.size()}, {"target", 34962}},
+                    {{"buffer", 0}, {"byteOffset", positions.size() + texcoords.size()},
+                     {"byteLength", indices.size()}, {"target", 34963}}})},
+      {"accessors",
+       Json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"},
+                     {"min", lo}, {"max", hi}},
+                    {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC2"},
+                     {"min", tlo}, {"max", thi}},
+                    {{"bufferView", 2}, {"componentType", 5125}, {"count", index_count},
+                     {"type", "SCALAR"}}})}};
+  Json buffer = {{"byteLength", bin.size()}};
+  if (!glb) buffer["uri"] = "data:application/octet-stream;base64," + base64(bin);
+  doc["buffers"] = Json::array({buffer});
+  std::string json = doc.dump();
+  if (!glb) return json + "\n";
+  while (json.size() % 4) json += ' ';
+  std::string out;
+  append_raw(&out, uint32_t{0x46546C67});
+  append_raw(&out, uint32_t{2});
+  append_raw(&out, static_cast<uint32_t>(12 + 8 + json.size() + 8 + bin.size()));
+  append_raw(&out, static_cast<uint32_t>(json.size()));
+  append_raw(&out, uint32_t{0x4E4F534A});
+  out += json;
+  append_raw(&out, static_cast<uint32_t>(bin.size()));
+  append_raw(&out, uint32_t{0x004E4942});
+  out += bin;
+  return out;
+}
+
+// The parameterized primitives of an unwrapped glTF asset as one mesh with a UV per vertex
+// (OBJ / PLY conventions: v up). kInvalidArgument when nothing was parameterized.
+Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Vec2d>* uv) {
+  StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims =
+      gltf::unwrapped_primitives(*solved.asset, solved.stats);
+  if (!prims.ok()) return prims.status();
+  if (prims->empty()) {
+    return InvalidArgument(
+        "format: no primitive of this glTF asset could be parameterized, so there are no new "
+        "texture coordinates to write as a mesh file (the glb / gltf result holds the asset "
+        "unchanged, with the reasons in the stats)");
+  }
+  for (const auto& prim : *prims) {
+    const int base = static_cast<int>(file->mesh.positions.size());
+    for (std::size_t i = 0; i < prim.positions.size(); ++i) {
+      file->mesh.positions.push_back({prim.positions[i][0], prim.positions[i][1],
+                                      prim.positions[i][2]});
+      uv->push_back({prim.texcoords[i][0], 1.0 - prim.texcoords[i][1]});
+    }
+    for (const auto& t : prim.triangles) file->mesh.add_face({base + t[0], base + t[1], base + t[2]});
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 const std::vector<FormatInfo>& known_formats() {
@@ -94,9 +243,8 @@ const std::vector<FormatInfo>& known_formats() {
        true,
        true},
       {"off", {".off"}, {"model/x-off", "application/x-off", "application/off"}, true, false},
-      // glTF / GLB: recognised so they are refused with 415 until unfold_gltf is plugged in.
-      {"glb", {".glb"}, {"model/gltf-binary"}, false, false},
-      {"gltf", {".gltf"}, {"model/gltf+json"}, false, false},
+      {"glb", {".glb"}, {"model/gltf-binary"}, true, true},
+      {"gltf", {".gltf"}, {"model/gltf+json"}, true, true},
   };
   return formats;
 }
@@ -110,11 +258,33 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
                        "' is not supported yet (supported: " + supported_input_names() + ")");
   }
   if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
+  DecodedMesh decoded;
+  decoded.format = info.name;
+  if (info.name == "glb" || info.name == "gltf") {
+    // GLB by its magic, whatever the name says; a .gltf's external files come as further parts.
+    decoded.format = upload.bytes.compare(0, 4, "glTF") == 0 ? "glb" : "gltf";
+    auto files = std::make_shared<const gltf::FileMap>(upload.resources.begin(),
+                                                       upload.resources.end());
+    StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(upload.bytes, *files);
+    if (!asset.ok()) {
+      const Status& s = asset.status();
+      // External files that were not sent are the request's defect, not the server's.
+      if (s.code() == StatusCode::kIoError) return InvalidMesh(decoded.format + ": " + s.message());
+      if (s.message().rfind(decoded.format, 0) == 0 || s.message().rfind("GLB", 0) == 0) return s;
+      return Status(s.code(), decoded.format + ": " + s.message());
+    }
+    decoded.faces = asset->num_triangles();
+    decoded.vertices = asset->num_vertices();
+    if (decoded.faces == 0) return InvalidMesh(decoded.format + ": the asset has no triangles");
+    decoded.gltf_bytes = std::make_shared<const std::string>(upload.bytes);
+    decoded.gltf_files = std::move(files);
+    return decoded;
+  }
   StatusOr<io::MeshFile> file = io::read_mesh_bytes(upload.bytes, info.name);
   if (!file.ok()) return file.status();
   if (file->mesh.num_faces() == 0) return InvalidMesh("the mesh has no faces");
-  DecodedMesh decoded;
-  decoded.format = info.name;
+  decoded.faces = file->mesh.num_faces();
+  decoded.vertices = file->mesh.num_vertices();
   decoded.file = std::make_shared<const io::MeshFile>(std::move(file).value());
   return decoded;
 }
@@ -136,15 +306,69 @@ StatusOr<std::string> result_format(const DecodedMesh& input, const std::string&
   return f->name;
 }
 
-StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const std::vector<Vec2d>& uv,
+StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOptions& options,
+                                const std::string& preset, const ProgressCallback& progress) {
+  SolvedMesh solved;
+  if (!input.is_gltf()) {
+    StatusOr<Parameterization> result = parameterize(input.file->mesh, options, progress);
+    if (!result.ok()) return result.status();
+    if (result->uv.size() != input.file->mesh.num_vertices()) {
+      return SolverFailed("the solver returned " + std::to_string(result->uv.size()) +
+                          " texture coordinates for " +
+                          std::to_string(input.file->mesh.num_vertices()) + " vertices");
+    }
+    solved.stats = stats_to_json(*result);
+    solved.uv = std::move(result->uv);
+    return solved;
+  }
+  // The asset is decoded again from the request's bytes: a job owns its copy, and the decoded
+  // input is never shared between threads.
+  StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(*input.gltf_bytes, *input.gltf_files);
+  if (!asset.ok()) return asset.status();
+  gltf::UnwrapOptions unwrap;
+  unwrap.parameterize = options;
+  unwrap.preset = preset;
+  unwrap.progress = progress;
+  StatusOr<nlohmann::json> stats = gltf::unwrap_asset(&*asset, unwrap);
+  if (!stats.ok()) return stats.status();
+  solved.parameterized_primitives = (*stats)["asset"].value("parameterized_primitives", 0);
+  solved.stats = std::move(stats).value();
+  solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
+  return solved;
+}
+
+StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,
                                      const std::string& format) {
   const FormatInfo* f = by_name(format);
   if (f == nullptr || !f->output) return Unsupported("cannot write format '" + format + "'");
-  const std::optional<io::MeshFormat> io_format = io::MeshFormatFromName(format);
-  if (!io_format) return Unsupported("cannot write format '" + format + "'");
-  StatusOr<std::string> bytes = io::encode_mesh(*input.file, uv, *io_format);
-  if (!bytes.ok()) return bytes.status();
-  return EncodedAsset{f->name, f->media_types.front(), std::move(bytes).value()};
+  const bool gltf_out = f->name == "glb" || f->name == "gltf";
+  const bool glb = f->name == "glb";
+  std::string bytes;
+  if (input.is_gltf()) {
+    if (!solved.asset) return InvalidArgument("the job has no solved asset");
+    if (gltf_out) {
+      StatusOr<std::string> written = gltf::write_asset_to_memory(*solved.asset, glb);
+      if (!written.ok()) return written.status();
+      bytes = std::move(written).value();
+    } else {
+      io::MeshFile file;
+      file.format = *io::MeshFormatFromName(f->name);
+      std::vector<Vec2d> uv;
+      if (Status s = gltf_as_mesh(solved, &file, &uv); !s.ok()) return s;
+      StatusOr<std::string> written = io::encode_mesh(file, uv, file.format);
+      if (!written.ok()) return written.status();
+      bytes = std::move(written).value();
+    }
+  } else if (gltf_out) {
+    bytes = mesh_as_gltf(input.file->mesh, solved.uv, glb);
+  } else {
+    const std::optional<io::MeshFormat> io_format = io::MeshFormatFromName(format);
+    if (!io_format) return Unsupported("cannot write format '" + format + "'");
+    StatusOr<std::string> written = io::encode_mesh(*input.file, solved.uv, *io_format);
+    if (!written.ok()) return written.status();
+    bytes = std::move(written).value();
+  }
+  return EncodedAsset{f->name, f->media_types.front(), std::move(bytes)};
 }
 
 }  // namespace unfold::service

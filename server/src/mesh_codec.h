@@ -1,16 +1,24 @@
 // The one place mesh formats plug into the service: request bytes -> DecodedMesh (the neutral
-// PolygonMesh plus what the format's writer needs), and DecodedMesh + UVs -> result bytes.
-// Adding a format (glTF/GLB from unfold_gltf) means: a FormatInfo row, a branch in
-// decode_request_mesh and one in encode_result. Handlers and workers never name a format.
+// PolygonMesh, or a glTF asset, plus what the format's writer needs), DecodedMesh -> SolvedMesh
+// (parameterize, or unwrap every glTF mesh), and SolvedMesh -> result bytes in any output format
+// that can hold the result. Handlers and workers never name a format.
+//
+// Conversions (result_format): OBJ / OFF / PLY input -> obj, ply, glb, gltf (one triangulated
+// primitive with TEXCOORD_0); glTF / GLB input -> glb, gltf (the whole asset, new UVs added), obj,
+// ply (the parameterized primitives only, in mesh coordinates, seams split). OFF is never an
+// output (it cannot hold texture coordinates).
 #pragma once
 
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/mesh.h"
+#include "unfold/parameterize.h"
 #include "unfold/status.h"
 
 namespace unfold::service {
@@ -22,7 +30,7 @@ struct FormatInfo {
   bool input = false;                    // decode_request_mesh reads it
   bool output = false;                   // encode_result writes it
 };
-// Every format the service knows of, supported or not yet (inputs and outputs flagged).
+// Every format the service knows of (inputs and outputs flagged).
 const std::vector<FormatInfo>& known_formats();
 
 struct MeshUpload {
@@ -36,24 +44,44 @@ struct MeshUpload {
 struct DecodedMesh {
   std::string format;                        // known_formats() name of the input
   std::shared_ptr<const io::MeshFile> file;  // OBJ / OFF / PLY source
-  const PolygonMesh& mesh() const { return file->mesh; }
+  // glTF / GLB source, as decoded (never modified: solve_mesh unwraps a copy).
+  std::shared_ptr<const std::string> gltf_bytes;
+  std::shared_ptr<const gltf::FileMap> gltf_files;
+  std::size_t faces = 0;     // faces (glTF: triangles of the triangle primitives)
+  std::size_t vertices = 0;  // vertices (glTF: POSITION counts)
+  bool is_gltf() const { return gltf_bytes != nullptr; }
 };
 
 // kUnsupported (-> 415) when the format is not recognised or not supported, kInvalidMesh
-// (-> 422) when the bytes are not a valid file of the recognised format.
+// (-> 422) when the bytes are not a valid file of the recognised format (naming the defect).
 StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload);
 
 // The format a result is written in: `requested` ("" = the input's own format when it can hold
 // UVs, else obj). kUnsupported for a name that is not an output format.
 StatusOr<std::string> result_format(const DecodedMesh& input, const std::string& requested);
 
+// A succeeded solve, enough to encode the result in every output format.
+struct SolvedMesh {
+  std::vector<Vec2d> uv;                      // OBJ / OFF / PLY input: one per mesh vertex
+  std::shared_ptr<const gltf::Asset> asset;   // glTF input: the asset with the new UVs
+  nlohmann::json stats;                       // stats_to_json, or unwrap_asset's document
+  int parameterized_primitives = 0;           // glTF input
+};
+
+// Parameterizes an OBJ / OFF / PLY mesh, or unwraps every mesh of a glTF asset (primitives that
+// cannot be parameterized pass through with their reason in the stats; when none can be, the
+// first reason is the error). `preset` is recorded in glTF stats.
+StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOptions& options,
+                                const std::string& preset, const ProgressCallback& progress);
+
 struct EncodedAsset {
   std::string format;        // "obj"
   std::string content_type;  // "model/obj"
   std::string bytes;
 };
-// `uv`: one per mesh vertex. `format` from result_format().
-StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const std::vector<Vec2d>& uv,
+// `format` from result_format(). kInvalidArgument (-> 422) when this result cannot be written in
+// that format.
+StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,
                                      const std::string& format);
 
 }  // namespace unfold::service

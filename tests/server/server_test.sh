@@ -102,6 +102,7 @@ request GET "$BASE/v1/openapi.json"
 check "openapi.json" "3.1.0" "$(jq -r .openapi <<<"$BODY")"
 request GET "$BASE/v1/capabilities"
 check "capabilities lists obj" "true" "$(jq '.input_formats | index("obj") != null' <<<"$BODY")"
+check "capabilities: glb and gltf in and out" "true" "$(jq '[.input_formats, .output_formats] | map(index("glb") != null and index("gltf") != null) | all' <<<"$BODY")"
 
 # Async job: multipart submit, poll, download.
 python3 "$SRC/proto/assemble.py" --check && pass "proto/openapi.json up to date" || fail "proto/openapi.json out of date"
@@ -147,8 +148,181 @@ check "sync: vt lines" 131 "$(grep -c '^vt ' "$WORK/body")"
 request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/closed/sphere.obj"
 expect_problem "sync: not a disc" 422
 
-# 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
+# ---------------------------------------------------------------- glTF / GLB / Draco
 CLI="$(dirname "$BIN")/unfold"
+GLTF="$MESHES/gltf"
+VALIDATOR="$SRC/tools/node/node_modules/gltf-validator"
+if command -v node >/dev/null && [[ -d "$VALIDATOR" ]]; then
+  HAVE_VALIDATOR=1
+elif [[ "${CI:-}" == true ]]; then
+  fail "the Khronos glTF-Validator is missing ($VALIDATOR; run scripts/install-node-tools.sh)"
+  HAVE_VALIDATOR=""
+else
+  echo "# glTF-Validator not installed (scripts/install-node-tools.sh): results not validated"
+  HAVE_VALIDATOR=""
+fi
+gltf_valid() {  # gltf_valid NAME FILE: the Khronos glTF-Validator reports no error
+  [[ -n "$HAVE_VALIDATOR" ]] || return 0
+  local report
+  report="$(node "$SRC/tests/gltf/validate.js" "$VALIDATOR" "$2" 2>&1)"
+  check "$1: Khronos glTF-Validator errors" 0 "$(jq -r .errors <<<"$report" 2>/dev/null || echo "$report")"
+}
+header() { grep -i "^$1:" "$WORK/headers" | tail -1 | cut -d' ' -f2- | tr -d '\r'; }
+glb_bin() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<I",b[12:16])[0]; sys.stdout.buffer.write(b[20+n:])' "$1"; }
+
+# OBJ in, GLB / glTF out (one primitive with TEXCOORD_0): a disc asset for the tests below.
+request POST "$BASE/v1/parameterize?format=glb" -F "mesh=@$CAT"
+check "obj -> glb (sync): 200" 200 "$STATUS"
+check "obj -> glb: model/gltf-binary" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/disc.glb"
+gltf_valid "obj -> glb" "$WORK/disc.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+OBJ_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$OBJ_ID" 20
+request GET "$BASE/v1/jobs/$OBJ_ID/result?format=gltf"
+check "obj -> gltf (async): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/disc.gltf"
+check "obj -> gltf: one file, data URIs only" true "$(jq '[.buffers[].uri | startswith("data:")] | all' "$WORK/disc.gltf")"
+gltf_valid "obj -> gltf" "$WORK/disc.gltf"
+
+# GLB in (async): parameterized, valid, the same geometry and UVs as the CLI's on the same file.
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc.glb"
+check "glb submit: 202" 202 "$STATUS"
+check "glb job: input format" glb "$(jq -r .input.format <<<"$BODY")"
+check "glb job: input faces" 248 "$(jq .input.faces <<<"$BODY")"
+GLB_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$GLB_ID" 20
+check "glb job succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$GLB_ID"
+validate "glb job" job
+check "glb job: one primitive parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+request GET "$BASE/v1/jobs/$GLB_ID/result"
+check "glb result: model/gltf-binary" "model/gltf-binary" "$CTYPE"
+check "glb result: Unfold-Parameterized-Primitives" 1 "$(header Unfold-Parameterized-Primitives)"
+cp "$WORK/body" "$WORK/disc_out.glb"
+gltf_valid "glb -> glb (async)" "$WORK/disc_out.glb"
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$WORK/disc.glb" -o "$WORK/disc_cli.glb" --quiet >/dev/null
+  # The JSON chunk holds timings (extras.unfold); the binary chunk must match exactly.
+  if cmp -s <(glb_bin "$WORK/disc_out.glb") <(glb_bin "$WORK/disc_cli.glb"); then
+    pass "glb result: binary chunk identical to the CLI's"
+  else
+    fail "glb result: binary chunk differs from the CLI's"
+  fi
+fi
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=gltf"
+check "glb -> gltf: model/gltf+json" "model/gltf+json" "$CTYPE"
+cp "$WORK/body" "$WORK/disc_out.gltf"
+gltf_valid "glb -> gltf" "$WORK/disc_out.gltf"
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=obj"
+check "glb -> obj: model/obj" "model/obj" "$CTYPE"
+check "glb -> obj: one vt per vertex" "$(grep -c '^v ' "$WORK/body")" "$(grep -c '^vt ' "$WORK/body")"
+check "glb -> obj: the mesh's faces" 248 "$(grep -c '^f ' "$WORK/body")"
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=off"
+expect_problem "glb -> off" 400
+request GET "$BASE/v1/jobs/$GLB_ID/stats"
+validate "glb stats" stats
+
+# Raw bodies: model/gltf-binary, and model/gltf+json with data URIs (sync).
+request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf-binary" --data-binary "@$WORK/disc.glb"
+check "raw glb (sync): 200" 200 "$STATUS"
+check "raw glb (sync): parameterized" 1 "$(header Unfold-Parameterized-Primitives)"
+cp "$WORK/body" "$WORK/raw_out.glb"; gltf_valid "raw glb (sync)" "$WORK/raw_out.glb"
+request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf+json" --data-binary "@$WORK/disc.gltf"
+check "raw gltf (sync): model/gltf+json" "model/gltf+json" "$CTYPE"
+cp "$WORK/body" "$WORK/raw_out.gltf"; gltf_valid "raw gltf (sync)" "$WORK/raw_out.gltf"
+
+# Samples: Box and Duck (closed: they pass through unchanged, the job still succeeds, as in
+# the CLI), Draco inside a GLB, a Draco .gltf with its .bin and texture as further parts.
+for sample in Box/glTF-Binary/Box.glb Duck/glTF-Binary/Duck.glb Box/glTF-Draco-Binary/Box_Draco.glb; do
+  name="$(basename "$sample")"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$GLTF/$sample"
+  check "$name (sync): 200" 200 "$STATUS"
+  check "$name (sync): passed through" 0 "$(header Unfold-Parameterized-Primitives)"
+  cp "$WORK/body" "$WORK/out_$name"; gltf_valid "$name (sync)" "$WORK/out_$name"
+  request POST "$BASE/v1/jobs" -F "mesh=@$GLTF/$sample"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  check "$name (async) succeeded" succeeded "$JOB_STATUS"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/async_$name"; gltf_valid "$name (async)" "$WORK/async_$name"
+done
+check "Box_Draco: Draco out when Draco came in" true \
+  "$(glb_json() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<I",b[12:16])[0]; sys.stdout.write(b[20:20+n].decode())' "$1"; }; glb_json "$WORK/out_Box_Draco.glb" | jq '.extensionsUsed | index("KHR_draco_mesh_compression") != null')"
+request GET "$BASE/v1/jobs/$sid/result?format=obj"
+expect_problem "passed-through glTF -> obj" 422
+check "passed-through glTF -> obj: names the key" format "$(jq -r .key <<<"$BODY")"
+DUCK="$GLTF/Duck/glTF-Draco"
+request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+check "Draco .gltf + parts: 202" 202 "$STATUS"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 20
+check "Draco .gltf + parts (async) succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid/result"
+check "Draco .gltf + parts: gltf result" "model/gltf+json" "$CTYPE"
+check "Draco .gltf + parts: result is one file" true "$(jq '[.buffers[].uri, .images[].uri | startswith("data:")] | all' "$WORK/body")"
+cp "$WORK/body" "$WORK/duck_out.gltf"; gltf_valid "Draco .gltf + parts (async)" "$WORK/duck_out.gltf"
+request GET "$BASE/v1/jobs/$sid/result?format=glb"
+cp "$WORK/body" "$WORK/duck_out.glb"; gltf_valid "Draco .gltf + parts -> glb" "$WORK/duck_out.glb"
+request POST "$BASE/v1/parameterize" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+check "Draco .gltf + parts (sync): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/duck_sync.gltf"; gltf_valid "Draco .gltf + parts (sync)" "$WORK/duck_sync.gltf"
+request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "texture=@$DUCK/DuckCM.png"
+expect_problem ".gltf without its .bin part" 422
+check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("Duck.bin")' <<<"$BODY")"
+
+# Disc assets through the Draco and external-file paths, parameterized.
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$WORK/disc.glb" -o "$WORK/disc_draco.glb" --draco --quiet >/dev/null
+  mkdir -p "$WORK/ext"
+  "$CLI" "$WORK/disc.glb" -o "$WORK/ext/disc.gltf" --quiet >/dev/null
+  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc_draco.glb"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  request GET "$BASE/v1/jobs/$sid"
+  check "Draco disc glb (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+  check "Draco disc glb (async): draco_input" true "$(jq .stats.asset.draco_input <<<"$BODY")"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/draco_out.glb"; gltf_valid "Draco disc glb (async)" "$WORK/draco_out.glb"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/disc_draco.glb"
+  check "Draco disc glb (sync): parameterized" 1 "$(header Unfold-Parameterized-Primitives)"
+  cp "$WORK/body" "$WORK/draco_sync.glb"; gltf_valid "Draco disc glb (sync)" "$WORK/draco_sync.glb"
+  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  request GET "$BASE/v1/jobs/$sid"
+  check ".gltf + external .bin (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/ext_out.gltf"; gltf_valid ".gltf + external .bin (async)" "$WORK/ext_out.gltf"
+  request POST "$BASE/v1/parameterize?format=glb" -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
+  check ".gltf + external .bin (sync) -> glb" "model/gltf-binary" "$CTYPE"
+  cp "$WORK/body" "$WORK/ext_sync.glb"; gltf_valid ".gltf + external .bin (sync) -> glb" "$WORK/ext_sync.glb"
+fi
+
+# Corrupt glTF: 422 naming the defect.
+head -c 1000 "$GLTF/Box/glTF-Binary/Box.glb" >"$WORK/truncated.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.glb"
+expect_problem "truncated GLB" 422
+check "truncated GLB: says so" true "$(jq '.detail | contains("truncated")' <<<"$BODY")"
+python3 - "$GLTF/Box/glTF-Draco-Binary/Box_Draco.glb" "$WORK/bad_draco.glb" <<'PY'
+import json, struct, sys
+b = bytearray(open(sys.argv[1], "rb").read())
+n = struct.unpack("<I", b[12:16])[0]
+doc = json.loads(b[20:20 + n])
+view = doc["bufferViews"][doc["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["bufferView"]]
+at = 20 + n + 8 + view.get("byteOffset", 0)
+for i in range(8, view["byteLength"]):  # keep the Draco header, scramble the payload
+    b[at + i] = 0xFF if i % 2 else 0x13
+open(sys.argv[2], "wb").write(b)
+PY
+request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/bad_draco.glb"
+expect_problem "corrupt Draco" 422
+check "corrupt Draco: names Draco and the primitive" true "$(jq '.detail | contains("Draco") and contains("primitive 0")' <<<"$BODY")"
+printf '{"asset": {"version": "2.0"}, "meshes": [' >"$WORK/broken.gltf"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/broken.gltf"
+expect_problem "broken glTF JSON" 422
+
+# 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
 if [[ -x "$CLI" ]]; then
   "$CLI" "$CAT" -o "$WORK/cli.obj" --quiet >/dev/null
   SUBMITS=()

@@ -264,7 +264,23 @@ Status validate(const tinygltf::Model& model) {
   return Status::Ok();
 }
 
-StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir,
+// An in-memory external file by its (percent-decoded) URI: the exact name, else the only file
+// of that base name (an HTTP client's multipart parts often carry only base names).
+const std::string* find_in_memory(const FileMap& files, const std::string& uri) {
+  auto it = files.find(uri);
+  if (it != files.end()) return &it->second;
+  const std::string base = fs::path(uri).filename().string();
+  const std::string* found = nullptr;
+  for (const auto& [name, data] : files) {
+    if (fs::path(name).filename().string() != base) continue;
+    if (found != nullptr) return nullptr;  // ambiguous
+    found = &data;
+  }
+  return found;
+}
+
+// `files` (may be null): external files from memory instead of base_dir.
+StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir, const FileMap* files,
                      const ReadLimits& limits) {
   if (bytes.size() > limits.max_file_bytes) {
     return InvalidMesh("file is larger than " + std::to_string(limits.max_file_bytes) + " bytes");
@@ -303,7 +319,28 @@ StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir,
   auto impl = std::make_unique<Asset::Impl>();
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(keep_image_bytes, nullptr);
-  if (base_dir.empty()) {
+  if (files != nullptr) {
+    // External buffers from memory, by URI.
+    tinygltf::FsCallbacks fs{};
+    fs.user_data = const_cast<FileMap*>(files);
+    fs.FileExists = [](const std::string& p, void* user) {
+      return find_in_memory(*static_cast<const FileMap*>(user), p) != nullptr;
+    };
+    fs.ExpandFilePath = [](const std::string& p, void*) { return p; };
+    fs.ReadWholeFile = [](std::vector<unsigned char>* out, std::string* err, const std::string& p,
+                          void* user) {
+      const std::string* data = find_in_memory(*static_cast<const FileMap*>(user), p);
+      if (data == nullptr) {
+        if (err) *err += "external file '" + p + "' was not sent\n";
+        return false;
+      }
+      out->assign(data->begin(), data->end());
+      return true;
+    };
+    fs.WriteWholeFile = [](std::string*, const std::string&, const std::vector<unsigned char>&,
+                           void*) { return false; };
+    loader.SetFsCallbacks(fs);
+  } else if (base_dir.empty()) {
     // No file system: external buffers and images are refused.
     tinygltf::FsCallbacks fs{};
     fs.FileExists = [](const std::string&, void*) { return false; };
@@ -351,9 +388,18 @@ StatusOr<Asset> load(const std::string& bytes, const std::string& base_dir,
       src.origin = ImageOrigin::kExternal;
       src.uri = image.uri;
       std::string data;
-      const fs::path path = fs::path(base_dir) / percent_decode(image.uri);
-      if (base_dir.empty() || !read_bytes(path, &data)) {
-        return IoError("image " + std::to_string(i) + ": cannot read '" + image.uri + "'");
+      if (files != nullptr) {
+        const std::string* found = find_in_memory(*files, percent_decode(image.uri));
+        if (found == nullptr) {
+          return InvalidMesh("image " + std::to_string(i) + ": external file '" + image.uri +
+                             "' was not sent");
+        }
+        data = *found;
+      } else {
+        const fs::path path = fs::path(base_dir) / percent_decode(image.uri);
+        if (base_dir.empty() || !read_bytes(path, &data)) {
+          return IoError("image " + std::to_string(i) + ": cannot read '" + image.uri + "'");
+        }
       }
       src.bytes.assign(data.begin(), data.end());
     } else {
@@ -408,6 +454,39 @@ Asset::~Asset() = default;
 bool Asset::had_draco() const { return impl_->had_draco; }
 int Asset::num_meshes() const { return static_cast<int>(impl_->model.meshes.size()); }
 
+std::size_t Asset::num_triangles() const {
+  const tinygltf::Model& model = impl_->model;
+  std::size_t n = 0;
+  for (const auto& mesh : model.meshes) {
+    for (const auto& prim : mesh.primitives) {
+      if (!is_triangle_mode(prim.mode)) continue;
+      std::size_t count = 0;
+      if (prim.indices >= 0 && prim.indices < int(model.accessors.size())) {
+        count = model.accessors[prim.indices].count;
+      } else if (auto it = prim.attributes.find("POSITION"); it != prim.attributes.end() &&
+                                                             it->second >= 0 &&
+                                                             it->second < int(model.accessors.size())) {
+        count = model.accessors[it->second].count;
+      }
+      n += prim.mode == TINYGLTF_MODE_TRIANGLES ? count / 3 : (count >= 3 ? count - 2 : 0);
+    }
+  }
+  return n;
+}
+
+std::size_t Asset::num_vertices() const {
+  const tinygltf::Model& model = impl_->model;
+  std::size_t n = 0;
+  for (const auto& mesh : model.meshes) {
+    for (const auto& prim : mesh.primitives) {
+      auto it = prim.attributes.find("POSITION");
+      if (it != prim.attributes.end() && it->second >= 0 && it->second < int(model.accessors.size()))
+        n += model.accessors[it->second].count;
+    }
+  }
+  return n;
+}
+
 bool is_gltf_path(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
@@ -426,12 +505,17 @@ StatusOr<Asset> read_asset(const std::string& path, const ReadLimits& limits) {
   if (!read_bytes(path, &bytes)) return IoError("cannot read '" + path + "'");
   std::string dir = fs::path(path).parent_path().string();
   if (dir.empty()) dir = ".";
-  return load(bytes, dir, limits);
+  return load(bytes, dir, nullptr, limits);
 }
 
 StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const std::string& base_dir,
                                        const ReadLimits& limits) {
-  return load(bytes, base_dir, limits);
+  return load(bytes, base_dir, nullptr, limits);
+}
+
+StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const FileMap& files,
+                                       const ReadLimits& limits) {
+  return load(bytes, "", &files, limits);
 }
 
 }  // namespace unfold::gltf

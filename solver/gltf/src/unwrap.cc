@@ -538,3 +538,62 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
 }
 
 }  // namespace unfold::gltf
+
+namespace unfold::gltf {
+
+StatusOr<std::vector<UnwrappedPrimitive>> unwrapped_primitives(const Asset& asset,
+                                                               const Json& stats) {
+  const tinygltf::Model& model = asset.impl().model;
+  std::vector<UnwrappedPrimitive> out;
+  const auto meshes = stats.find("meshes");
+  if (meshes == stats.end() || !meshes->is_array()) return out;
+  for (const Json& mj : *meshes) {
+    const int m = mj.value("mesh", -1);
+    if (m < 0 || m >= int(model.meshes.size()) || !mj.contains("primitives")) continue;
+    for (const Json& pj : mj["primitives"]) {
+      if (pj.value("status", "") != "parameterized") continue;
+      const int p = pj.value("primitive", -1);
+      const int slot = pj.value("texcoord", -1);
+      if (p < 0 || p >= int(model.meshes[m].primitives.size()) || slot < 0) continue;
+      const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
+      const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+      auto pos = prim.attributes.find("POSITION");
+      auto tex = prim.attributes.find("TEXCOORD_" + std::to_string(slot));
+      if (pos == prim.attributes.end() || tex == prim.attributes.end() || prim.indices < 0) {
+        return InvalidMesh(what + ": the parameterized primitive lost its attributes");
+      }
+      AccessorData pd, td, id;
+      if (Status s = read_accessor(model, pos->second, what + " POSITION", &pd); !s.ok()) return s;
+      if (Status s = read_accessor(model, tex->second, what + " TEXCOORD", &td); !s.ok()) return s;
+      if (Status s = read_accessor(model, prim.indices, what + " indices", &id); !s.ok()) return s;
+      if (pd.count != td.count || pd.components != 3 || td.components != 2) {
+        return InvalidMesh(what + ": POSITION and TEXCOORD do not match");
+      }
+      UnwrappedPrimitive u;
+      u.mesh = m;
+      u.primitive = p;
+      u.mesh_name = model.meshes[m].name;
+      u.positions.resize(static_cast<std::size_t>(pd.count));
+      u.texcoords.resize(static_cast<std::size_t>(td.count));
+      for (int i = 0; i < pd.count; ++i) {
+        u.positions[i] = {pd.get(i, 0), pd.get(i, 1), pd.get(i, 2)};
+        u.texcoords[i] = {td.get(i, 0), td.get(i, 1)};
+      }
+      for (int t = 0; t + 2 < id.count; t += 3) {
+        std::array<int, 3> tri{};
+        for (int c = 0; c < 3; ++c) {
+          const uint32_t v = id.get_uint(t + c, 0);
+          if (v >= static_cast<uint32_t>(pd.count)) {
+            return InvalidMesh(what + ": index " + std::to_string(v) + " out of range");
+          }
+          tri[c] = static_cast<int>(v);
+        }
+        u.triangles.push_back(tri);
+      }
+      out.push_back(std::move(u));
+    }
+  }
+  return out;
+}
+
+}  // namespace unfold::gltf

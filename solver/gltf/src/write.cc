@@ -256,14 +256,18 @@ int add_buffer_view(tinygltf::Model* model, std::vector<uint8_t> bytes, int targ
   return static_cast<int>(model->bufferViews.size()) - 1;
 }
 
-Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options) {
-  std::string ext = fs::path(path).extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (ext != ".glb" && ext != ".gltf") {
-    return InvalidArgument("'" + path + "': expected a .gltf or .glb file name");
-  }
-  const bool glb = ext == ".glb";
+namespace {
+
+// An asset serialized: the .glb or .gltf bytes, the .bin to write beside a .gltf (empty when
+// none or embedded), and the external images to copy beside it (paths relative to it).
+struct Serialized {
+  std::string main;
+  std::vector<uint8_t> bin;
+  std::vector<std::pair<fs::path, const std::vector<uint8_t>*>> image_files;
+};
+
+Status serialize(const Asset& asset, bool glb, bool embed, const std::string& stem,
+                 const std::string& what, const WriteOptions& options, Serialized* out) {
   const Asset::Impl& impl = asset.impl();
   tinygltf::Model model = impl.model;
 
@@ -276,8 +280,6 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
   drop_orphaned_accessors(&model, impl.mesh_accessor);
 
   // Images: into the buffer (GLB), data URIs (embed, or data URIs before), or files beside.
-  const fs::path out_dir = fs::path(path).parent_path();
-  std::vector<std::pair<fs::path, const std::vector<uint8_t>*>> image_files;
   for (std::size_t i = 0; i < model.images.size() && i < impl.images.size(); ++i) {
     tinygltf::Image& image = model.images[i];
     const ImageSource& src = impl.images[i];
@@ -286,7 +288,7 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
       image.mimeType = guess_mime(image, src.bytes);
       image.bufferView = add_buffer_view(&model, src.bytes);
       image.uri.clear();
-    } else if (options.embed || src.origin == ImageOrigin::kDataUri) {
+    } else if (embed || src.origin == ImageOrigin::kDataUri) {
       image.uri = "data:" + guess_mime(image, src.bytes) + ";base64," + base64(src.bytes);
     } else {
       fs::path rel = fs::path(percent_decode(src.uri)).lexically_normal();
@@ -294,7 +296,7 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
         rel = rel.filename();
         image.uri = rel.string();
       }
-      image_files.emplace_back(out_dir / rel, &src.bytes);
+      out->image_files.emplace_back(rel, &src.bytes);
     }
   }
 
@@ -313,19 +315,19 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
   writer.SetImageWriter(no_image_write, nullptr);
   std::ostringstream text;
   if (!writer.WriteGltfSceneToStream(&model, text, /*prettyPrint=*/!glb, /*writeBinary=*/false)) {
-    return IoError("'" + path + "': glTF serialization failed");
+    return IoError(what + ": glTF serialization failed");
   }
   Json doc = Json::parse(text.str(), nullptr, false);
-  if (!doc.is_object()) return IoError("'" + path + "': glTF serialization produced invalid JSON");
+  if (!doc.is_object()) return IoError(what + ": glTF serialization produced invalid JSON");
   if (!bin.empty()) {
     Json& buffer = doc["buffers"][0];
     buffer["byteLength"] = bin.size();
     if (glb) {
       buffer.erase("uri");
-    } else if (options.embed) {
+    } else if (embed) {
       buffer["uri"] = "data:application/octet-stream;base64," + base64(bin);
     } else {
-      buffer["uri"] = fs::path(path).stem().string() + ".bin";
+      buffer["uri"] = stem + ".bin";
     }
   }
   for (std::size_t m = 0; m < impl.mesh_extras.size() && m < doc["meshes"].size(); ++m) {
@@ -339,31 +341,55 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
   if (glb) {
     while (json.size() % 4) json += ' ';
     const uint32_t total = 12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin.size());
-    std::string out;
-    auto u32 = [&out](uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); };
+    std::string& o = out->main;
+    o.clear();
+    auto u32 = [&o](uint32_t v) { o.append(reinterpret_cast<const char*>(&v), 4); };
     u32(0x46546C67);
     u32(2);
     u32(total);
     u32(static_cast<uint32_t>(json.size()));
     u32(0x4E4F534A);
-    out += json;
+    o += json;
     if (!bin.empty()) {
       u32(static_cast<uint32_t>(bin.size()));
       u32(0x004E4942);
-      out.append(reinterpret_cast<const char*>(bin.data()), bin.size());
+      o.append(reinterpret_cast<const char*>(bin.data()), bin.size());
     }
-    return write_file(path, out.data(), out.size());
+    return Status::Ok();
   }
-  json += "\n";
-  if (Status s = write_file(path, json.data(), json.size()); !s.ok()) return s;
-  if (!bin.empty() && !options.embed) {
+  out->main = json + "\n";
+  if (!embed) out->bin = std::move(bin);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options) {
+  std::string ext = fs::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext != ".glb" && ext != ".gltf") {
+    return InvalidArgument("'" + path + "': expected a .gltf or .glb file name");
+  }
+  const bool glb = ext == ".glb";
+  Serialized out;
+  if (Status s = serialize(asset, glb, options.embed, fs::path(path).stem().string(),
+                           "'" + path + "'", options, &out);
+      !s.ok()) {
+    return s;
+  }
+  if (Status s = write_file(path, out.main.data(), out.main.size()); !s.ok()) return s;
+  const fs::path out_dir = fs::path(path).parent_path();
+  if (!out.bin.empty()) {
     const fs::path bin_path = out_dir / (fs::path(path).stem().string() + ".bin");
-    if (Status s = write_file(bin_path, reinterpret_cast<const char*>(bin.data()), bin.size());
+    if (Status s = write_file(bin_path, reinterpret_cast<const char*>(out.bin.data()),
+                              out.bin.size());
         !s.ok()) {
       return s;
     }
   }
-  for (const auto& [file, bytes] : image_files) {
+  for (const auto& [rel, bytes] : out.image_files) {
+    const fs::path file = out_dir / rel;
     std::error_code ec;
     if (file.has_parent_path()) fs::create_directories(file.parent_path(), ec);
     if (Status s = write_file(file, reinterpret_cast<const char*>(bytes->data()), bytes->size());
@@ -372,6 +398,17 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
     }
   }
   return Status::Ok();
+}
+
+StatusOr<std::string> write_asset_to_memory(const Asset& asset, bool glb,
+                                            const WriteOptions& options) {
+  Serialized out;
+  if (Status s = serialize(asset, glb, /*embed=*/true, "asset", glb ? "GLB" : "glTF", options,
+                           &out);
+      !s.ok()) {
+    return s;
+  }
+  return std::move(out.main);
 }
 
 }  // namespace unfold::gltf

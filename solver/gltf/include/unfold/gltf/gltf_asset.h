@@ -7,9 +7,12 @@
 // names the feature, kIoError names the file).
 #pragma once
 
+#include <array>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
@@ -27,6 +30,10 @@ class Asset {
 
   bool had_draco() const;  // some primitive came in with KHR_draco_mesh_compression
   int num_meshes() const;
+  // Triangles of the triangle primitives (lists, strips, fans) and POSITION counts, summed
+  // over the meshes (node instancing not multiplied out): a size check before any solve.
+  std::size_t num_triangles() const;
+  std::size_t num_vertices() const;
   Impl& impl() { return *impl_; }
   const Impl& impl() const { return *impl_; }
 
@@ -47,6 +54,13 @@ StatusOr<Asset> read_asset(const std::string& path, const ReadLimits& limits = {
 // Same, from bytes in memory (GLB when they start with "glTF", else JSON). External files are
 // looked up in `base_dir`; an empty base_dir refuses external files (for fuzzing / servers).
 StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const std::string& base_dir,
+                                       const ReadLimits& limits = {});
+
+// External files held in memory, by URI (percent-decoded): a server's multipart parts.
+using FileMap = std::map<std::string, std::string>;
+// Same, with external buffers and images looked up in `files` (by URI, else by a unique base
+// name) and never on disk. A file the asset names but `files` lacks is kInvalidMesh.
+StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const FileMap& files,
                                        const ReadLimits& limits = {});
 
 struct UnwrapOptions {
@@ -84,5 +98,22 @@ struct WriteOptions {
 // Writes `asset` as .glb (one buffer, images moved into it) or .gltf (the buffer as
 // <name>.bin beside it and external images copied beside it, or everything embedded).
 Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options = {});
+// The same in memory: GLB bytes (glb), else one self-contained .gltf (buffer and images as data
+// URIs whatever options.embed says).
+StatusOr<std::string> write_asset_to_memory(const Asset& asset, bool glb,
+                                            const WriteOptions& options = {});
+
+// The triangles unwrap_asset parameterized, one entry per parameterized primitive, in the
+// mesh's own coordinates (node transforms not applied), each vertex with its new UV (seams
+// already split). `stats` is what unwrap_asset returned for this asset.
+struct UnwrappedPrimitive {
+  int mesh = 0, primitive = 0;
+  std::string mesh_name;
+  std::vector<std::array<double, 3>> positions;
+  std::vector<std::array<double, 2>> texcoords;
+  std::vector<std::array<int, 3>> triangles;
+};
+StatusOr<std::vector<UnwrappedPrimitive>> unwrapped_primitives(const Asset& asset,
+                                                               const nlohmann::json& stats);
 
 }  // namespace unfold::gltf
