@@ -13,10 +13,11 @@ RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DUNFOLD_BUILD_TESTS=OFF \
 
 FROM debian:bookworm-slim AS runtime
 # Runtime libraries only: SuiteSparse (CHOLMOD), OpenMesh, cpp-httplib, Draco and meshoptimizer
-# (glTF in the CLI) and what they pull in.
+# (glTF) and what they pull in; openblas-pthread, which unfold-server links for its pool of
+# concurrent solver threads (server/src/blas_threads.h).
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libcholmod3 libopenmesh1 libopenblas0-serial libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
+      libcholmod3 libopenmesh1 libopenblas0-pthread libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
       curl ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /usr/local/bin/

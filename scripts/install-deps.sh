@@ -14,7 +14,8 @@ fi
 
 PACKAGES=(
   build-essential cmake pkg-config git ca-certificates
-  libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libcgal-dev
+  libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libopenblas0-pthread
+  libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3
@@ -61,4 +62,17 @@ echo "install-deps: installing ${missing[*]}"
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive apt-get update
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive \
   apt-get install -y --no-install-recommends "${missing[@]}"
+# libopenblas0-pthread is for unfold-server only, which links it ahead of CHOLMOD's BLAS (thread-
+# safe for its pool of solver threads; server/src/blas_threads.h). Installing it makes it the
+# system's BLAS alternative; keep openblas-serial there, as before, so the CLI and the tests see
+# the same single-threaded BLAS on every machine.
+if [[ " ${missing[*]} " == *" libopenblas0-pthread "* ]]; then
+  libdir="/usr/lib/$(gcc -print-multiarch)"
+  for alt in libblas.so.3 liblapack.so.3 libopenblas.so.0; do
+    if [[ -e "$libdir/openblas-serial/$alt" ]]; then
+      ${SUDO[@]+"${SUDO[@]}"} update-alternatives --set "$alt-$(gcc -print-multiarch)" \
+        "$libdir/openblas-serial/$alt"
+    fi
+  done
+fi
 install_node_tools

@@ -96,10 +96,11 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
        }},
       {"concurrent-solves",
        [c](const std::string& n, const std::string& v) {
-         int on = 0;
-         Status st = parse_int(n, v, 0, 1, &on);
-         c->concurrent_solves = on == 1;
-         return st;
+         if (v == "auto") {
+           c->concurrent_solves = -1;
+           return Status::Ok();
+         }
+         return parse_int(n, v, 0, 1, &c->concurrent_solves);
        }},
       {"token",
        [c](const std::string&, const std::string& v) {
@@ -142,7 +143,8 @@ nlohmann::json ServerConfig::ToJson() const {
           {"max_jobs_kept", max_jobs_kept},
           {"max_results_mb", max_results_mb},
           {"shutdown_grace_s", shutdown_grace_s},
-          {"concurrent_solves", concurrent_solves},
+          {"concurrent_solves", concurrent_solves < 0    ? nlohmann::json("auto")
+                                : nlohmann::json(concurrent_solves == 1)},
           {"token", token.empty() ? "" : "set"},
           {"cors_origins", cors_origins}};
 }
@@ -152,7 +154,7 @@ std::string usage() {
          "                     [--max-upload-mb MB] [--max-faces N] [--job-timeout-s S]\n"
          "                     [--result-ttl-s S] [--max-jobs-kept N] [--max-results-mb MB]\n"
          "                     [--shutdown-grace-s S]\n"
-         "                     [--concurrent-solves 0|1] [--token TOKEN] [--cors-origins LIST]\n"
+         "                     [--concurrent-solves auto|0|1] [--token TOKEN] [--cors-origins LIST]\n"
          "\n"
          "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
          "Every flag can also be set by an environment variable: --max-upload-mb is\n"
@@ -169,8 +171,10 @@ std::string usage() {
          "  --max-jobs-kept N      finished jobs kept at most, oldest evicted (default 1000)\n"
          "  --max-results-mb MB    result bytes kept in all, oldest evicted (default 1024)\n"
          "  --shutdown-grace-s S   on SIGTERM, time running jobs get to finish (default 10)\n"
-         "  --concurrent-solves 0|1  1: solves run in parallel (needs a thread-safe BLAS;\n"
-         "                         Debian's openblas-serial is not), default 0: one at a time\n"
+         "  --concurrent-solves auto|0|1  solves side by side on the workers (1), one at a\n"
+         "                         time (0), or auto (default): side by side when the loaded\n"
+         "                         BLAS is thread-safe (openblas-pthread, reference BLAS; not\n"
+         "                         openblas-serial)\n"
          "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
          "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n";
 }

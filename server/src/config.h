@@ -23,11 +23,9 @@ struct ServerConfig {
   int max_jobs_kept = 1000;      // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
   double max_results_mb = 1024;  // --max-results-mb / UNFOLD_MAX_RESULTS_MB: results kept, in all
   double shutdown_grace_s = 10;  // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
-  // Debian's openblas-serial (0.3.21) is not safe for concurrent calls from several threads (no
-  // USE_LOCKING): concurrent CHOLMOD factorisations then give non-deterministic, sometimes wrong
-  // results. So by default one solve runs at a time (the workers still queue, cancel, time out and
-  // encode independently); set this with a thread-safe BLAS (openblas-pthread, reference BLAS).
-  bool concurrent_solves = false;         // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (0 | 1)
+  // Whether solves run side by side on the workers (see blas_threads.h): -1 = auto (yes when
+  // the loaded BLAS is thread-safe, else one solve at a time), 0 = one at a time, 1 = always.
+  int concurrent_solves = -1;  // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (auto | 0 | 1)
   std::string token;                      // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
   std::vector<std::string> cors_origins;  // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
 

@@ -5,6 +5,7 @@
 #include <exception>
 #include <random>
 
+#include "blas_threads.h"
 #include "log.h"
 #include "unfold/json/options_json.h"
 
@@ -323,6 +324,7 @@ void JobService::finish_shutdown(std::chrono::milliseconds grace) {
 }
 
 void JobService::worker_loop() {
+  configure_solver_thread();
   for (;;) {
     std::shared_ptr<Job> job;
     {
@@ -447,7 +449,7 @@ void JobService::run_job(Job& job) {
   // The job counts as queued until it holds the solve slot (when solves are serialised); a
   // cancel or shutdown meanwhile ends it without solving.
   SolveSlot slot(this);
-  if (!config_.concurrent_solves) slot.acquire(job);
+  if (config_.concurrent_solves != 1) slot.acquire(job);
   if (job.cancel_reason() != CancelReason::kNone) {
     finish_job(job, JobStatus::kCanceled,
                job.cancel_reason() == CancelReason::kShutdown

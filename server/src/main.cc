@@ -12,6 +12,7 @@
 #include <exception>
 #include <thread>
 
+#include "blas_threads.h"
 #include "config.h"
 #include "http_api.h"
 #include "jobs.h"
@@ -42,6 +43,14 @@ int run(int argc, char** argv) {
     return 0;
   }
 
+  // Before any solver thread exists: the BLAS decides whether solves may run side by side.
+  const BlasInfo blas = configure_blas();
+  if (config.concurrent_solves < 0) config.concurrent_solves = blas.thread_safe ? 1 : 0;
+  if (config.concurrent_solves == 1 && !blas.thread_safe) {
+    log_line("warn", "concurrent solves on a BLAS that is not thread-safe",
+             {{"blas", blas.ToJson()}});
+  }
+
   ServiceMetrics metrics;
   JobService jobs(config, &metrics);
   HttpApi api(config, &jobs, &metrics);
@@ -53,7 +62,11 @@ int run(int argc, char** argv) {
   nlohmann::json fields = {{"version", UNFOLD_VERSION},
                            {"address", config.bind},
                            {"port", port},
-                           {"config", config.ToJson()}};
+                           {"config", config.ToJson()},
+                           {"solver_pool",
+                            {{"workers", jobs.workers()},
+                             {"concurrent_solves", config.concurrent_solves == 1},
+                             {"blas", blas.ToJson()}}}};
   log_line("info", "listening", fields);
 
   std::thread http([&api] { api.serve(); });

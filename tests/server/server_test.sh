@@ -322,24 +322,52 @@ printf '{"asset": {"version": "2.0"}, "meshes": [' >"$WORK/broken.gltf"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/broken.gltf"
 expect_problem "broken glTF JSON" 422
 
-# 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
+# 20 concurrent jobs (cat_head and woody, alternating): all succeed, each result byte-identical
+# to the CLI's. With a thread-safe BLAS (openblas-pthread, linked when installed) the two workers
+# solve side by side by default (--concurrent-solves auto): the jobs must overlap in time.
+POOL="$(grep -m1 '"msg":"listening"' "$WORK/server.log" | jq -c .solver_pool)"
+echo "# solver pool: $POOL"
+check "solver pool: concurrent solves exactly when the BLAS is thread-safe" \
+  "$(jq .blas.thread_safe <<<"$POOL")" "$(jq .concurrent_solves <<<"$POOL")"
 if [[ -x "$CLI" ]]; then
-  "$CLI" "$CAT" -o "$WORK/cli.obj" --quiet >/dev/null
+  WOODY="$MESHES/disk/woody.obj"
+  # One BLAS thread, as in the server (where the system BLAS is a threaded OpenBLAS).
+  OPENBLAS_NUM_THREADS=1 "$CLI" "$CAT" -o "$WORK/cli_0.obj" --quiet >/dev/null
+  OPENBLAS_NUM_THREADS=1 "$CLI" "$WOODY" -o "$WORK/cli_1.obj" --quiet >/dev/null
   SUBMITS=()
   for i in $(seq 20); do
-    "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$CAT" "$BASE/v1/jobs" &
+    mesh="$CAT"; ((i % 2)) && mesh="$WOODY"
+    "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$mesh" "$BASE/v1/jobs" &
     SUBMITS+=($!)
   done
   wait "${SUBMITS[@]}"
   SAME=0
+  : >"$WORK/intervals"
   for i in $(seq 20); do
     id="$(jq -r .id "$WORK/sub$i.json")"
     wait_final "$BASE" "$id" 30
     [[ "$JOB_STATUS" == succeeded ]] || continue
+    "${CURL[@]}" "$BASE/v1/jobs/$id" | jq -r '[.started_at, .finished_at] | @tsv' >>"$WORK/intervals"
     "${CURL[@]}" -o "$WORK/res$i.obj" "$BASE/v1/jobs/$id/result"
-    cmp -s "$WORK/res$i.obj" "$WORK/cli.obj" && SAME=$((SAME + 1))
+    cmp -s "$WORK/res$i.obj" "$WORK/cli_$((i % 2)).obj" && SAME=$((SAME + 1))
   done
   check "20 concurrent jobs identical to the CLI's result" 20 "$SAME"
+  if [[ "$(jq .concurrent_solves <<<"$POOL")" == true ]]; then
+    # Some job started before the previous one (in start order) finished.
+    OVERLAP="$(sort "$WORK/intervals" | awk -F'\t' 'NR > 1 && $1 < prev { o = 1 } { prev = $2 } END { print o + 0 }')"
+    check "20 concurrent jobs: solves overlapped" 1 "$OVERLAP"
+  fi
+fi
+SERIAL_BLAS="/usr/lib/$(gcc -print-multiarch 2>/dev/null)/openblas-serial"
+if [[ -f "$SERIAL_BLAS/libopenblas.so.0" ]]; then
+  # The same binary on openblas-serial (ahead of its own RUNPATH): auto must serialise solves.
+  LD_LIBRARY_PATH="$SERIAL_BLAS" "$BIN" --port 0 >"$WORK/serial.log" 2>&1 &
+  SERIAL_PID=$!
+  PIDS+=("$SERIAL_PID")
+  for _ in $(seq 100); do grep -q '"msg":"listening"' "$WORK/serial.log" && break; sleep 0.05; done
+  kill -TERM "$SERIAL_PID"; wait "$SERIAL_PID"
+  check "openblas-serial: detected" openblas-serial "$(grep -m1 '"msg":"listening"' "$WORK/serial.log" | jq -r .solver_pool.blas.blas)"
+  check "openblas-serial: solves serialised" false "$(grep -m1 '"msg":"listening"' "$WORK/serial.log" | jq -r .solver_pool.concurrent_solves)"
 fi
 
 # The curl client example.

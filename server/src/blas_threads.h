@@ -1,0 +1,30 @@
+// The BLAS under CHOLMOD, seen from the solver pool. Debian's openblas-serial (0.3.21, built
+// without USE_LOCKING) is not safe for calls from several threads at once: concurrent supernodal
+// factorisations then give wrong results (measured: 4 of 20 concurrent jobs on woody.obj differed
+// from the CLI's). OpenBLAS built with threads (openblas-pthread, openblas-openmp) and reference
+// BLAS are. unfold-server links openblas-pthread when it is installed (server/CMakeLists.txt), so
+// the check below normally finds a thread-safe BLAS; each solve then uses one BLAS thread, the
+// pool of solver threads being the parallelism.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace unfold::service {
+
+struct BlasInfo {
+  std::string name;          // "openblas-pthread", "openblas-serial", "openblas-openmp", "other"
+  bool thread_safe = false;  // concurrent calls from several threads are safe
+  std::string config;        // openblas_get_config(), when OpenBLAS
+  nlohmann::json ToJson() const;
+};
+
+// Detects the loaded BLAS and, for a threaded OpenBLAS, sets one BLAS thread per call (the
+// solver threads run solves side by side). Call once at start, before any solve.
+BlasInfo configure_blas();
+
+// In each solver thread before its first solve: one OpenMP thread (CHOLMOD's OpenMP regions),
+// so N workers use N cores, not N x cores.
+void configure_solver_thread();
+
+}  // namespace unfold::service
