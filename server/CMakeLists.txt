@@ -16,6 +16,7 @@ add_library(unfold_service STATIC
   src/config.cc
   src/problem.cc
   src/mesh_codec.cc
+  src/job_store.cc
   src/jobs.cc
   src/service_metrics.cc
   src/log.cc

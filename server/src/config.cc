@@ -102,6 +102,12 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
          }
          return parse_int(n, v, 0, 1, &c->concurrent_solves);
        }},
+      {"data-dir",
+       [c](const std::string& n, const std::string& v) {
+         if (v.empty()) return InvalidArgument(n + ": expected a folder");
+         c->data_dir = v;
+         return Status::Ok();
+       }},
       {"token",
        [c](const std::string&, const std::string& v) {
          c->token = v;
@@ -145,6 +151,7 @@ nlohmann::json ServerConfig::ToJson() const {
           {"shutdown_grace_s", shutdown_grace_s},
           {"concurrent_solves", concurrent_solves < 0    ? nlohmann::json("auto")
                                 : nlohmann::json(concurrent_solves == 1)},
+          {"data_dir", data_dir},
           {"token", token.empty() ? "" : "set"},
           {"cors_origins", cors_origins}};
 }
@@ -175,6 +182,8 @@ std::string usage() {
          "                         time (0), or auto (default): side by side when the loaded\n"
          "                         BLAS is thread-safe (openblas-pthread, reference BLAS; not\n"
          "                         openblas-serial)\n"
+         "  --data-dir DIR         keep accepted jobs and finished results in DIR; they\n"
+         "                         survive a restart (queued and running jobs run again)\n"
          "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
          "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n";
 }

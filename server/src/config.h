@@ -26,6 +26,7 @@ struct ServerConfig {
   // Whether solves run side by side on the workers (see blas_threads.h): -1 = auto (yes when
   // the loaded BLAS is thread-safe, else one solve at a time), 0 = one at a time, 1 = always.
   int concurrent_solves = -1;  // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (auto | 0 | 1)
+  std::string data_dir;  // --data-dir / UNFOLD_DATA_DIR: jobs and results survive restarts (job_store.h)
   std::string token;                      // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
   std::vector<std::string> cors_origins;  // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
 

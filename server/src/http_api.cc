@@ -215,7 +215,7 @@ struct HttpApi::Impl {
   void send_result(const Request& req, Response& res, const Job& job, const JobState& s);
 
   std::optional<Problem> parse_submission(const Request& req, JobInput* input,
-                                          std::string* requested_format);
+                                          std::string* requested_format, MeshUpload* upload);
   void reject(const Request& req, Response& res, const std::string& reason, const Problem& p) {
     metrics->count_rejected(reason);
     send_problem(req, res, p);
@@ -421,8 +421,9 @@ void HttpApi::Impl::capabilities(const Request&, Response& res) {
 }
 
 std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobInput* input,
-                                                       std::string* requested_format) {
-  MeshUpload upload;
+                                                       std::string* requested_format,
+                                                       MeshUpload* upload_out) {
+  MeshUpload& upload = *upload_out;
   std::string options_text;
   bool has_options = false;
   const std::string type = media_type(req.get_header_value("Content-Type"));
@@ -531,6 +532,7 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
   input->mesh = std::move(decoded).value();
   input->options = std::move(options);
   input->preset = preset;
+  input->options_text = has_options ? options_text : "";
   input->idempotency_key = req.get_header_value("Idempotency-Key");
   return std::nullopt;
 }
@@ -538,14 +540,21 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
 void HttpApi::Impl::submit(const Request& req, Response& res, bool synchronous) {
   JobInput input;
   std::string requested_format;
-  if (auto problem = parse_submission(req, &input, &requested_format)) {
+  MeshUpload upload;
+  if (auto problem = parse_submission(req, &input, &requested_format, &upload)) {
     reject(req, res, "invalid_" + std::to_string(problem->status), *problem);
     return;
   }
   input.synchronous = synchronous;
   if (synchronous) input.idempotency_key.clear();
   std::shared_ptr<Job> job;
-  switch (jobs->submit(std::move(input), &job)) {
+  switch (jobs->submit(std::move(input), &job, &upload)) {
+    case JobService::Submit::kStorageFailed:
+      res.set_header("Retry-After", "5");
+      reject(req, res, "storage_failed",
+             MakeProblem(503, "storage-failed", "Job storage unavailable",
+                         "the job could not be written to the server's --data-dir"));
+      return;
     case JobService::Submit::kQueueFull: {
       res.set_header("Retry-After", "2");
       reject(req, res, "queue_full",

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "blas_threads.h"
+#include "job_store.h"
 #include "log.h"
 #include "unfold/json/options_json.h"
 
@@ -93,8 +94,10 @@ bool Job::request_cancel(CancelReason reason) {
   return cancel_.compare_exchange_strong(expected, static_cast<int>(reason));
 }
 
-JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics)
-    : config_(config), metrics_(metrics) {
+JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics,
+                       std::unique_ptr<JobStore> store)
+    : config_(config), metrics_(metrics), store_(std::move(store)) {
+  if (store_) restore();
   const int n = config_.worker_count();
   threads_.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker_loop(); });
@@ -106,8 +109,104 @@ JobService::~JobService() {
   finish_shutdown(std::chrono::milliseconds(0));
 }
 
-JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job) {
-  const Submit result = submit_locked(std::move(input), job);
+// The jobs of the --data-dir store, before any worker runs: finished ones as they were (their
+// results in the stored default format; other formats converted from the stored UVs or asset),
+// queued and running ones queued again in creation order. A job whose input no longer decodes
+// fails with that reason.
+void JobService::restore() {
+  std::vector<std::string> skipped;
+  std::vector<StoredJob> stored = store_->load(&skipped);
+  for (const std::string& why : skipped) log_line("warn", "data-dir: job skipped", {{"why", why}});
+  int requeued = 0, finished = 0;
+  for (StoredJob& sj : stored) {
+    JobInput input;
+    input.preset = sj.preset;
+    input.options_text = sj.options_text;
+    input.idempotency_key = sj.idempotency_key;
+    input.payload_hash = sj.payload_hash;
+    input.upload_bytes = sj.upload.bytes.size();
+    std::optional<Problem> problem;
+    Status st = parse_options(sj.options_text.empty() ? std::string("{}") : sj.options_text,
+                              &input.options);
+    if (!st.ok()) problem = OptionsProblem(st);
+    StatusOr<DecodedMesh> decoded = decode_request_mesh(sj.upload);
+    if (!decoded.ok()) {
+      if (!problem) problem = StatusProblem(decoded.status());
+      input.mesh.format = "unknown";
+    } else {
+      input.mesh = std::move(decoded).value();
+    }
+    auto job = std::make_shared<Job>(sj.id, std::move(input));
+    std::shared_ptr<const SolvedMesh> solved;
+    if (!problem && sj.status == "succeeded" && sj.result) {
+      StatusOr<SolvedMesh> s = solved_from_result(job->input().mesh, *sj.result, sj.stats,
+                                                  std::move(sj.uv));
+      if (s.ok()) {
+        solved = std::make_shared<const SolvedMesh>(std::move(s).value());
+      } else {
+        problem = StatusProblem(s.status());
+      }
+    }
+    const bool final = sj.final || problem.has_value();
+    job->update([&](JobState& state) {
+      state.created = sj.created;
+      state.started = sj.started;
+      state.finished = sj.finished;
+      if (problem) {
+        state.status = JobStatus::kFailed;
+        state.error = problem;
+        if (state.finished == Clock::time_point{}) state.finished = Clock::now();
+      } else if (final) {
+        state.status = JobStatusFromName(sj.status).value_or(JobStatus::kFailed);
+        state.error = sj.error;
+        state.stats = sj.stats;
+        if (sj.result) state.result = std::make_shared<const EncodedAsset>(*sj.result);
+        state.solved = solved;
+        state.fraction = state.status == JobStatus::kSucceeded ? 1 : 0;
+      } else {
+        state.status = JobStatus::kQueued;
+        state.started = {};
+      }
+    });
+    const std::uint64_t seq = next_seq_++;
+    jobs_[seq] = job;
+    by_id_[job->id()] = seq;
+    if (!job->input().idempotency_key.empty()) idempotency_[job->input().idempotency_key] = job->id();
+    if (final) {
+      ++finished;
+      if (problem) persist_final(*job);
+    } else {
+      queue_.push_back(job);
+      ++requeued;
+    }
+  }
+  log_line("info", "data-dir: jobs restored",
+           {{"dir", config_.data_dir}, {"finished", finished}, {"queued_again", requeued},
+            {"skipped", skipped.size()}});
+}
+
+void JobService::persist_final(const Job& job) {
+  if (!persisted(job)) return;
+  const JobState s = job.state();
+  StoredState stored;
+  stored.status = JobStatusName(s.status);
+  stored.created = s.created;
+  stored.started = s.started;
+  stored.finished = s.finished;
+  if (s.error) stored.error = &*s.error;
+  if (s.status == JobStatus::kSucceeded) {
+    stored.stats = &s.stats;
+    if (s.result) stored.result = s.result.get();
+    if (s.solved && !s.solved->asset) stored.uv = &s.solved->uv;
+  }
+  if (const Status st = store_->save_state(job.id(), stored); !st.ok()) {
+    log_line("error", "data-dir: cannot save job", {{"job", job.id()}, {"error", st.message()}});
+  }
+}
+
+JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job,
+                                      const MeshUpload* upload) {
+  const Submit result = submit_locked(std::move(input), job, upload);
   if (result == Submit::kAccepted) {
     log_line("info", "job queued",
              {{"job", (*job)->id()},
@@ -118,7 +217,8 @@ JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job)
   return result;
 }
 
-JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job) {
+JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job,
+                                             const MeshUpload* upload) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!accepting_ || stopping_) return Submit::kShuttingDown;
   if (!input.idempotency_key.empty()) {
@@ -141,6 +241,21 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
     return Submit::kQueueFull;
   const std::string key = input.idempotency_key;
   auto created = std::make_shared<Job>(new_job_id(), std::move(input));
+  if (persisted(*created)) {
+    // On disk before it is accepted: a 202 means the job survives a crash from here on.
+    const JobInput& in = created->input();
+    const Status st = upload == nullptr
+                          ? InvalidArgument("no upload to store")
+                          : store_->save_accepted(created->id(), *upload, in.options_text,
+                                                  in.preset, in.idempotency_key, in.payload_hash,
+                                                  created->state().created);
+    if (!st.ok()) {
+      log_line("error", "data-dir: cannot save job",
+               {{"job", created->id()}, {"error", st.message()}});
+      store_->remove(created->id());
+      return Submit::kStorageFailed;
+    }
+  }
   const std::uint64_t seq = next_seq_++;
   jobs_[seq] = created;
   by_id_[created->id()] = seq;
@@ -188,6 +303,7 @@ void JobService::remove(const std::string& id) {
   if (it == by_id_.end()) return;
   jobs_.erase(it->second);
   by_id_.erase(it);
+  if (store_) store_->remove(id);
 }
 
 std::vector<std::shared_ptr<Job>> JobService::list(std::optional<JobStatus> status,
@@ -366,6 +482,7 @@ void JobService::evict_locked(Clock::time_point now) {
     if (!IsFinal(s.status)) {
       ++it;
     } else if (seconds_between(s.finished, now) > config_.result_ttl_s) {
+      if (store_) store_->remove(it->second->id());
       by_id_.erase(it->second->id());
       it = jobs_.erase(it);
     } else {
@@ -381,6 +498,7 @@ void JobService::evict_locked(Clock::time_point now) {
   for (const auto& [seq, bytes] : finished) {
     if (count <= keep && static_cast<double>(result_bytes) <= budget) break;
     auto it = jobs_.find(seq);
+    if (store_) store_->remove(it->second->id());
     by_id_.erase(it->second->id());
     jobs_.erase(it);
     --count;
@@ -402,6 +520,10 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
     seconds = seconds_between(s.started, s.finished);
     if (status == JobStatus::kSucceeded) s.fraction = 1;
   });
+  // A job stopped by a shutdown keeps its queued record on disk: it runs again after a restart.
+  if (!(status == JobStatus::kCanceled && job.cancel_reason() == CancelReason::kShutdown)) {
+    persist_final(job);
+  }
   const JobState s = job.state();
   metrics_->observe_job(JobStatusName(status), seconds,
                         static_cast<long>(job.input().mesh.faces));

@@ -41,6 +41,7 @@ struct JobInput {
   DecodedMesh mesh;
   ParameterizeOptions options;
   std::string preset = "abf_like";  // the options' preset, recorded in glTF stats
+  std::string options_text;         // the options as sent ("" = none), kept by --data-dir
   std::size_t upload_bytes = 0;
   std::string idempotency_key;   // "" when none
   std::size_t payload_hash = 0;  // of the mesh bytes and options, for the idempotency key
@@ -97,16 +98,29 @@ class Job {
   JobState state_;
 };
 
+class JobStore;
+
 class JobService {
  public:
-  JobService(const ServerConfig& config, ServiceMetrics* metrics);
+  // `store` (may be null): --data-dir. Its jobs are loaded first: finished ones kept, queued and
+  // running ones queued again.
+  JobService(const ServerConfig& config, ServiceMetrics* metrics,
+             std::unique_ptr<JobStore> store = nullptr);
   ~JobService();
   JobService(const JobService&) = delete;
   JobService& operator=(const JobService&) = delete;
 
-  enum class Submit { kAccepted, kExisting, kQueueFull, kShuttingDown, kIdempotencyConflict };
+  enum class Submit {
+    kAccepted,
+    kExisting,
+    kQueueFull,
+    kShuttingDown,
+    kIdempotencyConflict,
+    kStorageFailed
+  };
   // Queues a new job (or finds the one of the same idempotency key and payload) into *job.
-  Submit submit(JobInput input, std::shared_ptr<Job>* job);
+  // `upload`: the request's mesh, written to the --data-dir store before the job is queued.
+  Submit submit(JobInput input, std::shared_ptr<Job>* job, const MeshUpload* upload = nullptr);
 
   std::shared_ptr<Job> find(const std::string& id) const;
   // Cancels a queued or running job; true when it was not final (the caller answers 202).
@@ -134,7 +148,10 @@ class JobService {
   void finish_shutdown(std::chrono::milliseconds grace);
 
  private:
-  Submit submit_locked(JobInput input, std::shared_ptr<Job>* job);
+  Submit submit_locked(JobInput input, std::shared_ptr<Job>* job, const MeshUpload* upload);
+  void restore();
+  void persist_final(const Job& job);
+  bool persisted(const Job& job) const { return store_ && !job.input().synchronous; }
   void worker_loop();
   void janitor_loop();
   void run_job(Job& job);
@@ -144,6 +161,7 @@ class JobService {
 
   const ServerConfig config_;
   ServiceMetrics* const metrics_;
+  std::unique_ptr<JobStore> store_;
   std::atomic<bool> accepting_{true};
 
   class SolveSlot;

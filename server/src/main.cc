@@ -15,6 +15,7 @@
 #include "blas_threads.h"
 #include "config.h"
 #include "http_api.h"
+#include "job_store.h"
 #include "jobs.h"
 #include "log.h"
 #include "service_metrics.h"
@@ -51,8 +52,18 @@ int run(int argc, char** argv) {
              {{"blas", blas.ToJson()}});
   }
 
+  std::unique_ptr<JobStore> store;
+  if (!config.data_dir.empty()) {
+    unfold::StatusOr<std::unique_ptr<JobStore>> opened = JobStore::Open(config.data_dir);
+    if (!opened.ok()) {
+      std::fprintf(stderr, "unfold-server: %s\n", opened.status().message().c_str());
+      return 2;
+    }
+    store = std::move(opened).value();
+  }
+
   ServiceMetrics metrics;
-  JobService jobs(config, &metrics);
+  JobService jobs(config, &metrics, std::move(store));
   HttpApi api(config, &jobs, &metrics);
   int port = 0;
   if (!api.bind(&port)) {

@@ -337,6 +337,27 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOpti
   return solved;
 }
 
+StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedAsset& result,
+                                        const nlohmann::json& stats, std::vector<Vec2d> uv) {
+  SolvedMesh solved;
+  solved.stats = stats;
+  if (!input.is_gltf()) {
+    if (uv.size() != input.vertices) {
+      return InvalidMesh("stored result: " + std::to_string(uv.size()) + " UVs for " +
+                         std::to_string(input.vertices) + " vertices");
+    }
+    solved.uv = std::move(uv);
+    return solved;
+  }
+  StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(result.bytes, gltf::FileMap{});
+  if (!asset.ok()) return asset.status();
+  solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
+  if (stats.contains("asset") && stats["asset"].is_object()) {
+    solved.parameterized_primitives = stats["asset"].value("parameterized_primitives", 0);
+  }
+  return solved;
+}
+
 StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,
                                      const std::string& format) {
   const FormatInfo* f = by_name(format);

@@ -79,6 +79,11 @@ struct EncodedAsset {
   std::string content_type;  // "model/obj"
   std::string bytes;
 };
+
+// A SolvedMesh rebuilt from a stored result (--data-dir): `uv` for OBJ / OFF / PLY input, else
+// the glTF result (self-contained .glb / .gltf) read back as the solved asset.
+StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedAsset& result,
+                                        const nlohmann::json& stats, std::vector<Vec2d> uv);
 // `format` from result_format(). kInvalidArgument (-> 422) when this result cannot be written in
 // that format.
 StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,

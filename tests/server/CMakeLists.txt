@@ -7,7 +7,7 @@ if(TARGET unfold-server AND UNFOLD_CURL AND UNFOLD_JQ)
   add_test(NAME server_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server_test.sh $<TARGET_FILE:unfold-server>
                    ${CMAKE_SOURCE_DIR} ${UNFOLD_MESH_DIR} $<TARGET_FILE:unfold-client-example>)
-  set_tests_properties(server_test PROPERTIES TIMEOUT 120)
+  set_tests_properties(server_test PROPERTIES TIMEOUT 300)
 else()
   message(STATUS "server_test skipped (needs the unfold-server target, curl and jq)")
 endif()

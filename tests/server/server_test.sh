@@ -526,6 +526,75 @@ request GET "$BASE/v1/jobs/$T_ID"
 expect_problem "finished job evicted after the TTL" 404
 kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
 
+# ---------------------------------------------------------------- --data-dir: jobs survive restarts
+DATA="$WORK/data"
+start_server "$WORK/data1.log" --workers 1 --data-dir "$DATA" --shutdown-grace-s 0.5
+BASE="http://127.0.0.1:$PORT"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+D_DONE="$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc.glb"
+D_GLB="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$D_DONE" 20; wait_final "$BASE" "$D_GLB" 20
+"${CURL[@]}" -o "$WORK/d_done.obj" "$BASE/v1/jobs/$D_DONE/result"
+request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
+D_SLOW="$(jq -r .id <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW" running 10 || fail "data-dir: slow job never ran"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+D_QUEUED="$(jq -r .id <<<"$BODY")"
+check "data-dir: job queued behind the slow one" queued "$(jq -r .status <<<"$BODY")"
+kill -KILL "$SERVER_PID"; wait "$SERVER_PID" 2>/dev/null
+mkdir -p "$DATA/jobs/jinterrupted" && echo x >"$DATA/jobs/jinterrupted/input.bin"  # no job.json
+
+start_server "$WORK/data2.log" --workers 1 --data-dir "$DATA" --shutdown-grace-s 0.5
+BASE="http://127.0.0.1:$PORT"
+check "data-dir after SIGKILL: restore logged" "2 2" \
+  "$(grep -m1 'jobs restored' "$WORK/data2.log" | jq -r '"\(.finished) \(.queued_again)"')"
+check "data-dir: interrupted folder skipped and removed" "1 no" \
+  "$(grep -c 'job skipped' "$WORK/data2.log") $([[ -e "$DATA/jobs/jinterrupted" ]] && echo yes || echo no)"
+request GET "$BASE/v1/jobs/$D_DONE"
+check "data-dir after SIGKILL: finished job kept" succeeded "$(jq -r .status <<<"$BODY")"
+validate "restored job" job
+"${CURL[@]}" -o "$WORK/d_done2.obj" "$BASE/v1/jobs/$D_DONE/result"
+cmp -s "$WORK/d_done.obj" "$WORK/d_done2.obj" && pass "data-dir: same result after the restart" || fail "data-dir: result changed after the restart"
+request GET "$BASE/v1/jobs/$D_DONE/result?format=glb"
+cp "$WORK/body" "$WORK/d_done.glb"; gltf_valid "data-dir: restored OBJ job -> glb" "$WORK/d_done.glb"
+request GET "$BASE/v1/jobs/$D_GLB/result?format=obj"
+check "data-dir: restored glb job -> obj" 131 "$(grep -c '^vt ' "$WORK/body")"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+check "data-dir: idempotency key survives" "$D_QUEUED" "$(jq -r .id <<<"$BODY")"
+request GET "$BASE/v1/jobs/$D_QUEUED"
+check "data-dir: queued job queued again" queued "$(jq -r .status <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW" running 10 && pass "data-dir: running job runs again" || fail "data-dir: running job did not run again"
+request DELETE "$BASE/v1/jobs/$D_SLOW"
+wait_final "$BASE" "$D_QUEUED" 30
+check "data-dir: re-queued job finishes after SIGKILL" succeeded "$JOB_STATUS"
+
+# SIGTERM with a job running and one queued: both come back after the restart.
+request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
+D_SLOW2="$(jq -r .id <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW2" running 10 || fail "data-dir: second slow job never ran"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+D_QUEUED2="$(jq -r .id <<<"$BODY")"
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+start_server "$WORK/data3.log" --workers 1 --data-dir "$DATA" --result-ttl-s 2
+BASE="http://127.0.0.1:$PORT"
+request GET "$BASE/v1/jobs/$D_SLOW"
+check "data-dir: job canceled before the restart stays canceled" canceled "$(jq -r .status <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW2" running 10 && pass "data-dir after SIGTERM: running job runs again" || fail "data-dir after SIGTERM: running job lost"
+request DELETE "$BASE/v1/jobs/$D_SLOW2"
+wait_final "$BASE" "$D_QUEUED2" 30
+check "data-dir after SIGTERM: queued job finishes" succeeded "$JOB_STATUS"
+# The TTL applies to restored results too, on disk as well.
+sleep 3.2
+request GET "$BASE/v1/jobs/$D_DONE"
+expect_problem "data-dir: restored job evicted after the TTL" 404
+[[ -e "$DATA/jobs/$D_DONE" ]] && fail "data-dir: evicted job still on disk" || pass "data-dir: evicted job removed from disk"
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+mkdir -p "$WORK/ro" && chmod 500 "$WORK/ro"
+if [[ "$(id -u)" != 0 ]]; then
+  "$BIN" --port 0 --data-dir "$WORK/ro/data" >/dev/null 2>&1; check "unwritable --data-dir exits 2" 2 "$?"
+fi
+
 if ((FAILURES > 0)); then
   echo "# $FAILURES failure(s); server log:"; tail -20 "$WORK/server.log"
   exit 1
