@@ -5,6 +5,8 @@
 #include <exception>
 #include <random>
 
+#include "blas_threads.h"
+#include "job_store.h"
 #include "log.h"
 #include "unfold/json/options_json.h"
 
@@ -92,8 +94,10 @@ bool Job::request_cancel(CancelReason reason) {
   return cancel_.compare_exchange_strong(expected, static_cast<int>(reason));
 }
 
-JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics)
-    : config_(config), metrics_(metrics) {
+JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics,
+                       std::unique_ptr<JobStore> store)
+    : config_(config), metrics_(metrics), store_(std::move(store)) {
+  if (store_) restore();
   const int n = config_.worker_count();
   threads_.reserve(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) threads_.emplace_back([this] { worker_loop(); });
@@ -105,19 +109,116 @@ JobService::~JobService() {
   finish_shutdown(std::chrono::milliseconds(0));
 }
 
-JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job) {
-  const Submit result = submit_locked(std::move(input), job);
+// The jobs of the --data-dir store, before any worker runs: finished ones as they were (their
+// results in the stored default format; other formats converted from the stored UVs or asset),
+// queued and running ones queued again in creation order. A job whose input no longer decodes
+// fails with that reason.
+void JobService::restore() {
+  std::vector<std::string> skipped;
+  std::vector<StoredJob> stored = store_->load(&skipped);
+  for (const std::string& why : skipped) log_line("warn", "data-dir: job skipped", {{"why", why}});
+  int requeued = 0, finished = 0;
+  for (StoredJob& sj : stored) {
+    JobInput input;
+    input.preset = sj.preset;
+    input.options_text = sj.options_text;
+    input.idempotency_key = sj.idempotency_key;
+    input.payload_hash = sj.payload_hash;
+    input.upload_bytes = sj.upload.bytes.size();
+    std::optional<Problem> problem;
+    Status st = parse_options(sj.options_text.empty() ? std::string("{}") : sj.options_text,
+                              &input.options);
+    if (!st.ok()) problem = OptionsProblem(st);
+    StatusOr<DecodedMesh> decoded = decode_request_mesh(sj.upload);
+    if (!decoded.ok()) {
+      if (!problem) problem = StatusProblem(decoded.status());
+      input.mesh.format = "unknown";
+    } else {
+      input.mesh = std::move(decoded).value();
+    }
+    auto job = std::make_shared<Job>(sj.id, std::move(input));
+    std::shared_ptr<const SolvedMesh> solved;
+    if (!problem && sj.status == "succeeded" && sj.result) {
+      StatusOr<SolvedMesh> s = solved_from_result(job->input().mesh, *sj.result, sj.stats,
+                                                  std::move(sj.uv));
+      if (s.ok()) {
+        solved = std::make_shared<const SolvedMesh>(std::move(s).value());
+      } else {
+        problem = StatusProblem(s.status());
+      }
+    }
+    const bool final = sj.final || problem.has_value();
+    job->update([&](JobState& state) {
+      state.created = sj.created;
+      state.started = sj.started;
+      state.finished = sj.finished;
+      if (problem) {
+        state.status = JobStatus::kFailed;
+        state.error = problem;
+        if (state.finished == Clock::time_point{}) state.finished = Clock::now();
+      } else if (final) {
+        state.status = JobStatusFromName(sj.status).value_or(JobStatus::kFailed);
+        state.error = sj.error;
+        state.stats = sj.stats;
+        if (sj.result) state.result = std::make_shared<const EncodedAsset>(*sj.result);
+        state.solved = solved;
+        state.fraction = state.status == JobStatus::kSucceeded ? 1 : 0;
+      } else {
+        state.status = JobStatus::kQueued;
+        state.started = {};
+      }
+    });
+    const std::uint64_t seq = next_seq_++;
+    jobs_[seq] = job;
+    by_id_[job->id()] = seq;
+    if (!job->input().idempotency_key.empty()) idempotency_[job->input().idempotency_key] = job->id();
+    if (final) {
+      ++finished;
+      if (problem) persist_final(*job);
+    } else {
+      queue_.push_back(job);
+      ++requeued;
+    }
+  }
+  log_line("info", "data-dir: jobs restored",
+           {{"dir", config_.data_dir}, {"finished", finished}, {"queued_again", requeued},
+            {"skipped", skipped.size()}});
+}
+
+void JobService::persist_final(const Job& job) {
+  if (!persisted(job)) return;
+  const JobState s = job.state();
+  StoredState stored;
+  stored.status = JobStatusName(s.status);
+  stored.created = s.created;
+  stored.started = s.started;
+  stored.finished = s.finished;
+  if (s.error) stored.error = &*s.error;
+  if (s.status == JobStatus::kSucceeded) {
+    stored.stats = &s.stats;
+    if (s.result) stored.result = s.result.get();
+    if (s.solved && !s.solved->asset) stored.uv = &s.solved->uv;
+  }
+  if (const Status st = store_->save_state(job.id(), stored); !st.ok()) {
+    log_line("error", "data-dir: cannot save job", {{"job", job.id()}, {"error", st.message()}});
+  }
+}
+
+JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job,
+                                      const MeshUpload* upload) {
+  const Submit result = submit_locked(std::move(input), job, upload);
   if (result == Submit::kAccepted) {
     log_line("info", "job queued",
              {{"job", (*job)->id()},
               {"format", (*job)->input().mesh.format},
-              {"faces", (*job)->input().mesh.mesh().num_faces()},
+              {"faces", (*job)->input().mesh.faces},
               {"bytes", (*job)->input().upload_bytes}});
   }
   return result;
 }
 
-JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job) {
+JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job,
+                                             const MeshUpload* upload) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!accepting_ || stopping_) return Submit::kShuttingDown;
   if (!input.idempotency_key.empty()) {
@@ -140,6 +241,21 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
     return Submit::kQueueFull;
   const std::string key = input.idempotency_key;
   auto created = std::make_shared<Job>(new_job_id(), std::move(input));
+  if (persisted(*created)) {
+    // On disk before it is accepted: a 202 means the job survives a crash from here on.
+    const JobInput& in = created->input();
+    const Status st = upload == nullptr
+                          ? InvalidArgument("no upload to store")
+                          : store_->save_accepted(created->id(), *upload, in.options_text,
+                                                  in.preset, in.idempotency_key, in.payload_hash,
+                                                  created->state().created);
+    if (!st.ok()) {
+      log_line("error", "data-dir: cannot save job",
+               {{"job", created->id()}, {"error", st.message()}});
+      store_->remove(created->id());
+      return Submit::kStorageFailed;
+    }
+  }
   const std::uint64_t seq = next_seq_++;
   jobs_[seq] = created;
   by_id_[created->id()] = seq;
@@ -187,6 +303,7 @@ void JobService::remove(const std::string& id) {
   if (it == by_id_.end()) return;
   jobs_.erase(it->second);
   by_id_.erase(it);
+  if (store_) store_->remove(id);
 }
 
 std::vector<std::shared_ptr<Job>> JobService::list(std::optional<JobStatus> status,
@@ -237,8 +354,8 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
       {"input",
        {{"format", job.input().mesh.format},
         {"bytes", job.input().upload_bytes},
-        {"faces", job.input().mesh.mesh().num_faces()},
-        {"vertices", job.input().mesh.mesh().num_vertices()}}},
+        {"faces", job.input().mesh.faces},
+        {"vertices", job.input().mesh.vertices}}},
       {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
   doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
   doc["progress"] = {{"fraction", s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
@@ -323,6 +440,7 @@ void JobService::finish_shutdown(std::chrono::milliseconds grace) {
 }
 
 void JobService::worker_loop() {
+  configure_solver_thread();
   for (;;) {
     std::shared_ptr<Job> job;
     {
@@ -364,6 +482,7 @@ void JobService::evict_locked(Clock::time_point now) {
     if (!IsFinal(s.status)) {
       ++it;
     } else if (seconds_between(s.finished, now) > config_.result_ttl_s) {
+      if (store_) store_->remove(it->second->id());
       by_id_.erase(it->second->id());
       it = jobs_.erase(it);
     } else {
@@ -379,6 +498,7 @@ void JobService::evict_locked(Clock::time_point now) {
   for (const auto& [seq, bytes] : finished) {
     if (count <= keep && static_cast<double>(result_bytes) <= budget) break;
     auto it = jobs_.find(seq);
+    if (store_) store_->remove(it->second->id());
     by_id_.erase(it->second->id());
     jobs_.erase(it);
     --count;
@@ -400,9 +520,13 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
     seconds = seconds_between(s.started, s.finished);
     if (status == JobStatus::kSucceeded) s.fraction = 1;
   });
+  // A job stopped by a shutdown keeps its queued record on disk: it runs again after a restart.
+  if (!(status == JobStatus::kCanceled && job.cancel_reason() == CancelReason::kShutdown)) {
+    persist_final(job);
+  }
   const JobState s = job.state();
   metrics_->observe_job(JobStatusName(status), seconds,
-                        static_cast<long>(job.input().mesh.mesh().num_faces()));
+                        static_cast<long>(job.input().mesh.faces));
   nlohmann::json fields = {
       {"job", job.id()}, {"status", JobStatusName(status)}, {"seconds", seconds}, {"reason", why}};
   if (s.error) fields["error"] = s.error->detail;
@@ -447,7 +571,7 @@ void JobService::run_job(Job& job) {
   // The job counts as queued until it holds the solve slot (when solves are serialised); a
   // cancel or shutdown meanwhile ends it without solving.
   SolveSlot slot(this);
-  if (!config_.concurrent_solves) slot.acquire(job);
+  if (config_.concurrent_solves != 1) slot.acquire(job);
   if (job.cancel_reason() != CancelReason::kNone) {
     finish_job(job, JobStatus::kCanceled,
                job.cancel_reason() == CancelReason::kShutdown
@@ -487,8 +611,8 @@ void JobService::run_job(Job& job) {
       }
       return true;
     };
-    StatusOr<Parameterization> solved =
-        parameterize(job.input().mesh.mesh(), job.input().options, progress);
+    StatusOr<SolvedMesh> solved =
+        solve_mesh(job.input().mesh, job.input().options, job.input().preset, progress);
     slot.release();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {
@@ -517,9 +641,10 @@ void JobService::run_job(Job& job) {
       s.stage = "encoding";
       s.fraction = std::max(s.fraction, 0.96);
     });
+    auto result = std::make_shared<const SolvedMesh>(std::move(solved).value());
     StatusOr<std::string> format = result_format(job.input().mesh, "");
     StatusOr<EncodedAsset> encoded = format.ok()
-                                         ? encode_result(job.input().mesh, solved->uv, *format)
+                                         ? encode_result(job.input().mesh, *result, *format)
                                          : StatusOr<EncodedAsset>(format.status());
     if (!encoded.ok()) {
       Problem p = StatusProblem(encoded.status());
@@ -527,13 +652,11 @@ void JobService::run_job(Job& job) {
       finish_job(job, JobStatus::kFailed, p, "encode_failed");
       return;
     }
-    nlohmann::json stats = stats_to_json(*solved);
     auto asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
-    auto uv = std::make_shared<const std::vector<Vec2d>>(std::move(solved->uv));
     job.update([&](JobState& s) {
-      s.stats = std::move(stats);
+      s.stats = result->stats;
       s.result = asset;
-      s.uv = uv;
+      s.solved = result;
     });
     finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
   } catch (const std::exception& e) {

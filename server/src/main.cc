@@ -12,8 +12,10 @@
 #include <exception>
 #include <thread>
 
+#include "blas_threads.h"
 #include "config.h"
 #include "http_api.h"
+#include "job_store.h"
 #include "jobs.h"
 #include "log.h"
 #include "service_metrics.h"
@@ -42,8 +44,26 @@ int run(int argc, char** argv) {
     return 0;
   }
 
+  // Before any solver thread exists: the BLAS decides whether solves may run side by side.
+  const BlasInfo blas = configure_blas();
+  if (config.concurrent_solves < 0) config.concurrent_solves = blas.thread_safe ? 1 : 0;
+  if (config.concurrent_solves == 1 && !blas.thread_safe) {
+    log_line("warn", "concurrent solves on a BLAS that is not thread-safe",
+             {{"blas", blas.ToJson()}});
+  }
+
+  std::unique_ptr<JobStore> store;
+  if (!config.data_dir.empty()) {
+    unfold::StatusOr<std::unique_ptr<JobStore>> opened = JobStore::Open(config.data_dir);
+    if (!opened.ok()) {
+      std::fprintf(stderr, "unfold-server: %s\n", opened.status().message().c_str());
+      return 2;
+    }
+    store = std::move(opened).value();
+  }
+
   ServiceMetrics metrics;
-  JobService jobs(config, &metrics);
+  JobService jobs(config, &metrics, std::move(store));
   HttpApi api(config, &jobs, &metrics);
   int port = 0;
   if (!api.bind(&port)) {
@@ -53,7 +73,11 @@ int run(int argc, char** argv) {
   nlohmann::json fields = {{"version", UNFOLD_VERSION},
                            {"address", config.bind},
                            {"port", port},
-                           {"config", config.ToJson()}};
+                           {"config", config.ToJson()},
+                           {"solver_pool",
+                            {{"workers", jobs.workers()},
+                             {"concurrent_solves", config.concurrent_solves == 1},
+                             {"blas", blas.ToJson()}}}};
   log_line("info", "listening", fields);
 
   std::thread http([&api] { api.serve(); });

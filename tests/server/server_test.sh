@@ -102,6 +102,7 @@ request GET "$BASE/v1/openapi.json"
 check "openapi.json" "3.1.0" "$(jq -r .openapi <<<"$BODY")"
 request GET "$BASE/v1/capabilities"
 check "capabilities lists obj" "true" "$(jq '.input_formats | index("obj") != null' <<<"$BODY")"
+check "capabilities: glb and gltf in and out" "true" "$(jq '[.input_formats, .output_formats] | map(index("glb") != null and index("gltf") != null) | all' <<<"$BODY")"
 
 # Async job: multipart submit, poll, download.
 python3 "$SRC/proto/assemble.py" --check && pass "proto/openapi.json up to date" || fail "proto/openapi.json out of date"
@@ -147,25 +148,226 @@ check "sync: vt lines" 131 "$(grep -c '^vt ' "$WORK/body")"
 request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/closed/sphere.obj"
 expect_problem "sync: not a disc" 422
 
-# 20 concurrent jobs: all succeed, each result byte-identical to the CLI's.
+# ---------------------------------------------------------------- glTF / GLB / Draco
 CLI="$(dirname "$BIN")/unfold"
+GLTF="$MESHES/gltf"
+VALIDATOR="$SRC/tools/node/node_modules/gltf-validator"
+if command -v node >/dev/null && [[ -d "$VALIDATOR" ]]; then
+  HAVE_VALIDATOR=1
+elif [[ "${CI:-}" == true ]]; then
+  fail "the Khronos glTF-Validator is missing ($VALIDATOR; run scripts/install-node-tools.sh)"
+  HAVE_VALIDATOR=""
+else
+  echo "# glTF-Validator not installed (scripts/install-node-tools.sh): results not validated"
+  HAVE_VALIDATOR=""
+fi
+gltf_valid() {  # gltf_valid NAME FILE: the Khronos glTF-Validator reports no error
+  [[ -n "$HAVE_VALIDATOR" ]] || return 0
+  local report
+  report="$(node "$SRC/tests/gltf/validate.js" "$VALIDATOR" "$2" 2>&1)"
+  check "$1: Khronos glTF-Validator errors" 0 "$(jq -r .errors <<<"$report" 2>/dev/null || echo "$report")"
+}
+header() { grep -i "^$1:" "$WORK/headers" | tail -1 | cut -d' ' -f2- | tr -d '\r'; }
+glb_bin() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<I",b[12:16])[0]; sys.stdout.buffer.write(b[20+n:])' "$1"; }
+
+# OBJ in, GLB / glTF out (one primitive with TEXCOORD_0): a disc asset for the tests below.
+request POST "$BASE/v1/parameterize?format=glb" -F "mesh=@$CAT"
+check "obj -> glb (sync): 200" 200 "$STATUS"
+check "obj -> glb: model/gltf-binary" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/disc.glb"
+gltf_valid "obj -> glb" "$WORK/disc.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+OBJ_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$OBJ_ID" 20
+request GET "$BASE/v1/jobs/$OBJ_ID/result?format=gltf"
+check "obj -> gltf (async): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/disc.gltf"
+check "obj -> gltf: one file, data URIs only" true "$(jq '[.buffers[].uri | startswith("data:")] | all' "$WORK/disc.gltf")"
+gltf_valid "obj -> gltf" "$WORK/disc.gltf"
+
+# GLB in (async): parameterized, valid, the same geometry and UVs as the CLI's on the same file.
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc.glb"
+check "glb submit: 202" 202 "$STATUS"
+check "glb job: input format" glb "$(jq -r .input.format <<<"$BODY")"
+check "glb job: input faces" 248 "$(jq .input.faces <<<"$BODY")"
+GLB_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$GLB_ID" 20
+check "glb job succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$GLB_ID"
+validate "glb job" job
+check "glb job: one primitive parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+request GET "$BASE/v1/jobs/$GLB_ID/result"
+check "glb result: model/gltf-binary" "model/gltf-binary" "$CTYPE"
+check "glb result: Unfold-Parameterized-Primitives" 1 "$(header Unfold-Parameterized-Primitives)"
+cp "$WORK/body" "$WORK/disc_out.glb"
+gltf_valid "glb -> glb (async)" "$WORK/disc_out.glb"
 if [[ -x "$CLI" ]]; then
-  "$CLI" "$CAT" -o "$WORK/cli.obj" --quiet >/dev/null
+  "$CLI" "$WORK/disc.glb" -o "$WORK/disc_cli.glb" --quiet >/dev/null
+  # The JSON chunk holds timings (extras.unfold); the binary chunk must match exactly.
+  if cmp -s <(glb_bin "$WORK/disc_out.glb") <(glb_bin "$WORK/disc_cli.glb"); then
+    pass "glb result: binary chunk identical to the CLI's"
+  else
+    fail "glb result: binary chunk differs from the CLI's"
+  fi
+fi
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=gltf"
+check "glb -> gltf: model/gltf+json" "model/gltf+json" "$CTYPE"
+cp "$WORK/body" "$WORK/disc_out.gltf"
+gltf_valid "glb -> gltf" "$WORK/disc_out.gltf"
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=obj"
+check "glb -> obj: model/obj" "model/obj" "$CTYPE"
+check "glb -> obj: one vt per vertex" "$(grep -c '^v ' "$WORK/body")" "$(grep -c '^vt ' "$WORK/body")"
+check "glb -> obj: the mesh's faces" 248 "$(grep -c '^f ' "$WORK/body")"
+request GET "$BASE/v1/jobs/$GLB_ID/result?format=off"
+expect_problem "glb -> off" 400
+request GET "$BASE/v1/jobs/$GLB_ID/stats"
+validate "glb stats" stats
+
+# Raw bodies: model/gltf-binary, and model/gltf+json with data URIs (sync).
+request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf-binary" --data-binary "@$WORK/disc.glb"
+check "raw glb (sync): 200" 200 "$STATUS"
+check "raw glb (sync): parameterized" 1 "$(header Unfold-Parameterized-Primitives)"
+cp "$WORK/body" "$WORK/raw_out.glb"; gltf_valid "raw glb (sync)" "$WORK/raw_out.glb"
+request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf+json" --data-binary "@$WORK/disc.gltf"
+check "raw gltf (sync): model/gltf+json" "model/gltf+json" "$CTYPE"
+cp "$WORK/body" "$WORK/raw_out.gltf"; gltf_valid "raw gltf (sync)" "$WORK/raw_out.gltf"
+
+# Samples: Box and Duck (closed: they pass through unchanged, the job still succeeds, as in
+# the CLI), Draco inside a GLB, a Draco .gltf with its .bin and texture as further parts.
+for sample in Box/glTF-Binary/Box.glb Duck/glTF-Binary/Duck.glb Box/glTF-Draco-Binary/Box_Draco.glb; do
+  name="$(basename "$sample")"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$GLTF/$sample"
+  check "$name (sync): 200" 200 "$STATUS"
+  check "$name (sync): passed through" 0 "$(header Unfold-Parameterized-Primitives)"
+  cp "$WORK/body" "$WORK/out_$name"; gltf_valid "$name (sync)" "$WORK/out_$name"
+  request POST "$BASE/v1/jobs" -F "mesh=@$GLTF/$sample"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  check "$name (async) succeeded" succeeded "$JOB_STATUS"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/async_$name"; gltf_valid "$name (async)" "$WORK/async_$name"
+done
+check "Box_Draco: Draco out when Draco came in" true \
+  "$(glb_json() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<I",b[12:16])[0]; sys.stdout.write(b[20:20+n].decode())' "$1"; }; glb_json "$WORK/out_Box_Draco.glb" | jq '.extensionsUsed | index("KHR_draco_mesh_compression") != null')"
+request GET "$BASE/v1/jobs/$sid/result?format=obj"
+expect_problem "passed-through glTF -> obj" 422
+check "passed-through glTF -> obj: names the key" format "$(jq -r .key <<<"$BODY")"
+DUCK="$GLTF/Duck/glTF-Draco"
+request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+check "Draco .gltf + parts: 202" 202 "$STATUS"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 20
+check "Draco .gltf + parts (async) succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid/result"
+check "Draco .gltf + parts: gltf result" "model/gltf+json" "$CTYPE"
+check "Draco .gltf + parts: result is one file" true "$(jq '[.buffers[].uri, .images[].uri | startswith("data:")] | all' "$WORK/body")"
+cp "$WORK/body" "$WORK/duck_out.gltf"; gltf_valid "Draco .gltf + parts (async)" "$WORK/duck_out.gltf"
+request GET "$BASE/v1/jobs/$sid/result?format=glb"
+cp "$WORK/body" "$WORK/duck_out.glb"; gltf_valid "Draco .gltf + parts -> glb" "$WORK/duck_out.glb"
+request POST "$BASE/v1/parameterize" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+check "Draco .gltf + parts (sync): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/duck_sync.gltf"; gltf_valid "Draco .gltf + parts (sync)" "$WORK/duck_sync.gltf"
+request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "texture=@$DUCK/DuckCM.png"
+expect_problem ".gltf without its .bin part" 422
+check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("Duck.bin")' <<<"$BODY")"
+
+# Disc assets through the Draco and external-file paths, parameterized.
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$WORK/disc.glb" -o "$WORK/disc_draco.glb" --draco --quiet >/dev/null
+  mkdir -p "$WORK/ext"
+  "$CLI" "$WORK/disc.glb" -o "$WORK/ext/disc.gltf" --quiet >/dev/null
+  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc_draco.glb"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  request GET "$BASE/v1/jobs/$sid"
+  check "Draco disc glb (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+  check "Draco disc glb (async): draco_input" true "$(jq .stats.asset.draco_input <<<"$BODY")"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/draco_out.glb"; gltf_valid "Draco disc glb (async)" "$WORK/draco_out.glb"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/disc_draco.glb"
+  check "Draco disc glb (sync): parameterized" 1 "$(header Unfold-Parameterized-Primitives)"
+  cp "$WORK/body" "$WORK/draco_sync.glb"; gltf_valid "Draco disc glb (sync)" "$WORK/draco_sync.glb"
+  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 20
+  request GET "$BASE/v1/jobs/$sid"
+  check ".gltf + external .bin (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+  request GET "$BASE/v1/jobs/$sid/result"
+  cp "$WORK/body" "$WORK/ext_out.gltf"; gltf_valid ".gltf + external .bin (async)" "$WORK/ext_out.gltf"
+  request POST "$BASE/v1/parameterize?format=glb" -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
+  check ".gltf + external .bin (sync) -> glb" "model/gltf-binary" "$CTYPE"
+  cp "$WORK/body" "$WORK/ext_sync.glb"; gltf_valid ".gltf + external .bin (sync) -> glb" "$WORK/ext_sync.glb"
+fi
+
+# Corrupt glTF: 422 naming the defect.
+head -c 1000 "$GLTF/Box/glTF-Binary/Box.glb" >"$WORK/truncated.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.glb"
+expect_problem "truncated GLB" 422
+check "truncated GLB: says so" true "$(jq '.detail | contains("truncated")' <<<"$BODY")"
+python3 - "$GLTF/Box/glTF-Draco-Binary/Box_Draco.glb" "$WORK/bad_draco.glb" <<'PY'
+import json, struct, sys
+b = bytearray(open(sys.argv[1], "rb").read())
+n = struct.unpack("<I", b[12:16])[0]
+doc = json.loads(b[20:20 + n])
+view = doc["bufferViews"][doc["meshes"][0]["primitives"][0]["extensions"]["KHR_draco_mesh_compression"]["bufferView"]]
+at = 20 + n + 8 + view.get("byteOffset", 0)
+for i in range(8, view["byteLength"]):  # keep the Draco header, scramble the payload
+    b[at + i] = 0xFF if i % 2 else 0x13
+open(sys.argv[2], "wb").write(b)
+PY
+request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/bad_draco.glb"
+expect_problem "corrupt Draco" 422
+check "corrupt Draco: names Draco and the primitive" true "$(jq '.detail | contains("Draco") and contains("primitive 0")' <<<"$BODY")"
+printf '{"asset": {"version": "2.0"}, "meshes": [' >"$WORK/broken.gltf"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/broken.gltf"
+expect_problem "broken glTF JSON" 422
+
+# 20 concurrent jobs (cat_head and woody, alternating): all succeed, each result byte-identical
+# to the CLI's. With a thread-safe BLAS (openblas-pthread, linked when installed) the two workers
+# solve side by side by default (--concurrent-solves auto): the jobs must overlap in time.
+POOL="$(grep -m1 '"msg":"listening"' "$WORK/server.log" | jq -c .solver_pool)"
+echo "# solver pool: $POOL"
+check "solver pool: concurrent solves exactly when the BLAS is thread-safe" \
+  "$(jq .blas.thread_safe <<<"$POOL")" "$(jq .concurrent_solves <<<"$POOL")"
+if [[ -x "$CLI" ]]; then
+  WOODY="$MESHES/disk/woody.obj"
+  # One BLAS thread, as in the server (where the system BLAS is a threaded OpenBLAS).
+  OPENBLAS_NUM_THREADS=1 "$CLI" "$CAT" -o "$WORK/cli_0.obj" --quiet >/dev/null
+  OPENBLAS_NUM_THREADS=1 "$CLI" "$WOODY" -o "$WORK/cli_1.obj" --quiet >/dev/null
   SUBMITS=()
   for i in $(seq 20); do
-    "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$CAT" "$BASE/v1/jobs" &
+    mesh="$CAT"; ((i % 2)) && mesh="$WOODY"
+    "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$mesh" "$BASE/v1/jobs" &
     SUBMITS+=($!)
   done
   wait "${SUBMITS[@]}"
   SAME=0
+  : >"$WORK/intervals"
   for i in $(seq 20); do
     id="$(jq -r .id "$WORK/sub$i.json")"
     wait_final "$BASE" "$id" 30
     [[ "$JOB_STATUS" == succeeded ]] || continue
+    "${CURL[@]}" "$BASE/v1/jobs/$id" | jq -r '[.started_at, .finished_at] | @tsv' >>"$WORK/intervals"
     "${CURL[@]}" -o "$WORK/res$i.obj" "$BASE/v1/jobs/$id/result"
-    cmp -s "$WORK/res$i.obj" "$WORK/cli.obj" && SAME=$((SAME + 1))
+    cmp -s "$WORK/res$i.obj" "$WORK/cli_$((i % 2)).obj" && SAME=$((SAME + 1))
   done
   check "20 concurrent jobs identical to the CLI's result" 20 "$SAME"
+  if [[ "$(jq .concurrent_solves <<<"$POOL")" == true ]]; then
+    # Some job started before the previous one (in start order) finished.
+    OVERLAP="$(sort "$WORK/intervals" | awk -F'\t' 'NR > 1 && $1 < prev { o = 1 } { prev = $2 } END { print o + 0 }')"
+    check "20 concurrent jobs: solves overlapped" 1 "$OVERLAP"
+  fi
+fi
+SERIAL_BLAS="/usr/lib/$(gcc -print-multiarch 2>/dev/null)/openblas-serial"
+if [[ -f "$SERIAL_BLAS/libopenblas.so.0" ]]; then
+  # The same binary on openblas-serial (ahead of its own RUNPATH): auto must serialise solves.
+  LD_LIBRARY_PATH="$SERIAL_BLAS" "$BIN" --port 0 >"$WORK/serial.log" 2>&1 &
+  SERIAL_PID=$!
+  PIDS+=("$SERIAL_PID")
+  for _ in $(seq 100); do grep -q '"msg":"listening"' "$WORK/serial.log" && break; sleep 0.05; done
+  kill -TERM "$SERIAL_PID"; wait "$SERIAL_PID"
+  check "openblas-serial: detected" openblas-serial "$(grep -m1 '"msg":"listening"' "$WORK/serial.log" | jq -r .solver_pool.blas.blas)"
+  check "openblas-serial: solves serialised" false "$(grep -m1 '"msg":"listening"' "$WORK/serial.log" | jq -r .solver_pool.concurrent_solves)"
 fi
 
 # The curl client example.
@@ -323,6 +525,75 @@ sleep 2.2  # past --result-ttl-s: the finished job is evicted
 request GET "$BASE/v1/jobs/$T_ID"
 expect_problem "finished job evicted after the TTL" 404
 kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+
+# ---------------------------------------------------------------- --data-dir: jobs survive restarts
+DATA="$WORK/data"
+start_server "$WORK/data1.log" --workers 1 --data-dir "$DATA" --shutdown-grace-s 0.5
+BASE="http://127.0.0.1:$PORT"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+D_DONE="$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc.glb"
+D_GLB="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$D_DONE" 20; wait_final "$BASE" "$D_GLB" 20
+"${CURL[@]}" -o "$WORK/d_done.obj" "$BASE/v1/jobs/$D_DONE/result"
+request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
+D_SLOW="$(jq -r .id <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW" running 10 || fail "data-dir: slow job never ran"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+D_QUEUED="$(jq -r .id <<<"$BODY")"
+check "data-dir: job queued behind the slow one" queued "$(jq -r .status <<<"$BODY")"
+kill -KILL "$SERVER_PID"; wait "$SERVER_PID" 2>/dev/null
+mkdir -p "$DATA/jobs/jinterrupted" && echo x >"$DATA/jobs/jinterrupted/input.bin"  # no job.json
+
+start_server "$WORK/data2.log" --workers 1 --data-dir "$DATA" --shutdown-grace-s 0.5
+BASE="http://127.0.0.1:$PORT"
+check "data-dir after SIGKILL: restore logged" "2 2" \
+  "$(grep -m1 'jobs restored' "$WORK/data2.log" | jq -r '"\(.finished) \(.queued_again)"')"
+check "data-dir: interrupted folder skipped and removed" "1 no" \
+  "$(grep -c 'job skipped' "$WORK/data2.log") $([[ -e "$DATA/jobs/jinterrupted" ]] && echo yes || echo no)"
+request GET "$BASE/v1/jobs/$D_DONE"
+check "data-dir after SIGKILL: finished job kept" succeeded "$(jq -r .status <<<"$BODY")"
+validate "restored job" job
+"${CURL[@]}" -o "$WORK/d_done2.obj" "$BASE/v1/jobs/$D_DONE/result"
+cmp -s "$WORK/d_done.obj" "$WORK/d_done2.obj" && pass "data-dir: same result after the restart" || fail "data-dir: result changed after the restart"
+request GET "$BASE/v1/jobs/$D_DONE/result?format=glb"
+cp "$WORK/body" "$WORK/d_done.glb"; gltf_valid "data-dir: restored OBJ job -> glb" "$WORK/d_done.glb"
+request GET "$BASE/v1/jobs/$D_GLB/result?format=obj"
+check "data-dir: restored glb job -> obj" 131 "$(grep -c '^vt ' "$WORK/body")"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+check "data-dir: idempotency key survives" "$D_QUEUED" "$(jq -r .id <<<"$BODY")"
+request GET "$BASE/v1/jobs/$D_QUEUED"
+check "data-dir: queued job queued again" queued "$(jq -r .status <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW" running 10 && pass "data-dir: running job runs again" || fail "data-dir: running job did not run again"
+request DELETE "$BASE/v1/jobs/$D_SLOW"
+wait_final "$BASE" "$D_QUEUED" 30
+check "data-dir: re-queued job finishes after SIGKILL" succeeded "$JOB_STATUS"
+
+# SIGTERM with a job running and one queued: both come back after the restart.
+request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
+D_SLOW2="$(jq -r .id <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW2" running 10 || fail "data-dir: second slow job never ran"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
+D_QUEUED2="$(jq -r .id <<<"$BODY")"
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+start_server "$WORK/data3.log" --workers 1 --data-dir "$DATA" --result-ttl-s 2
+BASE="http://127.0.0.1:$PORT"
+request GET "$BASE/v1/jobs/$D_SLOW"
+check "data-dir: job canceled before the restart stays canceled" canceled "$(jq -r .status <<<"$BODY")"
+wait_status "$BASE" "$D_SLOW2" running 10 && pass "data-dir after SIGTERM: running job runs again" || fail "data-dir after SIGTERM: running job lost"
+request DELETE "$BASE/v1/jobs/$D_SLOW2"
+wait_final "$BASE" "$D_QUEUED2" 30
+check "data-dir after SIGTERM: queued job finishes" succeeded "$JOB_STATUS"
+# The TTL applies to restored results too, on disk as well.
+sleep 3.2
+request GET "$BASE/v1/jobs/$D_DONE"
+expect_problem "data-dir: restored job evicted after the TTL" 404
+[[ -e "$DATA/jobs/$D_DONE" ]] && fail "data-dir: evicted job still on disk" || pass "data-dir: evicted job removed from disk"
+kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+mkdir -p "$WORK/ro" && chmod 500 "$WORK/ro"
+if [[ "$(id -u)" != 0 ]]; then
+  "$BIN" --port 0 --data-dir "$WORK/ro/data" >/dev/null 2>&1; check "unwritable --data-dir exits 2" 2 "$?"
+fi
 
 if ((FAILURES > 0)); then
   echo "# $FAILURES failure(s); server log:"; tail -20 "$WORK/server.log"
