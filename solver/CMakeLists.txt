@@ -4,6 +4,9 @@ add_library(unfold_solver
   src/metrics.cc
   src/disc_mesh.cc
   src/conformal_structure.cc
+  src/digital_surface.cc
+  src/digital_normals.cc
+  src/digital_structure.cc
   src/least_squares.cc
   src/initialization.cc
   src/telescoped.cc

@@ -10,10 +10,12 @@
 #include <sstream>
 
 #include "conformal_structure.h"
+#include "digital_structure.h"
 #include "disc_mesh.h"
 #include "initialization.h"
 #include "least_squares.h"
 #include "telescoped.h"
+#include "unfold/digital.h"
 
 namespace unfold {
 
@@ -105,6 +107,8 @@ Status ParameterizeOptions::Validate() const {
   if (!(sum > 0)) return InvalidArgument("weights: at least one weight must be positive");
   if (boundary == BoundaryMode::kRiemann && !(weights.circle > 0))
     return InvalidArgument("weights.circle: boundary riemann needs a positive circle weight (C)");
+  if (digital.normal_steps < DigitalOptions::kAutoSteps)
+    return InvalidArgument("digital.normal_steps: must be >= 0 (or automatic)");
   if (solver.max_iterations < 1) return InvalidArgument("solver.max_iterations: must be >= 1");
   if (!(solver.tolerance > 0 && solver.tolerance < 1))
     return InvalidArgument("solver.tolerance: must be in (0, 1)");
@@ -258,11 +262,16 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // validate: the working mesh (a disc), quads for the quad structure, else triangles.
   auto t = Clock::now();
   StructureKind kind = StructureKind::kDual;
+  bool digital = false;  // the quad structure with rho from smoothed normals (digital_structure.h)
   switch (options.structure) {
-    case Structure::kAuto: kind = all_quads(input) ? StructureKind::kQuad : StructureKind::kDual; break;
+    case Structure::kAuto:
+      digital = digital::is_digital_surface(input);
+      kind = all_quads(input) ? StructureKind::kQuad : StructureKind::kDual;
+      break;
     case Structure::kDual: kind = StructureKind::kDual; break;
     case Structure::kTriangle: kind = StructureKind::kTriangle; break;
     case Structure::kQuad: kind = StructureKind::kQuad; break;
+    case Structure::kDigital: kind = StructureKind::kQuad; digital = true; break;
   }
   auto mesh_or = build_disc_mesh(input, kind == StructureKind::kQuad ? FaceMode::kQuads : FaceMode::kTriangles);
   if (!mesh_or.ok()) return mesh_or.status();
@@ -273,10 +282,25 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // structure: quads and rho (§1-2).
   if (!report(Stage::kStructure, 0, 0)) return Cancelled("cancelled");
   t = Clock::now();
-  auto cs_or = build_conformal_structure(mesh, kind, options.dual_point);
+  StatusOr<ConformalStructure> cs_or = Status::Ok();
+  if (digital) {
+    const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
+                          ? digital::default_normal_steps(input.num_faces())
+                          : options.digital.normal_steps;
+    const std::vector<Vec3d> normals = digital::estimate_surfel_normals(input, steps);
+    std::vector<Eigen::Vector3d> face_normals(mesh.num_faces());
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      const Vec3d& n = normals[mesh.face_source[f]];
+      face_normals[f] = Eigen::Vector3d(n[0], n[1], n[2]);
+    }
+    cs_or = build_digital_structure(mesh, face_normals);
+    summary.notes.push_back("digital surface: normals from " + std::to_string(steps) + " averaging steps");
+  } else {
+    cs_or = build_conformal_structure(mesh, kind, options.dual_point);
+  }
   if (!cs_or.ok()) return cs_or.status();
   const ConformalStructure& cs = *cs_or;
-  summary.structure = structure_name(kind);
+  summary.structure = digital ? "digital" : structure_name(kind);
   summary.unknowns = cs.num_unknowns();
   summary.time_ms["structure"] = ms_since(t);
 
@@ -318,9 +342,11 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   Initialization init = options.solver.initialization;
   // Linear energies (H, B) are solved exactly whatever the start: no start layout needed.
   const bool linear_energy = !metric && w.circle == 0;
+  // Digital surfaces start from the circle (§4.1: H of the digital structure with the boundary
+  // fixed), not from LSCM, which would see the raw staircase.
   if (init == Initialization::kAuto)
     init = linear_energy ? Initialization::kNone
-           : options.boundary == BoundaryMode::kFree ? Initialization::kLscm : Initialization::kCircle;
+           : options.boundary == BoundaryMode::kFree && !digital ? Initialization::kLscm : Initialization::kCircle;
   // Scale-free energies with a free boundary and no pins: two boundary points far apart are
   // pinned (as LSCM does); the result is then scaled to the 3D area.
   const auto [fa, fb] = far_boundary_pair(mesh);

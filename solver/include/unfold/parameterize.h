@@ -19,10 +19,13 @@ namespace unfold {
 
 // How the discrete conformal structure is built (method.md §1-2).
 enum class Structure {
-  kAuto,      // quad if every face is a quad, else dual (other faces triangulated)
+  kAuto,      // digital for surfel meshes (digital::is_digital_surface), quad if every face is a
+              // quad, else dual (other faces triangulated)
   kDual,      // triangles -> one quad per edge through face / boundary-edge dual points (Fig. 2)
   kTriangle,  // Remark 6: one residual per triangle, no dual points
   kQuad,      // native quads: rho from the diagonals (Remark 1 for non-planar quads)
+  kDigital,   // surfels (§2.3, method.md §7): rho of each quad projected on the plane of its
+              // normal estimated by convolution (unfold/digital.h); A, L, L', B on that geometry
 };
 enum class DualPoint { kCentroid, kCircumcenter, kIncenter };
 enum class BoundaryMode {
@@ -65,12 +68,20 @@ struct SolverOptions {
   Initialization initialization = Initialization::kAuto;
 };
 
+// Structure::kDigital: the normal estimator (digital::estimate_surfel_normals).
+struct DigitalOptions {
+  static constexpr int kAutoSteps = -1;
+  int normal_steps = kAutoSteps;  // neighbour-averaging steps; kAutoSteps: grows with the size
+                                  // (digital::default_normal_steps); 0: trivial normals (rho = 1)
+};
+
 struct ParameterizeOptions {
   EnergyWeights weights;
   Structure structure = Structure::kAuto;
   DualPoint dual_point = DualPoint::kCentroid;
   BoundaryMode boundary = BoundaryMode::kFree;
   BoundaryDual boundary_dual = BoundaryDual::kFree;
+  DigitalOptions digital;
   std::vector<Pin> pins;
   SolverOptions solver;
 
@@ -122,7 +133,7 @@ struct Summary {
   Termination termination = Termination::kConverged;
   std::string algorithm;         // "linear", "gauss_newton", "lbfgs"
   std::string initialization;    // "lscm", "tutte", "circle"
-  std::string structure;         // "dual", "triangle", "quad"
+  std::string structure;         // "dual", "triangle", "quad", "digital"
   int iterations = 0;
   int unknowns = 0;              // complex unknowns (vertices + dual points)
   EnergyBreakdown initial_energy, final_energy;

@@ -24,7 +24,8 @@ struct EnumName {
 constexpr EnumName<Structure> kStructures[] = {{"auto", Structure::kAuto},
                                                {"dual", Structure::kDual},
                                                {"triangle", Structure::kTriangle},
-                                               {"quad", Structure::kQuad}};
+                                               {"quad", Structure::kQuad},
+                                               {"digital", Structure::kDigital}};
 constexpr EnumName<DualPoint> kDualPoints[] = {{"centroid", DualPoint::kCentroid},
                                                {"circumcenter", DualPoint::kCircumcenter},
                                                {"incenter", DualPoint::kIncenter}};
@@ -53,9 +54,10 @@ Json enum_to_json(const EnumName<E> (&table)[N], E value) {
 
 const char* const kTopKeys[] = {"preset",     "weights",  "structure",
                                 "dual_point", "boundary", "boundary_dual_points",
-                                "pins",       "solver"};
+                                "pins",       "solver",   "digital"};
 const char* const kWeightKeys[] = {"conformal",   "circle", "boundary_length",
                                    "edge_length", "area",   "boundary_angle"};
+const char* const kDigitalKeys[] = {"normal_steps"};
 const char* const kSolverKeys[] = {"algorithm",    "max_iterations", "tolerance",
                                    "time_limit_s", "prevent_flips",  "initialization"};
 const char* const kPinKeys[] = {"vertex", "uv"};
@@ -291,6 +293,21 @@ Status read_solver(const Json& v, const std::string& path, SolverOptions* s) {
   return Status::Ok();
 }
 
+// "digital": {"normal_steps": "auto" | integer in [0, 100000]}.
+Status read_digital(const Json& v, const std::string& path, DigitalOptions* d) {
+  UNFOLD_RETURN_IF_ERROR(check_object(v, path));
+  UNFOLD_RETURN_IF_ERROR(check_keys(v, path, kDigitalKeys));
+  if (auto it = v.find("normal_steps"); it != v.end()) {
+    if (it->is_string() && it->get_ref<const std::string&>() == "auto") {
+      d->normal_steps = DigitalOptions::kAutoSteps;
+    } else {
+      UNFOLD_RETURN_IF_ERROR(read_int(*it, path + ".normal_steps", 0, 100000,
+                                      "\"auto\" or an integer in [0, 100000]", &d->normal_steps));
+    }
+  }
+  return Status::Ok();
+}
+
 Status parse_document(const Json& doc, ParameterizeOptions* out) {
   const std::string root = "options";
   UNFOLD_RETURN_IF_ERROR(check_object(doc, root));
@@ -333,6 +350,9 @@ Status parse_document(const Json& doc, ParameterizeOptions* out) {
   }
   if (auto it = doc.find("solver"); it != doc.end()) {
     UNFOLD_RETURN_IF_ERROR(read_solver(*it, root + ".solver", &options.solver));
+  }
+  if (auto it = doc.find("digital"); it != doc.end()) {
+    UNFOLD_RETURN_IF_ERROR(read_digital(*it, root + ".digital", &options.digital));
   }
 
   // 3. Cross-field checks belong to the solver. Its messages name fields relative to the options
@@ -524,6 +544,10 @@ nlohmann::json options_to_json(const ParameterizeOptions& o) {
                    {"time_limit_s", number(o.solver.time_limit_s)},
                    {"prevent_flips", o.solver.prevent_flips},
                    {"initialization", enum_to_json(kInitializations, o.solver.initialization)}};
+  // Written only when not automatic, so documents of non-digital options stay as they were.
+  if (o.digital.normal_steps != DigitalOptions::kAutoSteps) {
+    doc["digital"] = {{"normal_steps", o.digital.normal_steps}};
+  }
   return doc;
 }
 

@@ -6,11 +6,12 @@
 //     "preset": "abf_like",            // one of unfold::preset_names(); applied FIRST
 //     "weights": {"conformal": 100, "circle": 0, "boundary_length": 0,
 //                 "edge_length": 0, "area": 1, "boundary_angle": 0},   // finite, >= 0
-//     "structure": "auto",             // auto | dual | triangle | quad
+//     "structure": "auto",             // auto | dual | triangle | quad | digital
 //     "dual_point": "centroid",        // centroid | circumcenter | incenter
 //     "boundary": "free",              // free | riemann | fixed_circle
 //     "boundary_dual_points": "free",  // free | midpoint
 //     "pins": [{"vertex": 0, "uv": [0.0, 0.0]}],   // vertex: integer >= 0; uv: 2 finite numbers
+//     "digital": {"normal_steps": "auto"},  // "auto" | integer in [0, 100000] (structure digital)
 //     "solver": {
 //       "algorithm": "auto",           // auto | lbfgs | gauss_newton
 //       "max_iterations": 200,         // integer in [1, 100000]

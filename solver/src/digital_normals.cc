@@ -1,0 +1,94 @@
+// Surfel normals by convolution (Fourey & Malgouyres 2009; paper §2.3, method.md §7): the
+// trivial normals averaged `steps` times over the edge-adjacency graph of the faces. Each step
+// is a convolution with a small kernel; m steps convolve with its m-th power, a kernel of width
+// about sqrt(m) surfels; the default m grows with the object's area (default_normal_steps).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+
+#include "unfold/digital.h"
+
+namespace unfold::digital {
+namespace {
+
+Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3d cross(const Vec3d& a, const Vec3d& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+bool normalize(Vec3d* v) {
+  const double n = std::sqrt((*v)[0] * (*v)[0] + (*v)[1] * (*v)[1] + (*v)[2] * (*v)[2]);
+  if (!(n > 0) || !std::isfinite(n)) return false;
+  for (double& x : *v) x /= n;
+  return true;
+}
+
+}  // namespace
+
+int default_normal_steps(std::size_t num_surfels) {
+  // A ball of radius r has about 19 r^2 surfels (4 pi r^2 times the staircase factor 1.5); with
+  // r_eff = sqrt(surfels / 19), r_eff^2 / 4 steps give a kernel of width about r_eff / 3 surfels.
+  // Measured on digitised balls (tests/digital, Normals.*), this keeps the mean normal error
+  // falling with the radius (r^{4/3} or r^{5/3} steps level off, then rise again past r = 24);
+  // capped so that huge surfaces stay at a few seconds.
+  const double steps = static_cast<double>(num_surfels) / 76.0;
+  return static_cast<int>(std::clamp(std::lround(steps), 2L, 1000L));
+}
+
+std::vector<Vec3d> estimate_surfel_normals(const PolygonMesh& mesh, int steps) {
+  const std::size_t nf = mesh.num_faces();
+  const int nv = static_cast<int>(mesh.num_vertices());
+  std::vector<Vec3d> normal(nf, Vec3d{0, 0, 0});
+  for (std::size_t f = 0; f < nf; ++f) {
+    const int n = mesh.face_size(f);
+    const int* c = mesh.face_begin(f);
+    bool valid = n >= 3;
+    for (int k = 0; k < n && valid; ++k) valid = c[k] >= 0 && c[k] < nv;
+    if (!valid) continue;
+    const auto& X = mesh.positions;
+    // Quads: the cross product of the diagonals; else of the first two sides.
+    normal[f] = n == 4 ? cross(sub(X[c[2]], X[c[0]]), sub(X[c[3]], X[c[1]]))
+                       : cross(sub(X[c[1]], X[c[0]]), sub(X[c[2]], X[c[0]]));
+    if (!normalize(&normal[f])) normal[f] = {0, 0, 0};
+  }
+  if (steps <= 0) return normal;
+
+  // Edge adjacency: faces sharing an (undirected) edge.
+  std::unordered_map<std::uint64_t, std::vector<int>> faces_of_edge;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const int n = mesh.face_size(f);
+    const int* c = mesh.face_begin(f);
+    for (int k = 0; k < n; ++k) {
+      int u = c[k], v = c[(k + 1) % n];
+      if (u > v) std::swap(u, v);
+      faces_of_edge[(static_cast<std::uint64_t>(static_cast<std::uint32_t>(u)) << 32) |
+                    static_cast<std::uint32_t>(v)]
+          .push_back(static_cast<int>(f));
+    }
+  }
+  std::vector<int> offsets(nf + 1, 0), neighbours;
+  {
+    std::vector<std::vector<int>> adj(nf);
+    for (const auto& [edge, faces] : faces_of_edge)
+      for (int a : faces)
+        for (int b : faces)
+          if (a != b) adj[a].push_back(b);
+    for (std::size_t f = 0; f < nf; ++f) {
+      offsets[f + 1] = offsets[f] + static_cast<int>(adj[f].size());
+      neighbours.insert(neighbours.end(), adj[f].begin(), adj[f].end());
+    }
+  }
+  std::vector<Vec3d> next(nf);
+  for (int step = 0; step < steps; ++step) {
+    for (std::size_t f = 0; f < nf; ++f) {
+      Vec3d s = normal[f];
+      for (int k = offsets[f]; k < offsets[f + 1]; ++k)
+        for (int a = 0; a < 3; ++a) s[a] += normal[neighbours[k]][a];
+      next[f] = normalize(&s) ? s : normal[f];
+    }
+    normal.swap(next);
+  }
+  return normal;
+}
+
+}  // namespace unfold::digital

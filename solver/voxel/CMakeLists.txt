@@ -1,0 +1,12 @@
+# unfold_voxel: voxel volumes in (MagicaVoxel .vox, DGtal .vol) and the textured GLB of their
+# surfel mesh out (PNG through zlib). No Eigen, no threads.
+find_package(ZLIB REQUIRED)
+add_library(unfold_voxel
+  src/vox.cc
+  src/vol.cc
+  src/surfel_gltf.cc
+)
+target_include_directories(unfold_voxel PUBLIC include PRIVATE src)
+target_link_libraries(unfold_voxel
+  PUBLIC unfold_solver unfold_warnings
+  PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)

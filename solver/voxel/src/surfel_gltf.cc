@@ -1,0 +1,290 @@
+// Surfel mesh + UVs -> GLB with a baked colour texture (surfel_gltf.h). The JSON is built with
+// nlohmann::json; the PNG is written with zlib.
+#include "unfold/voxel/surfel_gltf.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+namespace unfold::voxel {
+namespace {
+
+void put_u32_be(std::string* s, std::uint32_t v) {
+  for (int k = 3; k >= 0; --k) s->push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+}
+void put_u32_le(std::string* s, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) s->push_back(static_cast<char>((v >> (8 * k)) & 0xff));
+}
+std::uint32_t get_u32_be(const std::string& s, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int k = 0; k < 4; ++k) v = (v << 8) | static_cast<std::uint8_t>(s[at + k]);
+  return v;
+}
+
+void png_chunk(std::string* out, const char* type, const std::string& data) {
+  put_u32_be(out, static_cast<std::uint32_t>(data.size()));
+  const std::string body = std::string(type, 4) + data;
+  out->append(body);
+  put_u32_be(out, static_cast<std::uint32_t>(
+                      crc32(0L, reinterpret_cast<const Bytef*>(body.data()), static_cast<uInt>(body.size()))));
+}
+
+void append_floats(std::string* bin, const std::vector<float>& v) {
+  const std::size_t at = bin->size();
+  bin->resize(at + 4 * v.size());
+  std::memcpy(&(*bin)[at], v.data(), 4 * v.size());
+}
+
+void pad4(std::string* s, char fill) {
+  while (s->size() % 4) s->push_back(fill);
+}
+
+}  // namespace
+
+std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double margin) {
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const auto& p : uv)
+    for (int a = 0; a < 2; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], 1e-300});
+  const double scale = (1 - 2 * margin) / extent;
+  std::vector<Vec2d> out(uv.size());
+  for (std::size_t v = 0; v < uv.size(); ++v)
+    out[v] = {margin + (uv[v][0] - lo[0]) * scale, 1 - (margin + (uv[v][1] - lo[1]) * scale)};
+  return out;
+}
+
+Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
+                       const std::vector<std::array<std::uint8_t, 4>>& colors, int size) {
+  Image img;
+  img.width = img.height = size;
+  img.rgba.assign(static_cast<std::size_t>(size) * size * 4, 0);
+  std::vector<char> painted(static_cast<std::size_t>(size) * size, 0);
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* c = mesh.face_begin(f);
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
+      const Vec2d p[3] = {{tc[c[0]][0] * size, tc[c[0]][1] * size},
+                          {tc[c[k]][0] * size, tc[c[k]][1] * size},
+                          {tc[c[k + 1]][0] * size, tc[c[k + 1]][1] * size}};
+      const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
+      if (!(std::abs(area) > 0)) continue;
+      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p[0][0], p[1][0], p[2][0]}))));
+      const int x1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({p[0][0], p[1][0], p[2][0]}))));
+      const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p[0][1], p[1][1], p[2][1]}))));
+      const int y1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({p[0][1], p[1][1], p[2][1]}))));
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+          const double px = x + 0.5, py = y + 0.5;
+          bool inside = true;
+          for (int e = 0; e < 3 && inside; ++e) {
+            const Vec2d& a = p[e];
+            const Vec2d& b = p[(e + 1) % 3];
+            const double s = (b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0]);
+            inside = area > 0 ? s >= 0 : s <= 0;
+          }
+          if (!inside) continue;
+          const std::size_t i = static_cast<std::size_t>(y) * size + x;
+          std::memcpy(&img.rgba[4 * i], colors[f].data(), 4);
+          painted[i] = 1;
+        }
+    }
+  }
+  // Grow the painted texels 4 times into the empty neighbours (edge padding against bleeding).
+  for (int pass = 0; pass < 4; ++pass) {
+    std::vector<char> next = painted;
+    for (int y = 0; y < size; ++y)
+      for (int x = 0; x < size; ++x) {
+        const std::size_t i = static_cast<std::size_t>(y) * size + x;
+        if (painted[i]) continue;
+        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int k = 0; k < 4; ++k) {
+          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= size || ny[k] >= size) continue;
+          const std::size_t j = static_cast<std::size_t>(ny[k]) * size + nx[k];
+          if (!painted[j]) continue;
+          std::memcpy(&img.rgba[4 * i], &img.rgba[4 * j], 4);
+          next[i] = 1;
+          break;
+        }
+      }
+    painted.swap(next);
+  }
+  return img;
+}
+
+std::string encode_png(const Image& image) {
+  std::string raw;
+  raw.reserve(static_cast<std::size_t>(image.height) * (1 + 4 * image.width));
+  for (int y = 0; y < image.height; ++y) {
+    raw.push_back(0);  // filter: none
+    raw.append(reinterpret_cast<const char*>(&image.rgba[static_cast<std::size_t>(y) * image.width * 4]),
+               static_cast<std::size_t>(image.width) * 4);
+  }
+  uLongf zlen = compressBound(static_cast<uLong>(raw.size()));
+  std::string z(zlen, '\0');
+  compress2(reinterpret_cast<Bytef*>(&z[0]), &zlen, reinterpret_cast<const Bytef*>(raw.data()),
+            static_cast<uLong>(raw.size()), 6);
+  z.resize(zlen);
+  std::string out("\x89PNG\r\n\x1a\n", 8);
+  std::string ihdr;
+  put_u32_be(&ihdr, static_cast<std::uint32_t>(image.width));
+  put_u32_be(&ihdr, static_cast<std::uint32_t>(image.height));
+  ihdr += std::string("\x08\x06\x00\x00\x00", 5);  // 8 bits, RGBA, deflate, filter 0, no interlace
+  png_chunk(&out, "IHDR", ihdr);
+  png_chunk(&out, "IDAT", z);
+  png_chunk(&out, "IEND", "");
+  return out;
+}
+
+StatusOr<Image> decode_png(const std::string& bytes) {
+  if (bytes.size() < 8 || bytes.compare(0, 8, std::string("\x89PNG\r\n\x1a\n", 8)) != 0)
+    return InvalidMesh("png: no signature");
+  Image img;
+  std::string idat;
+  std::size_t at = 8;
+  while (at + 12 <= bytes.size()) {
+    const std::uint32_t len = get_u32_be(bytes, at);
+    if (len > bytes.size() - at - 12) return InvalidMesh("png: truncated chunk");
+    const std::string type = bytes.substr(at + 4, 4);
+    const std::string data = bytes.substr(at + 8, len);
+    if (type == "IHDR") {
+      if (len != 13) return InvalidMesh("png: bad IHDR");
+      img.width = static_cast<int>(get_u32_be(data, 0));
+      img.height = static_cast<int>(get_u32_be(data, 4));
+      if (data.substr(8, 5) != std::string("\x08\x06\x00\x00\x00", 5))
+        return Unsupported("png: only 8-bit RGBA, non-interlaced images are decoded");
+      if (img.width <= 0 || img.height <= 0 || img.width > 16384 || img.height > 16384)
+        return InvalidMesh("png: bad size");
+    } else if (type == "IDAT") {
+      idat += data;
+    }
+    at += 12 + len;
+  }
+  const std::size_t row = 1 + 4 * static_cast<std::size_t>(img.width);
+  std::string raw(row * img.height, '\0');
+  uLongf rlen = static_cast<uLongf>(raw.size());
+  if (uncompress(reinterpret_cast<Bytef*>(&raw[0]), &rlen, reinterpret_cast<const Bytef*>(idat.data()),
+                 static_cast<uLong>(idat.size())) != Z_OK ||
+      rlen != raw.size())
+    return InvalidMesh("png: bad image data");
+  img.rgba.resize(static_cast<std::size_t>(img.width) * img.height * 4);
+  for (int y = 0; y < img.height; ++y) {
+    if (raw[y * row] != 0) return Unsupported("png: only filter 0 is decoded");
+    std::memcpy(&img.rgba[static_cast<std::size_t>(y) * img.width * 4], &raw[y * row + 1], row - 1);
+  }
+  return img;
+}
+
+StatusOr<std::string> encode_surfel_glb(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
+                                        const std::vector<std::array<std::uint8_t, 4>>& colors,
+                                        const SurfelGlbOptions& options) {
+  if (uv.size() != mesh.num_vertices()) return InvalidArgument("glb: one uv per vertex");
+  if (!colors.empty() && colors.size() != mesh.num_faces()) return InvalidArgument("glb: one colour per face");
+  for (const auto& p : uv)
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return InvalidArgument("glb: non-finite uv");
+  if (mesh.num_faces() == 0) return InvalidArgument("glb: no faces");
+  const std::vector<Vec2d> tc = normalized_texcoords(uv, options.margin);
+
+  std::string bin;
+  std::vector<float> pos, tex;
+  float lo[3] = {1e30f, 1e30f, 1e30f}, hi[3] = {-1e30f, -1e30f, -1e30f};
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) {
+    for (int a = 0; a < 3; ++a) {
+      const float x = static_cast<float>(mesh.positions[v][a]);
+      pos.push_back(x);
+      lo[a] = std::min(lo[a], x);
+      hi[a] = std::max(hi[a], x);
+    }
+    tex.push_back(static_cast<float>(tc[v][0]));
+    tex.push_back(static_cast<float>(tc[v][1]));
+  }
+  std::vector<std::uint32_t> idx;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* c = mesh.face_begin(f);
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
+      idx.push_back(static_cast<std::uint32_t>(c[0]));
+      idx.push_back(static_cast<std::uint32_t>(c[k]));
+      idx.push_back(static_cast<std::uint32_t>(c[k + 1]));
+    }
+  }
+  using Json = nlohmann::json;
+  Json views = Json::array();
+  auto add_view = [&](std::size_t offset, std::size_t length, int target) {
+    Json v = {{"buffer", 0}, {"byteOffset", offset}, {"byteLength", length}};
+    if (target) v["target"] = target;
+    views.push_back(v);
+    return static_cast<int>(views.size()) - 1;
+  };
+  const std::size_t pos_at = bin.size();
+  append_floats(&bin, pos);
+  const int pos_view = add_view(pos_at, bin.size() - pos_at, 34962);
+  const std::size_t tex_at = bin.size();
+  append_floats(&bin, tex);
+  const int tex_view = add_view(tex_at, bin.size() - tex_at, 34962);
+  const std::size_t idx_at = bin.size();
+  bin.resize(idx_at + 4 * idx.size());
+  std::memcpy(&bin[idx_at], idx.data(), 4 * idx.size());
+  const int idx_view = add_view(idx_at, bin.size() - idx_at, 34963);
+
+  const std::size_t nv = mesh.num_vertices();
+  Json accessors = Json::array({
+      {{"bufferView", pos_view}, {"componentType", 5126}, {"count", nv}, {"type", "VEC3"},
+       {"min", {lo[0], lo[1], lo[2]}}, {"max", {hi[0], hi[1], hi[2]}}},
+      {{"bufferView", tex_view}, {"componentType", 5126}, {"count", nv}, {"type", "VEC2"}},
+      {{"bufferView", idx_view}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}},
+  });
+  Json material = {{"name", "voxels"},
+                   {"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"roughnessFactor", 1.0}}},
+                   {"doubleSided", false}};
+  Json doc = {{"asset", {{"version", "2.0"}, {"generator", "unfold (surfel_gltf)"}}},
+              {"scene", 0},
+              {"scenes", Json::array({{{"nodes", {0}}}})},
+              {"nodes", Json::array({{{"mesh", 0}, {"name", "surfels"}}})},
+              {"meshes", Json::array({{{"name", "surfels"},
+                                       {"primitives", Json::array({{{"attributes", {{"POSITION", 0}, {"TEXCOORD_0", 1}}},
+                                                                    {"indices", 2},
+                                                                    {"material", 0},
+                                                                    {"mode", 4}}})}}})},
+              {"accessors", accessors}};
+  if (!colors.empty()) {
+    int size = options.texture_size;
+    if (size <= 0) {
+      // About 4 x 4 texels per surfel over the atlas (which the layout fills about halfway).
+      const double want = std::sqrt(static_cast<double>(mesh.num_faces()) * 32.0);
+      size = 64;
+      while (size < want && size < 4096) size *= 2;
+    }
+    const std::string png = encode_png(bake_face_colors(mesh, tc, colors, size));
+    pad4(&bin, '\0');
+    const std::size_t img_at = bin.size();
+    bin += png;
+    const int img_view = add_view(img_at, png.size(), 0);
+    doc["images"] = Json::array({{{"bufferView", img_view}, {"mimeType", "image/png"}}});
+    doc["samplers"] = Json::array({{{"magFilter", 9728}, {"minFilter", 9728}, {"wrapS", 33071}, {"wrapT", 33071}}});
+    doc["textures"] = Json::array({{{"sampler", 0}, {"source", 0}}});
+    material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", 0}};
+  }
+  pad4(&bin, '\0');
+  doc["materials"] = Json::array({material});
+  doc["bufferViews"] = views;
+  doc["buffers"] = Json::array({{{"byteLength", bin.size()}}});
+  std::string json = doc.dump();
+  pad4(&json, ' ');
+
+  std::string out = "glTF";
+  put_u32_le(&out, 2);
+  put_u32_le(&out, static_cast<std::uint32_t>(12 + 8 + json.size() + 8 + bin.size()));
+  put_u32_le(&out, static_cast<std::uint32_t>(json.size()));
+  out += "JSON";
+  out += json;
+  put_u32_le(&out, static_cast<std::uint32_t>(bin.size()));
+  out += std::string("BIN\0", 4);
+  out += bin;
+  return out;
+}
+
+}  // namespace unfold::voxel

@@ -1,0 +1,295 @@
+// Surfel extraction (the (6, 18) adjacency), normal estimation by convolution and the digital
+// conformal structure (paper §2.3 / §5.2, method.md §7) on digitised balls and caps.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "digital_test_util.h"
+#include "unfold/digital.h"
+#include "unfold/parameterize.h"
+
+namespace unfold::digital {
+namespace {
+
+using testing::ball_centre;
+using testing::digitised_ball;
+using testing::digitised_cap;
+using testing::euler_characteristic;
+using testing::manifold_defect;
+
+bool small_tests() { return std::getenv("UNFOLD_SMALL_TESTS") != nullptr; }
+
+std::vector<double> radii() {
+  if (small_tests()) return {4, 8, 16};
+  return {4, 8, 16, 24, 32};
+}
+
+VoxelVolume volume_of(std::array<int, 3> size, const std::vector<std::array<int, 3>>& voxels) {
+  VoxelVolume v;
+  v.size = size;
+  v.values.assign(static_cast<std::size_t>(size[0]) * size[1] * size[2], 0);
+  for (const auto& p : voxels) v.values[v.index(p[0], p[1], p[2])] = 1;
+  return v;
+}
+
+SurfelMesh surfels_of(const VoxelVolume& v) {
+  auto s = extract_surfels(v);
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return s.ok() ? *s : SurfelMesh{};
+}
+
+TEST(Surfels, SingleVoxelIsAnOutwardCube) {
+  const SurfelMesh s = surfels_of(volume_of({1, 1, 1}, {{0, 0, 0}}));
+  EXPECT_EQ(s.mesh.num_faces(), 6u);
+  EXPECT_EQ(s.mesh.num_vertices(), 8u);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 2);
+  // Outward: the quad normal (diagonal cross product) points along the face direction, away from
+  // the voxel centre.
+  const auto n = estimate_surfel_normals(s.mesh, 0);
+  for (std::size_t f = 0; f < 6; ++f) {
+    const Vec3d d = direction_vector(s.face_direction[f]);
+    EXPECT_NEAR(n[f][0] * d[0] + n[f][1] * d[1] + n[f][2] * d[2], 1.0, 1e-12);
+    const int* c = s.mesh.face_begin(f);
+    double centre_dot = 0;
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a) centre_dot += (s.mesh.positions[c[k]][a] - 0.5) * d[a];
+    EXPECT_GT(centre_dot, 0);
+  }
+}
+
+TEST(Surfels, FaceNeighboursShareTheirFace) {
+  const SurfelMesh s = surfels_of(volume_of({2, 1, 1}, {{0, 0, 0}, {1, 0, 0}}));
+  EXPECT_EQ(s.mesh.num_faces(), 10u);
+  EXPECT_EQ(s.mesh.num_vertices(), 12u);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 2);
+}
+
+// Two voxels sharing only an edge: 6-connected object, so two cubes; the edge's two lattice
+// points get one vertex per cube.
+TEST(Surfels, EdgeContactGivesTwoSpheresWithDuplicatedVertices) {
+  const SurfelMesh s = surfels_of(volume_of({2, 2, 1}, {{0, 0, 0}, {1, 1, 0}}));
+  EXPECT_EQ(s.mesh.num_faces(), 12u);
+  EXPECT_EQ(s.mesh.num_vertices(), 16u);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 4);
+  int duplicated = 0;
+  for (std::size_t a = 0; a < s.vertex_lattice.size(); ++a)
+    for (std::size_t b = a + 1; b < s.vertex_lattice.size(); ++b) duplicated += s.vertex_lattice[a] == s.vertex_lattice[b];
+  EXPECT_EQ(duplicated, 2);
+}
+
+TEST(Surfels, VertexContactGivesTwoSpheres) {
+  const SurfelMesh s = surfels_of(volume_of({2, 2, 2}, {{0, 0, 0}, {1, 1, 1}}));
+  EXPECT_EQ(s.mesh.num_faces(), 12u);
+  EXPECT_EQ(s.mesh.num_vertices(), 16u);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 4);
+}
+
+// A diagonal pair closed up through a third voxel (an L of three in one layer plus the diagonal
+// one): one surface of genus 0 around the whole object.
+TEST(Surfels, DiagonalPairJoinedByAPathIsOneSphere) {
+  const SurfelMesh s = surfels_of(volume_of({2, 2, 2}, {{0, 0, 0}, {1, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}}));
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 2);
+  EXPECT_EQ(s.multi_edges, 0);
+}
+
+TEST(Surfels, HollowCubeGivesTwoSurfaces) {
+  std::vector<std::array<int, 3>> shell;
+  for (int z = 0; z < 3; ++z)
+    for (int y = 0; y < 3; ++y)
+      for (int x = 0; x < 3; ++x)
+        if (!(x == 1 && y == 1 && z == 1)) shell.push_back({x, y, z});
+  const SurfelMesh s = surfels_of(volume_of({3, 3, 3}, shell));
+  EXPECT_EQ(s.mesh.num_faces(), 54u + 6u);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh), 4);
+}
+
+// Random volumes: every surfel edge paired once with an opposite one, every vertex fan one cycle,
+// and the surfel count equal to the number of object / empty face contacts counted directly.
+TEST(Surfels, RandomVolumesAreClosedManifolds) {
+  std::mt19937 rng(7);
+  int checked = 0, with_multi_edges = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    VoxelVolume v;
+    v.size = {5, 4, 4};
+    v.values.resize(80);
+    const double density = 0.2 + 0.6 * (trial % 5) / 4.0;
+    std::bernoulli_distribution fill(density);
+    for (auto& x : v.values) x = fill(rng) ? 1 : 0;
+    const SurfelMesh s = surfels_of(v);
+    std::size_t contacts = 0;
+    for (int z = 0; z < 4; ++z)
+      for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 5; ++x)
+          if (v.filled(x, y, z))
+            contacts += !v.filled(x + 1, y, z) + !v.filled(x - 1, y, z) + !v.filled(x, y + 1, z) +
+                        !v.filled(x, y - 1, z) + !v.filled(x, y, z + 1) + !v.filled(x, y, z - 1);
+    ASSERT_EQ(s.mesh.num_faces(), contacts) << "trial " << trial;
+    if (s.multi_edges > 0) {
+      ++with_multi_edges;  // documented: a valid surface a halfedge mesh cannot hold
+      continue;
+    }
+    ASSERT_EQ(manifold_defect(s.mesh), "") << "trial " << trial;
+    ++checked;
+  }
+  EXPECT_GT(checked, 100);
+  std::printf("random volumes: %d manifold meshes checked, %d with multi-edges\n", checked, with_multi_edges);
+}
+
+TEST(Surfels, DigitisedBallIsOneSphereAndCapIsADisc) {
+  for (double r : {4.0, 8.0}) {
+    const SurfelMesh ball = surfels_of(digitised_ball(r, ball_centre(r)));
+    EXPECT_EQ(manifold_defect(ball.mesh), "") << r;
+    EXPECT_EQ(euler_characteristic(ball.mesh), 2) << r;
+    EXPECT_TRUE(is_digital_surface(ball.mesh));
+    const SurfelMesh cap = digitised_cap(r);
+    EXPECT_EQ(manifold_defect(cap.mesh, true), "") << r;
+    EXPECT_EQ(euler_characteristic(cap.mesh), 1) << r;
+  }
+}
+
+TEST(Surfels, DetectionNeedsUnitAxisAlignedLatticeQuads) {
+  SurfelMesh s = digitised_cap(4);
+  EXPECT_TRUE(is_digital_surface(s.mesh));
+  PolygonMesh scaled = s.mesh;  // any common edge length and offset is still a lattice
+  for (auto& p : scaled.positions)
+    for (int a = 0; a < 3; ++a) p[a] = 0.25 * p[a] + 3.1;
+  EXPECT_TRUE(is_digital_surface(scaled));
+  PolygonMesh moved = s.mesh;
+  moved.positions[0][0] += 0.3;
+  EXPECT_FALSE(is_digital_surface(moved));
+  PolygonMesh tri;
+  tri.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  tri.add_face({0, 1, 2});
+  EXPECT_FALSE(is_digital_surface(tri));
+}
+
+TEST(Surfels, BadVolumesAreRefused) {
+  VoxelVolume v;
+  v.size = {2, 2, 2};
+  v.values.assign(7, 1);
+  EXPECT_FALSE(extract_surfels(v).ok());
+  v.size = {-1, 2, 2};
+  EXPECT_FALSE(extract_surfels(v).ok());
+  VoxelVolume empty;
+  auto s = extract_surfels(empty);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->mesh.num_faces(), 0u);
+}
+
+// ---- normals ----
+
+// Mean angle between the estimated normals and the sphere's normal at each surfel centre.
+double mean_normal_error(const SurfelMesh& s, const Vec3d& centre, int steps) {
+  const auto n = estimate_surfel_normals(s.mesh, steps);
+  double sum = 0;
+  for (std::size_t f = 0; f < s.mesh.num_faces(); ++f) {
+    const int* c = s.mesh.face_begin(f);
+    Vec3d t{0, 0, 0};
+    for (int k = 0; k < 4; ++k)
+      for (int a = 0; a < 3; ++a) t[a] += 0.25 * s.mesh.positions[c[k]][a] - 0.25 * centre[a];
+    const double len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    const double dot = (n[f][0] * t[0] + n[f][1] * t[1] + n[f][2] * t[2]) / len;
+    sum += std::acos(std::clamp(dot, -1.0, 1.0));
+  }
+  return sum / s.mesh.num_faces();
+}
+
+TEST(Normals, ConvolutionErrorOnBallsDecreasesWithRadius) {
+  double previous = M_PI;
+  for (double r : radii()) {
+    const Vec3d c = ball_centre(r);
+    const SurfelMesh ball = surfels_of(digitised_ball(r, c));
+    const int steps = default_normal_steps(ball.mesh.num_faces());
+    const double trivial = mean_normal_error(ball, c, 0);
+    const double smooth = mean_normal_error(ball, c, steps);
+    std::printf("ball r=%g: %zu surfels, %d steps, normal error trivial %.4f rad, convolution %.4f rad\n", r,
+                ball.mesh.num_faces(), steps, trivial, smooth);
+    EXPECT_LT(smooth, previous) << "r = " << r;
+    EXPECT_LT(smooth, 0.5 * trivial) << "r = " << r;
+    previous = smooth;
+  }
+}
+
+// ---- layouts of caps (discs) ----
+
+// The cap's surfel vertices moved radially onto the smooth sphere: the surface the layout's
+// angles are measured against.
+PolygonMesh on_sphere(const PolygonMesh& m, const Vec3d& c, double r) {
+  PolygonMesh out = m;
+  for (auto& p : out.positions) {
+    const double dx = p[0] - c[0], dy = p[1] - c[1], dz = p[2] - c[2];
+    const double len = std::sqrt(dx * dx + dy * dy + dz * dz);
+    p = {c[0] + r * dx / len, c[1] + r * dy / len, c[2] + r * dz / len};
+  }
+  return out;
+}
+
+struct CapLayout {
+  Metrics staircase, sphere;
+  std::string structure;
+};
+
+CapLayout layout_cap(double r, Structure structure) {
+  const SurfelMesh cap = digitised_cap(r);
+  ParameterizeOptions o;  // abf_like: E = 100 H + A
+  o.structure = structure;
+  auto p = parameterize(cap.mesh, o);
+  EXPECT_TRUE(p.ok()) << p.status().ToString();
+  if (!p.ok()) return {};
+  return {p->metrics, compute_metrics(on_sphere(cap.mesh, ball_centre(r), r), p->uv), p->summary.structure};
+}
+
+TEST(Layout, DigitalStructureBeatsPlainSurfelsOnCaps) {
+  for (double r : radii()) {
+    const CapLayout digital = layout_cap(r, Structure::kAuto);  // detected as digital
+    const CapLayout plain = layout_cap(r, Structure::kQuad);    // rho = 1
+    EXPECT_EQ(digital.structure, "digital");
+    EXPECT_EQ(plain.structure, "quad");
+    std::printf("cap r=%g: %d surfels, angle error vs sphere: digital %.4f rad, plain surfels %.4f rad (ratio %.3f); "
+                "flips %d / %d\n",
+                r, digital.sphere.faces, digital.sphere.angle_error_mean_rad, plain.sphere.angle_error_mean_rad,
+                digital.sphere.angle_error_mean_rad / plain.sphere.angle_error_mean_rad, digital.staircase.flipped_faces,
+                plain.staircase.flipped_faces);
+    EXPECT_EQ(digital.staircase.flipped_faces, 0);
+    EXPECT_EQ(digital.staircase.overlapping_faces, 0);
+    if (r >= 16) {
+      EXPECT_LE(digital.sphere.angle_error_mean_rad, 0.7 * plain.sphere.angle_error_mean_rad) << r;
+    }
+    // Not asserted: that the digital error falls with the radius. It levels off near 0.1 rad
+    // (abf_like trades angles for areas on a hemisphere at every resolution, and the quad
+    // structure leaves the diagonals' crossing point free; see the README).
+  }
+}
+
+// normal_steps 0: trivial normals, every rho = 1: the same structure as "quad".
+TEST(Layout, ZeroNormalStepsIsThePlainQuadStructure) {
+  const SurfelMesh cap = digitised_cap(6);
+  ParameterizeOptions o;
+  o.structure = Structure::kDigital;
+  o.digital.normal_steps = 0;
+  o.solver.initialization = Initialization::kCircle;  // digital's automatic start, for both
+  auto a = parameterize(cap.mesh, o);
+  o.structure = Structure::kQuad;
+  auto b = parameterize(cap.mesh, o);
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->uv.size(), b->uv.size());
+  double diff = 0;
+  for (std::size_t v = 0; v < a->uv.size(); ++v)
+    diff = std::max(diff, std::hypot(a->uv[v][0] - b->uv[v][0], a->uv[v][1] - b->uv[v][1]));
+  EXPECT_LT(diff, 1e-6);
+  o.digital.normal_steps = -2;
+  EXPECT_FALSE(o.Validate().ok());
+}
+
+}  // namespace
+}  // namespace unfold::digital
