@@ -1,2 +1,9 @@
 # Digital surfaces: surfel extraction, normals, the digital structure, voxel file readers.
 unfold_add_test(digital_surface_test SOURCES digital_surface_test.cc LIBS unfold_solver)
+# The readers and the textured GLB; the Khronos validator through tests/gltf's helpers.
+unfold_add_test(voxel_io_test SOURCES voxel_io_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
+                LIBS unfold_voxel unfold_gltf unfold_solver)
+target_include_directories(voxel_io_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src ${CMAKE_SOURCE_DIR}/tests/gltf)
+target_compile_definitions(voxel_io_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")

@@ -1,0 +1,328 @@
+// Voxel readers (.vox, .vol) on generated files and the shared MagicaVoxel models, their
+// robustness on truncated and corrupted bytes, and the textured surfel GLB (Khronos validator,
+// texture read back).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <filesystem>
+#include <random>
+
+#include "digital_test_util.h"
+#include "gltf_test_util.h"
+#include "unfold/digital.h"
+#include "unfold/parameterize.h"
+#include "unfold/voxel/surfel_gltf.h"
+#include "unfold/voxel/voxel_io.h"
+
+namespace unfold::voxel {
+namespace {
+
+namespace fs = std::filesystem;
+using gltf::test::Json;
+
+// ---- a small .vox writer (the format as documented by MagicaVoxel) ----
+
+void put_i32(std::string* s, std::int32_t v) {
+  for (int k = 0; k < 4; ++k) s->push_back(static_cast<char>((static_cast<std::uint32_t>(v) >> (8 * k)) & 0xff));
+}
+std::string chunk(const std::string& id, const std::string& content, const std::string& children = "") {
+  std::string s = id;
+  put_i32(&s, static_cast<std::int32_t>(content.size()));
+  put_i32(&s, static_cast<std::int32_t>(children.size()));
+  return s + content + children;
+}
+std::string vox_string(const std::string& v) {
+  std::string s;
+  put_i32(&s, static_cast<std::int32_t>(v.size()));
+  return s + v;
+}
+std::string dict(const std::vector<std::pair<std::string, std::string>>& kv) {
+  std::string s;
+  put_i32(&s, static_cast<std::int32_t>(kv.size()));
+  for (const auto& [k, v] : kv) s += vox_string(k) + vox_string(v);
+  return s;
+}
+std::string size_chunk(int x, int y, int z) {
+  std::string s;
+  put_i32(&s, x);
+  put_i32(&s, y);
+  put_i32(&s, z);
+  return chunk("SIZE", s);
+}
+std::string xyzi_chunk(const std::vector<std::array<int, 4>>& voxels) {
+  std::string s;
+  put_i32(&s, static_cast<std::int32_t>(voxels.size()));
+  for (const auto& v : voxels)
+    for (int c : v) s.push_back(static_cast<char>(c));
+  return chunk("XYZI", s);
+}
+std::string vox_file(const std::string& children) {
+  std::string s = "VOX ";
+  put_i32(&s, 150);
+  return s + chunk("MAIN", "", children);
+}
+
+// Two models (2x2x2 cube, colour 1; one voxel, colour 3) placed by the scene graph: root nTRN 0
+// -> nGRP 1 -> {nTRN 2 (_t "10 0 0") -> nSHP 3 (model 0), nTRN 4 (_t "-10 0 0") -> nSHP 5 (model 1)};
+// a MATL chunk and an unknown chunk to skip, and an RGBA palette.
+std::string two_model_vox(bool with_palette = true) {
+  std::string c;
+  std::string pack;
+  put_i32(&pack, 2);
+  c += chunk("PACK", pack);
+  c += size_chunk(2, 2, 2);
+  std::vector<std::array<int, 4>> cube;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 2; ++y)
+      for (int x = 0; x < 2; ++x) cube.push_back({x, y, z, 1});
+  c += xyzi_chunk(cube);
+  c += size_chunk(1, 1, 1);
+  c += xyzi_chunk({{0, 0, 0, 3}});
+  auto i32 = [](int v) {
+    std::string s;
+    put_i32(&s, v);
+    return s;
+  };
+  auto trn = [&](int id, int child, const std::string& t) {
+    std::vector<std::pair<std::string, std::string>> frame;
+    if (!t.empty()) frame.push_back({"_t", t});
+    return chunk("nTRN", i32(id) + dict({}) + i32(child) + i32(-1) + i32(0) + i32(1) + dict(frame));
+  };
+  c += trn(0, 1, "");
+  c += chunk("nGRP", i32(1) + dict({}) + i32(2) + i32(2) + i32(4));
+  c += trn(2, 3, "10 0 0");
+  c += chunk("nSHP", i32(3) + dict({}) + i32(1) + i32(0) + dict({}));
+  c += trn(4, 5, "-10 0 0");
+  c += chunk("nSHP", i32(5) + dict({}) + i32(1) + i32(1) + dict({}));
+  c += chunk("MATL", i32(1) + dict({{"_type", "_diffuse"}}));
+  c += chunk("ZZZZ", "whatever", chunk("SUBC", "x"));
+  if (with_palette) {
+    std::string rgba;
+    for (int i = 0; i < 256; ++i) rgba += std::string{static_cast<char>(i), static_cast<char>(255 - i), 7, static_cast<char>(255)};
+    c += chunk("RGBA", rgba);
+  }
+  return vox_file(c);
+}
+
+TEST(Vox, TwoModelsPlacedByTheSceneGraph) {
+  auto m = read_vox(two_model_vox());
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_EQ(m->models, 2);
+  // Model 0 (2^3, pivot 1) at x = 10 - 1 .. 10; model 1 (pivot 0) at x = -10: 21 wide.
+  EXPECT_EQ(m->volume.size[0], 21);
+  EXPECT_EQ(m->volume.size[1], 2);
+  EXPECT_EQ(m->volume.size[2], 2);
+  int filled = 0;
+  for (auto v : m->volume.values) filled += v != 0;
+  EXPECT_EQ(filled, 9);
+  EXPECT_EQ(m->volume.at(0, 1, 1), 3);   // the single voxel, colour 3, at world (-10, 0, 0)
+  EXPECT_EQ(m->volume.at(19, 0, 0), 1);  // the cube
+  // RGBA entry k is the colour of index k + 1.
+  EXPECT_EQ(m->palette[1], (Rgba{0, 255, 7, 255}));
+  EXPECT_EQ(m->palette[3], (Rgba{2, 253, 7, 255}));
+  ASSERT_FALSE(m->notes.empty());
+  EXPECT_NE(m->notes[0].find("MATL"), std::string::npos);
+  auto s = digital::extract_surfels(m->volume);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->mesh.num_faces(), 24u + 6u);
+}
+
+TEST(Vox, DefaultPaletteWithoutRgba) {
+  auto m = read_vox(two_model_vox(false));
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  const auto& p = default_vox_palette();
+  EXPECT_EQ(m->palette[1], p[1]);
+  // MagicaVoxel's default (0xAABBGGRR): index 1 white, 6 = 0xff00ffff, 215 = 0xff330000, then
+  // the red ramp from 0xff0000ee and the grey ramp down to 0xff111111.
+  EXPECT_EQ(p[1], (Rgba{0xff, 0xff, 0xff, 0xff}));
+  EXPECT_EQ(p[6], (Rgba{0xff, 0xff, 0x00, 0xff}));
+  EXPECT_EQ(p[215], (Rgba{0x00, 0x00, 0x33, 0xff}));
+  EXPECT_EQ(p[216], (Rgba{0xee, 0x00, 0x00, 0xff}));
+  EXPECT_EQ(p[255], (Rgba{0x11, 0x11, 0x11, 0xff}));
+}
+
+TEST(Vox, SharedModelsReadAsClosedSurfels) {
+  const fs::path dir = fs::path(UNFOLD_MESH_DIR) / "voxel";
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().extension() != ".vox") continue;
+    ++files;
+    auto m = read_voxel_file(e.path().string());
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    auto s = digital::extract_surfels(m->volume);
+    ASSERT_TRUE(s.ok());
+    EXPECT_GT(s->mesh.num_faces(), 100u) << e.path();
+    EXPECT_TRUE(digital::is_digital_surface(s->mesh));
+    if (s->multi_edges == 0) {
+      EXPECT_EQ(digital::testing::manifold_defect(s->mesh), "") << e.path();
+    }
+    std::printf("%s: %d model(s), grid %dx%dx%d, %zu surfels, %d multi-edges\n", e.path().filename().c_str(), m->models,
+                m->volume.size[0], m->volume.size[1], m->volume.size[2], s->mesh.num_faces(), s->multi_edges);
+  }
+  EXPECT_EQ(files, 4);
+}
+
+// Every prefix and many random corruptions of a valid file: an error or a valid model, never a
+// crash or an out-of-bounds read (the sanitizer run checks the latter).
+template <class Reader>
+void fuzz_reader(const std::string& good, Reader read, int corruptions) {
+  ASSERT_TRUE(read(good).ok());
+  for (std::size_t n = 0; n < good.size(); ++n) {
+    auto m = read(good.substr(0, n));
+    if (!m.ok()) {
+      EXPECT_FALSE(m.status().message().empty());
+    }
+  }
+  std::mt19937 rng(11);
+  for (int k = 0; k < corruptions; ++k) {
+    std::string bad = good;
+    const int flips = 1 + k % 4;
+    for (int f = 0; f < flips; ++f) bad[rng() % bad.size()] = static_cast<char>(rng() & 0xff);
+    auto m = read(bad);
+    if (m.ok()) {
+      EXPECT_TRUE(m->volume.Validate().ok());
+    }
+  }
+}
+
+TEST(Vox, TruncatedAndCorruptFilesGiveErrors) {
+  const std::string good = two_model_vox();
+  fuzz_reader(good, [](const std::string& b) { return read_vox(b); }, 3000);
+  auto m = read_vox(good.substr(0, 30));
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kInvalidMesh);
+  EXPECT_NE(m.status().message().find("vox:"), std::string::npos);
+  EXPECT_FALSE(read_vox("VOX ").ok());
+  EXPECT_FALSE(read_vox("PLY whatever").ok());
+  // A voxel outside its model's size.
+  EXPECT_FALSE(read_vox(vox_file(size_chunk(1, 1, 1) + xyzi_chunk({{1, 0, 0, 1}}))).ok());
+  // A huge claimed voxel count.
+  std::string xyzi;
+  put_i32(&xyzi, 1 << 30);
+  EXPECT_FALSE(read_vox(vox_file(size_chunk(1, 1, 1) + chunk("XYZI", xyzi))).ok());
+}
+
+// ---- .vol ----
+
+std::string vol_file(const digital::VoxelVolume& v, const std::string& extra_header = "") {
+  std::string s = "Center-X: " + std::to_string(v.size[0] / 2) + "\nCenter-Y: " + std::to_string(v.size[1] / 2) +
+                  "\nCenter-Z: " + std::to_string(v.size[2] / 2) + "\nX: " + std::to_string(v.size[0]) +
+                  "\nY: " + std::to_string(v.size[1]) + "\nZ: " + std::to_string(v.size[2]) +
+                  "\nVoxel-Size: 1 1 1\nAlpha-Color: 0\nVoxel-Endian: 0\nInt-Endian: 0123\nVersion: 2\n" +
+                  extra_header + ".\n";
+  for (auto b : v.values) s.push_back(static_cast<char>(b ? 255 : 0));
+  return s;
+}
+
+TEST(Vol, DigitisedBallRoundTrip) {
+  const digital::VoxelVolume ball = digital::testing::digitised_ball(5, digital::testing::ball_centre(5));
+  auto m = read_vol(vol_file(ball));
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_EQ(m->volume.size, ball.size);
+  for (std::size_t k = 0; k < ball.values.size(); ++k) ASSERT_EQ(m->volume.values[k] != 0, ball.values[k] != 0);
+  auto a = digital::extract_surfels(ball), b = digital::extract_surfels(m->volume);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->mesh.num_faces(), b->mesh.num_faces());
+  // Alpha-Color 255: the complement (the object is where the bytes are 0).
+  std::string inverted = vol_file(ball);
+  inverted.replace(inverted.find("Alpha-Color: 0"), 14, "Alpha-Color: 255");
+  auto c = read_vol(inverted);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->volume.values[0] != 0, true);
+}
+
+TEST(Vol, TruncatedAndCorruptFilesGiveErrors) {
+  const digital::VoxelVolume ball = digital::testing::digitised_ball(2, digital::testing::ball_centre(2));
+  const std::string good = vol_file(ball);
+  fuzz_reader(good, [](const std::string& b) { return read_vol(b); }, 2000);
+  auto missing = read_vol("X: 2\nY: 2\n.\n12345678");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("Z"), std::string::npos);
+  auto truncated = read_vol("X: 4\nY: 4\nZ: 4\n.\nabc");
+  ASSERT_FALSE(truncated.ok());
+  EXPECT_NE(truncated.status().message().find("truncated"), std::string::npos);
+  EXPECT_FALSE(read_vol("X: -4\nY: 4\nZ: 4\n.\n").ok());
+  EXPECT_FALSE(read_vol("X: 99999999999\nY: 4\nZ: 4\n.\n").ok());
+  EXPECT_EQ(read_vol("X: 1\nY: 1\nZ: 1\nVersion: 3\n.\n\x01").status().code(), StatusCode::kUnsupported);
+  EXPECT_EQ(read_vol("X: 1\nY: 1\nZ: 1\nVoxel-Size: 1 2 1\n.\n\x01").status().code(), StatusCode::kUnsupported);
+  EXPECT_FALSE(read_vol("no header at all").ok());
+  EXPECT_FALSE(read_voxel_file("/nonexistent/file.vol").ok());
+}
+
+// ---- the textured GLB of a parameterized surfel cap ----
+
+Json glb_json(const std::string& glb, std::string* bin) {
+  std::uint32_t jlen = 0;
+  std::memcpy(&jlen, glb.data() + 12, 4);
+  *bin = glb.substr(20 + jlen + 8);
+  return Json::parse(glb.substr(20, jlen));
+}
+
+TEST(SurfelGlb, TexturedCapValidatesAndShowsTheVoxelColours) {
+  // A cap whose voxels are coloured by height band (palette indices 1..4).
+  const double r = 8;
+  const Vec3d c = digital::testing::ball_centre(r);
+  digital::VoxelVolume v = digital::testing::digitised_ball(r, c, true);
+  for (int z = 0; z < v.size[2]; ++z)
+    for (int y = 0; y < v.size[1]; ++y)
+      for (int x = 0; x < v.size[0]; ++x)
+        if (v.filled(x, y, z)) v.values[v.index(x, y, z)] = static_cast<std::uint8_t>(1 + (z / 2) % 4);
+  digital::ExtractOptions eo;
+  eo.clip_axis = 2;
+  eo.clip_below = c[2] + 0.25;
+  auto s = digital::extract_surfels(v, eo);
+  ASSERT_TRUE(s.ok());
+  auto p = parameterize(s->mesh, ParameterizeOptions{});
+  ASSERT_TRUE(p.ok()) << p.status().ToString();
+  ASSERT_EQ(p->metrics.flipped_faces, 0);
+  const std::array<Rgba, 5> colours = {Rgba{0, 0, 0, 0}, Rgba{255, 0, 0, 255}, Rgba{0, 255, 0, 255},
+                                       Rgba{0, 0, 255, 255}, Rgba{255, 255, 0, 255}};
+  std::vector<Rgba> face_colours;
+  for (const auto& fv : s->face_voxel) face_colours.push_back(colours[v.at(fv[0], fv[1], fv[2])]);
+  auto glb = encode_surfel_glb(s->mesh, p->uv, face_colours);
+  ASSERT_TRUE(glb.ok()) << glb.status().ToString();
+
+  // Read the texture back: at each face's UV centroid the texel has the face's colour.
+  std::string bin;
+  const Json doc = glb_json(*glb, &bin);
+  ASSERT_EQ(doc["images"].size(), 1u);
+  const Json& view = doc["bufferViews"][doc["images"][0]["bufferView"].get<int>()];
+  auto img = decode_png(bin.substr(view["byteOffset"].get<std::size_t>(), view["byteLength"].get<std::size_t>()));
+  ASSERT_TRUE(img.ok()) << img.status().ToString();
+  const std::vector<Vec2d> tc = normalized_texcoords(p->uv, SurfelGlbOptions{}.margin);
+  int matching = 0;
+  for (std::size_t f = 0; f < s->mesh.num_faces(); ++f) {
+    const int* q = s->mesh.face_begin(f);
+    double u = 0, t = 0;
+    for (int k = 0; k < 4; ++k) {
+      u += 0.25 * tc[q[k]][0];
+      t += 0.25 * tc[q[k]][1];
+    }
+    const int x = std::min(img->width - 1, static_cast<int>(u * img->width));
+    const int y = std::min(img->height - 1, static_cast<int>(t * img->height));
+    matching += std::memcmp(&img->rgba[4 * (static_cast<std::size_t>(y) * img->width + x)], face_colours[f].data(), 4) == 0;
+  }
+  // Surfels thinner than a texel may lose their centre texel to a neighbour: allow 2%.
+  EXPECT_GE(matching, static_cast<int>(0.98 * s->mesh.num_faces())) << matching << " of " << s->mesh.num_faces();
+
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = gltf::test::temp_dir("surfel_glb");
+  const fs::path file = dir / "cap.glb";
+  gltf::test::write_file(file, *glb);
+  const Json report = gltf::test::validate(file);
+  EXPECT_EQ(report["errors"], 0) << report.dump();
+  EXPECT_EQ(report["warnings"], 0) << report.dump();
+}
+
+TEST(SurfelGlb, BadArgumentsAreRefused) {
+  const digital::SurfelMesh cap = digital::testing::digitised_cap(3);
+  std::vector<Vec2d> uv(cap.mesh.num_vertices(), Vec2d{0, 0});
+  EXPECT_FALSE(encode_surfel_glb(cap.mesh, std::vector<Vec2d>(3), {}).ok());
+  EXPECT_FALSE(encode_surfel_glb(cap.mesh, uv, std::vector<Rgba>(2)).ok());
+  uv[0][0] = std::nan("");
+  EXPECT_FALSE(encode_surfel_glb(cap.mesh, uv, {}).ok());
+  EXPECT_FALSE(decode_png("not a png").ok());
+}
+
+}  // namespace
+}  // namespace unfold::voxel
