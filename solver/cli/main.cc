@@ -1,7 +1,8 @@
 // unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--quiet]
-//        [--embed] [--draco | --no-draco]
+//        [--embed] [--draco | --no-draco] [--open-floor]
 //
-// Reads a mesh (unfold_io, or unfold_gltf for .gltf / .glb assets), parameterizes it
+// Reads a mesh (unfold_io, or unfold_gltf for .gltf / .glb assets, or unfold_voxel for .vox /
+// .vol volumes, whose boundary surfels are the mesh), parameterizes it
 // (unfold_solver) with options from JSON (unfold_json), writes the mesh with texture
 // coordinates and prints the stats JSON. A glTF asset that was read is written even when some
 // of its primitives could not be parameterized (they pass through, the stats say why).
@@ -22,15 +23,19 @@
 #include <exception>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "unfold/digital.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
+#include "unfold/voxel/surfel_gltf.h"
+#include "unfold/voxel/voxel_io.h"
 
 #ifndef UNFOLD_VERSION
 #define UNFOLD_VERSION "unknown"
@@ -69,10 +74,16 @@ void print_usage(std::FILE* to) {
       "  INPUT                 mesh to flatten: .obj, .off or .ply, or a glTF 2.0 asset\n"
       "                        (.gltf with its .bin and images or data URIs, .glb; Draco,\n"
       "                        quantized and sparse accessors are read)\n"
+      "                        or a voxel volume: MagicaVoxel .vox, DGtal .vol (its boundary\n"
+      "                        surfels, structure digital; closed objects need charts)\n"
       "  -o, --output OUTPUT   result: .obj (vt + f v/vt[/vn], other statements kept)\n"
       "                        or .ply (s, t vertex properties); for a glTF input .gltf\n"
       "                        (.bin and images written beside it) or .glb, with the new\n"
       "                        UVs in the first free TEXCOORD_n of every triangle primitive\n"
+      "                        voxel input: .glb (the surfel mesh with TEXCOORD_0 and, for\n"
+      "                        .vox, the voxel colours baked into a PNG texture), .obj, .ply\n"
+      "  --open-floor          voxel input: leave out the surfels on the grid's floor (z = 0,\n"
+      "                        facing down), which opens an object standing on it into a disc\n"
       "  --embed               .gltf output: buffer and images as data URIs\n"
       "  --draco, --no-draco   glTF output with or without KHR_draco_mesh_compression\n"
       "                        (default: Draco out when Draco came in)\n"
@@ -92,7 +103,8 @@ void print_usage(std::FILE* to) {
       "   \"weights\": {\"conformal\", \"circle\", \"boundary_length\", \"edge_length\", "
       "\"area\",\n"
       "               \"boundary_angle\": NUMBER >= 0},\n"
-      "   \"structure\": \"auto|dual|triangle|quad\",\n"
+      "   \"structure\": \"auto|dual|triangle|quad|digital\",\n"
+      "   \"digital\": {\"normal_steps\": \"auto\"|STEPS},\n"
       "   \"dual_point\": \"centroid|circumcenter|incenter\",\n"
       "   \"boundary\": \"free|riemann|fixed_circle\", \"boundary_dual_points\": "
       "\"free|midpoint\",\n"
@@ -128,6 +140,7 @@ struct Args {
   bool quiet = false;
   bool embed = false;
   std::optional<bool> draco;  // --draco / --no-draco
+  bool open_floor = false;    // voxel input: drop the surfels on the grid's floor (z = 0, facing -z)
 };
 
 // Parses argv into *args. Returns -1 to go on, else the exit code (help/version: 0, errors: 2).
@@ -182,9 +195,12 @@ int parse_args(int argc, char** argv, Args* args) {
       slot = &args->stats;
 
     if (slot == nullptr) {
-      if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco") {
+      if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco" ||
+          a == "--open-floor") {
         if (inline_value) return usage_error("option '" + a + "' takes no value");
-        if (a == "--embed") {
+        if (a == "--open-floor") {
+          args->open_floor = true;
+        } else if (a == "--embed") {
           args->embed = true;
         } else if (a == "--draco" || a == "--no-draco") {
           const bool on = a == "--draco";
@@ -477,9 +493,125 @@ int run_gltf(const Args& args) {
   return kExitOk;
 }
 
+// Voxel volume in (.vox / .vol): boundary surfels (unfold/digital.h), the digital structure,
+// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh.
+int run_voxel(const Args& args) {
+  const std::string out_ext = lower_extension(*args.output);
+  if (out_ext != ".glb" && out_ext != ".obj" && out_ext != ".ply") {
+    return usage_error("output '" + *args.output + "': a voxel input is written as .glb, .obj or .ply");
+  }
+  if (args.embed || args.draco) return usage_error("--embed, --draco and --no-draco apply to glTF input only");
+  ParameterizeOptions options;
+  if (const int code = build_options(args, &options); code >= 0) return code;
+
+  StatusOr<voxel::VoxelModel> model = voxel::read_voxel_file(args.input);
+  if (!model.ok()) {
+    complain(describe(model.status(), args.input));
+    return kExitBadMesh;
+  }
+  digital::ExtractOptions extract;
+  if (args.open_floor) {
+    extract.clip_axis = 2;
+    extract.clip_below = 0.25;  // grid units: the floor surfels have their centre at z = 0
+  }
+  StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume, extract);
+  if (!surfels.ok()) {
+    complain(describe(surfels.status(), args.input));
+    return kExitBadMesh;
+  }
+  const PolygonMesh& mesh = surfels->mesh;
+  if (mesh.num_faces() == 0) {
+    complain(describe(InvalidMesh("no surfels (empty object)"), args.input));
+    return kExitBadMesh;
+  }
+  // A closed surface (no edge used by one surfel only) must be cut into charts first: that is
+  // the atlas path (charts + packing), which this build does not have yet. Say so instead of
+  // producing a layout that folds.
+  {
+    std::map<std::pair<int, int>, int> directed;
+    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+      const int* c = mesh.face_begin(f);
+      for (int k = 0; k < 4; ++k) ++directed[{c[k], c[(k + 1) % 4]}];
+    }
+    bool open = false;
+    for (const auto& [e, n] : directed) open = open || !directed.count({e.second, e.first});
+    if (!open) {
+      complain(describe(Unsupported("the voxel object's surface is closed (" + std::to_string(mesh.num_faces()) +
+                                    " surfels): it needs charts (parameterize_atlas), which this build does not "
+                                    "have; --open-floor opens an object standing on the grid's floor"),
+                        args.input));
+      return kExitBadMesh;
+    }
+  }
+
+  const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
+  install_sigint_handler();
+  ProgressLine progress(interactive);
+  StatusOr<Parameterization> result =
+      parameterize(mesh, options, [&progress](const Progress& p) { return progress.update(p); });
+  progress.clear();
+  if (!result.ok()) {
+    complain(describe(result.status(), args.input));
+    return exit_code_for_solver(result.status().code());
+  }
+  if (result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
+    complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
+    return kExitSolverFailed;
+  }
+
+  Status written;
+  if (out_ext == ".glb") {
+    PolygonMesh out_mesh = mesh;
+    std::vector<voxel::Rgba> colors;
+    if (model->has_colors) {
+      // MagicaVoxel is z-up, glTF y-up: (x, y, z) -> (x, z, -y), a rotation.
+      for (auto& p : out_mesh.positions) p = {p[0], p[2], -p[1]};
+      for (const auto& v : surfels->face_voxel) colors.push_back(model->palette[model->volume.at(v[0], v[1], v[2])]);
+    }
+    StatusOr<std::string> glb = voxel::encode_surfel_glb(out_mesh, result->uv, colors);
+    if (!glb.ok()) {
+      written = glb.status();
+    } else {
+      std::ofstream out(*args.output, std::ios::binary | std::ios::trunc);
+      out << *glb;
+      out.close();
+      if (!out) written = IoError(std::string("cannot write: ") + std::strerror(errno));
+    }
+  } else {
+    io::MeshFile file;
+    file.format = out_ext == ".obj" ? io::MeshFormat::kObj : io::MeshFormat::kPly;
+    file.mesh = mesh;
+    written = io::write_mesh_file(file, result->uv, *args.output);
+  }
+  if (!written.ok()) {
+    complain(describe(written, *args.output));
+    return kExitWriteFailed;
+  }
+  const std::string stats =
+      stats_to_json(*result).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  if (args.stats && *args.stats != "-") {
+    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
+    out << stats;
+    out.close();
+    if (!out) {
+      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)), *args.stats));
+      return kExitWriteFailed;
+    }
+  } else {
+    std::fwrite(stats.data(), 1, stats.size(), stdout);
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      complain("io_error: cannot write statistics to stdout");
+      return kExitWriteFailed;
+    }
+  }
+  return kExitOk;
+}
+
 int run(int argc, char** argv) {
   Args args;
   if (const int code = parse_args(argc, argv, &args); code >= 0) return code;
+  if (voxel::is_voxel_path(args.input)) return run_voxel(args);
+  if (args.open_floor) return usage_error("--open-floor applies to voxel input (.vox, .vol) only");
   if (gltf::is_gltf_path(*args.output) || gltf::is_gltf_path(args.input)) return run_gltf(args);
   if (args.embed || args.draco) {
     return usage_error("--embed, --draco and --no-draco apply to glTF output only");

@@ -7,3 +7,11 @@ target_include_directories(voxel_io_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf
 target_compile_definitions(voxel_io_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
   UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
+# The CLI on voxel input (runs the built `unfold`).
+unfold_add_test(voxel_cli_test SOURCES voxel_cli_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
+                LIBS unfold_voxel unfold_gltf unfold_solver)
+target_include_directories(voxel_cli_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src ${CMAKE_SOURCE_DIR}/tests/gltf)
+target_compile_definitions(voxel_cli_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
+add_dependencies(voxel_cli_test unfold)

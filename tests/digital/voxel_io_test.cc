@@ -8,6 +8,7 @@
 #include <random>
 
 #include "digital_test_util.h"
+#include "vox_test_files.h"
 #include "gltf_test_util.h"
 #include "unfold/digital.h"
 #include "unfold/parameterize.h"
@@ -19,48 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using gltf::test::Json;
-
-// ---- a small .vox writer (the format as documented by MagicaVoxel) ----
-
-void put_i32(std::string* s, std::int32_t v) {
-  for (int k = 0; k < 4; ++k) s->push_back(static_cast<char>((static_cast<std::uint32_t>(v) >> (8 * k)) & 0xff));
-}
-std::string chunk(const std::string& id, const std::string& content, const std::string& children = "") {
-  std::string s = id;
-  put_i32(&s, static_cast<std::int32_t>(content.size()));
-  put_i32(&s, static_cast<std::int32_t>(children.size()));
-  return s + content + children;
-}
-std::string vox_string(const std::string& v) {
-  std::string s;
-  put_i32(&s, static_cast<std::int32_t>(v.size()));
-  return s + v;
-}
-std::string dict(const std::vector<std::pair<std::string, std::string>>& kv) {
-  std::string s;
-  put_i32(&s, static_cast<std::int32_t>(kv.size()));
-  for (const auto& [k, v] : kv) s += vox_string(k) + vox_string(v);
-  return s;
-}
-std::string size_chunk(int x, int y, int z) {
-  std::string s;
-  put_i32(&s, x);
-  put_i32(&s, y);
-  put_i32(&s, z);
-  return chunk("SIZE", s);
-}
-std::string xyzi_chunk(const std::vector<std::array<int, 4>>& voxels) {
-  std::string s;
-  put_i32(&s, static_cast<std::int32_t>(voxels.size()));
-  for (const auto& v : voxels)
-    for (int c : v) s.push_back(static_cast<char>(c));
-  return chunk("XYZI", s);
-}
-std::string vox_file(const std::string& children) {
-  std::string s = "VOX ";
-  put_i32(&s, 150);
-  return s + chunk("MAIN", "", children);
-}
 
 // Two models (2x2x2 cube, colour 1; one voxel, colour 3) placed by the scene graph: root nTRN 0
 // -> nGRP 1 -> {nTRN 2 (_t "10 0 0") -> nSHP 3 (model 0), nTRN 4 (_t "-10 0 0") -> nSHP 5 (model 1)};
@@ -203,16 +162,6 @@ TEST(Vox, TruncatedAndCorruptFilesGiveErrors) {
 }
 
 // ---- .vol ----
-
-std::string vol_file(const digital::VoxelVolume& v, const std::string& extra_header = "") {
-  std::string s = "Center-X: " + std::to_string(v.size[0] / 2) + "\nCenter-Y: " + std::to_string(v.size[1] / 2) +
-                  "\nCenter-Z: " + std::to_string(v.size[2] / 2) + "\nX: " + std::to_string(v.size[0]) +
-                  "\nY: " + std::to_string(v.size[1]) + "\nZ: " + std::to_string(v.size[2]) +
-                  "\nVoxel-Size: 1 1 1\nAlpha-Color: 0\nVoxel-Endian: 0\nInt-Endian: 0123\nVersion: 2\n" +
-                  extra_header + ".\n";
-  for (auto b : v.values) s.push_back(static_cast<char>(b ? 255 : 0));
-  return s;
-}
 
 TEST(Vol, DigitisedBallRoundTrip) {
   const digital::VoxelVolume ball = digital::testing::digitised_ball(5, digital::testing::ball_centre(5));
