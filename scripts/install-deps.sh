@@ -15,7 +15,7 @@ fi
 PACKAGES=(
   build-essential cmake pkg-config git ca-certificates
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libcgal-dev
-  nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev
+  nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3
   clang libclang-rt-14-dev

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "unfold/digital.h"
 
@@ -87,43 +88,75 @@ StatusOr<SurfelMesh> extract_surfels(const VoxelVolume& volume, const ExtractOpt
       }
 
   // 2. The (6, 18) pairing across each surfel edge; union the corners at the same lattice point.
+  //    Where that joins two vertices by two edges (a diagonal pair of voxels closed up by
+  //    6-paths at both ends of their common edge), the edge takes the 18 rule instead (its four
+  //    surfels paired across the empty quadrants), which splits both end vertices in two; repeat
+  //    until no such edge is left (or 8 rounds).
   const int ns = static_cast<int>(surfels.size());
   std::vector<int> parent(4 * static_cast<std::size_t>(ns));
-  for (std::size_t k = 0; k < parent.size(); ++k) parent[k] = static_cast<int>(k);
   auto filled = [&](const Lattice& v) { return volume.filled(v[0], v[1], v[2]); };
-  for (int s = 0; s < ns; ++s) {
-    const Surfel& sf = surfels[s];
-    const auto cs = corners(sf);
-    const int a = axis_of(sf.direction), sa = sign_of(sf.direction);
-    for (int k = 0; k < 4; ++k) {
-      const Lattice& p = cs[k];
-      const Lattice& q = cs[(k + 1) % 4];
-      // Side of the edge: the axis (other than a) along which the edge is off the surfel centre.
-      int side_axis = -1, t = 0;
-      for (int ax = 0; ax < 3; ++ax) {
-        if (ax == a || p[ax] != q[ax]) continue;
-        side_axis = ax;
-        t = p[ax] > sf.voxel[ax] ? 1 : -1;
-      }
-      Lattice w2 = sf.voxel;
-      w2[side_axis] += t;
-      Lattice w1 = w2;
-      w1[a] += sa;
-      Surfel partner;
-      if (filled(w2)) {
-        partner = filled(w1) ? Surfel{w1, direction_of(side_axis, -t)} : Surfel{w2, sf.direction};
-      } else {
-        partner = Surfel{sf.voxel, direction_of(side_axis, t)};  // wraps around this voxel
-      }
-      const auto it = surfel_id.find(key(partner.voxel, partner.direction));
-      if (it == surfel_id.end()) return InvalidArgument("surfel pairing failed (internal error)");
-      const auto pc = corners(partner);
-      for (const Lattice& end : {p, q}) {
-        const int mine = 4 * s + (end == p ? k : (k + 1) % 4);
-        for (int l = 0; l < 4; ++l)
-          if (pc[l] == end) parent[find_root(parent, mine)] = find_root(parent, 4 * it->second + l);
+  auto lattice_edge_key = [&](const Lattice& p, const Lattice& q) {
+    const Lattice& m = p < q ? p : q;
+    int axis = 0;
+    while (p[axis] == q[axis]) ++axis;
+    return ((static_cast<std::int64_t>(m[2]) * (volume.size[1] + 2) + m[1]) * (volume.size[0] + 2) + m[0]) * 3 + axis;
+  };
+  std::unordered_set<std::int64_t> across;  // lattice edges under the 18 rule
+  for (int round = 0; round < 8; ++round) {
+    for (std::size_t k = 0; k < parent.size(); ++k) parent[k] = static_cast<int>(k);
+    for (int s = 0; s < ns; ++s) {
+      const Surfel& sf = surfels[s];
+      const auto cs = corners(sf);
+      const int a = axis_of(sf.direction), sa = sign_of(sf.direction);
+      for (int k = 0; k < 4; ++k) {
+        const Lattice& p = cs[k];
+        const Lattice& q = cs[(k + 1) % 4];
+        // Side of the edge: the axis (other than a) along which the edge is off the surfel centre.
+        int side_axis = -1, t = 0;
+        for (int ax = 0; ax < 3; ++ax) {
+          if (ax == a || p[ax] != q[ax]) continue;
+          side_axis = ax;
+          t = p[ax] > sf.voxel[ax] ? 1 : -1;
+        }
+        Lattice w2 = sf.voxel;
+        w2[side_axis] += t;
+        Lattice w1 = w2;
+        w1[a] += sa;
+        Surfel partner;
+        if (filled(w2)) {
+          partner = filled(w1) ? Surfel{w1, direction_of(side_axis, -t)} : Surfel{w2, sf.direction};
+        } else if (filled(w1) && across.count(lattice_edge_key(p, q))) {
+          partner = Surfel{w1, direction_of(side_axis, -t)};  // 18 rule: across the empty quadrant
+        } else {
+          partner = Surfel{sf.voxel, direction_of(side_axis, t)};  // wraps around this voxel
+        }
+        const auto it = surfel_id.find(key(partner.voxel, partner.direction));
+        if (it == surfel_id.end()) return InvalidArgument("surfel pairing failed (internal error)");
+        const auto pc = corners(partner);
+        for (const Lattice& end : {p, q}) {
+          const int mine = 4 * s + (end == p ? k : (k + 1) % 4);
+          for (int l = 0; l < 4; ++l)
+            if (pc[l] == end) parent[find_root(parent, mine)] = find_root(parent, 4 * it->second + l);
+        }
       }
     }
+    // Vertex pairs (corner-cycle roots) used by more than one pair of surfel edges.
+    std::unordered_map<std::uint64_t, int> uses;
+    auto pair_key = [&](int s, int k) {
+      std::uint32_t u = static_cast<std::uint32_t>(find_root(parent, 4 * s + k));
+      std::uint32_t v = static_cast<std::uint32_t>(find_root(parent, 4 * s + (k + 1) % 4));
+      if (u > v) std::swap(u, v);
+      return (static_cast<std::uint64_t>(u) << 32) | v;
+    };
+    for (int s = 0; s < ns; ++s)
+      for (int k = 0; k < 4; ++k) ++uses[pair_key(s, k)];
+    std::size_t added = 0;
+    for (int s = 0; s < ns; ++s) {
+      const auto cs = corners(surfels[s]);
+      for (int k = 0; k < 4; ++k)
+        if (uses[pair_key(s, k)] > 2) added += across.insert(lattice_edge_key(cs[k], cs[(k + 1) % 4])).second;
+    }
+    if (added == 0) break;
   }
 
   // 3. The kept faces and their vertices (one per corner cycle).

@@ -15,3 +15,4 @@ target_compile_definitions(voxel_cli_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
   UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
 add_dependencies(voxel_cli_test unfold)
+unfold_add_test(quad_meshes_test SOURCES quad_meshes_test.cc LIBS unfold_io unfold_solver)

@@ -101,6 +101,17 @@ TEST(Surfels, DiagonalPairJoinedByAPathIsOneSphere) {
   EXPECT_EQ(s.multi_edges, 0);
 }
 
+// A diagonal pair closed up by 6-paths at BOTH ends of its common edge (an L of three voxels
+// below and above): under the 6 rule alone the same two vertices would be joined by two edges;
+// the extraction pairs that edge across instead, which leaves a closed manifold mesh.
+TEST(Surfels, DiagonalPairClosedAtBothEndsHasNoMultiEdge) {
+  const SurfelMesh s = surfels_of(volume_of(
+      {2, 2, 3}, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 1}, {1, 1, 1}, {0, 0, 2}, {1, 0, 2}, {1, 1, 2}}));
+  EXPECT_EQ(s.multi_edges, 0);
+  EXPECT_EQ(manifold_defect(s.mesh), "");
+  EXPECT_EQ(euler_characteristic(s.mesh) % 2, 0);
+}
+
 TEST(Surfels, HollowCubeGivesTwoSurfaces) {
   std::vector<std::array<int, 3>> shell;
   for (int z = 0; z < 3; ++z)
@@ -134,14 +145,12 @@ TEST(Surfels, RandomVolumesAreClosedManifolds) {
             contacts += !v.filled(x + 1, y, z) + !v.filled(x - 1, y, z) + !v.filled(x, y + 1, z) +
                         !v.filled(x, y - 1, z) + !v.filled(x, y, z + 1) + !v.filled(x, y, z - 1);
     ASSERT_EQ(s.mesh.num_faces(), contacts) << "trial " << trial;
-    if (s.multi_edges > 0) {
-      ++with_multi_edges;  // documented: a valid surface a halfedge mesh cannot hold
-      continue;
-    }
+    with_multi_edges += s.multi_edges > 0;
+    ASSERT_EQ(s.multi_edges, 0) << "trial " << trial;
     ASSERT_EQ(manifold_defect(s.mesh), "") << "trial " << trial;
     ++checked;
   }
-  EXPECT_GT(checked, 100);
+  EXPECT_EQ(checked, 200);
   std::printf("random volumes: %d manifold meshes checked, %d with multi-edges\n", checked, with_multi_edges);
 }
 

@@ -112,9 +112,8 @@ TEST(Vox, SharedModelsReadAsClosedSurfels) {
     ASSERT_TRUE(s.ok());
     EXPECT_GT(s->mesh.num_faces(), 100u) << e.path();
     EXPECT_TRUE(digital::is_digital_surface(s->mesh));
-    if (s->multi_edges == 0) {
-      EXPECT_EQ(digital::testing::manifold_defect(s->mesh), "") << e.path();
-    }
+    EXPECT_EQ(s->multi_edges, 0) << e.path();
+    EXPECT_EQ(digital::testing::manifold_defect(s->mesh), "") << e.path();
     std::printf("%s: %d model(s), grid %dx%dx%d, %zu surfels, %d multi-edges\n", e.path().filename().c_str(), m->models,
                 m->volume.size[0], m->volume.size[1], m->volume.size[2], s->mesh.num_faces(), s->multi_edges);
   }

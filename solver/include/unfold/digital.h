@@ -53,15 +53,19 @@ Vec3d direction_vector(int direction);
 // own. Every surfel edge is therefore paired with exactly one other, which makes the surfel
 // set a closed 2-manifold (for the whole boundary) whose vertices are the cycles of surfel
 // corners linked through those pairs: a lattice point where separate pieces touch (an edge or a
-// vertex shared by two voxels only) gets one mesh vertex per piece.
+// vertex shared by two voxels only) gets one mesh vertex per piece. One exception keeps the
+// mesh free of multi-edges: where the 6 rule would join the same two vertices by two edges (a
+// diagonal pair of voxels closed up by 6-paths at both ends of their common edge), that edge's
+// four surfels are paired across the empty quadrants instead (the 18 rule there), which splits
+// both end vertices.
 struct SurfelMesh {
   PolygonMesh mesh;                           // quads, counter-clockwise seen from outside
   std::vector<std::array<int, 3>> face_voxel;  // per face: the object voxel it bounds
   std::vector<int> face_direction;             // per face: outward direction 0..5
   std::vector<std::array<int, 3>> vertex_lattice;  // per vertex: its lattice point
-  // Pairs of mesh vertices joined by more than one surfel edge (possible where a diagonal
-  // voxel pair is closed up by 6-paths at both ends of the edge): a valid surface, but not one
-  // a halfedge mesh can hold; such meshes are refused by the solver. Usually 0.
+  // Pairs of mesh vertices still joined by more than one surfel edge (a valid surface, but not
+  // one a halfedge mesh can hold; the solver refuses it). The extraction removes them where it
+  // can (see the rule above), so this is normally 0.
   int multi_edges = 0;
 };
 

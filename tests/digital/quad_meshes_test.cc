@@ -1,0 +1,194 @@
+// Quad meshes of ../shared/meshes/quad through the native quad structure (method.md §1): the
+// discs parameterize with zero flips and stats matching an independent recomputation; the
+// closed / multi-boundary ones are refused cleanly until the atlas path exists (issue 5); a quad
+// mesh and its triangulation give comparable distortion.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include "digital_test_util.h"
+#include "unfold/io/mesh_io.h"
+#include "unfold/parameterize.h"
+
+namespace unfold {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Mean corner-angle error and flipped faces, recomputed from scratch: angles by the law of
+// cosines (metrics.cc uses atan2 of cross and dot), on the triangles metrics.h documents
+// (quads (0,1,2)+(0,2,3), polygons fanned from corner 0).
+struct Recomputed {
+  double angle_error_mean = 0;
+  int flipped = 0;
+};
+Recomputed recompute(const PolygonMesh& m, const std::vector<Vec2d>& uv) {
+  auto d3 = [&](int a, int b) {
+    const auto &p = m.positions[a], &q = m.positions[b];
+    return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  };
+  auto d2 = [&](int a, int b) { return std::hypot(uv[a][0] - uv[b][0], uv[a][1] - uv[b][1]); };
+  auto corner = [](double a, double b, double c) {  // angle between sides a, b opposite side c
+    return std::acos(std::clamp((a * a + b * b - c * c) / (2 * a * b), -1.0, 1.0));
+  };
+  Recomputed r;
+  double sum = 0;
+  long corners = 0;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const int* c = m.face_begin(f);
+    bool flipped = false;
+    for (int k = 1; k + 1 < m.face_size(f); ++k) {
+      const int t[3] = {c[0], c[k], c[k + 1]};
+      const double s = (uv[t[1]][0] - uv[t[0]][0]) * (uv[t[2]][1] - uv[t[0]][1]) -
+                       (uv[t[1]][1] - uv[t[0]][1]) * (uv[t[2]][0] - uv[t[0]][0]);
+      flipped = flipped || !(s > 0);
+      for (int j = 0; j < 3; ++j) {
+        const int a = t[j], b = t[(j + 1) % 3], o = t[(j + 2) % 3];
+        sum += std::abs(corner(d2(a, b), d2(a, o), d2(b, o)) - corner(d3(a, b), d3(a, o), d3(b, o)));
+        ++corners;
+      }
+    }
+    r.flipped += flipped;
+  }
+  r.angle_error_mean = sum / corners;
+  return r;
+}
+
+int boundary_loops_and_chi(const PolygonMesh& m, int* chi) {
+  std::map<std::pair<int, int>, int> directed;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const int* c = m.face_begin(f);
+    for (int k = 0; k < m.face_size(f); ++k) ++directed[{c[k], c[(k + 1) % m.face_size(f)]}];
+  }
+  std::map<int, int> next;
+  for (const auto& [e, n] : directed)
+    if (!directed.count({e.second, e.first})) next[e.first] = e.second;
+  *chi = digital::testing::euler_characteristic(m);
+  std::set<int> seen;
+  int loops = 0;
+  for (const auto& [a, b] : next) {
+    if (seen.count(a)) continue;
+    ++loops;
+    for (int v = a; !seen.count(v) && next.count(v); v = next[v]) seen.insert(v);
+  }
+  return loops;
+}
+
+// Faces reachable from face 0 through shared edges, breadth first, up to `count`: a patch.
+PolygonMesh bfs_patch(const PolygonMesh& m, std::size_t count) {
+  std::map<std::pair<int, int>, std::vector<int>> faces_of;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const int* c = m.face_begin(f);
+    for (int k = 0; k < m.face_size(f); ++k) faces_of[std::minmax(c[k], c[(k + 1) % m.face_size(f)])].push_back(static_cast<int>(f));
+  }
+  std::vector<char> taken(m.num_faces(), 0);
+  std::deque<int> queue{0};
+  taken[0] = 1;
+  PolygonMesh out;
+  std::map<int, int> compact;  // only the vertices the patch uses
+  while (!queue.empty() && out.num_faces() < count) {
+    const int f = queue.front();
+    queue.pop_front();
+    const int* c = m.face_begin(f);
+    std::vector<int> face;
+    for (int k = 0; k < m.face_size(f); ++k) {
+      auto [it, inserted] = compact.emplace(c[k], static_cast<int>(out.positions.size()));
+      if (inserted) out.positions.push_back(m.positions[c[k]]);
+      face.push_back(it->second);
+    }
+    out.add_face(face);
+    for (int k = 0; k < m.face_size(f); ++k)
+      for (int g : faces_of[std::minmax(c[k], c[(k + 1) % m.face_size(f)])])
+        if (!taken[g]) {
+          taken[g] = 1;
+          queue.push_back(g);
+        }
+  }
+  return out;
+}
+
+void expect_clean_disc_layout(const std::string& name, const PolygonMesh& m) {
+  auto p = parameterize(m, ParameterizeOptions{});
+  ASSERT_TRUE(p.ok()) << name << ": " << p.status().ToString();
+  EXPECT_EQ(p->metrics.flipped_faces, 0) << name;
+  EXPECT_EQ(p->metrics.overlapping_faces, 0) << name;
+  const Recomputed r = recompute(m, p->uv);
+  EXPECT_EQ(r.flipped, p->metrics.flipped_faces) << name;
+  EXPECT_NEAR(r.angle_error_mean, p->metrics.angle_error_mean_rad, 1e-6 * (1 + r.angle_error_mean)) << name;
+  EXPECT_EQ(p->metrics.faces, static_cast<int>(m.num_faces()));
+  std::printf("%s: %zu faces, structure %s, angle error %.4f rad (recomputed %.4f), flips %d\n", name.c_str(),
+              m.num_faces(), p->summary.structure.c_str(), p->metrics.angle_error_mean_rad, r.angle_error_mean,
+              p->metrics.flipped_faces);
+}
+
+TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
+  int discs = 0, files = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(UNFOLD_MESH_DIR) / "quad")) {
+    auto file = io::read_mesh_file(e.path().string());
+    ASSERT_TRUE(file.ok()) << file.status().ToString();
+    ++files;
+    const PolygonMesh& m = file->mesh;
+    int chi = 0;
+    const int loops = boundary_loops_and_chi(m, &chi);
+    const std::string name = e.path().filename().string();
+    if (loops == 1 && chi == 1) {
+      ++discs;
+      expect_clean_disc_layout(name, m);
+    } else {
+      // Closed or several boundary loops: charts are needed (the atlas path, issue 5).
+      auto p = parameterize(m, ParameterizeOptions{});
+      ASSERT_FALSE(p.ok()) << name;
+      EXPECT_TRUE(p.status().code() == StatusCode::kNotADisc || p.status().code() == StatusCode::kInvalidMesh) << name;
+      // A patch cut out of it (breadth first from face 0) is a disc, when it is one.
+      const PolygonMesh patch = bfs_patch(m, m.num_faces() / 3);
+      int pchi = 0;
+      if (boundary_loops_and_chi(patch, &pchi) == 1 && pchi == 1 && patch.num_faces() >= 10) {
+        ++discs;
+        expect_clean_disc_layout(name + " (patch)", patch);
+      }
+    }
+  }
+  EXPECT_EQ(files, 10);
+  EXPECT_GE(discs, 4);
+}
+
+// The same surface as quads (native structure) and as triangles (each quad split along
+// (0, 2); dual structure): comparable distortion, measured on the same triangles.
+TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
+  const fs::path dir = fs::path(UNFOLD_MESH_DIR) / "quad";
+  for (const char* name : {"inspired_mesh_quads_Conjugate.off", "spot_quadrangulated.obj", "fandisk_quads.off"}) {
+    auto file = io::read_mesh_file((dir / name).string());
+    ASSERT_TRUE(file.ok());
+    // The disc itself, or the curved patch of QuadMeshes.DiscsParameterize... for closed meshes.
+    const PolygonMesh quads = std::string(name).find("inspired") == 0 ? file->mesh
+                                                                      : bfs_patch(file->mesh, file->mesh.num_faces() / 3);
+    PolygonMesh tris;
+    tris.positions = quads.positions;
+    for (std::size_t f = 0; f < quads.num_faces(); ++f) {
+      const int* c = quads.face_begin(f);
+      tris.add_face({c[0], c[1], c[2]});
+      tris.add_face({c[0], c[2], c[3]});
+    }
+    auto q = parameterize(quads, ParameterizeOptions{});
+    auto t = parameterize(tris, ParameterizeOptions{});
+    ASSERT_TRUE(q.ok() && t.ok()) << name;
+    EXPECT_EQ(q->summary.structure, "quad");
+    EXPECT_EQ(t->summary.structure, "dual");
+    const double aq = q->metrics.angle_error_mean_rad, at = t->metrics.angle_error_mean_rad;
+    std::printf("%s: %zu quads; angle error quad structure %.4f, triangulation (dual) %.4f; area ratio %.4f vs %.4f\n",
+                name, quads.num_faces(), aq, at, q->metrics.area_ratio_mean, t->metrics.area_ratio_mean);
+    EXPECT_LT(aq, 2.0 * at + 0.01) << name;
+    EXPECT_LT(at, 2.0 * aq + 0.01) << name;
+    EXPECT_NEAR(q->metrics.area_ratio_mean, t->metrics.area_ratio_mean, 0.1) << name;
+    EXPECT_EQ(q->metrics.flipped_faces, 0);
+    EXPECT_EQ(t->metrics.flipped_faces, 0);
+  }
+}
+
+}  // namespace
+}  // namespace unfold
