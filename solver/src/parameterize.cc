@@ -287,14 +287,20 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
                           ? digital::default_normal_steps(input.num_faces())
                           : options.digital.normal_steps;
-    const std::vector<Vec3d> normals = digital::estimate_surfel_normals(input, steps);
+    const bool given = !options.digital.face_normals.empty();
+    if (given && options.digital.face_normals.size() != input.num_faces())
+      return InvalidArgument("digital.face_normals: " + std::to_string(options.digital.face_normals.size()) +
+                             " normals for " + std::to_string(input.num_faces()) + " faces");
+    const std::vector<Vec3d> normals =
+        given ? options.digital.face_normals : digital::estimate_surfel_normals(input, steps);
     std::vector<Eigen::Vector3d> face_normals(mesh.num_faces());
     for (int f = 0; f < mesh.num_faces(); ++f) {
       const Vec3d& n = normals[mesh.face_source[f]];
       face_normals[f] = Eigen::Vector3d(n[0], n[1], n[2]);
     }
     cs_or = build_digital_structure(mesh, face_normals);
-    summary.notes.push_back("digital surface: normals from " + std::to_string(steps) + " averaging steps");
+    summary.notes.push_back(given ? std::string("digital surface: normals given")
+                                  : "digital surface: normals from " + std::to_string(steps) + " averaging steps");
   } else {
     cs_or = build_conformal_structure(mesh, kind, options.dual_point);
   }

@@ -300,5 +300,29 @@ TEST(Layout, ZeroNormalStepsIsThePlainQuadStructure) {
   EXPECT_FALSE(o.Validate().ok());
 }
 
+// Normals given by the caller (the atlas path: estimated once on the whole object) are used as
+// is: the estimator's own normals give the same layout, trivial ones a different one, and a
+// wrong count is refused.
+TEST(Layout, GivenNormalsAreUsed) {
+  const SurfelMesh cap = digitised_cap(6);
+  ParameterizeOptions o;
+  o.structure = Structure::kDigital;
+  o.digital.face_normals = estimate_surfel_normals(cap.mesh, default_normal_steps(cap.mesh.num_faces()));
+  auto given = parameterize(cap.mesh, o);
+  o.digital.face_normals.clear();
+  auto estimated = parameterize(cap.mesh, o);
+  ASSERT_TRUE(given.ok() && estimated.ok());
+  double diff = 0;
+  for (std::size_t v = 0; v < given->uv.size(); ++v)
+    diff = std::max(diff, std::hypot(given->uv[v][0] - estimated->uv[v][0], given->uv[v][1] - estimated->uv[v][1]));
+  EXPECT_LT(diff, 1e-9);
+  o.digital.face_normals = estimate_surfel_normals(cap.mesh, 0);  // trivial: the plain quad layout
+  auto trivial = parameterize(cap.mesh, o);
+  ASSERT_TRUE(trivial.ok());
+  EXPECT_GT(std::abs(trivial->metrics.angle_error_mean_rad - given->metrics.angle_error_mean_rad), 1e-4);
+  o.digital.face_normals.pop_back();
+  EXPECT_EQ(parameterize(cap.mesh, o).status().code(), StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace unfold::digital

@@ -73,6 +73,11 @@ struct DigitalOptions {
   static constexpr int kAutoSteps = -1;
   int normal_steps = kAutoSteps;  // neighbour-averaging steps; kAutoSteps: grows with the size
                                   // (digital::default_normal_steps); 0: trivial normals (rho = 1)
+  // Optional: one unit normal per input face, used instead of estimating them here. For charts
+  // of a closed object (the atlas path), estimate them once on the whole object
+  // (digital::estimate_surfel_normals) so that chart boundaries do not bias them. Not part of the
+  // options JSON.
+  std::vector<Vec3d> face_normals;
 };
 
 struct ParameterizeOptions {
