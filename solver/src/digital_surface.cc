@@ -204,8 +204,10 @@ StatusOr<SurfelMesh> extract_surfels(const VoxelVolume& volume, const ExtractOpt
 }
 
 bool is_digital_surface(const PolygonMesh& mesh) {
-  if (mesh.num_faces() == 0) return false;
-  const Vec3d& o = mesh.positions.empty() ? Vec3d{0, 0, 0} : mesh.positions[mesh.face_indices[0]];
+  if (mesh.num_faces() == 0 || mesh.face_indices.empty()) return false;
+  const int first = mesh.face_indices[0];
+  if (first < 0 || first >= static_cast<int>(mesh.num_vertices())) return false;
+  const Vec3d& o = mesh.positions[first];
   double h = -1;
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
     if (mesh.face_size(f) != 4) return false;

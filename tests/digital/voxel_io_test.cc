@@ -154,6 +154,19 @@ TEST(Vox, TruncatedAndCorruptFilesGiveErrors) {
   EXPECT_FALSE(read_vox("PLY whatever").ok());
   // A voxel outside its model's size.
   EXPECT_FALSE(read_vox(vox_file(size_chunk(1, 1, 1) + xyzi_chunk({{1, 0, 0, 1}}))).ok());
+  // A scene graph that reuses a node many times at every level (and loops): refused, not run.
+  {
+    std::string c = size_chunk(1, 1, 1) + xyzi_chunk({{0, 0, 0, 1}});
+    std::string grp;
+    put_i32(&grp, 0);
+    grp += dict({});
+    put_i32(&grp, 50);
+    for (int k = 0; k < 50; ++k) put_i32(&grp, 0);  // 50 children, all node 0 itself
+    c += chunk("nGRP", grp);
+    auto loop = read_vox(vox_file(c));
+    ASSERT_FALSE(loop.ok());
+    EXPECT_NE(loop.status().message().find("scene graph"), std::string::npos) << loop.status().message();
+  }
   // A huge claimed voxel count.
   std::string xyzi;
   put_i32(&xyzi, 1 << 30);

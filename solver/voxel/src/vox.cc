@@ -258,8 +258,10 @@ StatusOr<VoxelModel> read_vox(const std::string& bytes, const ReadLimits& limits
   };
   std::vector<Placed> placed;
   if (nodes.count(0)) {
+    int visits = 0;  // bounds the work on graphs that reuse nodes (or loop)
     std::function<Status(int, const Transform&, int)> walk = [&](int id_, const Transform& parent, int depth) -> Status {
       if (depth > 64) return bad("scene graph deeper than 64 (or cyclic)", 0);
+      if (++visits > 100000) return bad("scene graph with more than 100000 node visits", 0);
       auto it = nodes.find(id_);
       if (it == nodes.end()) return bad("scene graph refers to missing node " + std::to_string(id_), 0);
       const Node& n = it->second;
