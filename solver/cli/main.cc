@@ -66,6 +66,7 @@ void print_usage(std::FILE* to) {
       "Usage: unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE]"
       " [--quiet]\n"
       "              [--embed] [--draco | --no-draco]   (glTF output)\n"
+      "              [--open-floor]                    (voxel input)\n"
       "       unfold --help | --version\n"
       "\n"
       "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"
