@@ -516,41 +516,51 @@ class ComplexPreconditioner {
 // shared/meshes/disk: below, the real one is as fast or faster).
 constexpr int kComplexLinearMinDofs = 20000;
 
-StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::VectorXd* x) {
+// Solves a linear least-squares problem from x with `solve` (applies (J^T J)^{-1}), then
+// refines iteratively while the normal equations are not met to 1e-10. They must hold to 1e-6
+// at the end, relative to the size of their terms (g(x) = 2 (J^T J x + c), c from g(0));
+// otherwise the system was numerically singular.
+template <typename Solve>
+StatusOr<MinimizeResult> refine_linear_solution(const LeastSquaresProblem& p, const Solve& solve, Eigen::VectorXd* x) {
+  std::vector<cplx> z;
+  Eigen::VectorXd g, g0;
+  p.to_z(Eigen::VectorXd::Zero(p.num_dofs), &z);
+  energy_and_gradient(p, z, &g0);
+  p.to_z(*x, &z);
+  energy_and_gradient(p, z, &g);
+  double rel = 1;
+  for (int round = 0; round < 3; ++round) {
+    const Eigen::VectorXd dx = solve(Eigen::VectorXd(-0.5 * g));  // g = 2 J^T r
+    if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
+    *x += dx;
+    p.to_z(*x, &z);
+    energy_and_gradient(p, z, &g);
+    rel = g.norm() / std::max((g - g0).norm() + g0.norm(), 1e-300);
+    if (rel <= 1e-10) break;
+  }
+  if (!(rel <= 1e-6))
+    return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
+                        std::to_string(rel) + ")");
   MinimizeResult result;
   result.algorithm = "linear";
   result.termination = Termination::kLinearSolve;
+  result.iterations = 1;
+  result.records.push_back({1, p.total_energy(z), 1.0, 0.0});
+  return result;
+}
+
+StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::VectorXd* x) {
   TraceTimer trace("linear solve");
+  const char* singular = "the linear system is singular (the boundary conditions leave the map undetermined)";
   if (p.num_dofs >= kComplexLinearMinDofs) {
     // Complex-linear problems (LSCM, H with complex pins): the exact complex factorisation,
     // half the work of the real one.
     ComplexPreconditioner cp(p);
     if (cp.exact()) {
       std::vector<cplx> z;
-      Eigen::VectorXd g, b;
-      Eigen::VectorXd x0 = Eigen::VectorXd::Zero(p.num_dofs);
-      p.to_z(x0, &z);
-      energy_and_gradient(p, z, &b);  // g(0) = b
-      if (!cp.factorize(z, 0.0, x0))
-        return SolverFailed("the linear system is singular (the boundary conditions leave the map undetermined)");
       p.to_z(*x, &z);
-      energy_and_gradient(p, z, &g);
-      double rel = 1;
-      for (int round = 0; round < 3; ++round) {
-        const Eigen::VectorXd dx = cp.solve(-0.5 * g);  // energy_and_gradient: 2 J^T r
-        if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
-        *x += dx;
-        p.to_z(*x, &z);
-        energy_and_gradient(p, z, &g);
-        rel = g.norm() / std::max((g - b).norm() + b.norm(), 1e-300);
-        if (rel <= 1e-10) break;
-      }
-      if (!(rel <= 1e-6))
-        return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
-                            std::to_string(rel) + ")");
-      result.iterations = 1;
-      result.records.push_back({1, p.total_energy(z), 1.0, 0.0});
-      return result;
+      if (!cp.factorize(z, 0.0, Eigen::VectorXd::Zero(p.num_dofs))) return SolverFailed(singular);
+      return refine_linear_solution(p, [&](const Eigen::VectorXd& r) { return cp.solve(r); }, x);
     }
   }
   NormalEquations ne(p);
@@ -560,29 +570,8 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
   ne.assemble(z, &g);
   Cholesky llt;
   llt.compute(ne.jtj());
-
-  if (llt.info() != Eigen::Success)
-    return SolverFailed("the linear system is singular (the boundary conditions leave the map undetermined)");
-  // Solve, then iterative refinement against the exact normal equations while they are not
-  // met to 1e-10. They must hold to 1e-6 at the end, relative to the size of their terms:
-  // H x + b = g(x) = 0; otherwise the system was numerically singular.
-  double rel = 1;
-  for (int round = 0; round < 3; ++round) {
-    const Eigen::VectorXd dx = llt.solve(-g);
-    if (!dx.allFinite()) return SolverFailed("the linear solve produced non-finite values");
-    *x += dx;
-    p.to_z(*x, &z);
-    ne.assemble(z, &g);
-    const Eigen::VectorXd hx = ne.jtj().selfadjointView<Eigen::Upper>() * *x;
-    rel = g.norm() / std::max(hx.norm() + (g - hx).norm(), 1e-300);
-    if (rel <= 1e-10) break;
-  }
-  if (!(rel <= 1e-6))
-    return SolverFailed("the linear system is numerically singular (relative residual of the normal equations " +
-                        std::to_string(rel) + ")");
-  result.iterations = 1;
-  result.records.push_back({1, p.total_energy(z), 1.0, 0.0});
-  return result;
+  if (llt.info() != Eigen::Success) return SolverFailed(singular);
+  return refine_linear_solution(p, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt.solve(r); }, x);
 }
 
 // Solves (J^T J + lambda D) dx = -g. The factorisation of an earlier iterate's matrix is kept
