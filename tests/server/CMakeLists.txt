@@ -11,3 +11,14 @@ if(TARGET unfold-server AND UNFOLD_CURL AND UNFOLD_JQ)
 else()
   message(STATUS "server_test skipped (needs the unfold-server target, curl and jq)")
 endif()
+
+# The Dockerfile, statically (no Docker engine here): dockerfile-utils lint, the issue's shape,
+# the build steps CI runs, and every library the built binaries load installed by its runtime
+# stage (tests/server/dockerfile_lint.py).
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET unfold-server AND Python3_Interpreter_FOUND)
+  add_test(NAME dockerfile_lint
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dockerfile_lint.py
+                   ${CMAKE_SOURCE_DIR} $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold>)
+  set_tests_properties(dockerfile_lint PROPERTIES TIMEOUT 120)
+endif()
