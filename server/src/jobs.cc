@@ -119,6 +119,19 @@ void JobService::restore() {
   for (const std::string& why : skipped) log_line("warn", "data-dir: job skipped", {{"why", why}});
   int requeued = 0, finished = 0;
   for (StoredJob& sj : stored) {
+    try {
+      restore_one(sj, &requeued, &finished);
+    } catch (const std::exception& e) {
+      log_line("warn", "data-dir: job skipped", {{"job", sj.id}, {"why", e.what()}});
+    }
+  }
+  log_line("info", "data-dir: jobs restored",
+           {{"dir", config_.data_dir}, {"finished", finished}, {"queued_again", requeued},
+            {"skipped", skipped.size()}});
+}
+
+void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
+  {
     JobInput input;
     input.preset = sj.preset;
     input.options_text = sj.options_text;
@@ -173,16 +186,13 @@ void JobService::restore() {
     by_id_[job->id()] = seq;
     if (!job->input().idempotency_key.empty()) idempotency_[job->input().idempotency_key] = job->id();
     if (final) {
-      ++finished;
+      ++*finished;
       if (problem) persist_final(*job);
     } else {
       queue_.push_back(job);
-      ++requeued;
+      ++*requeued;
     }
   }
-  log_line("info", "data-dir: jobs restored",
-           {{"dir", config_.data_dir}, {"finished", finished}, {"queued_again", requeued},
-            {"skipped", skipped.size()}});
 }
 
 void JobService::persist_final(const Job& job) {

@@ -99,6 +99,7 @@ class Job {
 };
 
 class JobStore;
+struct StoredJob;
 
 class JobService {
  public:
@@ -150,6 +151,7 @@ class JobService {
  private:
   Submit submit_locked(JobInput input, std::shared_ptr<Job>* job, const MeshUpload* upload);
   void restore();
+  void restore_one(StoredJob& stored, int* requeued, int* finished);
   void persist_final(const Job& job);
   bool persisted(const Job& job) const { return store_ && !job.input().synchronous; }
   void worker_loop();
