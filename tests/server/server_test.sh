@@ -392,6 +392,18 @@ if command -v node >/dev/null; then
   fi
 fi
 
+# The clients with a GLB: the result is a valid GLB.
+if UNFOLD_URL="$BASE" "$SRC/client_examples/curl.sh" "$WORK/disc.glb" "$WORK/curl_out.glb" >/dev/null 2>"$WORK/curl_err"; then
+  gltf_valid "curl.sh with a GLB" "$WORK/curl_out.glb"
+else
+  fail "curl.sh (GLB) exited non-zero: $(cat "$WORK/curl_err")"
+fi
+if python3 "$SRC/client_examples/python_client.py" "$WORK/disc.glb" "$WORK/py_out.glb" --url "$BASE" >/dev/null 2>"$WORK/py_err"; then
+  gltf_valid "python_client with a GLB" "$WORK/py_out.glb"
+else
+  fail "python_client (GLB) exited non-zero: $(cat "$WORK/py_err")"
+fi
+
 if [[ -n "$CPP_CLIENT" && -x "$CPP_CLIENT" ]]; then
   if UNFOLD_URL="$BASE" "$CPP_CLIENT" "$CAT" "$WORK/cpp_out.obj" >"$WORK/cpp_stats.json" 2>"$WORK/cpp_err"; then
     check "cpp client: result has vt" 131 "$(grep -c '^vt ' "$WORK/cpp_out.obj")"
