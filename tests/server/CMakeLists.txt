@@ -17,8 +17,14 @@ endif()
 # stage (tests/server/dockerfile_lint.py).
 find_package(Python3 COMPONENTS Interpreter)
 if(TARGET unfold-server AND Python3_Interpreter_FOUND)
+  # Sanitizer builds load libasan / libubsan, which the image has no use for: the library check
+  # is done on the Release binaries only.
+  set(UNFOLD_LINT_BINARIES $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold>)
+  if(UNFOLD_SANITIZE)
+    set(UNFOLD_LINT_BINARIES)
+  endif()
   add_test(NAME dockerfile_lint
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/dockerfile_lint.py
-                   ${CMAKE_SOURCE_DIR} $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold>)
+                   ${CMAKE_SOURCE_DIR} ${UNFOLD_LINT_BINARIES})
   set_tests_properties(dockerfile_lint PROPERTIES TIMEOUT 120)
 endif()
