@@ -1,0 +1,88 @@
+// Any 2-manifold (closed, genus > 0, several boundary loops, several components, and
+// non-manifold input after repair) into one texture atlas in [0,1]^2.
+//
+// Data flow (style.md; the stages are also the source files):
+//   PolygonMesh -> repair (repair.cc: drop degenerate / duplicate faces, orient, split
+//   non-manifold edges and vertices) -> charts (charts.cc: disc charts grown by normal cone,
+//   seams along creases; a disc component starts as one chart) -> per chart parameterize()
+//   (the core method, the chosen preset; the existing validation verifies each chart is a disc)
+//   -> split charts whose distortion or flips exceed AtlasOptions::charts -> pack (pack.cc:
+//   common texel density, rotation to the minimum-area box, skyline packing of the rasterised
+//   footprints with a gutter) -> Atlas (atlas.cc).
+// No HTTP, JSON or threads in here.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "unfold/mesh.h"
+#include "unfold/metrics.h"
+#include "unfold/parameterize.h"
+#include "unfold/status.h"
+
+namespace unfold {
+
+struct ChartOptions {
+  // A chart whose mean |UV angle - 3D angle| (radians) exceeds this is split.
+  double max_angle_error = 0.12;
+  // A chart whose area distortion 1 - area_ratio_mean (Metrics::area_ratio_mean) exceeds this
+  // is split (0 = every triangle keeps its relative area).
+  double max_area_distortion = 0.2;
+  // Splitting stops once there are this many charts (0 = no limit). Charts needed to make every
+  // piece a disc are always made.
+  int max_charts = 0;
+};
+
+struct PackingOptions {
+  int resolution = 1024;  // texels along each side of the square atlas, in [16, 16384]
+  int padding = 4;        // gutter texels around every chart, in [0, 64]
+};
+
+struct AtlasOptions {
+  ChartOptions charts;
+  PackingOptions packing;
+  // OK, or kInvalidArgument naming the field ("charts.max_angle_error: must be > 0").
+  Status Validate() const;
+};
+
+// One chart of the atlas, as parameterized (before packing scales it).
+struct ChartStats {
+  int faces = 0;            // input faces in the chart
+  double area_3d = 0;       // surface area of its faces
+  Summary summary;          // the chart's own parameterize() summary
+  Metrics metrics;          // metrics of the chart's layout
+};
+
+struct Atlas {
+  // Wedge UVs: uv[i] lies in [0,1]^2; uv_vertex[i] is the input vertex it belongs to (the
+  // output -> input vertex map of the mesh split along seams: output vertex i = uv entry i).
+  std::vector<Vec2d> uv;
+  std::vector<int> uv_vertex;
+  // Per input face corner, parallel to PolygonMesh::face_indices: index into uv.
+  std::vector<int> corner_uv;
+  // Per input face: its chart, or -1 for a face the repair dropped (its corners then point at
+  // a UV of the same input vertex where one exists).
+  std::vector<int> face_chart;
+  int charts = 0;
+  std::vector<ChartStats> chart_stats;
+  // The whole result: metrics of the split mesh (all charts together, UVs as packed) and a
+  // merged summary (iterations and times summed; termination, algorithm ... "mixed" unless all
+  // charts agree).
+  Summary summary;
+  Metrics metrics;
+  double seam_length_ratio = 0;   // 3D length of seam edges / 3D length of all edges
+  double packing_efficiency = 0;  // UV area of all charts / area of [0,1]^2
+  std::vector<std::string> repairs;  // what the topology repair changed, one line each
+};
+
+// The mesh split along the seams: vertex i at the input position of uv_vertex[i], faces from
+// corner_uv (faces the repair dropped are left out). UV i belongs to vertex i.
+PolygonMesh split_mesh(const PolygonMesh& mesh, const Atlas& atlas);
+
+// Errors: kInvalidArgument (options), kInvalidMesh (no usable face, non-finite coordinates),
+// kCancelled (progress callback), kSolverFailed.
+StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOptions& options,
+                                   const AtlasOptions& atlas_options,
+                                   const ProgressCallback& progress = {});
+
+}  // namespace unfold
