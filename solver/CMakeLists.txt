@@ -8,6 +8,10 @@ add_library(unfold_solver
   src/initialization.cc
   src/telescoped.cc
   src/parameterize.cc
+  src/repair.cc
+  src/charts.cc
+  src/pack.cc
+  src/atlas.cc
 )
 target_include_directories(unfold_solver PUBLIC include PRIVATE src)
 target_link_libraries(unfold_solver

@@ -27,8 +27,10 @@
 #include <string>
 #include <vector>
 
+#include "unfold/atlas.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
+#include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
 
@@ -64,7 +66,9 @@ void print_usage(std::FILE* to) {
       "       unfold --help | --version\n"
       "\n"
       "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"
-      "with disc topology and writes it as texture coordinates.\n"
+      "and writes it as texture coordinates. A disc gets one chart (one vt per vertex);\n"
+      "any other surface (closed, handles, holes, pieces, non-manifold after repair)\n"
+      "gets an atlas of disc charts packed into [0,1]^2 (one vt per chart corner).\n"
       "\n"
       "  INPUT                 mesh to flatten: .obj, .off or .ply, or a glTF 2.0 asset\n"
       "                        (.gltf with its .bin and images or data URIs, .glb; Draco,\n"
@@ -102,12 +106,15 @@ void print_usage(std::FILE* to) {
       "              \"tolerance\": (0, 1), \"time_limit_s\": SECONDS (0 = none),\n"
       "              \"prevent_flips\": true|false, \"initialization\": "
       "\"auto|lscm|circle|tutte\"},\n"
+      "   \"charts\": {\"max_angle_error\": RADIANS, \"max_area_distortion\": (0, 1],\n"
+      "              \"max_charts\": N (0 = no limit)},   (atlas: when to split a chart)\n"
+      "   \"packing\": {\"resolution\": 16..16384, \"padding\": 0..64},   (atlas texels)\n"
       "   \"overwrite\": true|false}  (glTF only: new UVs become TEXCOORD_0, the old set\n"
       "                             moves to a free slot with the materials updated)\n"
       "\n"
       "Exit status: 0 success, 1 output could not be written, 2 bad usage or options,\n"
-      "3 unreadable or invalid mesh (or not a disc), 4 the solver failed. A glTF asset\n"
-      "that was read and written exits 0; primitives that are not discs pass through.\n",
+      "3 unreadable or invalid mesh, 4 the solver failed. A glTF asset that was read\n"
+      "and written exits 0; primitives that cannot be parameterized pass through.\n",
       join(preset_names()).c_str());
 }
 
@@ -249,8 +256,8 @@ bool read_text_file(const std::string& path, std::string* text, std::string* err
 // Builds the effective options from --preset and --options. Returns -1 or an exit code.
 // With `overwrite` (glTF), the top-level key "overwrite" is taken out of the document first;
 // `preset` gets the effective preset name.
-int build_options(const Args& args, ParameterizeOptions* options, bool* overwrite = nullptr,
-                  std::string* preset = nullptr) {
+int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
+                  bool* overwrite = nullptr, std::string* preset = nullptr) {
   const auto& presets = preset_names();
   if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
     return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
@@ -308,7 +315,7 @@ int build_options(const Args& args, ParameterizeOptions* options, bool* overwrit
       *preset = doc["preset"].get<std::string>();
     }
   }
-  const Status s = parse_options(doc, options);
+  const Status s = parse_atlas_options(doc, options, atlas);
   if (!s.ok()) {
     complain(s.code() == StatusCode::kInvalidArgument ? s.message() : s.ToString());
     return kExitUsage;
@@ -422,7 +429,8 @@ int run_gltf(const Args& args) {
   }
   if (args.embed && out_ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
   gltf::UnwrapOptions unwrap;
-  if (const int code = build_options(args, &unwrap.parameterize, &unwrap.overwrite, &unwrap.preset);
+  if (const int code = build_options(args, &unwrap.parameterize, &unwrap.atlas, &unwrap.overwrite,
+                                     &unwrap.preset);
       code >= 0) {
     return code;
   }
@@ -496,7 +504,8 @@ int run(int argc, char** argv) {
                        "' (expected .obj or .ply)");
   }
   ParameterizeOptions options;
-  if (const int code = build_options(args, &options); code >= 0) return code;
+  AtlasOptions atlas_options;
+  if (const int code = build_options(args, &options, &atlas_options); code >= 0) return code;
 
   StatusOr<io::MeshFile> file = io::read_mesh_file(args.input);
   if (!file.ok()) {
@@ -509,24 +518,65 @@ int run(int argc, char** argv) {
   ProgressLine progress(interactive);
   StatusOr<Parameterization> result = parameterize(
       file->mesh, options, [&progress](const Progress& p) { return progress.update(p); });
+  // A disc keeps the disc path (one vt per vertex); anything else becomes an atlas of disc charts.
+  std::optional<Atlas> atlas;
+  if (!result.ok() && (result.status().code() == StatusCode::kNotADisc ||
+                       result.status().code() == StatusCode::kInvalidMesh)) {
+    StatusOr<Atlas> a = parameterize_atlas(
+        file->mesh, options, atlas_options,
+        [&progress](const Progress& p) { return progress.update(p); });
+    if (!a.ok()) {
+      progress.clear();
+      const Status s = result.status().code() == StatusCode::kInvalidMesh &&
+                               a.status().code() != StatusCode::kCancelled
+                           ? result.status()
+                           : a.status();
+      complain(describe(s, args.input));
+      return exit_code_for_solver(s.code());
+    }
+    atlas = std::move(a).value();
+  }
   progress.clear();
-  if (!result.ok()) {
+  if (!atlas && !result.ok()) {
     const Status s = result.status();
     complain(describe(s, args.input));
     return exit_code_for_solver(s.code());
   }
-  if (result->uv.size() != file->mesh.num_vertices() || !all_finite(result->uv)) {
-    complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
-    return kExitSolverFailed;
+  if (atlas) {
+    if (!all_finite(atlas->uv)) {
+      complain(describe(SolverFailed("the atlas has invalid texture coordinates"), args.input));
+      return kExitSolverFailed;
+    }
+    // Faces the repair reoriented are written reversed (their UVs run counter-clockwise so).
+    io::MeshFile& out = *file;
+    std::vector<int> corner_uv = atlas->corner_uv;
+    const bool normals = out.obj.corner_normals.size() == out.mesh.face_indices.size();
+    for (std::size_t f = 0; f < out.mesh.num_faces(); ++f) {
+      if (!atlas->face_reversed[f]) continue;
+      const int b = out.mesh.face_offsets[f], e = out.mesh.face_offsets[f + 1];
+      std::reverse(out.mesh.face_indices.begin() + b, out.mesh.face_indices.begin() + e);
+      std::reverse(corner_uv.begin() + b, corner_uv.begin() + e);
+      if (normals) std::reverse(out.obj.corner_normals.begin() + b, out.obj.corner_normals.begin() + e);
+    }
+    if (const Status s = io::write_mesh_file_wedges(out, atlas->uv, atlas->uv_vertex, corner_uv,
+                                                    *args.output);
+        !s.ok()) {
+      complain(describe(s, *args.output));
+      return kExitWriteFailed;
+    }
+  } else {
+    if (result->uv.size() != file->mesh.num_vertices() || !all_finite(result->uv)) {
+      complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
+      return kExitSolverFailed;
+    }
+    if (const Status s = io::write_mesh_file(*file, result->uv, *args.output); !s.ok()) {
+      complain(describe(s, *args.output));
+      return kExitWriteFailed;
+    }
   }
 
-  if (const Status s = io::write_mesh_file(*file, result->uv, *args.output); !s.ok()) {
-    complain(describe(s, *args.output));
-    return kExitWriteFailed;
-  }
-
-  const std::string stats =
-      stats_to_json(*result).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);
+  const std::string stats = stats_json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
   if (args.stats && *args.stats != "-") {
     std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
     out << stats;
@@ -544,6 +594,11 @@ int run(int argc, char** argv) {
     }
   }
 
+  if (interactive && atlas) {
+    complain("wrote '" + *args.output + "': " + std::to_string(atlas->metrics.faces) + " faces, " +
+             std::to_string(atlas->charts) + " charts");
+    return kExitOk;
+  }
   if (interactive) {
     const Summary& s = result->summary;
     complain("wrote '" + *args.output + "': " + std::to_string(result->metrics.faces) + " faces, " +

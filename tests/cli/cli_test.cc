@@ -248,7 +248,12 @@ std::string check_stats(const std::string& text) {
   const Json j = Json::parse(text, nullptr, false);
   if (j.is_discarded()) return "stats are not valid JSON: " + text.substr(0, 500);
   if (!j.is_object()) return "stats are not a JSON object";
-  if (keys_of(j) != kStatsKeys) return "stats keys differ: " + j.dump();
+  // An atlas (any surface that is not a disc) adds its own keys to the core's.
+  std::set<std::string> expected = kStatsKeys;
+  if (j.contains("charts")) {
+    expected.insert({"charts", "seam_length_ratio", "packing_efficiency", "repairs", "chart_stats"});
+  }
+  if (keys_of(j) != expected) return "stats keys differ: " + j.dump();
   if (!j["energy"].is_object() || keys_of(j["energy"]) != kEnergyKeys) {
     return "energy keys differ: " + j["energy"].dump();
   }
@@ -579,12 +584,39 @@ TEST_F(CliSolve, UnwritableStats) {
   EXPECT_TRUE(starts_with(r.err, "unfold: ")) << r.err;
 }
 
-TEST_F(CliSolve, ClosedMeshIsNotADisc) {
+TEST_F(CliSolve, ClosedMeshBecomesAnAtlas) {
   const RunResult r = run({kMeshDir + "/closed/sphere.obj", "-o", path("out.obj")});
-  EXPECT_EQ(r.code(), 3) << r.describe();
-  EXPECT_TRUE(starts_with(r.err, "unfold: ")) << r.err;
-  EXPECT_FALSE(contains(r.err, "not implemented")) << r.err;
-  EXPECT_FALSE(fs::exists(path("out.obj")));
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  EXPECT_EQ(check_stats(r.out), "");
+  const Json stats = Json::parse(r.out);
+  EXPECT_GE(stats["charts"].get<int>(), 2);
+  EXPECT_EQ(stats["chart_stats"].size(), stats["charts"].get<std::size_t>());
+  // One vt per chart corner: more vt than v (seams), every face f v/vt with vt in range.
+  const std::string input = read_file(kMeshDir + "/closed/sphere.obj");
+  const std::string obj = read_file(path("out.obj"));
+  const auto vts = obj_statements(obj, "vt");
+  EXPECT_EQ(obj_statements(obj, "v").size(), obj_statements(input, "v").size());
+  EXPECT_GT(vts.size(), obj_statements(obj, "v").size());
+  for (const auto& vt : vts) {
+    ASSERT_GE(vt.size(), 2u);
+    for (int k = 0; k < 2; ++k) {
+      const double x = std::stod(vt[k]);
+      EXPECT_TRUE(x >= 0 && x <= 1) << x;
+    }
+  }
+  for (const auto& f : obj_statements(obj, "f")) {
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      const std::size_t slash = f[k].find('/');
+      ASSERT_NE(slash, std::string::npos) << f[k];
+      const long vt = std::stol(f[k].substr(slash + 1));
+      EXPECT_TRUE(vt >= 1 && vt <= static_cast<long>(vts.size())) << f[k];
+    }
+  }
+  // The atlas options are read (and checked) from --options.
+  const RunResult bad = run({kMeshDir + "/closed/sphere.obj", "-o", path("out2.obj"), "--options",
+                             R"({"packing": {"resolution": 5}})"});
+  EXPECT_EQ(bad.code(), 2) << bad.describe();
+  EXPECT_TRUE(contains(bad.err, "options.packing.resolution")) << bad.err;
 }
 
 // Runs unfold with stdin/stdout/stderr on a pseudo-terminal; returns everything it printed.

@@ -41,15 +41,17 @@ TEST(GltfCli, GlbInGlbOutWithStats) {
   EXPECT_TRUE(read_asset((dir / "out.glb").string()).ok());
 }
 
-TEST(GltfCli, NonDiscSamplesPassThroughAndExitZero) {
+TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
   const fs::path dir = temp_dir("cli_duck");
   const fs::path src = kGltf / "Duck/glTF-Binary/Duck.glb";
   if (!fs::exists(src)) GTEST_SKIP();
   const CliRun r = run_unfold(src.string() + " -o " + (dir / "duck.glb").string(), dir);
   ASSERT_EQ(r.rc, 0) << r.err;
   const Json stats = Json::parse(r.out);
-  EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "passed_through");
-  EXPECT_FALSE(stats["meshes"][0]["primitives"][0]["reason"].get<std::string>().empty());
+  EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "parameterized");
+  EXPECT_GE(stats["charts"].get<int>(), 2);
+  EXPECT_EQ(stats["flipped_faces"], 0);
+  EXPECT_EQ(stats["overlapping_faces"], 0);
 }
 
 TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {

@@ -29,16 +29,20 @@ UnwrapOptions fast_options() {
 }
 
 // Metrics recomputed from written positions, triangle corners and glTF UVs (v from the top).
+// Vertices are welded by position and UV: an atlas (a surface that is not a disc) keeps its
+// seams split.
 Metrics recompute(const std::vector<std::array<double, 3>>& positions,
                   const std::vector<std::array<double, 2>>& texcoords,
                   const std::vector<uint32_t>& corners) {
   PolygonMesh mesh;
-  std::map<std::array<double, 3>, int> weld;
+  std::map<std::array<double, 5>, int> weld;
   std::vector<Vec2d> uv;
   std::vector<int> id(positions.size(), -1);
   for (uint32_t v : corners) {
     if (id[v] >= 0) continue;
-    auto [it, inserted] = weld.emplace(positions[v], int(mesh.positions.size()));
+    const std::array<double, 5> key = {positions[v][0], positions[v][1], positions[v][2],
+                                       texcoords[v][0], texcoords[v][1]};
+    auto [it, inserted] = weld.emplace(key, int(mesh.positions.size()));
     if (inserted) {
       mesh.positions.push_back({positions[v][0], positions[v][1], positions[v][2]});
       uv.push_back({texcoords[v][0], 1.0 - texcoords[v][1]});

@@ -9,9 +9,12 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "model.h"
+#include "unfold/atlas.h"
+#include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/metrics.h"
 
@@ -81,13 +84,17 @@ Status collect(const tinygltf::Model& model, int m, int p, TrianglePrim* out) {
   return Status::Ok();
 }
 
-// One welded surface made of some triangle primitives of a mesh, and its layout.
+// One welded surface made of some triangle primitives of a mesh, and its layout: one chart
+// (a disc, UVs per welded vertex) or an atlas of charts (wedge UVs, split along the seams).
 struct Surface {
   PolygonMesh mesh;                              // welded vertices, non-collapsed triangles
   std::vector<std::vector<int>> weld;            // per member: input vertex -> welded vertex
   std::vector<std::vector<std::array<int, 3>>> faces;  // per member: its solver triangles
+  std::vector<std::vector<int>> first_face;      // per member, per input triangle: its surface face or -1
   Parameterization result;
-  std::vector<Vec2d> texcoord;                   // per welded vertex: in [0,1]^2, v from the top
+  std::optional<Atlas> atlas;                    // set when the surface is not a disc
+  std::vector<Vec2d> texcoord;                   // per UV: in [0,1]^2, v from the top
+  std::vector<std::vector<int>> corner_uv;       // per member, per input corner: index into texcoord
 };
 
 Status solve_surface(const std::vector<const TrianglePrim*>& members,
@@ -95,6 +102,7 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
   std::map<std::array<double, 3>, int> by_position;
   out->weld.resize(members.size());
   out->faces.resize(members.size());
+  out->first_face.resize(members.size());
   for (std::size_t k = 0; k < members.size(); ++k) {
     const TrianglePrim& tp = *members[k];
     std::vector<int>& weld = out->weld[k];
@@ -107,16 +115,49 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
       if (inserted) out->mesh.positions.push_back({key[0], key[1], key[2]});
       weld[v] = it->second;
     }
+    out->first_face[k].assign(tp.corners.size() / 3, -1);
     for (std::size_t t = 0; t + 2 < tp.corners.size(); t += 3) {
       const std::array<int, 3> f = {weld[tp.corners[t]], weld[tp.corners[t + 1]],
                                     weld[tp.corners[t + 2]]};
       if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2]) continue;  // collapsed by welding
+      out->first_face[k][t / 3] = static_cast<int>(out->mesh.num_faces());
       out->mesh.add_face({f[0], f[1], f[2]});
       out->faces[k].push_back(f);
     }
   }
   StatusOr<Parameterization> result =
       parameterize(out->mesh, options.parameterize, options.progress);
+  if (!result.ok() && (result.status().code() == StatusCode::kNotADisc ||
+                       result.status().code() == StatusCode::kInvalidMesh)) {
+    // Not a disc: an atlas of disc charts; seams split the output vertices below.
+    StatusOr<Atlas> atlas =
+        parameterize_atlas(out->mesh, options.parameterize, options.atlas, options.progress);
+    if (!atlas.ok()) {
+      return atlas.status().code() == StatusCode::kCancelled ? atlas.status() : result.status();
+    }
+    out->atlas = std::move(atlas).value();
+    const Atlas& a = *out->atlas;
+    out->result.summary = a.summary;
+    out->result.metrics = a.metrics;
+    out->texcoord.resize(a.uv.size());
+    for (std::size_t i = 0; i < a.uv.size(); ++i) out->texcoord[i] = {a.uv[i][0], 1.0 - a.uv[i][1]};
+    std::vector<int> any_uv(out->mesh.num_vertices(), -1);
+    for (std::size_t i = 0; i < a.uv.size(); ++i)
+      if (any_uv[a.uv_vertex[i]] < 0) any_uv[a.uv_vertex[i]] = static_cast<int>(i);
+    out->corner_uv.resize(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      const TrianglePrim& tp = *members[k];
+      std::vector<int>& cu = out->corner_uv[k];
+      cu.assign(tp.corners.size(), -1);
+      for (std::size_t c = 0; c < tp.corners.size(); ++c) {
+        const int face = out->first_face[k][c / 3];
+        const int s = out->weld[k][tp.corners[c]];
+        cu[c] = face >= 0 ? a.corner_uv[3 * face + c % 3] : any_uv[s];
+        if (cu[c] < 0) return SolverFailed("a welded vertex got no texture coordinate");
+      }
+    }
+    return Status::Ok();
+  }
   if (!result.ok()) return result.status();
   out->result = std::move(result).value();
   const auto& uv = out->result.uv;
@@ -142,6 +183,12 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
   for (std::size_t v = 0; v < uv.size(); ++v) {
     if (!std::isfinite(uv[v][0]) || !std::isfinite(uv[v][1])) continue;  // isolated
     out->texcoord[v] = {(uv[v][0] - lo[0]) * scale, 1.0 - (uv[v][1] - lo[1]) * scale};
+  }
+  out->corner_uv.resize(members.size());
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    out->corner_uv[k].resize(members[k]->corners.size());
+    for (std::size_t c = 0; c < members[k]->corners.size(); ++c)
+      out->corner_uv[k][c] = out->weld[k][members[k]->corners[c]];
   }
   return Status::Ok();
 }
@@ -174,14 +221,14 @@ StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
                          int* moved_from0) {
   *moved_from0 = -1;
   const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(tp.index);
-  // Output vertices, keyed by (input vertex, solver vertex) so that a future seam splits them.
+  // Output vertices, keyed by (input vertex, UV) so that a seam splits them.
   std::map<std::pair<uint32_t, int>, uint32_t> out_of;
   std::vector<uint32_t> xref;
-  std::vector<int> solver_vertex;
+  std::vector<int> solver_vertex;  // the UV of each output vertex
   std::vector<uint32_t> indices(tp.corners.size());
   for (std::size_t c = 0; c < tp.corners.size(); ++c) {
     const uint32_t v = tp.corners[c];
-    const int s = surface.weld[member][v];
+    const int s = surface.corner_uv[member][c];
     auto [it, inserted] = out_of.emplace(std::make_pair(v, s), static_cast<uint32_t>(xref.size()));
     if (inserted) {
       xref.push_back(v);
@@ -299,6 +346,23 @@ Json aggregate(const std::vector<Json>& parts) {
   };
   sum("faces");
   sum("vertices");
+  bool any_atlas = false;
+  for (const Json& p : parts) any_atlas = any_atlas || p.contains("charts");
+  if (any_atlas) {
+    // A disc part counts as one chart; each glTF mesh has its own atlas in [0,1]^2.
+    double charts = 0;
+    Json chart_stats = Json::array();
+    for (const Json& p : parts) {
+      charts += p.contains("charts") ? num(p, "charts") : 1.0;
+      if (p.contains("chart_stats")) {
+        for (const auto& c : p["chart_stats"]) chart_stats.push_back(c);
+      }
+    }
+    out["charts"] = static_cast<long long>(std::llround(charts));
+    weighted("seam_length_ratio");
+    weighted("packing_efficiency");
+    out["chart_stats"] = std::move(chart_stats);
+  }
   sum("flipped_faces");
   sum("overlapping_faces");
   sum("iterations");
@@ -479,7 +543,8 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
         }
         continue;
       }
-      mesh_parts.push_back(stats_to_json(surface.result));
+      mesh_parts.push_back(surface.atlas ? atlas_stats_to_json(*surface.atlas)
+                                         : stats_to_json(surface.result));
       for (std::size_t k = 0; k < groups[g].size(); ++k) {
         const TrianglePrim& tp = *groups[g][k];
         int from0 = -1;
@@ -487,11 +552,23 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
         if (!slot.ok()) return slot.status();
         if (from0 >= 0) moved[{m, tp.index}] = from0;
         PolygonMesh sub;
-        sub.positions = surface.mesh.positions;
-        for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});
         Parameterization part;
         part.summary = surface.result.summary;
-        part.metrics = compute_metrics(sub, surface.result.uv);
+        if (surface.atlas) {
+          // The member's triangles on the mesh split along the seams (one vertex per UV).
+          const Atlas& a = *surface.atlas;
+          sub.positions.resize(a.uv.size());
+          for (std::size_t i = 0; i < a.uv.size(); ++i) sub.positions[i] = surface.mesh.positions[a.uv_vertex[i]];
+          for (int face : surface.first_face[k]) {
+            if (face < 0) continue;
+            sub.add_face({a.corner_uv[3 * face], a.corner_uv[3 * face + 1], a.corner_uv[3 * face + 2]});
+          }
+          part.metrics = compute_metrics(sub, a.uv);
+        } else {
+          sub.positions = surface.mesh.positions;
+          for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});
+          part.metrics = compute_metrics(sub, surface.result.uv);
+        }
         Json& pj = prim_json[slot_of[tp.index]];
         pj["status"] = "parameterized";
         pj["texcoord"] = *slot;
@@ -499,6 +576,7 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
         if (from0 >= 0) pj["old_texcoord_0_moved_to"] = from0;
         if (groups[g].size() > 1) pj["welded_with_mesh"] = true;
         pj["stats"] = stats_to_json(part);
+        if (surface.atlas) pj["stats"]["charts"] = surface.atlas->charts;
         ++n_param;
       }
     }

@@ -63,6 +63,9 @@ struct Atlas {
   // Per input face: its chart, or -1 for a face the repair dropped (its corners then point at
   // a UV of the same input vertex where one exists).
   std::vector<int> face_chart;
+  // Per input face: 1 when the repair reversed it (inconsistent or inward orientation): its UVs
+  // run counter-clockwise in the reversed corner order, which writers should use.
+  std::vector<char> face_reversed;
   int charts = 0;
   std::vector<ChartStats> chart_stats;
   // The whole result: metrics of the split mesh (all charts together, UVs as packed) and a
@@ -76,7 +79,8 @@ struct Atlas {
 };
 
 // The mesh split along the seams: vertex i at the input position of uv_vertex[i], faces from
-// corner_uv (faces the repair dropped are left out). UV i belongs to vertex i.
+// corner_uv, reversed where face_reversed says so (faces the repair dropped are left out).
+// UV i belongs to vertex i.
 PolygonMesh split_mesh(const PolygonMesh& mesh, const Atlas& atlas);
 
 // Errors: kInvalidArgument (options), kInvalidMesh (no usable face, non-finite coordinates),

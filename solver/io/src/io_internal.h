@@ -16,7 +16,9 @@ StatusOr<MeshFile> ReadObj(std::string_view bytes);
 StatusOr<MeshFile> ReadOff(std::string_view bytes);
 StatusOr<MeshFile> ReadPly(std::string_view bytes);
 // `source` and `uv` have been validated (indices in range, uv.size() == V, all finite).
-std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv);
+// corner_uv (optional): wedge UVs, one index into uv per face corner; else uv is per vertex.
+std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv,
+                      const std::vector<int>* corner_uv = nullptr);
 std::string EncodePly(const MeshFile& source, const std::vector<Vec2d>& uv);
 
 // ---- numbers ---------------------------------------------------------------------------------

@@ -218,6 +218,22 @@ StatusOr<std::string> encode_mesh(const MeshFile& source, const std::vector<Vec2
   return InvalidArgument("OFF cannot store texture coordinates");
 }
 
+namespace {
+
+Status write_bytes(const std::string& bytes, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return IoError("cannot create '" + path + "': " + std::strerror(errno));
+  const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  const int err = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) {
+    return IoError("cannot write '" + path + "': " + std::strerror(wrote ? errno : err));
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
 Status write_mesh_file(const MeshFile& source, const std::vector<Vec2d>& uv,
                        const std::string& path) {
   const std::optional<MeshFormat> format = FormatFromExtension(Extension(path));
@@ -227,16 +243,67 @@ Status write_mesh_file(const MeshFile& source, const std::vector<Vec2d>& uv,
   }
   StatusOr<std::string> encoded = encode_mesh(source, uv, *format);
   if (!encoded.ok()) return encoded.status();
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) return IoError("cannot create '" + path + "': " + std::strerror(errno));
-  const std::string& bytes = *encoded;
-  const bool wrote = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  const int err = errno;
-  const bool closed = std::fclose(f) == 0;
-  if (!wrote || !closed) {
-    return IoError("cannot write '" + path + "': " + std::strerror(wrote ? errno : err));
+  return write_bytes(*encoded, path);
+}
+
+StatusOr<std::string> encode_mesh_wedges(const MeshFile& source, const std::vector<Vec2d>& uv,
+                                         const std::vector<int>& uv_vertex,
+                                         const std::vector<int>& corner_uv, MeshFormat format) {
+  if (format == MeshFormat::kOff) return InvalidArgument("OFF cannot store texture coordinates");
+  const PolygonMesh& mesh = source.mesh;
+  const std::size_t nv = mesh.num_vertices();
+  if (uv_vertex.size() != uv.size()) {
+    return InvalidArgument("uv_vertex has " + std::to_string(uv_vertex.size()) + " entries, uv has " +
+                           std::to_string(uv.size()));
   }
-  return Status::Ok();
+  if (corner_uv.size() != mesh.face_indices.size()) {
+    return InvalidArgument("corner_uv has " + std::to_string(corner_uv.size()) + " entries, the mesh has " +
+                           std::to_string(mesh.face_indices.size()) + " face corners");
+  }
+  for (std::size_t i = 0; i < uv.size(); ++i) {
+    if (!std::isfinite(uv[i][0]) || !std::isfinite(uv[i][1])) {
+      return InvalidArgument("uv " + std::to_string(i) + " is not finite");
+    }
+    if (uv_vertex[i] < 0 || static_cast<std::size_t>(uv_vertex[i]) >= nv) {
+      return InvalidArgument("uv_vertex " + std::to_string(i) + " out of range");
+    }
+  }
+  for (std::size_t c = 0; c < corner_uv.size(); ++c) {
+    if (corner_uv[c] < 0 || static_cast<std::size_t>(corner_uv[c]) >= uv.size()) {
+      return InvalidArgument("corner_uv " + std::to_string(c) + " out of range");
+    }
+  }
+  if (format == MeshFormat::kObj) {
+    // Same checks as the per-vertex writer, with a placeholder UV per vertex.
+    StatusOr<std::string> checked = encode_mesh(source, std::vector<Vec2d>(nv, Vec2d{0, 0}), format);
+    if (!checked.ok()) return checked.status();
+    return internal::EncodeObj(source, uv, &corner_uv);
+  }
+  MeshFile split = source;
+  split.mesh.positions.resize(uv.size());
+  for (std::size_t i = 0; i < uv.size(); ++i) split.mesh.positions[i] = mesh.positions[uv_vertex[i]];
+  split.mesh.face_indices = corner_uv;
+  for (PlyProperty& prop : split.ply.extra_vertex_properties) {
+    if (prop.values.size() != nv) continue;
+    std::vector<double> values(uv.size());
+    for (std::size_t i = 0; i < uv.size(); ++i) values[i] = prop.values[uv_vertex[i]];
+    prop.values = std::move(values);
+  }
+  split.obj = ObjSource{};
+  return encode_mesh(split, uv, format);
+}
+
+Status write_mesh_file_wedges(const MeshFile& source, const std::vector<Vec2d>& uv,
+                              const std::vector<int>& uv_vertex, const std::vector<int>& corner_uv,
+                              const std::string& path) {
+  const std::optional<MeshFormat> format = FormatFromExtension(Extension(path));
+  if (!format) {
+    return InvalidArgument("cannot tell the output format from '" + path +
+                           "': use a .obj or .ply extension");
+  }
+  StatusOr<std::string> encoded = encode_mesh_wedges(source, uv, uv_vertex, corner_uv, *format);
+  if (!encoded.ok()) return encoded.status();
+  return write_bytes(*encoded, path);
 }
 
 }  // namespace unfold::io

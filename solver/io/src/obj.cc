@@ -234,7 +234,8 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
   return file;
 }
 
-std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv) {
+std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv,
+                      const std::vector<int>* corner_uv) {
   const PolygonMesh& mesh = source.mesh;
   const ObjSource& obj = source.obj;
   const std::size_t nv = mesh.num_vertices();
@@ -268,15 +269,16 @@ std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv) {
       out += '\n';
     }
   };
+  const std::size_t nvt = corner_uv ? uv.size() : nv;
   auto put_face = [&](std::size_t f) {
-    put_vt(v_seen);
+    put_vt(corner_uv ? nvt : v_seen);
     out += 'f';
     for (int c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
       const int v = mesh.face_indices[c] + 1;
       out += ' ';
       AppendInt(&out, v);
       out += '/';
-      AppendInt(&out, v);
+      AppendInt(&out, corner_uv ? (*corner_uv)[c] + 1 : v);
       if (normals) {
         const int nrm = obj.corner_normals[c];
         if (nrm >= 0 && nrm < obj.num_normals) {
@@ -325,7 +327,7 @@ std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv) {
       put_face(f);
     }
     while (li < obj.lines.size()) put_line(obj.lines[li++]);
-    put_vt(nv);
+    put_vt(nvt);
   } else {
     out += "# written by unfold\n";
     for (const Vec3d& p : mesh.positions) {
@@ -334,7 +336,7 @@ std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv) {
       out += '\n';
     }
     v_seen = nv;
-    put_vt(nv);
+    put_vt(nvt);
     for (std::size_t f = 0; f < nf; ++f) put_face(f);
   }
   return out;

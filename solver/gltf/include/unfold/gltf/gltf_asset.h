@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "unfold/atlas.h"
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
 
@@ -51,6 +52,7 @@ StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const std::stri
 
 struct UnwrapOptions {
   ParameterizeOptions parameterize;
+  AtlasOptions atlas;  // charts and packing, for surfaces that are not discs
   std::string preset = "abf_like";  // recorded in the stats and the mesh extras
   // false: new UVs go to the first free TEXCOORD_n. true: they become TEXCOORD_0 and the old
   // TEXCOORD_0 moves to a free slot, with the primitive's material texCoord references updated.

@@ -120,4 +120,19 @@ StatusOr<std::string> encode_mesh(const MeshFile& source, const std::vector<Vec2
 Status write_mesh_file(const MeshFile& source, const std::vector<Vec2d>& uv,
                        const std::string& path);
 
+// Wedge texture coordinates (an atlas, unfold/atlas.h): `uv` holds any number of entries,
+// `uv_vertex[i]` is the mesh vertex uv[i] belongs to, `corner_uv` one index into uv per face corner
+// (parallel to mesh.face_indices).
+//  * kObj: as encode_mesh, with one `vt` per uv entry (all before the first face) and faces
+//    `f v/vt` or `f v/vt/vn`, the vt index from corner_uv.
+//  * kPly: a vertex holds one UV, so the vertices are split: vertex i of the output is uv entry i,
+//    at the position (and with the carried properties) of mesh vertex uv_vertex[i].
+// kInvalidArgument for sizes or indices that do not match, or non-finite values.
+StatusOr<std::string> encode_mesh_wedges(const MeshFile& source, const std::vector<Vec2d>& uv,
+                                         const std::vector<int>& uv_vertex,
+                                         const std::vector<int>& corner_uv, MeshFormat format);
+Status write_mesh_file_wedges(const MeshFile& source, const std::vector<Vec2d>& uv,
+                              const std::vector<int>& uv_vertex, const std::vector<int>& corner_uv,
+                              const std::string& path);
+
 }  // namespace unfold::io

@@ -1,0 +1,398 @@
+// The atlas pipeline (atlas.h): repair -> charts -> parameterize each chart -> split the charts
+// that distort too much or fold -> pack -> wedge UVs on the input mesh. Each stage is its own
+// file (repair.cc, charts.cc, pack.cc); this one only strings them together and keeps the xref
+// from every output UV to its input vertex and corner.
+#include "unfold/atlas.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <set>
+#include <tuple>
+#include <unordered_map>
+
+#include "charts.h"
+#include "pack.h"
+#include "repair.h"
+
+namespace unfold {
+
+Status AtlasOptions::Validate() const {
+  if (!(std::isfinite(charts.max_angle_error) && charts.max_angle_error > 0))
+    return InvalidArgument("charts.max_angle_error: must be a finite number > 0 (radians)");
+  if (!(charts.max_area_distortion > 0 && charts.max_area_distortion <= 1))
+    return InvalidArgument("charts.max_area_distortion: must be in (0, 1]");
+  if (charts.max_charts < 0) return InvalidArgument("charts.max_charts: must be >= 0 (0 = no limit)");
+  if (packing.resolution < 16 || packing.resolution > 16384)
+    return InvalidArgument("packing.resolution: must be an integer in [16, 16384]");
+  if (packing.padding < 0 || packing.padding > 64)
+    return InvalidArgument("packing.padding: must be an integer in [0, 64]");
+  return Status::Ok();
+}
+
+PolygonMesh split_mesh(const PolygonMesh& mesh, const Atlas& atlas) {
+  PolygonMesh out;
+  out.positions.resize(atlas.uv.size());
+  for (std::size_t i = 0; i < atlas.uv.size(); ++i) out.positions[i] = mesh.positions[atlas.uv_vertex[i]];
+  std::vector<int> face;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (f >= atlas.face_chart.size() || atlas.face_chart[f] < 0) continue;
+    face.assign(atlas.corner_uv.begin() + mesh.face_offsets[f], atlas.corner_uv.begin() + mesh.face_offsets[f + 1]);
+    if (f < atlas.face_reversed.size() && atlas.face_reversed[f]) std::reverse(face.begin(), face.end());
+    out.add_face(face);
+  }
+  return out;
+}
+
+namespace {
+
+using internal::ChartGrower;
+using internal::RepairedMesh;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kScreenAreaSlack = 0.1;
+
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+struct ChartLayout {
+  std::vector<int> faces;     // repaired faces
+  std::vector<int> vertices;  // local vertex -> repaired vertex
+  std::vector<Vec2d> uv;      // per local vertex, at the chart's 3D scale
+  Parameterization result;
+  bool planar = false;        // a single face laid out in its own plane
+  double area_3d = 0;
+};
+
+double signed_area(const PolygonMesh& m, const std::vector<Vec2d>& uv) {
+  double a = 0;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const int* v = m.face_begin(f);
+    for (int k = 1; k + 1 < m.face_size(f); ++k) {
+      const Vec2d& p = uv[v[0]];
+      const Vec2d& q = uv[v[k]];
+      const Vec2d& r = uv[v[k + 1]];
+      a += 0.5 * ((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]));
+    }
+  }
+  return a;
+}
+
+class Flattener {
+ public:
+  Flattener(const RepairedMesh& r, const ChartGrower& grower, const ProgressCallback& progress)
+      : r_(r), grower_(grower), progress_(progress), local_of_(r.mesh.num_vertices(), -1) {}
+
+  // Lays out one chart: the core method, or a single face in its own plane.
+  StatusOr<ChartLayout> flatten(const std::vector<int>& faces, const ParameterizeOptions& options) {
+    const PolygonMesh& m = r_.mesh;
+    ChartLayout out;
+    out.faces = faces;
+    PolygonMesh cm;
+    std::vector<int> face;
+    for (int f : faces) {
+      out.area_3d += grower_.face_areas()[f];
+      face.clear();
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+        const int v = m.face_indices[c];
+        if (local_of_[v] < 0) {
+          local_of_[v] = static_cast<int>(out.vertices.size());
+          out.vertices.push_back(v);
+          cm.positions.push_back(m.positions[v]);
+        }
+        face.push_back(local_of_[v]);
+      }
+      cm.add_face(face);
+    }
+    for (int v : out.vertices) local_of_[v] = -1;
+    if (faces.size() == 1) {
+      out.planar = true;
+      out.uv = planar_layout(cm, grower_.face_normals()[faces[0]]);
+      out.result.metrics = compute_metrics(cm, out.uv);
+      out.result.summary.termination = Termination::kLinearSolve;
+      return out;
+    }
+    StatusOr<Parameterization> res = parameterize(cm, options, progress_);
+    if (!res.ok()) return res.status();
+    out.result = std::move(res).value();
+    out.uv = out.result.uv;
+    for (const Vec2d& p : out.uv)
+      if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return SolverFailed("non-finite chart layout");
+    // Common texel density: every chart at the scale of its 3D area.
+    const double a = signed_area(cm, out.uv);
+    if (!(a > 0)) return SolverFailed("the chart layout has no positive area");
+    const double s = std::sqrt(out.area_3d / a);
+    for (Vec2d& p : out.uv) p = {p[0] * s, p[1] * s};
+    return out;
+  }
+
+ private:
+  static std::vector<Vec2d> planar_layout(const PolygonMesh& cm, const Vec3d& n) {
+    const Vec3d& o = cm.positions[0];
+    Vec3d u{cm.positions[1][0] - o[0], cm.positions[1][1] - o[1], cm.positions[1][2] - o[2]};
+    const double ul = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    u = {u[0] / ul, u[1] / ul, u[2] / ul};
+    const Vec3d w{n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0]};
+    std::vector<Vec2d> uv(cm.positions.size());
+    for (std::size_t v = 0; v < uv.size(); ++v) {
+      const Vec3d d{cm.positions[v][0] - o[0], cm.positions[v][1] - o[1], cm.positions[v][2] - o[2]};
+      uv[v] = {d[0] * u[0] + d[1] * u[1] + d[2] * u[2], d[0] * w[0] + d[1] * w[1] + d[2] * w[2]};
+    }
+    return uv;
+  }
+
+  const RepairedMesh& r_;
+  const ChartGrower& grower_;
+  const ProgressCallback& progress_;
+  std::vector<int> local_of_;
+};
+
+// The fields that make two option sets solve the same problem.
+std::tuple<double, double, double, double, double, double, int, int, int, int> options_to_compare(
+    const ParameterizeOptions& o) {
+  const EnergyWeights& w = o.weights;
+  return {w.conformal, w.circle, w.boundary_length, w.edge_length, w.area, w.boundary_angle,
+          static_cast<int>(o.structure), static_cast<int>(o.dual_point), static_cast<int>(o.boundary),
+          static_cast<int>(o.boundary_dual)};
+}
+
+std::string join_counts(const std::map<std::string, int>& counts) {
+  std::string s;
+  for (const auto& [name, n] : counts) s += (s.empty() ? "" : ", ") + name + " " + std::to_string(n);
+  return s;
+}
+
+}  // namespace
+
+StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOptions& options,
+                                   const AtlasOptions& atlas_options, const ProgressCallback& progress) {
+  const auto t_start = Clock::now();
+  if (Status s = options.Validate(); !s.ok()) return s;
+  if (Status s = atlas_options.Validate(); !s.ok()) return s;
+  if (progress && !progress({Stage::kValidating, 0, 0})) return Cancelled("cancelled while validating");
+  ParameterizeOptions chart_options = options;
+  chart_options.pins.clear();  // input-vertex pins mean nothing once the mesh is cut
+
+  Atlas atlas;
+  Summary& summary = atlas.summary;
+  auto t = Clock::now();
+  StatusOr<RepairedMesh> repaired = internal::repair_mesh(mesh);
+  if (!repaired.ok()) return repaired.status();
+  const RepairedMesh& r = *repaired;
+  atlas.repairs = r.repairs;
+  summary.time_ms["repair"] = ms_since(t);
+
+  t = Clock::now();
+  ChartGrower grower(r);
+  std::vector<std::vector<int>> initial = grower.segment(internal::ChartingParams{});
+  summary.time_ms["charts"] = ms_since(t);
+
+  // Flatten; split what folds (always) or distorts too much (up to max_charts).
+  t = Clock::now();
+  // Charts are screened with one linear solve (the lscm preset: cheap, and as conformal as the
+  // others) so that a chart that must be split does not cost a full nonlinear solve first.
+  Flattener flattener(r, grower, progress);
+  ParameterizeOptions screen_options;
+  if (Status s = apply_preset("lscm", &screen_options); !s.ok()) return s;
+  const bool screen = options_to_compare(chart_options) != options_to_compare(screen_options);
+  struct Todo {
+    std::vector<int> faces;
+    bool screened = false;
+  };
+  std::deque<Todo> todo;
+  for (auto& c : initial) todo.push_back({std::move(c), !screen});
+  std::vector<ChartLayout> done;
+  int total = static_cast<int>(initial.size()), split_distortion = 0, split_invalid = 0;
+  const ChartOptions& co = atlas_options.charts;
+  while (!todo.empty()) {
+    Todo item = std::move(todo.front());
+    todo.pop_front();
+    const bool screening = !item.screened && item.faces.size() > 1;
+    StatusOr<ChartLayout> layout = flattener.flatten(item.faces, screening ? screen_options : chart_options);
+    if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
+    bool invalid = !layout.ok();
+    bool distorted = false;
+    if (layout.ok()) {
+      const Metrics& mt = layout->result.metrics;
+      invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0;
+      // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
+      // area ratio on the same chart, so screening allows that much more.
+      const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
+      distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
+    }
+    // A screening layout that folds only says the linear map folds: the nonlinear solve (with
+    // its injectivity safeguard) decides.
+    if (screening && invalid && layout.ok()) invalid = false;
+    const bool may_split = item.faces.size() > 1 &&
+                           (invalid || (distorted && (co.max_charts == 0 || total < co.max_charts)));
+    if (may_split) {
+      std::vector<std::vector<int>> pieces = grower.split(item.faces);
+      if (pieces.size() > 1) {
+        total += static_cast<int>(pieces.size()) - 1;
+        (invalid ? split_invalid : split_distortion) += 1;
+        for (auto& p : pieces) todo.push_back({std::move(p), !screen});
+        continue;
+      }
+    }
+    if (screening) {
+      todo.push_front({std::move(item.faces), true});  // passed: now the real solve
+      continue;
+    }
+    if (!layout.ok()) return layout.status();
+    done.push_back(std::move(layout).value());
+  }
+  summary.time_ms["parameterize"] = ms_since(t);
+
+  // Pack.
+  t = Clock::now();
+  std::vector<internal::PackChart> pack_in(done.size());
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    const ChartLayout& c = done[i];
+    std::unordered_map<int, int> local;
+    for (std::size_t k = 0; k < c.vertices.size(); ++k) local[c.vertices[k]] = static_cast<int>(k);
+    pack_in[i].uv = c.uv;
+    for (int f : c.faces) {
+      const int* v = r.mesh.face_begin(f);
+      for (int k = 1; k + 1 < r.mesh.face_size(f); ++k)
+        pack_in[i].triangles.push_back({local[v[0]], local[v[k]], local[v[k + 1]]});
+    }
+  }
+  StatusOr<internal::PackResult> packed = internal::pack_charts(pack_in, atlas_options.packing);
+  if (!packed.ok()) return packed.status();
+  summary.time_ms["pack"] = ms_since(t);
+
+  // Wedge UVs on the input mesh.
+  t = Clock::now();
+  atlas.charts = static_cast<int>(done.size());
+  atlas.corner_uv.assign(mesh.face_indices.size(), -1);
+  atlas.face_chart.assign(mesh.num_faces(), -1);
+  atlas.face_reversed.assign(mesh.num_faces(), 0);
+  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) atlas.face_reversed[r.face_to_input[f]] = r.reversed[f];
+  std::vector<int> local_of(r.mesh.num_vertices(), -1);
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    const ChartLayout& c = done[i];
+    const int base = static_cast<int>(atlas.uv.size());
+    for (std::size_t k = 0; k < c.vertices.size(); ++k) {
+      local_of[c.vertices[k]] = base + static_cast<int>(k);
+      atlas.uv.push_back(packed->uv[i][k]);
+      atlas.uv_vertex.push_back(r.vertex_to_input[c.vertices[k]]);
+    }
+    for (int f : c.faces) {
+      atlas.face_chart[r.face_to_input[f]] = static_cast<int>(i);
+      for (int cc = r.mesh.face_offsets[f]; cc < r.mesh.face_offsets[f + 1]; ++cc)
+        atlas.corner_uv[r.corner_to_input[cc]] = local_of[r.mesh.face_indices[cc]];
+    }
+    for (int v : c.vertices) local_of[v] = -1;
+  }
+  // Faces the repair dropped: a duplicate takes its original's UVs, others any UV of the vertex.
+  std::vector<int> any_uv(mesh.num_vertices(), -1);
+  for (std::size_t i = 0; i < atlas.uv_vertex.size(); ++i)
+    if (any_uv[atlas.uv_vertex[i]] < 0) any_uv[atlas.uv_vertex[i]] = static_cast<int>(i);
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (atlas.face_chart[f] >= 0) continue;
+    const int d = r.duplicate_of[f];
+    if (d >= 0) {
+      // Same vertices as face d: reversed like d, and once more if it runs the other way round.
+      const int n = mesh.face_size(f);
+      const int* fv = mesh.face_begin(f);
+      const int* dv = mesh.face_begin(d);
+      int k = 0;
+      while (k < n && fv[k] != dv[0]) ++k;
+      const bool opposite = k < n && n > 2 && fv[(k + 1) % n] != dv[1];
+      atlas.face_reversed[f] = static_cast<char>(atlas.face_reversed[d] ^ (opposite ? 1 : 0));
+    }
+    for (int c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const int v = mesh.face_indices[c];
+      if (d >= 0) {
+        for (int e = mesh.face_offsets[d]; e < mesh.face_offsets[d + 1]; ++e)
+          if (mesh.face_indices[e] == v) atlas.corner_uv[c] = atlas.corner_uv[e];
+      }
+      if (atlas.corner_uv[c] >= 0) continue;
+      if (any_uv[v] < 0) {
+        any_uv[v] = static_cast<int>(atlas.uv.size());
+        atlas.uv.push_back({0, 0});
+        atlas.uv_vertex.push_back(v);
+      }
+      atlas.corner_uv[c] = any_uv[v];
+    }
+  }
+
+  // Seams: edges whose two faces lie in different charts, by 3D length.
+  std::vector<int> chart_of_repaired(r.mesh.num_faces());
+  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) chart_of_repaired[f] = atlas.face_chart[r.face_to_input[f]];
+  double all_length = 0, seam_length = 0;
+  for (std::size_t c = 0; c < r.mesh.face_indices.size(); ++c) {
+    const int o = r.opposite[c];
+    if (o >= 0 && o < static_cast<int>(c)) continue;
+    const Vec3d& a = r.mesh.positions[r.mesh.face_indices[c]];
+    const Vec3d& b = r.mesh.positions[r.mesh.face_indices[internal::next_corner(r.mesh, r.corner_face, static_cast<int>(c))]];
+    const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    all_length += len;
+    if (o >= 0 && chart_of_repaired[r.corner_face[c]] != chart_of_repaired[r.corner_face[o]]) seam_length += len;
+  }
+  atlas.seam_length_ratio = all_length > 0 ? seam_length / all_length : 0;
+  atlas.packing_efficiency = packed->efficiency;
+
+  // Per-chart stats and the merged summary.
+  std::map<std::string, int> terminations;
+  std::set<std::string> algorithms, initializations, structures, notes;
+  int largest = -1, planar = 0;
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    const ChartLayout& c = done[i];
+    ChartStats st;
+    st.faces = static_cast<int>(c.faces.size());
+    st.area_3d = c.area_3d;
+    st.summary = c.result.summary;
+    st.metrics = c.result.metrics;
+    if (c.planar) {
+      st.summary.algorithm = "planar";
+      st.summary.initialization = "none";
+      st.summary.structure = "face";
+      ++planar;
+    } else {
+      const Summary& s = c.result.summary;
+      ++terminations[TerminationName(s.termination)];
+      algorithms.insert(s.algorithm);
+      initializations.insert(s.initialization);
+      structures.insert(s.structure);
+      for (const auto& n : s.notes) notes.insert(n);
+      summary.iterations += s.iterations;
+      summary.unknowns += s.unknowns;
+      auto add = [](EnergyBreakdown* to, const EnergyBreakdown& e) {
+        to->conformal += e.conformal, to->circle += e.circle, to->boundary_length += e.boundary_length;
+        to->edge_length += e.edge_length, to->area += e.area, to->boundary_angle += e.boundary_angle;
+        to->total += e.total;
+      };
+      add(&summary.initial_energy, s.initial_energy);
+      add(&summary.final_energy, s.final_energy);
+      for (const auto& [stage, ms] : s.time_ms)
+        if (stage != "total") summary.time_ms["chart_" + stage] += ms;
+      if (largest < 0 || c.faces.size() > done[largest].faces.size()) largest = static_cast<int>(i);
+    }
+    atlas.chart_stats.push_back(std::move(st));
+  }
+  auto merged = [](const std::set<std::string>& names, const char* none) {
+    return names.empty() ? std::string(none) : names.size() == 1 ? *names.begin() : std::string("mixed");
+  };
+  summary.algorithm = merged(algorithms, "planar");
+  summary.initialization = merged(initializations, "none");
+  summary.structure = merged(structures, "face");
+  summary.termination = largest >= 0 ? done[largest].result.summary.termination : Termination::kLinearSolve;
+  for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
+  summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(initial.size()) +
+                          " grown (" + std::to_string(split_distortion) + " splits for distortion, " +
+                          std::to_string(split_invalid) + " for folds or failures, " + std::to_string(planar) +
+                          " single faces laid flat)");
+  if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));
+  for (const auto& n : notes) summary.notes.push_back(n);
+  for (const auto& n : packed->notes) summary.notes.push_back(n);
+  if (progress && !progress({Stage::kMetrics, summary.iterations, summary.final_energy.total}))
+    return Cancelled("cancelled");
+  atlas.metrics = compute_metrics(split_mesh(mesh, atlas), atlas.uv);
+  summary.time_ms["metrics"] = ms_since(t);
+  summary.time_ms["total"] = ms_since(t_start);
+  return atlas;
+}
+
+}  // namespace unfold

@@ -1,0 +1,268 @@
+// Packing (atlas.h, stage 4), see pack.h. Footprints are kept as per-column row ranges: the
+// lowest and highest texel row a chart's triangles touch in each texel column (conservative:
+// exact y-extent of each triangle clipped to the column). The skyline then only needs, per
+// column, the first row above everything placed so far (holes under overhangs are given up).
+#include "pack.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace unfold::internal {
+namespace {
+
+constexpr int kEmpty = std::numeric_limits<int>::max();
+
+double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
+  return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+// Andrew's monotone chain.
+std::vector<Vec2d> convex_hull(std::vector<Vec2d> p) {
+  std::sort(p.begin(), p.end());
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return p;
+  std::vector<Vec2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+// A chart rotated to its minimum-area bounding rectangle, moved to the origin.
+struct Prepared {
+  std::vector<Vec2d> p;
+  double w = 0, h = 0;
+  double cos = 1, sin = 0;  // rotation applied
+  Vec2d shift{0, 0};        // then this translation
+};
+
+Prepared prepare(const PackChart& chart) {
+  Prepared out;
+  std::vector<Vec2d> used;
+  for (const auto& t : chart.triangles)
+    for (int v : t) used.push_back(chart.uv[v]);
+  const std::vector<Vec2d> hull = convex_hull(used);
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Vec2d& a = hull[i];
+    const Vec2d& b = hull[(i + 1) % hull.size()];
+    const double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+    if (!(len > 0)) continue;
+    const double c = (b[0] - a[0]) / len, s = (b[1] - a[1]) / len;
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const Vec2d& q : hull) {
+      const double x = c * q[0] + s * q[1], y = -s * q[0] + c * q[1];
+      lo[0] = std::min(lo[0], x), hi[0] = std::max(hi[0], x);
+      lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
+    }
+    const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+    if (area < best) {
+      best = area;
+      out.cos = c;
+      out.sin = s;
+    }
+  }
+  out.p.resize(chart.uv.size());
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (std::size_t v = 0; v < chart.uv.size(); ++v) {
+    const Vec2d& q = chart.uv[v];
+    out.p[v] = {out.cos * q[0] + out.sin * q[1], -out.sin * q[0] + out.cos * q[1]};
+  }
+  for (const Vec2d& q : used) {
+    const Vec2d r{out.cos * q[0] + out.sin * q[1], -out.sin * q[0] + out.cos * q[1]};
+    for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], r[d]), hi[d] = std::max(hi[d], r[d]);
+  }
+  if (used.empty()) lo[0] = lo[1] = hi[0] = hi[1] = 0;
+  out.shift = {-lo[0], -lo[1]};
+  for (auto& q : out.p) q = {q[0] - lo[0], q[1] - lo[1]};
+  out.w = hi[0] - lo[0];
+  out.h = hi[1] - lo[1];
+  return out;
+}
+
+// Texel-space position of a prepared point at scale s, turned by 90 degrees or not, with the
+// raw footprint starting at (pad, pad).
+Vec2d place_point(const Prepared& c, const Vec2d& p, double s, bool turned, int pad) {
+  if (turned) return {(c.h - p[1]) * s + pad, p[0] * s + pad};
+  return {p[0] * s + pad, p[1] * s + pad};
+}
+
+struct Footprint {
+  int width = 0;                  // dilated columns
+  std::vector<int> raw_bottom;    // per dilated column: lowest raw row (kEmpty if none)
+  std::vector<int> dilated_top;   // per dilated column: highest dilated row (-1 if none)
+};
+
+Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool turned, int pad) {
+  Footprint fp;
+  const double w = (turned ? c.h : c.w) * s;
+  fp.width = static_cast<int>(std::floor(w)) + 1 + 2 * pad;
+  std::vector<int> raw_top(fp.width, -1);
+  fp.raw_bottom.assign(fp.width, kEmpty);
+  for (const auto& t : chart.triangles) {
+    Vec2d q[3];
+    for (int k = 0; k < 3; ++k) q[k] = place_point(c, c.p[t[k]], s, turned, pad);
+    const double x0 = std::min({q[0][0], q[1][0], q[2][0]}), x1 = std::max({q[0][0], q[1][0], q[2][0]});
+    const int c0 = std::max(0, static_cast<int>(std::floor(x0)));
+    const int c1 = std::min(fp.width - 1, static_cast<int>(std::floor(x1)));
+    for (int col = c0; col <= c1; ++col) {
+      // y-extent of the triangle clipped to the strip col <= x <= col + 1.
+      double ylo = 1e300, yhi = -1e300;
+      for (int k = 0; k < 3; ++k) {
+        const Vec2d& a = q[k];
+        const Vec2d& b = q[(k + 1) % 3];
+        if (a[0] >= col && a[0] <= col + 1) ylo = std::min(ylo, a[1]), yhi = std::max(yhi, a[1]);
+        for (double x : {static_cast<double>(col), static_cast<double>(col + 1)}) {
+          if ((a[0] - x) * (b[0] - x) < 0) {
+            const double y = a[1] + (b[1] - a[1]) * (x - a[0]) / (b[0] - a[0]);
+            ylo = std::min(ylo, y), yhi = std::max(yhi, y);
+          }
+        }
+      }
+      if (ylo > yhi) continue;
+      fp.raw_bottom[col] = std::min(fp.raw_bottom[col], static_cast<int>(std::floor(ylo)));
+      raw_top[col] = std::max(raw_top[col], static_cast<int>(std::floor(yhi)));
+    }
+  }
+  // Dilation by pad texels (Chebyshev): a column's dilated top is the highest raw top within
+  // pad columns, plus pad.
+  fp.dilated_top.assign(fp.width, -1);
+  for (int col = 0; col < fp.width; ++col) {
+    if (raw_top[col] < 0) continue;
+    for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j)
+      fp.dilated_top[j] = std::max(fp.dilated_top[j], raw_top[col] + pad);
+  }
+  return fp;
+}
+
+struct Placement {
+  bool turned = false;
+  int x = 0, y = 0;
+};
+
+// Places every chart at scale s; false when something does not fit in res x res.
+bool try_pack(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
+              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+  std::vector<int> sky(res, 0);
+  out->assign(charts.size(), Placement{});
+  for (int i : order) {
+    int best_top = kEmpty, best_y = 0, best_x = 0;
+    bool best_turned = false;
+    for (bool turned : {false, true}) {
+      const Footprint fp = rasterise(charts[i], prep[i], s, turned, pad);
+      if (fp.width > res) continue;
+      int max_dtop = 0;
+      for (int v : fp.dilated_top) max_dtop = std::max(max_dtop, v);
+      for (int x = 0; x + fp.width <= res; ++x) {
+        int y = 0;
+        for (int col = 0; col < fp.width; ++col) {
+          if (fp.raw_bottom[col] == kEmpty) continue;
+          y = std::max(y, sky[x + col] - fp.raw_bottom[col]);
+        }
+        const int top = y + max_dtop;
+        if (top < best_top || (top == best_top && y < best_y)) {
+          best_top = top, best_y = y, best_x = x, best_turned = turned;
+        }
+      }
+    }
+    if (best_top == kEmpty || best_top >= res) return false;
+    const Footprint fp = rasterise(charts[i], prep[i], s, best_turned, pad);
+    for (int col = 0; col < fp.width; ++col)
+      if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
+    (*out)[i] = {best_turned, best_x, best_y};
+  }
+  return true;
+}
+
+double triangle_area(const Vec2d& a, const Vec2d& b, const Vec2d& c) { return 0.5 * std::abs(cross(a, b, c)); }
+
+}  // namespace
+
+StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options) {
+  PackResult result;
+  const int res = options.resolution;
+  std::vector<Prepared> prep;
+  prep.reserve(charts.size());
+  double area = 0;
+  for (const auto& c : charts) {
+    prep.push_back(prepare(c));
+    for (const auto& t : c.triangles) area += triangle_area(c.uv[t[0]], c.uv[t[1]], c.uv[t[2]]);
+  }
+  if (charts.empty() || !(area > 0)) return SolverFailed("pack: the charts have no area");
+  std::vector<int> order(charts.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return std::max(prep[a].w, prep[a].h) * std::min(prep[a].w, prep[a].h) >
+           std::max(prep[b].w, prep[b].h) * std::min(prep[b].w, prep[b].h);
+  });
+
+  std::vector<Placement> placement, best_placement;
+  int pad = options.padding;
+  double lo = 0, hi = 0;
+  const double s_full = res / std::sqrt(area);  // the charts' area would fill the atlas
+  for (;;) {
+    // Bracket: lo fits, hi does not.
+    double s = 0.8 * s_full;
+    bool fits = try_pack(charts, prep, order, s, res, pad, &placement);
+    if (fits) {
+      lo = s;
+      best_placement = placement;
+      hi = s_full * 1.01;
+    } else {
+      hi = s;
+      for (int k = 0; k < 30 && !fits; ++k) {
+        s *= 0.75;
+        fits = try_pack(charts, prep, order, s, res, pad, &placement);
+        if (fits) {
+          lo = s;
+          best_placement = placement;
+        } else {
+          hi = s;
+        }
+      }
+    }
+    if (fits) break;
+    if (pad == 0) return SolverFailed("pack: " + std::to_string(charts.size()) + " charts do not fit in " +
+                                      std::to_string(res) + "x" + std::to_string(res) + " texels");
+    pad /= 2;
+    result.notes.push_back("padding reduced to " + std::to_string(pad) + " texels: " +
+                           std::to_string(charts.size()) + " charts did not fit");
+  }
+  for (int it = 0; it < 10 && hi / lo > 1.002; ++it) {
+    const double s = std::sqrt(lo * hi);
+    if (try_pack(charts, prep, order, s, res, pad, &placement)) {
+      lo = s;
+      best_placement = placement;
+    } else {
+      hi = s;
+    }
+  }
+
+  result.padding = pad;
+  result.uv.resize(charts.size());
+  for (std::size_t i = 0; i < charts.size(); ++i) {
+    const Placement& pl = best_placement[i];
+    result.uv[i].resize(charts[i].uv.size());
+    for (std::size_t v = 0; v < charts[i].uv.size(); ++v) {
+      const Vec2d q = place_point(prep[i], prep[i].p[v], lo, pl.turned, pad);
+      result.uv[i][v] = {std::clamp((q[0] + pl.x) / res, 0.0, 1.0), std::clamp((q[1] + pl.y) / res, 0.0, 1.0)};
+    }
+  }
+  double packed = 0;
+  for (std::size_t i = 0; i < charts.size(); ++i)
+    for (const auto& t : charts[i].triangles)
+      packed += triangle_area(result.uv[i][t[0]], result.uv[i][t[1]], result.uv[i][t[2]]);
+  result.efficiency = packed;
+  return result;
+}
+
+}  // namespace unfold::internal

@@ -1,0 +1,330 @@
+// The atlas path (unfold/atlas.h) on every closed, multi-boundary, multi-component and bad mesh
+// of the shared fixture: every UV in [0,1], no flipped triangle, no two triangles on one texel
+// centre at the packing resolution, no chart inside another's gutter, every chart a disc, and
+// the output -> input vertex map consistent with the faces. Checked by atlas_check.h, not by
+// the library's own metrics.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "atlas_check.h"
+#include "unfold/atlas.h"
+#include "unfold/io/mesh_io.h"
+#include "unfold/json/atlas_json.h"
+
+namespace unfold {
+namespace {
+
+namespace fs = std::filesystem;
+using atlas_test::Tri;
+using atlas_test::UV;
+
+const std::string kMeshDir = UNFOLD_MESH_DIR;
+constexpr std::size_t kSmallTestMaxFaces = 3000;  // UNFOLD_SMALL_TESTS=1 (sanitizers): skip larger
+
+bool small_tests() {
+  const char* v = std::getenv("UNFOLD_SMALL_TESTS");
+  return v != nullptr && std::string(v) != "" && std::string(v) != "0";
+}
+
+std::vector<std::string> files_in(const std::vector<std::string>& folders) {
+  std::vector<std::string> out;
+  for (const auto& folder : folders) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(kMeshDir + "/" + folder, ec))
+      if (e.is_regular_file()) out.push_back(folder + "/" + e.path().filename().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+ParameterizeOptions default_options() {
+  ParameterizeOptions o;
+  EXPECT_TRUE(apply_preset("abf_like", &o).ok());
+  return o;
+}
+
+// The independent checks of atlas_check.h on an atlas of `mesh`.
+void expect_valid_atlas(const PolygonMesh& mesh, const Atlas& a, const AtlasOptions& options,
+                        const std::string& name) {
+  ASSERT_EQ(a.corner_uv.size(), mesh.face_indices.size()) << name;
+  ASSERT_EQ(a.face_chart.size(), mesh.num_faces()) << name;
+  ASSERT_EQ(a.face_reversed.size(), mesh.num_faces()) << name;
+  ASSERT_EQ(a.uv.size(), a.uv_vertex.size()) << name;
+  // The xref: every corner's UV belongs to the corner's own input vertex.
+  for (std::size_t c = 0; c < mesh.face_indices.size(); ++c) {
+    ASSERT_GE(a.corner_uv[c], 0) << name;
+    ASSERT_LT(a.corner_uv[c], static_cast<int>(a.uv.size())) << name;
+    ASSERT_EQ(a.uv_vertex[a.corner_uv[c]], mesh.face_indices[c]) << name << ": corner " << c;
+  }
+  std::vector<UV> uv(a.uv.begin(), a.uv.end());
+  std::vector<Tri> tris;
+  int kept = 0;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (a.face_chart[f] < 0) continue;
+    ++kept;
+    ASSERT_LT(a.face_chart[f], a.charts) << name;
+    // The face as written: reversed where the repair reoriented it.
+    std::vector<int> c(a.corner_uv.begin() + mesh.face_offsets[f], a.corner_uv.begin() + mesh.face_offsets[f + 1]);
+    if (a.face_reversed[f]) std::reverse(c.begin(), c.end());
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k) tris.push_back({{c[0], c[k], c[k + 1]}, a.face_chart[f]});
+  }
+  EXPECT_GT(kept, 0) << name;
+  EXPECT_EQ(static_cast<int>(a.chart_stats.size()), a.charts) << name;
+  const atlas_test::LayoutReport r = atlas_test::check_layout(uv, tris, options.packing.resolution, options.packing.padding);
+  EXPECT_EQ(r.outside, 0) << name;
+  EXPECT_EQ(r.flipped, 0) << name << ": " << r.first_problem;
+  EXPECT_EQ(r.overlap_texels, 0) << name << ": " << r.first_problem;
+  EXPECT_EQ(r.gutter_texels, 0) << name << ": " << r.first_problem;
+  const auto bad = atlas_test::non_disc_charts(tris);
+  EXPECT_TRUE(bad.empty()) << name << ": chart " << (bad.empty() ? 0 : bad.begin()->first) << ": "
+                           << (bad.empty() ? "" : bad.begin()->second);
+  // The library's own numbers agree.
+  EXPECT_EQ(a.metrics.flipped_faces, 0) << name;
+  EXPECT_EQ(a.metrics.overlapping_faces, 0) << name;
+  EXPECT_GT(a.packing_efficiency, 0) << name;
+  EXPECT_LE(a.packing_efficiency, 1) << name;
+  EXPECT_GE(a.seam_length_ratio, 0) << name;
+  EXPECT_LE(a.seam_length_ratio, 1) << name;
+}
+
+class AtlasMeshes : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AtlasMeshes, OneValidAtlas) {
+  StatusOr<io::MeshFile> file = io::read_mesh_file(kMeshDir + "/" + GetParam());
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  if (small_tests() && file->mesh.num_faces() > kSmallTestMaxFaces)
+    GTEST_SKIP() << GetParam() << ": " << file->mesh.num_faces() << " faces (UNFOLD_SMALL_TESTS=1)";
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(file->mesh, default_options(), options);
+  ASSERT_TRUE(a.ok()) << GetParam() << ": " << a.status().ToString();
+  expect_valid_atlas(file->mesh, *a, options, GetParam());
+  if (GetParam().rfind("closed/", 0) == 0) {
+    EXPECT_GE(a->charts, 2) << "a closed surface needs a seam";
+  }
+  EXPECT_GT(a->seam_length_ratio, 0) << GetParam();
+}
+
+std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
+  std::string name = info.param;
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, AtlasMeshes,
+                         ::testing::ValuesIn(files_in({"closed", "boundary_multi", "multi_component"})), test_name);
+
+// Bad input: repaired into a valid atlas, or a clear kInvalidMesh; never a crash.
+class AtlasBadMeshes : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AtlasBadMeshes, RepairedOrRefused) {
+  StatusOr<io::MeshFile> file = io::read_mesh_file(kMeshDir + "/" + GetParam());
+  if (!file.ok()) GTEST_SKIP() << "unreadable: " << file.status().ToString();
+  if (small_tests() && file->mesh.num_faces() > kSmallTestMaxFaces) GTEST_SKIP() << "large";
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(file->mesh, default_options(), options);
+  if (!a.ok()) {
+    EXPECT_EQ(a.status().code(), StatusCode::kInvalidMesh) << a.status().ToString();
+    EXPECT_FALSE(a.status().message().empty());
+    return;
+  }
+  expect_valid_atlas(file->mesh, *a, options, GetParam());
+}
+
+INSTANTIATE_TEST_SUITE_P(Bad, AtlasBadMeshes, ::testing::ValuesIn(files_in({"bad"})), test_name);
+
+StatusOr<Atlas> atlas_of(const std::string& file) {
+  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/" + file);
+  if (!f.ok()) return f.status();
+  return parameterize_atlas(f->mesh, default_options(), AtlasOptions{});
+}
+
+bool mentions(const std::vector<std::string>& lines, const std::string& what) {
+  return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(what) != std::string::npos; });
+}
+
+TEST(AtlasRepair, ReportsWhatItChanged) {
+  StatusOr<Atlas> a = atlas_of("bad/hourglass_ico.obj");  // two spheres pinched at one vertex
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_TRUE(mentions(a->repairs, "split 1 vertex")) << ::testing::PrintToString(a->repairs);
+  a = atlas_of("bad/fan3.obj");  // three triangles on one edge
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_TRUE(mentions(a->repairs, "non-manifold edge")) << ::testing::PrintToString(a->repairs);
+  // A square whose first triangle is repeated back to back (same vertex indices).
+  PolygonMesh sq;
+  sq.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  sq.add_face({0, 1, 2});
+  sq.add_face({0, 2, 3});
+  sq.add_face({0, 2, 1});
+  a = parameterize_atlas(sq, default_options(), AtlasOptions{});
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_TRUE(mentions(a->repairs, "dropped 1 duplicate face")) << ::testing::PrintToString(a->repairs);
+  EXPECT_EQ(a->face_chart[2], -1);
+  EXPECT_EQ(a->face_reversed[2], 1);  // it runs the other way round: written reversed
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(a->uv_vertex[a->corner_uv[6 + k]], sq.face_indices[6 + k]);
+  a = atlas_of("closed/sphere.obj");  // nothing to repair
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_TRUE(a->repairs.empty()) << ::testing::PrintToString(a->repairs);
+}
+
+TEST(AtlasRepair, FlippedFacesAreReoriented) {
+  // A closed octahedron with two faces written clockwise: one consistent, outward surface.
+  PolygonMesh m;
+  m.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  const int faces[8][3] = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  for (int f = 0; f < 8; ++f) {
+    if (f == 1 || f == 6) {
+      m.add_face({faces[f][0], faces[f][2], faces[f][1]});
+    } else {
+      m.add_face({faces[f][0], faces[f][1], faces[f][2]});
+    }
+  }
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), AtlasOptions{});
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  EXPECT_TRUE(mentions(a->repairs, "reoriented 2 faces")) << ::testing::PrintToString(a->repairs);
+  expect_valid_atlas(m, *a, AtlasOptions{}, "octahedron");
+}
+
+TEST(AtlasCharts, DiscStaysOneChartUnlessItsDistortionDemandsMore) {
+  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/disk/cat_head.obj");
+  ASSERT_TRUE(f.ok());
+  AtlasOptions lenient;
+  lenient.charts.max_angle_error = 1;
+  lenient.charts.max_area_distortion = 1;
+  StatusOr<Atlas> one = parameterize_atlas(f->mesh, default_options(), lenient);
+  ASSERT_TRUE(one.ok()) << one.status().ToString();
+  EXPECT_EQ(one->charts, 1);
+  EXPECT_EQ(one->seam_length_ratio, 0);
+  expect_valid_atlas(f->mesh, *one, lenient, "cat_head lenient");
+  // The same disc with a strict area limit is split.
+  AtlasOptions strict;
+  strict.charts.max_area_distortion = 0.02;
+  StatusOr<Atlas> split = parameterize_atlas(f->mesh, default_options(), strict);
+  ASSERT_TRUE(split.ok()) << split.status().ToString();
+  EXPECT_GT(split->charts, 1);
+  EXPECT_GT(split->metrics.area_ratio_mean, one->metrics.area_ratio_mean);
+  expect_valid_atlas(f->mesh, *split, strict, "cat_head strict");
+  // A flat disc under the default limits: one chart.
+  StatusOr<Atlas> grid = atlas_of("disk/grid.off");
+  ASSERT_TRUE(grid.ok()) << grid.status().ToString();
+  EXPECT_EQ(grid->charts, 1);
+}
+
+TEST(AtlasCharts, MaxChartsStopsDistortionSplits) {
+  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/torus.obj");
+  ASSERT_TRUE(f.ok());
+  AtlasOptions strict;
+  strict.charts.max_angle_error = 0.001;  // demands splits everywhere
+  StatusOr<Atlas> many = parameterize_atlas(f->mesh, default_options(), strict);
+  ASSERT_TRUE(many.ok()) << many.status().ToString();
+  AtlasOptions capped = strict;
+  capped.charts.max_charts = 12;
+  StatusOr<Atlas> few = parameterize_atlas(f->mesh, default_options(), capped);
+  ASSERT_TRUE(few.ok()) << few.status().ToString();
+  EXPECT_GT(many->charts, few->charts);
+  EXPECT_LE(few->charts, 12 + 1);  // the last split may add one more than asked
+}
+
+TEST(AtlasCharts, PerChartStatsCoverTheMesh) {
+  StatusOr<Atlas> a = atlas_of("multi_component/teapot.obj");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  int faces = 0;
+  for (const ChartStats& c : a->chart_stats) {
+    faces += c.faces;
+    EXPECT_GT(c.area_3d, 0);
+    EXPECT_EQ(c.metrics.flipped_faces, 0);
+  }
+  EXPECT_EQ(faces, a->metrics.faces);
+}
+
+TEST(AtlasOptionsTest, ValidateNamesTheField) {
+  AtlasOptions o;
+  EXPECT_TRUE(o.Validate().ok());
+  o.charts.max_angle_error = -1;
+  EXPECT_NE(o.Validate().message().find("charts.max_angle_error"), std::string::npos);
+  o = AtlasOptions{};
+  o.packing.resolution = 8;
+  EXPECT_NE(o.Validate().message().find("packing.resolution"), std::string::npos);
+  o = AtlasOptions{};
+  o.packing.padding = 100;
+  EXPECT_NE(o.Validate().message().find("packing.padding"), std::string::npos);
+  PolygonMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  m.add_face({0, 1, 2});
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), o);
+  EXPECT_EQ(a.status().code(), StatusCode::kInvalidArgument);
+}
+
+TEST(AtlasOptionsTest, JsonKeysAndErrors) {
+  ParameterizeOptions p;
+  AtlasOptions a;
+  const nlohmann::json ok = nlohmann::json::parse(
+      R"({"preset": "lscm", "charts": {"max_angle_error": 0.2, "max_charts": 5}, "packing": {"resolution": 512, "padding": 2}})");
+  ASSERT_TRUE(parse_atlas_options(ok, &p, &a).ok());
+  EXPECT_EQ(a.charts.max_angle_error, 0.2);
+  EXPECT_EQ(a.charts.max_charts, 5);
+  EXPECT_EQ(a.packing.resolution, 512);
+  EXPECT_EQ(a.packing.padding, 2);
+  EXPECT_EQ(p.boundary_dual, BoundaryDual::kMidpoint);  // the lscm preset
+  auto message = [&](const char* text) {
+    ParameterizeOptions pp;
+    AtlasOptions aa;
+    return parse_atlas_options(nlohmann::json::parse(text), &pp, &aa).message();
+  };
+  EXPECT_EQ(message(R"({"charts": {"max_angel": 1}})").rfind("options.charts.max_angel: unknown key", 0), 0u);
+  EXPECT_EQ(message(R"({"packing": {"resolution": 10}})").rfind("options.packing.resolution", 0), 0u);
+  EXPECT_EQ(message(R"({"packing": {"padding": 1.5}})").rfind("options.packing.padding", 0), 0u);
+  EXPECT_EQ(message(R"({"packing": 3})").rfind("options.packing: must be an object", 0), 0u);
+  EXPECT_EQ(message(R"({"chart": {}})").rfind("options.chart: unknown key", 0), 0u);
+  // Round trip.
+  ParameterizeOptions p2;
+  AtlasOptions a2;
+  ASSERT_TRUE(parse_atlas_options(atlas_options_to_json(a), &p2, &a2).ok());
+  EXPECT_EQ(a2.packing.resolution, a.packing.resolution);
+  EXPECT_EQ(a2.charts.max_charts, a.charts.max_charts);
+}
+
+TEST(AtlasStatsJson, TopLevelKeysDescribeTheWhole) {
+  StatusOr<Atlas> a = atlas_of("multi_component/gazebo.obj");
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  const nlohmann::json j = atlas_stats_to_json(*a);
+  for (const std::string& k : atlas_stats_keys()) EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["charts"], a->charts);
+  EXPECT_EQ(j["chart_stats"].size(), static_cast<std::size_t>(a->charts));
+  EXPECT_EQ(j["faces"], a->metrics.faces);
+  int faces = 0;
+  for (const auto& c : j["chart_stats"]) faces += c["faces"].get<int>();
+  EXPECT_EQ(faces, j["faces"].get<int>());
+}
+
+TEST(AtlasIo, ObjWritesOneVtPerChartCorner) {
+  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/sphere.obj");
+  ASSERT_TRUE(f.ok());
+  StatusOr<Atlas> a = parameterize_atlas(f->mesh, default_options(), AtlasOptions{});
+  ASSERT_TRUE(a.ok());
+  StatusOr<std::string> text = io::encode_mesh_wedges(*f, a->uv, a->uv_vertex, a->corner_uv, io::MeshFormat::kObj);
+  ASSERT_TRUE(text.ok()) << text.status().ToString();
+  StatusOr<io::MeshFile> back = io::read_mesh_bytes(*text, "obj");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->mesh.num_vertices(), f->mesh.num_vertices());
+  EXPECT_EQ(back->mesh.face_indices, f->mesh.face_indices);
+  EXPECT_EQ(back->obj.num_texcoords, static_cast<int>(a->uv.size()));
+  EXPECT_GT(a->uv.size(), f->mesh.num_vertices());  // seams split UVs
+  // PLY: split vertices, one UV each.
+  StatusOr<std::string> ply = io::encode_mesh_wedges(*f, a->uv, a->uv_vertex, a->corner_uv, io::MeshFormat::kPly);
+  ASSERT_TRUE(ply.ok());
+  StatusOr<io::MeshFile> pb = io::read_mesh_bytes(*ply, "ply");
+  ASSERT_TRUE(pb.ok()) << pb.status().ToString();
+  EXPECT_EQ(pb->mesh.num_vertices(), a->uv.size());
+  std::vector<int> bad_corner = a->corner_uv;
+  bad_corner[0] = -1;
+  EXPECT_FALSE(io::encode_mesh_wedges(*f, a->uv, a->uv_vertex, bad_corner, io::MeshFormat::kObj).ok());
+}
+
+}  // namespace
+}  // namespace unfold
