@@ -285,7 +285,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     }
     for (int v : c.vertices) local_of[v] = -1;
   }
-  // Faces the repair dropped: a duplicate takes its original's UVs, others any UV of the vertex.
+  // Faces the repair dropped: a duplicate takes its original's UVs; a degenerate face gets its
+  // own UVs, all at one point of the atlas (a UV triangle of zero area overlaps nothing).
   std::vector<int> any_uv(mesh.num_vertices(), -1);
   for (std::size_t i = 0; i < atlas.uv_vertex.size(); ++i)
     if (any_uv[atlas.uv_vertex[i]] < 0) any_uv[atlas.uv_vertex[i]] = static_cast<int>(i);
@@ -309,12 +310,18 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
           if (mesh.face_indices[e] == v) atlas.corner_uv[c] = atlas.corner_uv[e];
       }
       if (atlas.corner_uv[c] >= 0) continue;
-      if (any_uv[v] < 0) {
-        any_uv[v] = static_cast<int>(atlas.uv.size());
-        atlas.uv.push_back({0, 0});
-        atlas.uv_vertex.push_back(v);
+      Vec2d at{0, 0};
+      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e)
+        if (any_uv[mesh.face_indices[e]] >= 0) {
+          at = atlas.uv[any_uv[mesh.face_indices[e]]];
+          break;
+        }
+      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e) {
+        atlas.corner_uv[e] = static_cast<int>(atlas.uv.size());
+        atlas.uv.push_back(at);
+        atlas.uv_vertex.push_back(mesh.face_indices[e]);
       }
-      atlas.corner_uv[c] = any_uv[v];
+      break;
     }
   }
 

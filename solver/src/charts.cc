@@ -36,6 +36,24 @@ ChartGrower::ChartGrower(const RepairedMesh& mesh) : r_(mesh) {
     area_[f] = 0.5 * len;
     normal_[f] = len > 0 ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 1};
   }
+  // Angle defects; vertices on a boundary half-edge get none (they never become interior).
+  std::vector<double> angle_sum(m.num_vertices(), 0);
+  std::vector<char> on_boundary(m.num_vertices(), 0);
+  for (std::size_t f = 0; f < nf; ++f) {
+    const int* v = m.face_begin(f);
+    const int k = m.face_size(f);
+    for (int i = 0; i < k; ++i) {
+      const Vec3d& p = m.positions[v[i]];
+      const Vec3d& a = m.positions[v[(i + 1) % k]];
+      const Vec3d& b = m.positions[v[(i + k - 1) % k]];
+      const Vec3d x{a[0] - p[0], a[1] - p[1], a[2] - p[2]}, y{b[0] - p[0], b[1] - p[1], b[2] - p[2]};
+      const Vec3d c{x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]};
+      angle_sum[v[i]] += std::atan2(std::sqrt(dot(c, c)), dot(x, y));
+      if (r_.opposite[m.face_offsets[f] + i] < 0) on_boundary[v[i]] = on_boundary[v[(i + 1) % k]] = 1;
+    }
+  }
+  defect_.resize(m.num_vertices());
+  for (std::size_t v = 0; v < defect_.size(); ++v) defect_[v] = on_boundary[v] ? 0 : std::abs(2 * M_PI - angle_sum[v]);
   chart_.assign(nf, -1);
   stamp_[0].assign(m.num_vertices(), 0);
   stamp_[1].assign(m.num_vertices(), 0);
@@ -68,7 +86,20 @@ void ChartGrower::mark(int f, int chart, std::vector<int>* stamp, int value) {
   for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) (*stamp)[m.face_indices[c]] = value;
 }
 
-void ChartGrower::grow(int chart, std::vector<int>* members, double cos_cone) {
+double ChartGrower::interior_defect(int f, int chart) const {
+  // A corner whose two edges in f are both shared with the chart closes its fan.
+  const PolygonMesh& m = r_.mesh;
+  const int begin = m.face_offsets[f], n = m.face_size(f);
+  double sum = 0;
+  for (int k = 0; k < n; ++k) {
+    const int o1 = r_.opposite[begin + k], o0 = r_.opposite[begin + (k + n - 1) % n];
+    if (o1 >= 0 && o0 >= 0 && chart_[r_.corner_face[o1]] == chart && chart_[r_.corner_face[o0]] == chart)
+      sum += defect_[m.face_indices[begin + k]];
+  }
+  return sum;
+}
+
+void ChartGrower::grow(int chart, std::vector<int>* members, double cos_cone, double budget) {
   const PolygonMesh& m = r_.mesh;
   const int s = ++next_stamp_;
   Vec3d sum{0, 0, 0};
@@ -92,12 +123,16 @@ void ChartGrower::grow(int chart, std::vector<int>* members, double cos_cone) {
   };
   Vec3d n = axis();
   for (int f : *members) push_neighbours(f, n);
+  double used = 0;  // curvature of the chart's interior (members given: counted as we go)
   while (!queue.empty()) {
     const int g = queue.top().second;
     queue.pop();
     if (chart_[g] != -1) continue;
-    if (dot(normal_[g], n) < cos_cone) continue;
     if (!can_add(g, chart, stamp_[0], s)) continue;
+    const double extra = budget > 0 ? interior_defect(g, chart) : 0;
+    const bool developable = budget > 0 && used + extra <= budget;
+    if (!developable && dot(normal_[g], n) < cos_cone) continue;
+    used += extra;
     mark(g, chart, &stamp_[0], s);
     members->push_back(g);
     for (int d = 0; d < 3; ++d) sum[d] += area_[g] * normal_[g][d];
@@ -175,7 +210,7 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
       if (chart_[f] != -1) continue;
       const int id = static_cast<int>(charts.size());
       charts.push_back({f});
-      grow(id, &charts.back(), cos_cone);
+      grow(id, &charts.back(), cos_cone, params.curvature_budget);
     }
     // Tiny charts are dissolved; their neighbours absorb them with a wider cone.
     bool dissolved = false;

@@ -6,6 +6,7 @@
 // component that already is a disc stays one chart.
 #pragma once
 
+#include <cmath>
 #include <vector>
 
 #include "repair.h"
@@ -16,6 +17,10 @@ struct ChartingParams {
   double cone_deg = 66;          // face normals within this angle of the chart's mean normal
   double relaxed_cone_deg = 85;  // when tiny charts are absorbed by their neighbours
   int min_chart_faces = 12;      // charts with fewer faces are dissolved into their neighbours
+  // Developable growth: a face may also join, whatever its normal, while the summed |angle
+  // defect| (discrete Gaussian curvature) of the chart's interior vertices stays below this.
+  // A flat-sided box unfolds into one net; a smooth surface gets caps of bounded curvature.
+  double curvature_budget = 0.5 * M_PI;
 };
 
 class ChartGrower {
@@ -37,13 +42,16 @@ class ChartGrower {
   void mark(int f, int chart, std::vector<int>* stamp, int value);
   // Grows `chart` (its faces in *members) over unassigned faces whose normal is within
   // acos(cos_cone) of the chart's mean normal, appending them to *members.
-  void grow(int chart, std::vector<int>* members, double cos_cone);
+  void grow(int chart, std::vector<int>* members, double cos_cone, double budget = 0);
+  // Summed |angle defect| of the corners of f that adding it to `chart` makes interior.
+  double interior_defect(int f, int chart) const;
   // True when `faces` (one component) is a topological disc.
   bool is_disc(const std::vector<int>& faces) const;
 
   const RepairedMesh& r_;
   std::vector<Vec3d> normal_;  // unit (Newell) normal per face
   std::vector<double> area_;
+  std::vector<double> defect_;  // per vertex: |2 pi - angle sum| (0 on the mesh boundary)
   std::vector<int> chart_;     // face -> chart, -1 unassigned
   std::vector<int> stamp_[2];  // per vertex: the stamp of the chart that last touched it
   int next_stamp_ = 0;

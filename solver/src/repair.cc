@@ -60,6 +60,8 @@ std::vector<int> corner_faces(const PolygonMesh& m) {
   return cf;
 }
 
+constexpr double kNeedle = 1e-12;
+
 std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
@@ -124,8 +126,13 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in) {
       Vec3d normal{0, 0, 0};
       const Vec3d& o = in.positions[corners[0]];
       for (std::size_t k = 1; k + 1 < corners.size(); ++k) {
-        const Vec3d t = cross(sub(in.positions[corners[k]], o), sub(in.positions[corners[k + 1]], o));
-        if (!(norm(t) * 0.5 > area_eps)) bad = true;
+        const Vec3d& b = in.positions[corners[k]];
+        const Vec3d& c = in.positions[corners[k + 1]];
+        const Vec3d t = cross(sub(b, o), sub(c, o));
+        // Zero area, or a needle the metrics (metrics.cc) would skip as degenerate:
+        // twice the area below 1e-12 times the longest edge squared.
+        const double l = std::max({norm(sub(b, o)), norm(sub(c, b)), norm(sub(o, c))});
+        if (!(norm(t) * 0.5 > area_eps) || !(norm(t) > kNeedle * l * l)) bad = true;
         for (int d = 0; d < 3; ++d) normal[d] += t[d];
       }
       if (!(norm(normal) * 0.5 > area_eps)) bad = true;

@@ -5,3 +5,11 @@ unfold_add_test(atlas_test SOURCES atlas_test.cc LIBS unfold_solver unfold_io un
 add_executable(atlas_measure ${CMAKE_SOURCE_DIR}/bench/atlas_measure.cc)
 target_include_directories(atlas_measure PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
 target_link_libraries(atlas_measure PRIVATE unfold_gltf unfold_solver unfold_warnings)
+
+# glTF samples through the atlas, with the Khronos validator (tools/node, see tests/gltf).
+unfold_add_test(atlas_gltf_test SOURCES atlas_gltf_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
+                LIBS unfold_gltf unfold_solver)
+target_include_directories(atlas_gltf_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src ${CMAKE_SOURCE_DIR}/tests/gltf)
+target_compile_definitions(atlas_gltf_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")

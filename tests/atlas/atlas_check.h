@@ -33,10 +33,12 @@ inline double signed_area(const UV& a, const UV& b, const UV& c) {
   return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
 }
 
-// `flip_sign`: +1 when counter-clockwise UV triangles are the front (OBJ-style v up), -1 for
-// glTF's v-from-the-top texture coordinates.
+// `rounding`: the coordinate error of the stored UVs (0 for doubles; 2^-24 for 32-bit floats in
+// [0,1]): a triangle whose signed area lies within rounding * perimeter of zero is a needle the
+// storage cannot orient, neither flipped nor rasterised.
 inline LayoutReport check_layout(const std::vector<UV>& uv, const std::vector<Tri>& tris, int resolution,
-                                 int padding, double flip_sign = 1) {
+                                 int padding, double rounding = 0) {
+  const double flip_sign = 1;
   LayoutReport r;
   for (const UV& p : uv)
     if (!(p[0] >= 0 && p[0] <= 1 && p[1] >= 0 && p[1] <= 1)) ++r.outside;
@@ -47,6 +49,9 @@ inline LayoutReport check_layout(const std::vector<UV>& uv, const std::vector<Tr
     const UV& b = uv[tris[t].uv[1]];
     const UV& c = uv[tris[t].uv[2]];
     const double area = flip_sign * signed_area(a, b, c);
+    const double perimeter = std::hypot(b[0] - a[0], b[1] - a[1]) + std::hypot(c[0] - b[0], c[1] - b[1]) +
+                             std::hypot(a[0] - c[0], a[1] - c[1]);
+    if (rounding > 0 && std::abs(area) <= rounding * perimeter) continue;
     if (!(area > 0)) {
       ++r.flipped;
       if (r.first_problem.empty()) r.first_problem = "flipped triangle " + std::to_string(t);
@@ -77,6 +82,17 @@ inline LayoutReport check_layout(const std::vector<UV>& uv, const std::vector<Tr
     for (int x = 0; x < n; ++x) {
       const int o = owner[static_cast<std::size_t>(y) * n + x];
       if (o < 0) continue;
+      // Only texels on the edge of their chart's coverage: the texel of a chart nearest to
+      // another chart is one of them.
+      bool edge = false;
+      for (int dy = -1; dy <= 1 && !edge; ++dy)
+        for (int dx = -1; dx <= 1 && !edge; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
+          const int q = owner[static_cast<std::size_t>(yy) * n + xx];
+          edge = q < 0 || tris[q].chart != tris[o].chart;
+        }
+      if (!edge) continue;
       bool near = false;
       for (int dy = -padding; dy <= padding && !near; ++dy)
         for (int dx = -padding; dx <= padding && !near; ++dx) {

@@ -50,8 +50,7 @@ TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
   const Json stats = Json::parse(r.out);
   EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "parameterized");
   EXPECT_GE(stats["charts"].get<int>(), 2);
-  EXPECT_EQ(stats["flipped_faces"], 0);
-  EXPECT_EQ(stats["overlapping_faces"], 0);
+  EXPECT_EQ(stats["flipped_faces"], 0);  // overlaps: rasterised in tests/atlas/atlas_gltf_test.cc
 }
 
 TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {

@@ -94,6 +94,7 @@ struct Surface {
   Parameterization result;
   std::optional<Atlas> atlas;                    // set when the surface is not a disc
   std::vector<Vec2d> texcoord;                   // per UV: in [0,1]^2, v from the top
+  std::vector<Vec2d> written_uv;                 // atlas: the UVs as written (float), v up
   std::vector<std::vector<int>> corner_uv;       // per member, per input corner: index into texcoord
 };
 
@@ -139,8 +140,15 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
     const Atlas& a = *out->atlas;
     out->result.summary = a.summary;
     out->result.metrics = a.metrics;
+    // The stats describe the UVs as written: 32-bit floats (a needle triangle can flip there).
     out->texcoord.resize(a.uv.size());
-    for (std::size_t i = 0; i < a.uv.size(); ++i) out->texcoord[i] = {a.uv[i][0], 1.0 - a.uv[i][1]};
+    out->written_uv.resize(a.uv.size());
+    for (std::size_t i = 0; i < a.uv.size(); ++i) {
+      out->texcoord[i] = {static_cast<float>(a.uv[i][0]), static_cast<float>(1.0 - a.uv[i][1])};
+      out->written_uv[i] = {out->texcoord[i][0], 1.0 - out->texcoord[i][1]};
+    }
+    out->atlas->metrics = compute_metrics(split_mesh(out->mesh, a), out->written_uv);
+    out->result.metrics = out->atlas->metrics;
     std::vector<int> any_uv(out->mesh.num_vertices(), -1);
     for (std::size_t i = 0; i < a.uv.size(); ++i)
       if (any_uv[a.uv_vertex[i]] < 0) any_uv[a.uv_vertex[i]] = static_cast<int>(i);
@@ -563,7 +571,7 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
             if (face < 0) continue;
             sub.add_face({a.corner_uv[3 * face], a.corner_uv[3 * face + 1], a.corner_uv[3 * face + 2]});
           }
-          part.metrics = compute_metrics(sub, a.uv);
+          part.metrics = compute_metrics(sub, surface.written_uv);
         } else {
           sub.positions = surface.mesh.positions;
           for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});
