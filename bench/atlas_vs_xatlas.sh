@@ -44,7 +44,7 @@ for src in "${samples[@]}"; do
   t2=$(now)
   x="$("$MEASURE" "$WORK/$name.xatlas.glb" 0)"
   u="$("$MEASURE" "$WORK/$name.unfold.glb" 0)"
-  echo "{\"sample\": \"$name\", \"xatlas\": $x, \"xatlas_s\": $(echo "$t1 - $t0" | bc), \"unfold\": $u, \"unfold_s\": $(echo "$t2 - $t1" | bc)}" >>"$rows"
+  echo "{\"sample\": \"$name\", \"xatlas\": $x, \"xatlas_s\": $(awk "BEGIN{print $t1 - $t0}"), \"unfold\": $u, \"unfold_s\": $(awk "BEGIN{print $t2 - $t1}")}" >>"$rows"
 done
 
 python3 - "$rows" "$PADDING" "$PRESET" <<'PY'

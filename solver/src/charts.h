@@ -18,9 +18,10 @@ struct ChartingParams {
   double relaxed_cone_deg = 85;  // when tiny charts are absorbed by their neighbours
   int min_chart_faces = 12;      // charts with fewer faces are dissolved into their neighbours
   // Developable growth: a face may also join, whatever its normal, while the summed |angle
-  // defect| (discrete Gaussian curvature) of the chart's interior vertices stays below this.
-  // A flat-sided box unfolds into one net; a smooth surface gets caps of bounded curvature.
-  double curvature_budget = 0.5 * M_PI;
+  // defect| (discrete Gaussian curvature) of the chart's interior vertices stays below this
+  // (a flat-sided box unfolds into one net). Off (0) by default: on CAD parts (2CylinderEngine)
+  // flat strips then wrap around whole prisms, fold, and are split into many more charts.
+  double curvature_budget = 0;
 };
 
 class ChartGrower {

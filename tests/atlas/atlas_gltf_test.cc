@@ -38,7 +38,11 @@ TEST_P(AtlasGltf, ValidAtlasPerMesh) {
   ASSERT_TRUE(stats.ok()) << stats.status().ToString();
   const fs::path dir = temp_dir("atlas_" + sample_name(GetParam()));
   const fs::path out = dir / "out.glb";
-  ASSERT_TRUE(write_asset(*asset, out.string()).ok());
+  // Plain accessors: Draco's 14-bit texcoord quantization (the default for Draco input) moves
+  // UVs by up to 1/16 texel, which can fold needle triangles (a known limit, see the README).
+  WriteOptions plain;
+  plain.draco = DracoOutput::kOff;
+  ASSERT_TRUE(write_asset(*asset, out.string(), plain).ok());
   const Json report = validate(out);
   EXPECT_EQ(report["errors"], 0) << report.dump();
   StatusOr<Asset> back = read_asset(out.string());
