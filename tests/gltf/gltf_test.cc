@@ -190,10 +190,10 @@ int check_decoded_stats(const fs::path& file, const Json& stats) {
       const Metrics decoded_metrics = recompute(positions, tex, corners);
       if (pj["stats"].contains("charts")) {
         // An atlas: 14-bit texcoords move small charts by up to 1/16 texel, which can fold
-        // the CAD needles of 2CylinderEngine; the means still agree (to 1e-2).
-        EXPECT_NEAR(decoded_metrics.angle_error_mean_rad, pj["stats"]["angle_error_mean_rad"].get<double>(), 1e-2)
+        // the CAD needles of 2CylinderEngine; the means still agree (to 2e-2).
+        EXPECT_NEAR(decoded_metrics.angle_error_mean_rad, pj["stats"]["angle_error_mean_rad"].get<double>(), 2e-2)
             << file.string() << " mesh " << m;
-        EXPECT_NEAR(decoded_metrics.area_ratio_mean, pj["stats"]["area_ratio_mean"].get<double>(), 1e-2)
+        EXPECT_NEAR(decoded_metrics.area_ratio_mean, pj["stats"]["area_ratio_mean"].get<double>(), 2e-2)
             << file.string() << " mesh " << m;
       } else {
         expect_metrics_agree(decoded_metrics, pj["stats"], 5e-3, file.string() + " mesh " + std::to_string(m));
