@@ -511,7 +511,8 @@ int run_voxel(const Args& args) {
   }
   if (args.embed || args.draco) return usage_error("--embed, --draco and --no-draco apply to glTF input only");
   ParameterizeOptions options;
-  if (const int code = build_options(args, &options); code >= 0) return code;
+  AtlasOptions atlas_options;
+  if (const int code = build_options(args, &options, &atlas_options); code >= 0) return code;
 
   StatusOr<voxel::VoxelModel> model = voxel::read_voxel_file(args.input);
   if (!model.ok()) {

@@ -232,13 +232,13 @@ request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf+json" --data-b
 check "raw gltf (sync): model/gltf+json" "model/gltf+json" "$CTYPE"
 cp "$WORK/body" "$WORK/raw_out.gltf"; gltf_valid "raw gltf (sync)" "$WORK/raw_out.gltf"
 
-# Samples: Box and Duck (closed: they pass through unchanged, the job still succeeds, as in
-# the CLI), Draco inside a GLB, a Draco .gltf with its .bin and texture as further parts.
+# Samples: Box and Duck (closed: each becomes an atlas, as in the CLI), Draco inside a GLB, a
+# Draco .gltf with its .bin and texture as further parts.
 for sample in Box/glTF-Binary/Box.glb Duck/glTF-Binary/Duck.glb Box/glTF-Draco-Binary/Box_Draco.glb; do
   name="$(basename "$sample")"
   request POST "$BASE/v1/parameterize" -F "mesh=@$GLTF/$sample"
   check "$name (sync): 200" 200 "$STATUS"
-  check "$name (sync): passed through" 0 "$(header Unfold-Parameterized-Primitives)"
+  check "$name (sync): parameterized (atlas)" 1 "$(header Unfold-Parameterized-Primitives)"
   cp "$WORK/body" "$WORK/out_$name"; gltf_valid "$name (sync)" "$WORK/out_$name"
   request POST "$BASE/v1/jobs" -F "mesh=@$GLTF/$sample"
   sid="$(jq -r .id <<<"$BODY")"
@@ -250,8 +250,23 @@ done
 check "Box_Draco: Draco out when Draco came in" true \
   "$(glb_json() { python3 -c 'import struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<I",b[12:16])[0]; sys.stdout.write(b[20:20+n].decode())' "$1"; }; glb_json "$WORK/out_Box_Draco.glb" | jq '.extensionsUsed | index("KHR_draco_mesh_compression") != null')"
 request GET "$BASE/v1/jobs/$sid/result?format=obj"
-expect_problem "passed-through glTF -> obj" 422
-check "passed-through glTF -> obj: names the key" format "$(jq -r .key <<<"$BODY")"
+check "atlas glTF -> obj: 200" 200 "$STATUS"
+check "atlas glTF -> obj: model/obj" "model/obj" "$CTYPE"
+check "atlas glTF -> obj: has texture coordinates" true "$(grep -q '^vt ' "$WORK/body" && echo true || echo false)"
+# A glTF with nothing to parameterize (one POINTS primitive) is refused at once, naming why.
+python3 - "$WORK/points.gltf" <<'PY'
+import base64, json, struct, sys
+data = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+doc = {"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "scene": 0, "nodes": [{"mesh": 0}],
+       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "mode": 0}]}],
+       "buffers": [{"byteLength": len(data), "uri": "data:application/octet-stream;base64," + base64.b64encode(data).decode()}],
+       "bufferViews": [{"buffer": 0, "byteLength": len(data)}],
+       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}]}
+open(sys.argv[1], "w").write(json.dumps(doc))
+PY
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/points.gltf"
+expect_problem "points-only glTF" 422
+check "points-only glTF: says why" "gltf: the asset has no triangles" "$(jq -r .detail <<<"$BODY")"
 DUCK="$GLTF/Duck/glTF-Draco"
 request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
 check "Draco .gltf + parts: 202" 202 "$STATUS"
