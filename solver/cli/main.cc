@@ -24,6 +24,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -274,7 +275,8 @@ bool read_text_file(const std::string& path, std::string* text, std::string* err
 // With `overwrite` (glTF), the top-level key "overwrite" is taken out of the document first;
 // `preset` gets the effective preset name.
 int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
-                  bool* overwrite = nullptr, std::string* preset = nullptr) {
+                  bool* overwrite = nullptr, std::string* preset = nullptr,
+                  bool* resolution_given = nullptr) {
   const auto& presets = preset_names();
   if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
     return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
@@ -331,6 +333,10 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
     if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
       *preset = doc["preset"].get<std::string>();
     }
+  }
+  if (resolution_given != nullptr) {
+    *resolution_given = doc.is_object() && doc.contains("packing") && doc["packing"].is_object() &&
+                        doc["packing"].contains("resolution");
   }
   const Status s = parse_atlas_options(doc, options, atlas);
   if (!s.ok()) {
@@ -502,8 +508,19 @@ int run_gltf(const Args& args) {
   return kExitOk;
 }
 
+// Texels along the side of a voxel object's atlas when the options do not give one: about
+// 6 x 6 texels per surfel at the packing efficiencies measured (0.4 - 0.6), a power of two.
+int voxel_atlas_resolution(std::size_t surfels) {
+  const double want = 6.0 * std::sqrt(static_cast<double>(surfels) / 0.5);
+  int size = 256;
+  while (size < want && size < 4096) size *= 2;
+  return size;
+}
+
 // Voxel volume in (.vox / .vol): boundary surfels (unfold/digital.h), the digital structure,
-// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh.
+// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh. An open disc (--open-floor)
+// gets one layout; anything else (a closed object, several pieces, handles) the atlas, with the
+// surfel normals estimated once on the whole object and handed to every chart.
 int run_voxel(const Args& args) {
   const std::string out_ext = lower_extension(*args.output);
   if (out_ext != ".glb" && out_ext != ".obj" && out_ext != ".ply") {
@@ -511,7 +528,12 @@ int run_voxel(const Args& args) {
   }
   if (args.embed || args.draco) return usage_error("--embed, --draco and --no-draco apply to glTF input only");
   ParameterizeOptions options;
-  if (const int code = build_options(args, &options); code >= 0) return code;
+  AtlasOptions atlas_options;
+  bool resolution_given = false;
+  if (const int code = build_options(args, &options, &atlas_options, nullptr, nullptr, &resolution_given);
+      code >= 0) {
+    return code;
+  }
 
   StatusOr<voxel::VoxelModel> model = voxel::read_voxel_file(args.input);
   if (!model.ok()) {
@@ -533,51 +555,67 @@ int run_voxel(const Args& args) {
     complain(describe(InvalidMesh("no surfels (empty object)"), args.input));
     return kExitBadMesh;
   }
-  // A closed surface (no edge used by one surfel only) must be cut into charts first: that is
-  // the atlas path (charts + packing), which this build does not have yet. Say so instead of
-  // producing a layout that folds.
-  {
-    std::map<std::pair<int, int>, int> directed;
-    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-      const int* c = mesh.face_begin(f);
-      for (int k = 0; k < 4; ++k) ++directed[{c[k], c[(k + 1) % 4]}];
-    }
-    bool open = false;
-    for (const auto& [e, n] : directed) open = open || !directed.count({e.second, e.first});
-    if (!open) {
-      complain(describe(Unsupported("the voxel object's surface is closed (" + std::to_string(mesh.num_faces()) +
-                                    " surfels): it needs charts (parameterize_atlas), which this build does not "
-                                    "have; --open-floor opens an object standing on the grid's floor"),
-                        args.input));
-      return kExitBadMesh;
-    }
-  }
+  // Voxel input is a digital surface: say so (an explicit structure, e.g. "quad", still wins;
+  // the lscm preset's midpoint constraints need the dual structure, which auto then picks).
+  if (options.structure == Structure::kAuto && options.boundary_dual != BoundaryDual::kMidpoint)
+    options.structure = Structure::kDigital;
 
   const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
   install_sigint_handler();
   ProgressLine progress(interactive);
-  StatusOr<Parameterization> result =
-      parameterize(mesh, options, [&progress](const Progress& p) { return progress.update(p); });
+  auto on_progress = [&progress](const Progress& p) { return progress.update(p); };
+  StatusOr<Parameterization> result = parameterize(mesh, options, on_progress);
+  std::optional<Atlas> atlas;
+  if (!result.ok() && result.status().code() == StatusCode::kNotADisc) {
+    ParameterizeOptions chart_options = options;
+    if (chart_options.structure == Structure::kDigital && chart_options.digital.face_normals.empty()) {
+      const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
+                            ? digital::default_normal_steps(mesh.num_faces())
+                            : options.digital.normal_steps;
+      chart_options.digital.object_normals = std::make_shared<const digital::SurfelNormalTable>(
+          mesh, digital::estimate_surfel_normals(mesh, steps));
+    }
+    if (!resolution_given) atlas_options.packing.resolution = voxel_atlas_resolution(mesh.num_faces());
+    StatusOr<Atlas> a = parameterize_atlas(mesh, chart_options, atlas_options, on_progress);
+    if (!a.ok()) {
+      progress.clear();
+      complain(describe(a.status(), args.input));
+      return exit_code_for_solver(a.status().code());
+    }
+    atlas = std::move(a).value();
+  }
   progress.clear();
-  if (!result.ok()) {
+  if (!atlas && !result.ok()) {
     complain(describe(result.status(), args.input));
     return exit_code_for_solver(result.status().code());
   }
-  if (result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
+  if (atlas ? !all_finite(atlas->uv) : result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
     complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
     return kExitSolverFailed;
   }
 
   Status written;
   if (out_ext == ".glb") {
-    PolygonMesh out_mesh = mesh;
+    // The atlas: the surfel mesh split along the seams (one vertex per UV), faces in input order.
+    PolygonMesh out_mesh = atlas ? split_mesh(mesh, *atlas) : mesh;
     std::vector<voxel::Rgba> colors;
     if (model->has_colors) {
       // MagicaVoxel is z-up, glTF y-up: (x, y, z) -> (x, z, -y), a rotation.
       for (auto& p : out_mesh.positions) p = {p[0], p[2], -p[1]};
-      for (const auto& v : surfels->face_voxel) colors.push_back(model->palette[model->volume.at(v[0], v[1], v[2])]);
+      for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+        if (atlas && atlas->face_chart[f] < 0) continue;  // dropped by the repair (split_mesh too)
+        const auto& v = surfels->face_voxel[f];
+        colors.push_back(model->palette[model->volume.at(v[0], v[1], v[2])]);
+      }
     }
-    StatusOr<std::string> glb = voxel::encode_surfel_glb(out_mesh, result->uv, colors);
+    voxel::SurfelGlbOptions glb_options;
+    if (atlas) {
+      glb_options.normalize_uv = false;
+      glb_options.texture_size = atlas_options.packing.resolution;
+      glb_options.gutter_texels = atlas_options.packing.padding;
+    }
+    StatusOr<std::string> glb =
+        voxel::encode_surfel_glb(out_mesh, atlas ? atlas->uv : result->uv, colors, glb_options);
     if (!glb.ok()) {
       written = glb.status();
     } else {
@@ -590,14 +628,25 @@ int run_voxel(const Args& args) {
     io::MeshFile file;
     file.format = out_ext == ".obj" ? io::MeshFormat::kObj : io::MeshFormat::kPly;
     file.mesh = mesh;
-    written = io::write_mesh_file(file, result->uv, *args.output);
+    if (atlas) {
+      std::vector<int> corner_uv = atlas->corner_uv;
+      for (std::size_t f = 0; f < file.mesh.num_faces(); ++f) {
+        if (!atlas->face_reversed[f]) continue;
+        const int b = file.mesh.face_offsets[f], e = file.mesh.face_offsets[f + 1];
+        std::reverse(file.mesh.face_indices.begin() + b, file.mesh.face_indices.begin() + e);
+        std::reverse(corner_uv.begin() + b, corner_uv.begin() + e);
+      }
+      written = io::write_mesh_file_wedges(file, atlas->uv, atlas->uv_vertex, corner_uv, *args.output);
+    } else {
+      written = io::write_mesh_file(file, result->uv, *args.output);
+    }
   }
   if (!written.ok()) {
     complain(describe(written, *args.output));
     return kExitWriteFailed;
   }
-  const std::string stats =
-      stats_to_json(*result).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);
+  const std::string stats = stats_json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
   if (args.stats && *args.stats != "-") {
     std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
     out << stats;
@@ -612,6 +661,10 @@ int run_voxel(const Args& args) {
       complain("io_error: cannot write statistics to stdout");
       return kExitWriteFailed;
     }
+  }
+  if (interactive && atlas) {
+    complain("wrote '" + *args.output + "': " + std::to_string(mesh.num_faces()) + " surfels, " +
+             std::to_string(atlas->charts) + " charts");
   }
   return kExitOk;
 }

@@ -91,4 +91,41 @@ std::vector<Vec3d> estimate_surfel_normals(const PolygonMesh& mesh, int steps) {
   return normal;
 }
 
+SurfelNormalTable::Key SurfelNormalTable::key_of(const PolygonMesh& mesh, std::size_t f) {
+  const int* c = mesh.face_begin(f);
+  const int n = mesh.face_size(f);
+  Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (int k = 0; k < n; ++k)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], mesh.positions[c[k]][a]);
+      hi[a] = std::max(hi[a], mesh.positions[c[k]][a]);
+    }
+  int flat = 0;  // the axis of the smallest extent (0 for a surfel)
+  for (int a = 1; a < 3; ++a)
+    if (hi[a] - lo[a] < hi[flat] - lo[flat]) flat = a;
+  return {lo[0], lo[1], lo[2], flat};
+}
+
+SurfelNormalTable::SurfelNormalTable(const PolygonMesh& object, const std::vector<Vec3d>& normals) {
+  const int nv = static_cast<int>(object.num_vertices());
+  for (std::size_t f = 0; f < object.num_faces() && f < normals.size(); ++f) {
+    const int* c = object.face_begin(f);
+    bool valid = object.face_size(f) >= 3;
+    for (int k = 0; k < object.face_size(f) && valid; ++k) valid = c[k] >= 0 && c[k] < nv;
+    if (valid) normals_.emplace(key_of(object, f), normals[f]);
+  }
+}
+
+bool SurfelNormalTable::find(const PolygonMesh& mesh, std::size_t f, Vec3d* normal) const {
+  if (f >= mesh.num_faces() || mesh.face_size(f) < 3) return false;
+  const int nv = static_cast<int>(mesh.num_vertices());
+  const int* c = mesh.face_begin(f);
+  for (int k = 0; k < mesh.face_size(f); ++k)
+    if (c[k] < 0 || c[k] >= nv) return false;
+  const auto it = normals_.find(key_of(mesh, f));
+  if (it == normals_.end()) return false;
+  *normal = it->second;
+  return true;
+}
+
 }  // namespace unfold::digital

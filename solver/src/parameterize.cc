@@ -265,6 +265,10 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   bool digital = false;  // the quad structure with rho from smoothed normals (digital_structure.h)
   switch (options.structure) {
     case Structure::kAuto:
+      // Boundary dual points tied to edge midpoints (the lscm preset) exist only in the dual
+      // structure; on the quad structure H alone with a free boundary is rank-deficient (F
+      // residuals for F + B/2 - 1 free vertices), so auto takes the dual one (quads fanned).
+      if (options.boundary_dual == BoundaryDual::kMidpoint) break;
       digital = digital::is_digital_surface(input);
       kind = all_quads(input) ? StructureKind::kQuad : StructureKind::kDual;
       break;
@@ -288,18 +292,30 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
                           ? digital::default_normal_steps(input.num_faces())
                           : options.digital.normal_steps;
     const bool given = !options.digital.face_normals.empty();
+    const bool from_object = !given && options.digital.object_normals != nullptr;
     if (given && options.digital.face_normals.size() != input.num_faces())
       return InvalidArgument("digital.face_normals: " + std::to_string(options.digital.face_normals.size()) +
                              " normals for " + std::to_string(input.num_faces()) + " faces");
-    const std::vector<Vec3d> normals =
-        given ? options.digital.face_normals : digital::estimate_surfel_normals(input, steps);
+    std::vector<Vec3d> normals;
+    if (given) {
+      normals = options.digital.face_normals;
+    } else if (from_object) {
+      normals.resize(input.num_faces());
+      for (std::size_t f = 0; f < input.num_faces(); ++f)
+        if (!options.digital.object_normals->find(input, f, &normals[f]))
+          return InvalidArgument("digital.object_normals: face " + std::to_string(f) +
+                                 " is no surfel of the object the normals were estimated on");
+    } else {
+      normals = digital::estimate_surfel_normals(input, steps);
+    }
     std::vector<Eigen::Vector3d> face_normals(mesh.num_faces());
     for (int f = 0; f < mesh.num_faces(); ++f) {
       const Vec3d& n = normals[mesh.face_source[f]];
       face_normals[f] = Eigen::Vector3d(n[0], n[1], n[2]);
     }
     cs_or = build_digital_structure(mesh, face_normals);
-    summary.notes.push_back(given ? std::string("digital surface: normals given")
+    summary.notes.push_back(given         ? std::string("digital surface: normals given")
+                            : from_object ? std::string("digital surface: normals of the whole object")
                                   : "digital surface: normals from " + std::to_string(steps) + " averaging steps");
   } else {
     cs_or = build_conformal_structure(mesh, kind, options.dual_point);

@@ -16,3 +16,12 @@ target_compile_definitions(voxel_cli_test PRIVATE
   UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
 add_dependencies(voxel_cli_test unfold)
 unfold_add_test(quad_meshes_test SOURCES quad_meshes_test.cc LIBS unfold_io unfold_solver)
+# Closed .vox models through the atlas (runs the built `unfold`; PNG read back with zlib here).
+find_package(ZLIB REQUIRED)
+unfold_add_test(voxel_atlas_test SOURCES voxel_atlas_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
+                LIBS unfold_voxel unfold_gltf unfold_solver ZLIB::ZLIB)
+target_include_directories(voxel_atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src ${CMAKE_SOURCE_DIR}/tests/gltf)
+target_compile_definitions(voxel_atlas_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
+add_dependencies(voxel_atlas_test unfold)

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <random>
 
 #include "digital_test_util.h"
@@ -322,6 +323,74 @@ TEST(Layout, GivenNormalsAreUsed) {
   EXPECT_GT(std::abs(trivial->metrics.angle_error_mean_rad - given->metrics.angle_error_mean_rad), 1e-4);
   o.digital.face_normals.pop_back();
   EXPECT_EQ(parameterize(cap.mesh, o).status().code(), StatusCode::kInvalidArgument);
+}
+
+// Normals of a whole object found again for a piece of it whose faces and vertices are renumbered
+// and whose corners start elsewhere (what parameterize_atlas does to a chart): each face gets
+// its own surfel's normal; faces of another object are not found; a chart solve through
+// object_normals equals one with the same normals given per face.
+TEST(Layout, ObjectNormalsFollowRenumberedFaces) {
+  const double r = 7;
+  const SurfelMesh ball = surfels_of(digitised_ball(r, ball_centre(r)));
+  const auto normals = estimate_surfel_normals(ball.mesh, default_normal_steps(ball.mesh.num_faces()));
+  auto table = std::make_shared<const SurfelNormalTable>(ball.mesh, normals);
+  EXPECT_EQ(table->size(), ball.mesh.num_faces());  // no two surfels share a key
+  // The piece: the surfels above the centre, in reverse order, vertices renumbered, corners rotated.
+  const Vec3d c = ball_centre(r);
+  PolygonMesh piece;
+  std::vector<int> local(ball.mesh.num_vertices(), -1), source;
+  for (std::size_t f = ball.mesh.num_faces(); f-- > 0;) {
+    const int* q = ball.mesh.face_begin(f);
+    double z = 0;
+    for (int k = 0; k < 4; ++k) z += 0.25 * ball.mesh.positions[q[k]][2];
+    if (z < c[2] + 1) continue;
+    std::vector<int> face;
+    for (int k = 0; k < 4; ++k) {
+      const int v = q[(k + 1 + static_cast<int>(f)) % 4];
+      if (local[v] < 0) {
+        local[v] = static_cast<int>(piece.positions.size());
+        piece.positions.push_back(ball.mesh.positions[v]);
+      }
+      face.push_back(local[v]);
+    }
+    piece.add_face(face);
+    source.push_back(static_cast<int>(f));
+  }
+  ASSERT_GT(piece.num_faces(), 50u);
+  std::vector<Vec3d> per_face(piece.num_faces());
+  for (std::size_t f = 0; f < piece.num_faces(); ++f) {
+    Vec3d n;
+    ASSERT_TRUE(table->find(piece, f, &n)) << f;
+    EXPECT_EQ(n, normals[source[f]]) << f;
+    per_face[f] = n;
+  }
+  PolygonMesh shifted = piece;
+  for (auto& p : shifted.positions) p[0] += 0.5;  // off the object's lattice
+  Vec3d unused;
+  EXPECT_FALSE(table->find(shifted, 0, &unused));
+
+  ParameterizeOptions o;
+  o.structure = Structure::kDigital;
+  o.digital.object_normals = table;
+  auto from_table = parameterize(piece, o);
+  o.digital.object_normals.reset();
+  o.digital.face_normals = per_face;
+  auto given = parameterize(piece, o);
+  ASSERT_TRUE(from_table.ok() && given.ok()) << from_table.status().ToString() << given.status().ToString();
+  double diff = 0;
+  for (std::size_t v = 0; v < given->uv.size(); ++v)
+    diff = std::max(diff, std::hypot(given->uv[v][0] - from_table->uv[v][0], given->uv[v][1] - from_table->uv[v][1]));
+  EXPECT_LT(diff, 1e-12);
+  // The piece's own estimate differs (its boundary biases it): the table was used.
+  o.digital.face_normals.clear();
+  auto own = parameterize(piece, o);
+  ASSERT_TRUE(own.ok());
+  double own_diff = 0;
+  for (std::size_t v = 0; v < own->uv.size(); ++v)
+    own_diff = std::max(own_diff, std::hypot(own->uv[v][0] - from_table->uv[v][0], own->uv[v][1] - from_table->uv[v][1]));
+  EXPECT_GT(own_diff, 1e-6);
+  o.digital.object_normals = table;
+  EXPECT_EQ(parameterize(shifted, o).status().code(), StatusCode::kInvalidArgument);
 }
 
 }  // namespace

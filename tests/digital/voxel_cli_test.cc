@@ -1,5 +1,5 @@
 // `unfold` on voxel input (.vox / .vol), as a child process: textured GLB out (validated),
-// OBJ out, closed objects refused with a clear message (exit 3), broken files (exit 3).
+// OBJ out, closed objects through the atlas, broken files (exit 3).
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -95,12 +95,32 @@ TEST(VoxelCli, OpenDomeVolToObj) {
   EXPECT_EQ(stats_of(q.out)["structure"], "quad");
 }
 
-TEST(VoxelCli, ClosedObjectsAndBadFilesExit3) {
+// A closed object goes through the atlas (voxel_atlas_test checks the GLBs): here the OBJ
+// output, one vt per chart corner, and an explicit structure that still wins.
+TEST(VoxelCli, ClosedDomeToObjThroughTheAtlas) {
+  const fs::path dir = gltf::test::temp_dir("voxel_cli_closed");
+  gltf::test::write_file(dir / "dome.vol", vol_file(dome(5)));
+  const CliRun r = unfold_cli((dir / "dome.vol").string() + " -o " + (dir / "dome.obj").string());
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const Json stats = stats_of(r.out);
+  EXPECT_EQ(stats["structure"], "digital");
+  EXPECT_GE(stats["charts"].get<int>(), 2);  // a sphere needs at least two discs
+  EXPECT_EQ(stats["flipped_faces"], 0);
+  const std::string obj = gltf::test::read_file(dir / "dome.obj");
+  std::size_t v = 0, vt = 0;
+  for (std::size_t at = obj.find('\n'); at != std::string::npos; at = obj.find('\n', at + 1)) {
+    v += obj.compare(at + 1, 2, "v ") == 0;
+    vt += obj.compare(at + 1, 3, "vt ") == 0;
+  }
+  EXPECT_GT(vt, v);  // split at the seams
+  const CliRun q = unfold_cli((dir / "dome.vol").string() + " -o " + (dir / "q.obj").string() +
+                              " --options '{\"structure\": \"quad\"}'");
+  ASSERT_EQ(q.rc, 0) << q.out;
+  EXPECT_EQ(stats_of(q.out)["structure"], "quad");
+}
+
+TEST(VoxelCli, BadFilesExit3) {
   const fs::path dir = gltf::test::temp_dir("voxel_cli_bad");
-  const CliRun closed = unfold_cli(std::string(UNFOLD_MESH_DIR) + "/voxel/chr_knight.vox -o " + (dir / "k.glb").string());
-  EXPECT_EQ(closed.rc, 3) << closed.out;
-  EXPECT_NE(closed.out.find("needs charts"), std::string::npos) << closed.out;
-  EXPECT_FALSE(fs::exists(dir / "k.glb"));
   gltf::test::write_file(dir / "cut.vox", vox_of_volume(dome(4), false).substr(0, 40));
   const CliRun cut = unfold_cli((dir / "cut.vox").string() + " -o " + (dir / "c.glb").string());
   EXPECT_EQ(cut.rc, 3) << cut.out;

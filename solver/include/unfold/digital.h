@@ -10,7 +10,9 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "unfold/mesh.h"
@@ -93,6 +95,26 @@ int default_normal_steps(std::size_t num_surfels);
 // steps = 0 gives the trivial normals. Faces with fewer than 4 corners are allowed (their
 // trivial normal from the first three corners).
 std::vector<Vec3d> estimate_surfel_normals(const PolygonMesh& mesh, int steps);
+
+// Normals estimated once on a whole surfel object, found again for the faces of any piece of it
+// (the charts of the atlas path, whose faces and vertices the atlas renumbers): a surfel is
+// keyed by its lowest corner (the component-wise minimum of its corner positions, exact copies of
+// input coordinates, whatever the corner order) and the axis along which it is flat; no two
+// surfels of an object share both. Hand it to a chart solve through
+// DigitalOptions::object_normals so that chart boundaries do not bias the normals.
+class SurfelNormalTable {
+ public:
+  // `normals[f]` is the unit normal of `object` face f (estimate_surfel_normals).
+  SurfelNormalTable(const PolygonMesh& object, const std::vector<Vec3d>& normals);
+  // The normal of `mesh` face f's surfel; false when the object has no surfel with its corners.
+  bool find(const PolygonMesh& mesh, std::size_t f, Vec3d* normal) const;
+  std::size_t size() const { return normals_.size(); }
+
+ private:
+  using Key = std::tuple<double, double, double, int>;
+  static Key key_of(const PolygonMesh& mesh, std::size_t f);
+  std::map<Key, Vec3d> normals_;
+};
 
 // True when every face is a quad whose sides are axis-aligned and of one common length h, and
 // whose corners lie on the lattice origin + h Z^3 (origin: the first vertex): a surfel mesh.

@@ -8,6 +8,7 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,10 +18,15 @@
 
 namespace unfold {
 
+namespace digital {
+class SurfelNormalTable;  // unfold/digital.h
+}
+
 // How the discrete conformal structure is built (method.md §1-2).
 enum class Structure {
   kAuto,      // digital for surfel meshes (digital::is_digital_surface), quad if every face is a
-              // quad, else dual (other faces triangulated)
+              // quad, else dual (other faces triangulated); always dual with boundary_dual
+              // midpoint (the lscm preset), which only the dual structure has
   kDual,      // triangles -> one quad per edge through face / boundary-edge dual points (Fig. 2)
   kTriangle,  // Remark 6: one residual per triangle, no dual points
   kQuad,      // native quads: rho from the diagonals (Remark 1 for non-planar quads)
@@ -78,6 +84,11 @@ struct DigitalOptions {
   // (digital::estimate_surfel_normals) so that chart boundaries do not bias them. Not part of the
   // options JSON.
   std::vector<Vec3d> face_normals;
+  // Optional (used when face_normals is empty): normals estimated on the whole object this mesh
+  // was cut from, matched to its faces by surfel (digital::SurfelNormalTable). This is how the
+  // charts of a closed voxel object get them through parameterize_atlas, which renumbers faces;
+  // a face with no surfel in the table is kInvalidArgument. Not part of the options JSON.
+  std::shared_ptr<const digital::SurfelNormalTable> object_normals;
 };
 
 struct ParameterizeOptions {

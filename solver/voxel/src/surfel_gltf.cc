@@ -60,7 +60,7 @@ std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double mar
 }
 
 Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
-                       const std::vector<std::array<std::uint8_t, 4>>& colors, int size) {
+                       const std::vector<std::array<std::uint8_t, 4>>& colors, int size, int gutter) {
   Image img;
   img.width = img.height = size;
   img.rgba.assign(static_cast<std::size_t>(size) * size * 4, 0);
@@ -94,8 +94,22 @@ Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
         }
     }
   }
-  // Grow the painted texels 4 times into the empty neighbours (edge padding against bleeding).
-  for (int pass = 0; pass < 4; ++pass) {
+  // Faces smaller than a texel: the texel under the UV centre is the face's own.
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* c = mesh.face_begin(f);
+    const int n = mesh.face_size(f);
+    if (n < 3) continue;
+    double u = 0, v = 0;
+    for (int k = 0; k < n; ++k) u += tc[c[k]][0], v += tc[c[k]][1];
+    const double x = std::floor(u / n * size), y = std::floor(v / n * size);
+    if (!(x >= 0 && y >= 0 && x < size && y < size)) continue;
+    const std::size_t i = static_cast<std::size_t>(y) * size + static_cast<std::size_t>(x);
+    std::memcpy(&img.rgba[4 * i], colors[f].data(), 4);
+    painted[i] = 1;
+  }
+  // Grow the painted texels `gutter` times into the empty neighbours (edge padding against
+  // bleeding).
+  for (int pass = 0; pass < gutter; ++pass) {
     std::vector<char> next = painted;
     for (int y = 0; y < size; ++y)
       for (int x = 0; x < size; ++x) {
@@ -187,7 +201,20 @@ StatusOr<std::string> encode_surfel_glb(const PolygonMesh& mesh, const std::vect
   for (const auto& p : uv)
     if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return InvalidArgument("glb: non-finite uv");
   if (mesh.num_faces() == 0) return InvalidArgument("glb: no faces");
-  const std::vector<Vec2d> tc = normalized_texcoords(uv, options.margin);
+  if (options.gutter_texels < 0) return InvalidArgument("glb: gutter_texels must be >= 0");
+  if (options.texture_size < 0 || options.texture_size > 16384)
+    return InvalidArgument("glb: texture_size must be in [0, 16384]");
+  std::vector<Vec2d> tc;
+  if (options.normalize_uv) {
+    tc = normalized_texcoords(uv, options.margin);
+  } else {
+    tc.resize(uv.size());
+    for (std::size_t v = 0; v < uv.size(); ++v) {
+      if (!(uv[v][0] >= 0 && uv[v][0] <= 1 && uv[v][1] >= 0 && uv[v][1] <= 1))
+        return InvalidArgument("glb: uv " + std::to_string(v) + " outside [0,1]^2");
+      tc[v] = {uv[v][0], 1 - uv[v][1]};
+    }
+  }
 
   std::string bin;
   std::vector<float> pos, tex;
@@ -258,7 +285,7 @@ StatusOr<std::string> encode_surfel_glb(const PolygonMesh& mesh, const std::vect
       size = 64;
       while (size < want && size < 4096) size *= 2;
     }
-    const std::string png = encode_png(bake_face_colors(mesh, tc, colors, size));
+    const std::string png = encode_png(bake_face_colors(mesh, tc, colors, size, options.gutter_texels));
     pad4(&bin, '\0');
     const std::size_t img_at = bin.size();
     bin += png;

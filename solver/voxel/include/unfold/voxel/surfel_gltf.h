@@ -22,6 +22,10 @@ struct Image {
 struct SurfelGlbOptions {
   int texture_size = 0;      // square texture side; 0: from the face count (64 .. 4096)
   double margin = 0.01;      // atlas margin, fraction of its side
+  // false: `uv` is already an atlas in [0,1]^2 (parameterize_atlas, v up) and is kept as it is
+  // (only flipped to glTF's t = 1 - v); texture_size should then be the packing resolution.
+  bool normalize_uv = true;
+  int gutter_texels = 4;     // colour dilation into the empty texels around each chart, >= 0
 };
 
 // UVs of the layout scaled into [margin, 1 - margin]^2 (aspect kept) and flipped to glTF's
@@ -29,10 +33,14 @@ struct SurfelGlbOptions {
 std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double margin);
 
 // Texture of `size` x `size` texels: every face's triangles filled with its colour at the
-// texcoords (glTF convention), then the colours grown 4 texels into the empty space so that
-// filtering at a chart's edge does not pick up the background. Unpainted texels are transparent.
+// texcoords (glTF convention; a texel takes the colour of the face its centre lies in), then the
+// texel under each face's UV centre (the mean of its corners) set to that face's colour, so that
+// a face smaller than a texel still shows; then the colours grown `gutter` texels into the empty
+// space (each empty texel copies a painted 4-neighbour), so that bilinear filtering at a chart's
+// edge does not pick up the background. Unpainted texels are transparent.
 Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& texcoords,
-                       const std::vector<std::array<std::uint8_t, 4>>& face_colors, int size);
+                       const std::vector<std::array<std::uint8_t, 4>>& face_colors, int size,
+                       int gutter = 4);
 
 // 8-bit RGBA PNG (zlib-compressed, filter 0 on every row), and its decoder for exactly that
 // kind of file (used by the tests to read a baked texture back).
@@ -41,7 +49,7 @@ StatusOr<Image> decode_png(const std::string& bytes);
 
 // The GLB bytes. `uv` has one entry per vertex (any scale: it is normalised); `face_colors`
 // is empty (no texture) or has one colour per face. kInvalidArgument on mismatched sizes or
-// non-finite UVs.
+// non-finite UVs, or UVs outside [0,1] with normalize_uv false.
 StatusOr<std::string> encode_surfel_glb(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
                                         const std::vector<std::array<std::uint8_t, 4>>& face_colors,
                                         const SurfelGlbOptions& options = {});
