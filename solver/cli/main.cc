@@ -39,6 +39,7 @@
 #include "unfold/parameterize.h"
 #include "unfold/voxel/surfel_gltf.h"
 #include "unfold/voxel/voxel_io.h"
+#include "unfold/voxel/voxel_unwrap.h"
 
 #ifndef UNFOLD_VERSION
 #define UNFOLD_VERSION "unknown"
@@ -81,7 +82,7 @@ void print_usage(std::FILE* to) {
       "                        (.gltf with its .bin and images or data URIs, .glb; Draco,\n"
       "                        quantized and sparse accessors are read)\n"
       "                        or a voxel volume: MagicaVoxel .vox, DGtal .vol (its boundary\n"
-      "                        surfels, structure digital; closed objects need charts)\n"
+      "                        surfels, structure digital; closed objects get an atlas)\n"
       "  -o, --output OUTPUT   result: .obj (vt + f v/vt[/vn], other statements kept)\n"
       "                        or .ply (s, t vertex properties); for a glTF input .gltf\n"
       "                        (.bin and images written beside it) or .glb, with the new\n"
@@ -508,29 +509,19 @@ int run_gltf(const Args& args) {
   return kExitOk;
 }
 
-// Texels along the side of a voxel object's atlas when the options do not give one: about
-// 6 x 6 texels per surfel at the packing efficiencies measured (0.4 - 0.6), a power of two.
-int voxel_atlas_resolution(std::size_t surfels) {
-  const double want = 6.0 * std::sqrt(static_cast<double>(surfels) / 0.5);
-  int size = 256;
-  while (size < want && size < 4096) size *= 2;
-  return size;
-}
-
 // Voxel volume in (.vox / .vol): boundary surfels (unfold/digital.h), the digital structure,
-// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh. An open disc (--open-floor)
-// gets one layout; anything else (a closed object, several pieces, handles) the atlas, with the
-// surfel normals estimated once on the whole object and handed to every chart.
+// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh (unfold/voxel/voxel_unwrap.h:
+// an open disc gets one layout, anything else the atlas).
 int run_voxel(const Args& args) {
   const std::string out_ext = lower_extension(*args.output);
   if (out_ext != ".glb" && out_ext != ".obj" && out_ext != ".ply") {
     return usage_error("output '" + *args.output + "': a voxel input is written as .glb, .obj or .ply");
   }
   if (args.embed || args.draco) return usage_error("--embed, --draco and --no-draco apply to glTF input only");
-  ParameterizeOptions options;
-  AtlasOptions atlas_options;
-  bool resolution_given = false;
-  if (const int code = build_options(args, &options, &atlas_options, nullptr, nullptr, &resolution_given);
+  voxel::VoxelUnwrapOptions unwrap_options;
+  unwrap_options.open_floor = args.open_floor;
+  if (const int code = build_options(args, &unwrap_options.parameterize, &unwrap_options.atlas, nullptr, nullptr,
+                                     &unwrap_options.atlas_resolution_given);
       code >= 0) {
     return code;
   }
@@ -540,55 +531,19 @@ int run_voxel(const Args& args) {
     complain(describe(model.status(), args.input));
     return kExitBadMesh;
   }
-  digital::ExtractOptions extract;
-  if (args.open_floor) {
-    extract.clip_axis = 2;
-    extract.clip_below = 0.25;  // grid units: the floor surfels have their centre at z = 0
-  }
-  StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume, extract);
-  if (!surfels.ok()) {
-    complain(describe(surfels.status(), args.input));
-    return kExitBadMesh;
-  }
-  const PolygonMesh& mesh = surfels->mesh;
-  if (mesh.num_faces() == 0) {
-    complain(describe(InvalidMesh("no surfels (empty object)"), args.input));
-    return kExitBadMesh;
-  }
-  // Voxel input is a digital surface: say so (an explicit structure, e.g. "quad", still wins;
-  // the lscm preset's midpoint constraints need the dual structure, which auto then picks).
-  if (options.structure == Structure::kAuto && options.boundary_dual != BoundaryDual::kMidpoint)
-    options.structure = Structure::kDigital;
-
   const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
   install_sigint_handler();
   ProgressLine progress(interactive);
-  auto on_progress = [&progress](const Progress& p) { return progress.update(p); };
-  StatusOr<Parameterization> result = parameterize(mesh, options, on_progress);
-  std::optional<Atlas> atlas;
-  if (!result.ok() && result.status().code() == StatusCode::kNotADisc) {
-    ParameterizeOptions chart_options = options;
-    if (chart_options.structure == Structure::kDigital && chart_options.digital.face_normals.empty()) {
-      const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
-                            ? digital::default_normal_steps(mesh.num_faces())
-                            : options.digital.normal_steps;
-      chart_options.digital.object_normals = std::make_shared<const digital::SurfelNormalTable>(
-          mesh, digital::estimate_surfel_normals(mesh, steps));
-    }
-    if (!resolution_given) atlas_options.packing.resolution = voxel_atlas_resolution(mesh.num_faces());
-    StatusOr<Atlas> a = parameterize_atlas(mesh, chart_options, atlas_options, on_progress);
-    if (!a.ok()) {
-      progress.clear();
-      complain(describe(a.status(), args.input));
-      return exit_code_for_solver(a.status().code());
-    }
-    atlas = std::move(a).value();
-  }
+  StatusOr<voxel::VoxelUnwrap> unwrap = voxel::unwrap_voxels(
+      *model, unwrap_options, [&progress](const Progress& p) { return progress.update(p); });
   progress.clear();
-  if (!atlas && !result.ok()) {
-    complain(describe(result.status(), args.input));
-    return exit_code_for_solver(result.status().code());
+  if (!unwrap.ok()) {
+    complain(describe(unwrap.status(), args.input));
+    return exit_code_for_solver(unwrap.status().code());
   }
+  const PolygonMesh& mesh = unwrap->surfels.mesh;
+  const std::optional<Atlas>& atlas = unwrap->atlas;
+  const std::optional<Parameterization>& result = unwrap->disc;
   if (atlas ? !all_finite(atlas->uv) : result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
     complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
     return kExitSolverFailed;
@@ -596,26 +551,7 @@ int run_voxel(const Args& args) {
 
   Status written;
   if (out_ext == ".glb") {
-    // The atlas: the surfel mesh split along the seams (one vertex per UV), faces in input order.
-    PolygonMesh out_mesh = atlas ? split_mesh(mesh, *atlas) : mesh;
-    std::vector<voxel::Rgba> colors;
-    if (model->has_colors) {
-      // MagicaVoxel is z-up, glTF y-up: (x, y, z) -> (x, z, -y), a rotation.
-      for (auto& p : out_mesh.positions) p = {p[0], p[2], -p[1]};
-      for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-        if (atlas && atlas->face_chart[f] < 0) continue;  // dropped by the repair (split_mesh too)
-        const auto& v = surfels->face_voxel[f];
-        colors.push_back(model->palette[model->volume.at(v[0], v[1], v[2])]);
-      }
-    }
-    voxel::SurfelGlbOptions glb_options;
-    if (atlas) {
-      glb_options.normalize_uv = false;
-      glb_options.texture_size = atlas_options.packing.resolution;
-      glb_options.gutter_texels = atlas_options.packing.padding;
-    }
-    StatusOr<std::string> glb =
-        voxel::encode_surfel_glb(out_mesh, atlas ? atlas->uv : result->uv, colors, glb_options);
+    StatusOr<std::string> glb = voxel::voxel_glb(*model, *unwrap);
     if (!glb.ok()) {
       written = glb.status();
     } else {

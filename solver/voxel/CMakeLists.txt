@@ -5,6 +5,7 @@ add_library(unfold_voxel
   src/vox.cc
   src/vol.cc
   src/surfel_gltf.cc
+  src/voxel_unwrap.cc
 )
 target_include_directories(unfold_voxel PUBLIC include PRIVATE src)
 target_link_libraries(unfold_voxel
