@@ -393,5 +393,22 @@ TEST(Layout, ObjectNormalsFollowRenumberedFaces) {
   EXPECT_EQ(parameterize(shifted, o).status().code(), StatusCode::kInvalidArgument);
 }
 
+// The lscm preset ties boundary dual points to edge midpoints, which only the dual structure has:
+// on an all-quad disc (here a surfel cap) auto takes the dual structure and the linear solve
+// succeeds; the quad structure, asked for explicitly, leaves H rank-deficient (F residuals for
+// F + B/2 - 1 free vertices) and fails. This is what the atlas's lscm screening of quad charts
+// runs into.
+TEST(Layout, LscmPresetOnQuadsTakesTheDualStructure) {
+  const SurfelMesh cap = digitised_cap(5);
+  ParameterizeOptions o;
+  ASSERT_TRUE(apply_preset("lscm", &o).ok());
+  auto dual = parameterize(cap.mesh, o);
+  ASSERT_TRUE(dual.ok()) << dual.status().ToString();
+  EXPECT_EQ(dual->summary.structure, "dual");
+  EXPECT_EQ(dual->metrics.flipped_faces, 0);
+  o.structure = Structure::kQuad;
+  EXPECT_FALSE(parameterize(cap.mesh, o).ok());
+}
+
 }  // namespace
 }  // namespace unfold::digital
