@@ -283,6 +283,44 @@ TEST(SurfelGlb, BadArgumentsAreRefused) {
   uv[0][0] = std::nan("");
   EXPECT_FALSE(encode_surfel_glb(cap.mesh, uv, {}).ok());
   EXPECT_FALSE(decode_png("not a png").ok());
+  // Atlas UVs kept as they are: they must lie in [0,1]^2; gutter and texture size are checked.
+  SurfelGlbOptions atlas;
+  atlas.normalize_uv = false;
+  std::vector<Vec2d> inside(cap.mesh.num_vertices(), Vec2d{0.5, 0.5});
+  EXPECT_TRUE(encode_surfel_glb(cap.mesh, inside, {}, atlas).ok());
+  inside[1] = {1.25, 0.5};
+  EXPECT_EQ(encode_surfel_glb(cap.mesh, inside, {}, atlas).status().code(), StatusCode::kInvalidArgument);
+  inside[1] = {0.5, 0.5};
+  atlas.gutter_texels = -1;
+  EXPECT_EQ(encode_surfel_glb(cap.mesh, inside, {}, atlas).status().code(), StatusCode::kInvalidArgument);
+  atlas.gutter_texels = 4;
+  atlas.texture_size = 1 << 20;
+  EXPECT_EQ(encode_surfel_glb(cap.mesh, inside, {}, atlas).status().code(), StatusCode::kInvalidArgument);
+}
+
+// The bake: each face fills its triangles; a face smaller than a texel still owns the texel under
+// its UV centre; the gutter grows colours exactly `gutter` texels (4-neighbour steps) outward.
+TEST(SurfelGlb, BakeCentreTexelAndGutter) {
+  PolygonMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}};
+  m.add_face({0, 1, 2, 3});
+  m.add_face({4, 5, 6, 7});
+  const int size = 32;
+  // Face 0: a square of 8 x 8 texels; face 1: a speck inside one texel (no texel centre in it).
+  std::vector<Vec2d> tc = {{4.0 / size, 4.0 / size}, {12.0 / size, 4.0 / size}, {12.0 / size, 12.0 / size},
+                           {4.0 / size, 12.0 / size}, {20.1 / size, 20.1 / size}, {20.3 / size, 20.1 / size},
+                           {20.3 / size, 20.3 / size}, {20.1 / size, 20.3 / size}};
+  const std::vector<Rgba> colours = {Rgba{200, 10, 10, 255}, Rgba{10, 200, 10, 255}};
+  const Image img = bake_face_colors(m, tc, colours, size, 2);
+  auto at = [&](int x, int y) { return Rgba{img.rgba[4 * (y * size + x)], img.rgba[4 * (y * size + x) + 1],
+                                            img.rgba[4 * (y * size + x) + 2], img.rgba[4 * (y * size + x) + 3]}; };
+  EXPECT_EQ(at(8, 8), colours[0]);
+  EXPECT_EQ(at(20, 20), colours[1]);
+  EXPECT_EQ(at(13, 8), colours[0]);     // gutter step 2
+  EXPECT_EQ(at(3, 8), colours[0]);
+  EXPECT_EQ(at(14, 8)[3], 0);           // step 3: background
+  EXPECT_EQ(at(8, 2), colours[0]);
+  EXPECT_EQ(at(8, 1)[3], 0);
 }
 
 }  // namespace
