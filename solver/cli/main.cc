@@ -24,6 +24,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -38,6 +39,7 @@
 #include "unfold/parameterize.h"
 #include "unfold/voxel/surfel_gltf.h"
 #include "unfold/voxel/voxel_io.h"
+#include "unfold/voxel/voxel_unwrap.h"
 
 #ifndef UNFOLD_VERSION
 #define UNFOLD_VERSION "unknown"
@@ -80,7 +82,7 @@ void print_usage(std::FILE* to) {
       "                        (.gltf with its .bin and images or data URIs, .glb; Draco,\n"
       "                        quantized and sparse accessors are read)\n"
       "                        or a voxel volume: MagicaVoxel .vox, DGtal .vol (its boundary\n"
-      "                        surfels, structure digital; closed objects need charts)\n"
+      "                        surfels, structure digital; closed objects get an atlas)\n"
       "  -o, --output OUTPUT   result: .obj (vt + f v/vt[/vn], other statements kept)\n"
       "                        or .ply (s, t vertex properties); for a glTF input .gltf\n"
       "                        (.bin and images written beside it) or .glb, with the new\n"
@@ -274,7 +276,8 @@ bool read_text_file(const std::string& path, std::string* text, std::string* err
 // With `overwrite` (glTF), the top-level key "overwrite" is taken out of the document first;
 // `preset` gets the effective preset name.
 int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
-                  bool* overwrite = nullptr, std::string* preset = nullptr) {
+                  bool* overwrite = nullptr, std::string* preset = nullptr,
+                  bool* resolution_given = nullptr) {
   const auto& presets = preset_names();
   if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
     return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
@@ -331,6 +334,10 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
     if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
       *preset = doc["preset"].get<std::string>();
     }
+  }
+  if (resolution_given != nullptr) {
+    *resolution_given = doc.is_object() && doc.contains("packing") && doc["packing"].is_object() &&
+                        doc["packing"].contains("resolution");
   }
   const Status s = parse_atlas_options(doc, options, atlas);
   if (!s.ok()) {
@@ -503,82 +510,48 @@ int run_gltf(const Args& args) {
 }
 
 // Voxel volume in (.vox / .vol): boundary surfels (unfold/digital.h), the digital structure,
-// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh.
+// then a GLB (textured for .vox), OBJ or PLY of the surfel mesh (unfold/voxel/voxel_unwrap.h:
+// an open disc gets one layout, anything else the atlas).
 int run_voxel(const Args& args) {
   const std::string out_ext = lower_extension(*args.output);
   if (out_ext != ".glb" && out_ext != ".obj" && out_ext != ".ply") {
     return usage_error("output '" + *args.output + "': a voxel input is written as .glb, .obj or .ply");
   }
   if (args.embed || args.draco) return usage_error("--embed, --draco and --no-draco apply to glTF input only");
-  ParameterizeOptions options;
-  AtlasOptions atlas_options;
-  if (const int code = build_options(args, &options, &atlas_options); code >= 0) return code;
+  voxel::VoxelUnwrapOptions unwrap_options;
+  unwrap_options.open_floor = args.open_floor;
+  if (const int code = build_options(args, &unwrap_options.parameterize, &unwrap_options.atlas, nullptr, nullptr,
+                                     &unwrap_options.atlas_resolution_given);
+      code >= 0) {
+    return code;
+  }
 
   StatusOr<voxel::VoxelModel> model = voxel::read_voxel_file(args.input);
   if (!model.ok()) {
     complain(describe(model.status(), args.input));
     return kExitBadMesh;
   }
-  digital::ExtractOptions extract;
-  if (args.open_floor) {
-    extract.clip_axis = 2;
-    extract.clip_below = 0.25;  // grid units: the floor surfels have their centre at z = 0
-  }
-  StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume, extract);
-  if (!surfels.ok()) {
-    complain(describe(surfels.status(), args.input));
-    return kExitBadMesh;
-  }
-  const PolygonMesh& mesh = surfels->mesh;
-  if (mesh.num_faces() == 0) {
-    complain(describe(InvalidMesh("no surfels (empty object)"), args.input));
-    return kExitBadMesh;
-  }
-  // A closed surface (no edge used by one surfel only) must be cut into charts first: that is
-  // the atlas path (charts + packing), which this build does not have yet. Say so instead of
-  // producing a layout that folds.
-  {
-    std::map<std::pair<int, int>, int> directed;
-    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-      const int* c = mesh.face_begin(f);
-      for (int k = 0; k < 4; ++k) ++directed[{c[k], c[(k + 1) % 4]}];
-    }
-    bool open = false;
-    for (const auto& [e, n] : directed) open = open || !directed.count({e.second, e.first});
-    if (!open) {
-      complain(describe(Unsupported("the voxel object's surface is closed (" + std::to_string(mesh.num_faces()) +
-                                    " surfels): it needs charts (parameterize_atlas), which this build does not "
-                                    "have; --open-floor opens an object standing on the grid's floor"),
-                        args.input));
-      return kExitBadMesh;
-    }
-  }
-
   const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
   install_sigint_handler();
   ProgressLine progress(interactive);
-  StatusOr<Parameterization> result =
-      parameterize(mesh, options, [&progress](const Progress& p) { return progress.update(p); });
+  StatusOr<voxel::VoxelUnwrap> unwrap = voxel::unwrap_voxels(
+      *model, unwrap_options, [&progress](const Progress& p) { return progress.update(p); });
   progress.clear();
-  if (!result.ok()) {
-    complain(describe(result.status(), args.input));
-    return exit_code_for_solver(result.status().code());
+  if (!unwrap.ok()) {
+    complain(describe(unwrap.status(), args.input));
+    return exit_code_for_solver(unwrap.status().code());
   }
-  if (result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
+  const PolygonMesh& mesh = unwrap->surfels.mesh;
+  const std::optional<Atlas>& atlas = unwrap->atlas;
+  const std::optional<Parameterization>& result = unwrap->disc;
+  if (atlas ? !all_finite(atlas->uv) : result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
     complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
     return kExitSolverFailed;
   }
 
   Status written;
   if (out_ext == ".glb") {
-    PolygonMesh out_mesh = mesh;
-    std::vector<voxel::Rgba> colors;
-    if (model->has_colors) {
-      // MagicaVoxel is z-up, glTF y-up: (x, y, z) -> (x, z, -y), a rotation.
-      for (auto& p : out_mesh.positions) p = {p[0], p[2], -p[1]};
-      for (const auto& v : surfels->face_voxel) colors.push_back(model->palette[model->volume.at(v[0], v[1], v[2])]);
-    }
-    StatusOr<std::string> glb = voxel::encode_surfel_glb(out_mesh, result->uv, colors);
+    StatusOr<std::string> glb = voxel::voxel_glb(*model, *unwrap);
     if (!glb.ok()) {
       written = glb.status();
     } else {
@@ -591,14 +564,25 @@ int run_voxel(const Args& args) {
     io::MeshFile file;
     file.format = out_ext == ".obj" ? io::MeshFormat::kObj : io::MeshFormat::kPly;
     file.mesh = mesh;
-    written = io::write_mesh_file(file, result->uv, *args.output);
+    if (atlas) {
+      std::vector<int> corner_uv = atlas->corner_uv;
+      for (std::size_t f = 0; f < file.mesh.num_faces(); ++f) {
+        if (!atlas->face_reversed[f]) continue;
+        const int b = file.mesh.face_offsets[f], e = file.mesh.face_offsets[f + 1];
+        std::reverse(file.mesh.face_indices.begin() + b, file.mesh.face_indices.begin() + e);
+        std::reverse(corner_uv.begin() + b, corner_uv.begin() + e);
+      }
+      written = io::write_mesh_file_wedges(file, atlas->uv, atlas->uv_vertex, corner_uv, *args.output);
+    } else {
+      written = io::write_mesh_file(file, result->uv, *args.output);
+    }
   }
   if (!written.ok()) {
     complain(describe(written, *args.output));
     return kExitWriteFailed;
   }
-  const std::string stats =
-      stats_to_json(*result).dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);
+  const std::string stats = stats_json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
   if (args.stats && *args.stats != "-") {
     std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
     out << stats;
@@ -613,6 +597,10 @@ int run_voxel(const Args& args) {
       complain("io_error: cannot write statistics to stdout");
       return kExitWriteFailed;
     }
+  }
+  if (interactive && atlas) {
+    complain("wrote '" + *args.output + "': " + std::to_string(mesh.num_faces()) + " surfels, " +
+             std::to_string(atlas->charts) + " charts");
   }
   return kExitOk;
 }
