@@ -441,6 +441,27 @@ bool all_finite(const std::vector<Vec2d>& uv) {
                      [](const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); });
 }
 
+// The stats JSON to --stats FILE, or to stdout; false (with the message) when it cannot be written.
+bool write_stats(const Args& args, const Json& stats) {
+  const std::string text = stats.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+  if (args.stats && *args.stats != "-") {
+    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
+    out << text;
+    out.close();
+    if (!out) {
+      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)), *args.stats));
+      return false;
+    }
+    return true;
+  }
+  std::fwrite(text.data(), 1, text.size(), stdout);
+  if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+    complain("io_error: cannot write statistics to stdout");
+    return false;
+  }
+  return true;
+}
+
 // glTF in, glTF out (unfold_gltf): the asset is written when it could be read, whatever
 // happened to its individual primitives.
 int run_gltf(const Args& args) {
@@ -484,23 +505,7 @@ int run_gltf(const Args& args) {
     return kExitWriteFailed;
   }
 
-  const std::string text = stats->dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
-  if (args.stats && *args.stats != "-") {
-    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
-    out << text;
-    out.close();
-    if (!out) {
-      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)),
-                        *args.stats));
-      return kExitWriteFailed;
-    }
-  } else {
-    std::fwrite(text.data(), 1, text.size(), stdout);
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-      complain("io_error: cannot write statistics to stdout");
-      return kExitWriteFailed;
-    }
-  }
+  if (!write_stats(args, *stats)) return kExitWriteFailed;
   if (interactive) {
     const Json& a = (*stats)["asset"];
     complain("wrote '" + *args.output + "': " + a["parameterized_primitives"].dump() + " of " +
@@ -582,22 +587,7 @@ int run_voxel(const Args& args) {
     return kExitWriteFailed;
   }
   const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);
-  const std::string stats = stats_json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
-  if (args.stats && *args.stats != "-") {
-    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
-    out << stats;
-    out.close();
-    if (!out) {
-      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)), *args.stats));
-      return kExitWriteFailed;
-    }
-  } else {
-    std::fwrite(stats.data(), 1, stats.size(), stdout);
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-      complain("io_error: cannot write statistics to stdout");
-      return kExitWriteFailed;
-    }
-  }
+  if (!write_stats(args, stats_json)) return kExitWriteFailed;
   if (interactive && atlas) {
     complain("wrote '" + *args.output + "': " + std::to_string(mesh.num_faces()) + " surfels, " +
              std::to_string(atlas->charts) + " charts");
@@ -698,23 +688,7 @@ int run(int argc, char** argv) {
   }
 
   const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);
-  const std::string stats = stats_json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
-  if (args.stats && *args.stats != "-") {
-    std::ofstream out(*args.stats, std::ios::binary | std::ios::trunc);
-    out << stats;
-    out.close();
-    if (!out) {
-      complain(describe(IoError(std::string("cannot write statistics: ") + std::strerror(errno)),
-                        *args.stats));
-      return kExitWriteFailed;
-    }
-  } else {
-    std::fwrite(stats.data(), 1, stats.size(), stdout);
-    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
-      complain("io_error: cannot write statistics to stdout");
-      return kExitWriteFailed;
-    }
-  }
+  if (!write_stats(args, stats_json)) return kExitWriteFailed;
 
   if (interactive && atlas) {
     complain("wrote '" + *args.output + "': " + std::to_string(atlas->metrics.faces) + " faces, " +
