@@ -217,6 +217,7 @@ bool has_draco(const fs::path& file) {
 }
 
 class GltfSample : public ::testing::TestWithParam<fs::path> {};
+constexpr std::size_t kSmallTestMaxTriangles = 20000;
 
 TEST_P(GltfSample, RoundTripsValidAndIntact) {
   UNFOLD_REQUIRE_NODE_TOOLS();
@@ -224,6 +225,10 @@ TEST_P(GltfSample, RoundTripsValidAndIntact) {
   const std::string ext = src.extension().string();
   StatusOr<Asset> original = read_asset(src.string());
   ASSERT_TRUE(original.ok()) << original.status().ToString();
+  // Under the sanitizers (UNFOLD_SMALL_TESTS=1) the atlas of 2CylinderEngine's ~100k triangles
+  // takes minutes per variant: the Release run covers the large samples.
+  if (small_tests() && original->num_triangles() > kSmallTestMaxTriangles)
+    GTEST_SKIP() << original->num_triangles() << " triangles (UNFOLD_SMALL_TESTS=1)";
   StatusOr<Asset> asset = read_asset(src.string());
   ASSERT_TRUE(asset.ok());
   StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
