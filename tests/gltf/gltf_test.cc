@@ -218,7 +218,6 @@ bool has_draco(const fs::path& file) {
 
 class GltfSample : public ::testing::TestWithParam<fs::path> {};
 constexpr std::size_t kSmallTestMaxTriangles = 20000;
-constexpr std::size_t kSmallTestMaxUnwrapTriangles = 3000;
 
 TEST_P(GltfSample, RoundTripsValidAndIntact) {
   UNFOLD_REQUIRE_NODE_TOOLS();
@@ -570,9 +569,9 @@ TEST(GltfBadFiles, CorruptVariantsNeverCrash) {
         continue;
       }
       ++read_ok;
-      // Under the sanitizers, variants of the larger samples (Duck: 4k triangles, an atlas of
-      // many charts) are decoded but not unwrapped: each unwrap takes tens of seconds there.
-      if (small_tests() && asset->num_triangles() > kSmallTestMaxUnwrapTriangles) continue;
+      // Under the sanitizers only the disc's variants are unwrapped; the samples' variants are
+      // decoded (their atlases took over 600 s there). The Release run unwraps them all.
+      if (small_tests() && &original != &inputs.front()) continue;
       UnwrapOptions o = fast_options();
       o.parameterize.solver.max_iterations = 5;
       StatusOr<Json> stats = unwrap_asset(&*asset, o);
