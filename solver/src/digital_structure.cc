@@ -24,8 +24,13 @@ StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
   ConformalStructure cs = std::move(*cs_or);
   const auto& X = mesh.X;
 
-  // Per face: the tangent plane's normal, kept within 78 degrees of the surfel's own normal so
-  // that the projected parallelogram keeps its orientation and a usable area.
+  // Per face: the tangent plane's normal, kept within 89.4 degrees (cos > 0.01) of the surfel's
+  // own normal so that the projected parallelogram keeps its orientation and a non-zero area.
+  // Only that: a wider margin is wrong geometry. Risers near the top of a gentle slope are
+  // exactly the surfels whose projection is a thin parallelogram (width ~ the slope), and they
+  // make up a fixed fraction of any curved surface; a margin of 78 degrees (cos 0.2) bent their
+  // planes and put a floor of ~0.12 rad under the cap layouts' angle error at every radius
+  // (tests/digital, Layout.DigitalStructureBeatsPlainSurfelsOnCaps).
   std::vector<Eigen::Vector3d> plane(nf);
   std::vector<std::array<Eigen::Vector3d, 4>> P(nf);
   for (int f = 0; f < nf; ++f) {
@@ -34,7 +39,7 @@ StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
     Eigen::Vector3d n = face_normals[f];
     if (!n.allFinite() || !(n.norm() > 0)) n = t;
     n.normalize();
-    for (int k = 0; k < 8 && n.dot(t) < 0.2; ++k) n = (n + t).normalized();
+    for (int k = 0; k < 8 && n.dot(t) < 0.01; ++k) n = (n + t).normalized();
     if (!(n.dot(t) > 0)) n = t;
     plane[f] = n;
     const Eigen::Vector3d c = 0.25 * (X[v0] + X[v1] + X[v2] + X[v3]);

@@ -259,25 +259,40 @@ CapLayout layout_cap(double r, Structure structure) {
   return {p->metrics, compute_metrics(on_sphere(cap.mesh, ball_centre(r), r), p->uv), p->summary.structure};
 }
 
+// Stereographic projection of the (on-sphere) cap from the sphere's south pole: the exact
+// conformal map, whose own angle error at the surfel sampling is the reference the layouts
+// are compared with (it falls as 1/r: triangles of the projected surfels are flat chords).
+std::vector<Vec2d> stereographic(const PolygonMesh& on_sphere_mesh, const Vec3d& c, double r) {
+  std::vector<Vec2d> uv(on_sphere_mesh.positions.size());
+  for (std::size_t v = 0; v < uv.size(); ++v) {
+    const auto& q = on_sphere_mesh.positions[v];
+    const double d = r + q[2] - c[2];
+    uv[v] = {(q[0] - c[0]) / d, (q[1] - c[1]) / d};
+  }
+  return uv;
+}
+
 TEST(Layout, DigitalStructureBeatsPlainSurfelsOnCaps) {
+  double previous = M_PI;
   for (double r : radii()) {
     const CapLayout digital = layout_cap(r, Structure::kAuto);  // detected as digital
     const CapLayout plain = layout_cap(r, Structure::kQuad);    // rho = 1
     EXPECT_EQ(digital.structure, "digital");
     EXPECT_EQ(plain.structure, "quad");
-    std::printf("cap r=%g: %d surfels, angle error vs sphere: digital %.4f rad, plain surfels %.4f rad (ratio %.3f); "
-                "flips %d / %d\n",
+    const PolygonMesh sphere = on_sphere(digitised_cap(r).mesh, ball_centre(r), r);
+    const double exact = compute_metrics(sphere, stereographic(sphere, ball_centre(r), r)).angle_error_mean_rad;
+    std::printf("cap r=%g: %d surfels, angle error vs sphere: digital %.4f rad, plain surfels %.4f rad (ratio %.3f), "
+                "exact conformal map %.4f rad; flips %d / %d\n",
                 r, digital.sphere.faces, digital.sphere.angle_error_mean_rad, plain.sphere.angle_error_mean_rad,
-                digital.sphere.angle_error_mean_rad / plain.sphere.angle_error_mean_rad, digital.staircase.flipped_faces,
-                plain.staircase.flipped_faces);
+                digital.sphere.angle_error_mean_rad / plain.sphere.angle_error_mean_rad, exact,
+                digital.staircase.flipped_faces, plain.staircase.flipped_faces);
     EXPECT_EQ(digital.staircase.flipped_faces, 0);
     EXPECT_EQ(digital.staircase.overlapping_faces, 0);
     if (r >= 16) {
       EXPECT_LE(digital.sphere.angle_error_mean_rad, 0.7 * plain.sphere.angle_error_mean_rad) << r;
     }
-    // Not asserted: that the digital error falls with the radius. It levels off near 0.1 rad
-    // (abf_like trades angles for areas on a hemisphere at every resolution, and the quad
-    // structure leaves the diagonals' crossing point free; see the README).
+    EXPECT_LT(digital.sphere.angle_error_mean_rad, previous) << "r = " << r;
+    previous = digital.sphere.angle_error_mean_rad;
   }
 }
 
