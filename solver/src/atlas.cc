@@ -9,13 +9,16 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <memory>
 #include <set>
 #include <tuple>
 #include <unordered_map>
 
 #include "charts.h"
+#include "unfold/digital.h"
 #include "pack.h"
 #include "repair.h"
+#include "tangent_plane.h"
 
 namespace unfold {
 
@@ -53,6 +56,38 @@ using internal::RepairedMesh;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kScreenAreaSlack = 0.1;
+constexpr double kMinAreaScale = 1e-4;
+
+// min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
+// are degenerate in 3D are skipped; a flipped triangle gives a negative value.
+double min_area_scale(const PolygonMesh& m, const std::vector<Vec2d>& uv) {
+  std::vector<std::pair<double, double>> areas;  // (3D, signed UV)
+  double total3 = 0, total_uv = 0;
+  for (std::size_t f = 0; f < m.num_faces(); ++f) {
+    const int* v = m.face_begin(f);
+    for (int k = 1; k + 1 < m.face_size(f); ++k) {
+      const Vec3d& p = m.positions[v[0]];
+      const Vec3d& q = m.positions[v[k]];
+      const Vec3d& r = m.positions[v[k + 1]];
+      const double a[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, b[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+      const double cx = a[1] * b[2] - a[2] * b[1], cy = a[2] * b[0] - a[0] * b[2], cz = a[0] * b[1] - a[1] * b[0];
+      const double a3 = 0.5 * std::sqrt(cx * cx + cy * cy + cz * cz);
+      const Vec2d& s = uv[v[0]];
+      const Vec2d& t = uv[v[k]];
+      const Vec2d& w = uv[v[k + 1]];
+      const double auv = 0.5 * ((t[0] - s[0]) * (w[1] - s[1]) - (t[1] - s[1]) * (w[0] - s[0]));
+      areas.emplace_back(a3, auv);
+      total3 += a3;
+      total_uv += std::fabs(auv);
+    }
+  }
+  if (!(total3 > 0) || !(total_uv > 0)) return 0;
+  const double mean = total_uv / total3;
+  double lo = 1;
+  for (const auto& [a3, auv] : areas)
+    if (a3 > 1e-12 * total3) lo = std::min(lo, auv / (a3 * mean));
+  return lo;
+}
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
@@ -61,6 +96,14 @@ struct ChartLayout {
   std::vector<int> vertices;  // local vertex -> repaired vertex
   std::vector<Vec2d> uv;      // per local vertex, at the chart's 3D scale
   Parameterization result;
+  // The metrics the split decision reads: result.metrics, except on digital surfaces, where the
+  // angles and areas are those of the surfels' projected parallelograms (the smoothed geometry
+  // the digital structure lays out), not of the staircase.
+  Metrics judged;
+  // The smallest (UV area / 3D area) of its triangles over the chart's mean, on the same
+  // geometry as `judged`: a triangle squashed below kMinAreaScale is a sliver no texture
+  // samples (and float32 texcoords may flip), so its chart is split like a folded one.
+  double min_area_scale = 1;
   bool planar = false;        // a single face laid out in its own plane
   double area_3d = 0;
 };
@@ -81,8 +124,12 @@ double signed_area(const PolygonMesh& m, const std::vector<Vec2d>& uv) {
 
 class Flattener {
  public:
-  Flattener(const RepairedMesh& r, const ChartGrower& grower, const ProgressCallback& progress)
-      : r_(r), grower_(grower), progress_(progress), local_of_(r.mesh.num_vertices(), -1) {}
+  // digital: judge layouts on the projected surfels (grower.face_normals() are then the smoothed
+  // surfel normals).
+  Flattener(const RepairedMesh& r, const ChartGrower& grower, bool digital, double min_tangent_cos,
+            const ProgressCallback& progress)
+      : r_(r), grower_(grower), digital_(digital), min_tangent_cos_(min_tangent_cos), progress_(progress),
+        local_of_(r.mesh.num_vertices(), -1) {}
 
   // Lays out one chart: the core method, or a single face in its own plane.
   StatusOr<ChartLayout> flatten(const std::vector<int>& faces, const ParameterizeOptions& options) {
@@ -108,15 +155,28 @@ class Flattener {
     for (int v : out.vertices) local_of_[v] = -1;
     if (faces.size() == 1) {
       out.planar = true;
-      out.uv = planar_layout(cm, grower_.face_normals()[faces[0]]);
+      out.uv = planar_layout(cm, grower_.own_face_normals()[faces[0]]);
       out.result.metrics = compute_metrics(cm, out.uv);
       out.result.summary.termination = Termination::kLinearSolve;
+      out.judged = out.result.metrics;
       return out;
     }
     StatusOr<Parameterization> res = parameterize(cm, options, progress_);
     if (!res.ok()) return res.status();
     out.result = std::move(res).value();
     out.uv = out.result.uv;
+    out.judged = out.result.metrics;
+    if (digital_) {
+      PolygonMesh soup;
+      std::vector<Vec2d> soup_uv;
+      projected_surfels(cm, faces, out.uv, &soup, &soup_uv);
+      const Metrics smooth = compute_metrics(soup, soup_uv);
+      out.judged.angle_error_mean_rad = smooth.angle_error_mean_rad;
+      out.judged.area_ratio_mean = smooth.area_ratio_mean;
+      out.min_area_scale = min_area_scale(soup, soup_uv);
+    } else {
+      out.min_area_scale = min_area_scale(cm, out.uv);
+    }
     for (const Vec2d& p : out.uv)
       if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return SolverFailed("non-finite chart layout");
     // Common texel density: every chart at the scale of its 3D area.
@@ -142,8 +202,37 @@ class Flattener {
     return uv;
   }
 
+  // A copy of the chart whose every face is its own polygon, projected on its tangent plane
+  // (tangent_plane.h) through its centroid: the digital structure's geometry.
+  void projected_surfels(const PolygonMesh& cm, const std::vector<int>& faces, const std::vector<Vec2d>& uv,
+                         PolygonMesh* soup_out, std::vector<Vec2d>* uv_out) const {
+    PolygonMesh& soup = *soup_out;
+    std::vector<Vec2d>& soup_uv = *uv_out;
+    std::vector<int> face;
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      const Vec3d n =
+          internal::tangent_plane_normal(grower_.face_normals()[faces[i]], grower_.own_face_normals()[faces[i]], min_tangent_cos_);
+      const int* v = cm.face_begin(i);
+      const int k = cm.face_size(i);
+      Vec3d c{0, 0, 0};
+      for (int j = 0; j < k; ++j)
+        for (int d = 0; d < 3; ++d) c[d] += cm.positions[v[j]][d] / k;
+      face.clear();
+      for (int j = 0; j < k; ++j) {
+        const Vec3d& x = cm.positions[v[j]];
+        const double h = (x[0] - c[0]) * n[0] + (x[1] - c[1]) * n[1] + (x[2] - c[2]) * n[2];
+        face.push_back(static_cast<int>(soup.positions.size()));
+        soup.positions.push_back({x[0] - h * n[0], x[1] - h * n[1], x[2] - h * n[2]});
+        soup_uv.push_back(uv[v[j]]);
+      }
+      soup.add_face(face);
+    }
+  }
+
   const RepairedMesh& r_;
   const ChartGrower& grower_;
+  const bool digital_;
+  const double min_tangent_cos_;
   const ProgressCallback& progress_;
   std::vector<int> local_of_;
 };
@@ -185,6 +274,43 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
 
   t = Clock::now();
   ChartGrower grower(r);
+  // Digital surfaces (surfel meshes): charts grow by the smoothed surfel normals, estimated once
+  // on the whole object and handed to every chart's digital structure, and are judged on the
+  // projected surfels. With the raw, axis-aligned normals every chart would be a flat patch of
+  // one staircase direction, and every layout of the smooth shape would look distorted against
+  // the staircase (most charts ended as single surfels).
+  const bool digital = options.structure == Structure::kDigital ||
+                       (options.structure == Structure::kAuto && digital::is_digital_surface(r.mesh));
+  if (digital) {
+    std::vector<Vec3d> normals;
+    if (!options.digital.face_normals.empty()) {
+      if (options.digital.face_normals.size() != mesh.num_faces())
+        return InvalidArgument("digital.face_normals: one normal per input face");
+      normals.resize(r.mesh.num_faces());
+      for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) normals[f] = options.digital.face_normals[r.face_to_input[f]];
+    } else if (options.digital.object_normals) {
+      normals.resize(r.mesh.num_faces());
+      for (std::size_t f = 0; f < r.mesh.num_faces(); ++f)
+        if (!options.digital.object_normals->find(r.mesh, f, &normals[f]))
+          return InvalidArgument("digital.object_normals: no normal for surfel " + std::to_string(r.face_to_input[f]));
+    } else {
+      const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
+                            ? digital::default_normal_steps(r.mesh.num_faces())
+                            : options.digital.normal_steps;
+      normals = digital::estimate_surfel_normals(r.mesh, steps);
+    }
+    for (Vec3d& n : normals) {
+      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+      n = len > 0 && std::isfinite(len) ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 1};
+    }
+    chart_options.structure = Structure::kDigital;
+    if (chart_options.digital.min_tangent_cos == DigitalOptions::kAutoTangentCos)
+      chart_options.digital.min_tangent_cos = DigitalOptions::kAtlasTangentCos;
+    if (!options.digital.object_normals || !options.digital.face_normals.empty())
+      chart_options.digital.object_normals = std::make_shared<const digital::SurfelNormalTable>(r.mesh, normals);
+    chart_options.digital.face_normals.clear();  // per input face: charts renumber faces
+    grower.set_face_normals(std::move(normals));
+  }
   std::vector<std::vector<int>> initial = grower.segment(internal::ChartingParams{});
   summary.time_ms["charts"] = ms_since(t);
 
@@ -192,10 +318,12 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   t = Clock::now();
   // Charts are screened with one linear solve (the lscm preset: cheap, and as conformal as the
   // others) so that a chart that must be split does not cost a full nonlinear solve first.
-  Flattener flattener(r, grower, progress);
+  Flattener flattener(r, grower, digital, chart_options.digital.min_tangent_cos, progress);
   ParameterizeOptions screen_options;
   if (Status s = apply_preset("lscm", &screen_options); !s.ok()) return s;
-  const bool screen = options_to_compare(chart_options) != options_to_compare(screen_options);
+  // No screening of digital charts: the lscm preset takes the dual structure, which sees the
+  // staircase.
+  const bool screen = !digital && options_to_compare(chart_options) != options_to_compare(screen_options);
   struct Todo {
     std::vector<int> faces;
     bool screened = false;
@@ -214,8 +342,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     bool invalid = !layout.ok();
     bool distorted = false;
     if (layout.ok()) {
-      const Metrics& mt = layout->result.metrics;
-      invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0;
+      const Metrics& mt = layout->judged;
+      invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale;
       // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
       // area ratio on the same chart, so screening allows that much more.
       const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "repair.h"
@@ -36,6 +37,15 @@ class ChartGrower {
   std::vector<std::vector<int>> split(const std::vector<int>& faces);
 
   const std::vector<Vec3d>& face_normals() const { return normal_; }
+  // Replaces the (Newell) face normals that charts grow by, e.g. with the smoothed normals of a
+  // digital surface, whose raw normals are axis-aligned (one per staircase direction). Call
+  // before segment(); one unit normal per repaired face.
+  void set_face_normals(std::vector<Vec3d> normals) {
+    own_normal_ = std::move(normal_);
+    normal_ = std::move(normals);
+  }
+  // Each face's own (Newell) normal, whatever set_face_normals gave.
+  const std::vector<Vec3d>& own_face_normals() const { return own_normal_.empty() ? normal_ : own_normal_; }
   const std::vector<double>& face_areas() const { return area_; }
 
  private:
@@ -50,7 +60,8 @@ class ChartGrower {
   bool is_disc(const std::vector<int>& faces) const;
 
   const RepairedMesh& r_;
-  std::vector<Vec3d> normal_;  // unit (Newell) normal per face
+  std::vector<Vec3d> normal_;  // unit (Newell) normal per face, or as set_face_normals gave
+  std::vector<Vec3d> own_normal_;  // the Newell normals after set_face_normals
   std::vector<double> area_;
   std::vector<double> defect_;  // per vertex: |2 pi - angle sum| (0 on the mesh boundary)
   std::vector<int> chart_;     // face -> chart, -1 unassigned

@@ -3,6 +3,7 @@
 // gives rho = (p3 - p1) / (p2 - p0) in a chart of that plane (as Remark 1 for quads), its two
 // triangles the areas of A, and the projected edges the lengths of L and L'.
 #include "digital_structure.h"
+#include "tangent_plane.h"
 
 #include <cmath>
 #include <cstdint>
@@ -13,7 +14,8 @@
 namespace unfold::internal {
 
 StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
-                                                     const std::vector<Eigen::Vector3d>& face_normals) {
+                                                     const std::vector<Eigen::Vector3d>& face_normals,
+                                                     double min_cos) {
   if (mesh.face_size != 4) return InvalidArgument("structure digital needs an all-quad mesh");
   const int nf = mesh.num_faces(), nv = mesh.num_vertices();
   if (static_cast<int>(face_normals.size()) != nf) return InvalidArgument("digital structure: one normal per face");
@@ -24,28 +26,26 @@ StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
   ConformalStructure cs = std::move(*cs_or);
   const auto& X = mesh.X;
 
-  // Per face: the tangent plane's normal, kept within 89.4 degrees (cos > 0.01) of the surfel's
-  // own normal so that the projected parallelogram keeps its orientation and a non-zero area.
-  // Only that: a wider margin is wrong geometry. Risers near the top of a gentle slope are
-  // exactly the surfels whose projection is a thin parallelogram (width ~ the slope), and they
-  // make up a fixed fraction of any curved surface; a margin of 78 degrees (cos 0.2) bent their
-  // planes and put a floor of ~0.12 rad under the cap layouts' angle error at every radius
-  // (tests/digital, Layout.DigitalStructureBeatsPlainSurfelsOnCaps).
+  // Per face: the tangent plane's normal (tangent_plane_normal). For a single layout min_cos is
+  // 0.01 (89.4 degrees): anything wider is wrong geometry. Risers near the top of a gentle slope
+  // are exactly the surfels whose projection is a thin parallelogram (width ~ the slope), and
+  // they make up a fixed fraction of any curved surface; a margin of 78 degrees (cos 0.2) bent
+  // their planes and put a floor of ~0.12 rad under the cap layouts' angle error at every radius
+  // (tests/digital, Layout.DigitalStructureBeatsPlainSurfelsOnCaps). Atlases for baked
+  // textures take 0.2 (DigitalOptions::kAtlasTangentCos).
   std::vector<Eigen::Vector3d> plane(nf);
   std::vector<std::array<Eigen::Vector3d, 4>> P(nf);
   for (int f = 0; f < nf; ++f) {
     const int v0 = mesh.corner(f, 0), v1 = mesh.corner(f, 1), v2 = mesh.corner(f, 2), v3 = mesh.corner(f, 3);
     const Eigen::Vector3d t = (X[v2] - X[v0]).cross(X[v3] - X[v1]).normalized();
-    Eigen::Vector3d n = face_normals[f];
-    if (!n.allFinite() || !(n.norm() > 0)) n = t;
-    n.normalize();
-    for (int k = 0; k < 8 && n.dot(t) < 0.01; ++k) n = (n + t).normalized();
-    if (!(n.dot(t) > 0)) n = t;
-    plane[f] = n;
+    const Vec3d n = tangent_plane_normal({face_normals[f][0], face_normals[f][1], face_normals[f][2]},
+                                         {t[0], t[1], t[2]}, min_cos);
+    plane[f] = Eigen::Vector3d(n[0], n[1], n[2]);
+    const Eigen::Vector3d& nn = plane[f];
     const Eigen::Vector3d c = 0.25 * (X[v0] + X[v1] + X[v2] + X[v3]);
     for (int k = 0; k < 4; ++k) {
       const Eigen::Vector3d& x = X[mesh.corner(f, k)];
-      P[f][k] = x - n * n.dot(x - c);
+      P[f][k] = x - nn * nn.dot(x - c);
     }
   }
   auto project = [&](int f, const Eigen::Vector3d& d) { return Eigen::Vector3d(d - plane[f] * plane[f].dot(d)); };

@@ -10,8 +10,10 @@
 
 namespace unfold::internal {
 
-// `face_normals[f]`: the estimated unit normal of working face f (an all-quad DiscMesh).
+// `face_normals[f]`: the estimated unit normal of working face f (an all-quad DiscMesh);
+// `min_cos`: DigitalOptions::min_tangent_cos, resolved (tangent_plane.h).
 StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
-                                                     const std::vector<Eigen::Vector3d>& face_normals);
+                                                     const std::vector<Eigen::Vector3d>& face_normals,
+                                                     double min_cos);
 
 }  // namespace unfold::internal

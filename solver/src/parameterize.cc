@@ -109,6 +109,9 @@ Status ParameterizeOptions::Validate() const {
     return InvalidArgument("weights.circle: boundary riemann needs a positive circle weight (C)");
   if (digital.normal_steps < DigitalOptions::kAutoSteps)
     return InvalidArgument("digital.normal_steps: must be >= 0 (or automatic)");
+  if (digital.min_tangent_cos != DigitalOptions::kAutoTangentCos &&
+      !(digital.min_tangent_cos >= 0.001 && digital.min_tangent_cos <= 0.9))
+    return InvalidArgument("digital.min_tangent_cos: must be in [0.001, 0.9] (or automatic)");
   if (solver.max_iterations < 1) return InvalidArgument("solver.max_iterations: must be >= 1");
   if (!(solver.tolerance > 0 && solver.tolerance < 1))
     return InvalidArgument("solver.tolerance: must be in (0, 1)");
@@ -313,7 +316,10 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       const Vec3d& n = normals[mesh.face_source[f]];
       face_normals[f] = Eigen::Vector3d(n[0], n[1], n[2]);
     }
-    cs_or = build_digital_structure(mesh, face_normals);
+    const double min_cos = options.digital.min_tangent_cos == DigitalOptions::kAutoTangentCos
+                               ? DigitalOptions::kDiscTangentCos
+                               : options.digital.min_tangent_cos;
+    cs_or = build_digital_structure(mesh, face_normals, min_cos);
     summary.notes.push_back(given         ? std::string("digital surface: normals given")
                             : from_object ? std::string("digital surface: normals of the whole object")
                                   : "digital surface: normals from " + std::to_string(steps) + " averaging steps");

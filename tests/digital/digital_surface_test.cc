@@ -10,6 +10,7 @@
 #include <random>
 
 #include "digital_test_util.h"
+#include "unfold/atlas.h"
 #include "unfold/digital.h"
 #include "unfold/parameterize.h"
 
@@ -423,6 +424,32 @@ TEST(Layout, LscmPresetOnQuadsTakesTheDualStructure) {
   EXPECT_EQ(dual->metrics.flipped_faces, 0);
   o.structure = Structure::kQuad;
   EXPECT_FALSE(parameterize(cap.mesh, o).ok());
+}
+
+// ---- atlases of closed digital surfaces ----
+
+// A digitised ball through the atlas: the charts grow by the smoothed surfel normals and are
+// judged on the projected surfels, so they follow the sphere, not the six staircase directions
+// (with the raw normals and the staircase as reference, most charts were single surfels).
+TEST(DigitalAtlas, BallChartsFollowTheSmoothShape) {
+  for (double r : {6.0, 10.0}) {
+    const SurfelMesh ball = surfels_of(digitised_ball(r, ball_centre(r)));
+    ParameterizeOptions o;
+    auto atlas = parameterize_atlas(ball.mesh, o, AtlasOptions{});
+    ASSERT_TRUE(atlas.ok()) << atlas.status().ToString();
+    int single = 0, largest = 0;
+    for (const ChartStats& c : atlas->chart_stats) {
+      single += c.faces == 1;
+      largest = std::max(largest, c.faces);
+    }
+    std::printf("ball r=%g: %zu surfels, %d charts (%d single surfels, largest %d), packing efficiency %.3f\n", r,
+                ball.mesh.num_faces(), atlas->charts, single, largest, atlas->packing_efficiency);
+    EXPECT_EQ(atlas->summary.structure, "digital");
+    EXPECT_EQ(atlas->metrics.flipped_faces, 0);
+    EXPECT_EQ(atlas->metrics.overlapping_faces, 0);
+    EXPECT_LT(atlas->charts * 10, static_cast<int>(ball.mesh.num_faces())) << r;
+    EXPECT_GT(largest * 10, static_cast<int>(ball.mesh.num_faces())) << r;
+  }
 }
 
 }  // namespace

@@ -342,6 +342,15 @@ const ErrorCase kErrorCases[] = {
     {R"({"solver": {"prevent_flips": 1}})", "options.solver.prevent_flips"},
     {R"({"solver": {"prevent_flips": "true"}})", "options.solver.prevent_flips"},
     {R"({"solver": {"initialization": "random"}})", "options.solver.initialization"},
+    // digital
+    {R"({"digital": 1})", "options.digital"},
+    {R"({"digital": {"steps": 3}})", "options.digital.steps"},
+    {R"({"digital": {"normal_steps": -1}})", "options.digital.normal_steps"},
+    {R"({"digital": {"normal_steps": "many"}})", "options.digital.normal_steps"},
+    {R"({"digital": {"min_tangent_cos": 0}})", "options.digital.min_tangent_cos"},
+    {R"({"digital": {"min_tangent_cos": 0.95}})", "options.digital.min_tangent_cos"},
+    {R"({"digital": {"min_tangent_cos": "0.2"}})", "options.digital.min_tangent_cos"},
+    {R"({"digital": {"min_tangent_cos": null}})", "options.digital.min_tangent_cos"},
     // Syntax errors.
     {R"({"weights": {)", "options"},
     {"", "options"},
@@ -420,6 +429,24 @@ ParameterizeOptions unusual_options() {
   o.solver.prevent_flips = false;
   o.solver.initialization = Initialization::kCircle;
   return o;
+}
+
+TEST(ParseOptions, DigitalKeysAndTheirAutomaticValues) {
+  ParameterizeOptions o;
+  ASSERT_TRUE(parse(R"({"digital": {"normal_steps": 7, "min_tangent_cos": 0.2}})", &o).ok());
+  EXPECT_EQ(o.digital.normal_steps, 7);
+  EXPECT_EQ(o.digital.min_tangent_cos, 0.2);
+  const Json j = options_to_json(o);
+  EXPECT_EQ(j["digital"]["normal_steps"], 7);
+  EXPECT_EQ(j["digital"]["min_tangent_cos"], 0.2);
+  ParameterizeOptions back;
+  ASSERT_TRUE(parse_options(j.dump(), &back).ok());
+  EXPECT_EQ(back.digital.normal_steps, 7);
+  EXPECT_EQ(back.digital.min_tangent_cos, 0.2);
+  ASSERT_TRUE(parse(R"({"digital": {"normal_steps": "auto", "min_tangent_cos": "auto"}})", &o).ok());
+  EXPECT_EQ(o.digital.normal_steps, DigitalOptions::kAutoSteps);
+  EXPECT_EQ(o.digital.min_tangent_cos, DigitalOptions::kAutoTangentCos);
+  EXPECT_FALSE(options_to_json(o).contains("digital"));
 }
 
 TEST(OptionsToJson, RoundTripsThroughText) {

@@ -79,6 +79,14 @@ struct DigitalOptions {
   static constexpr int kAutoSteps = -1;
   int normal_steps = kAutoSteps;  // neighbour-averaging steps; kAutoSteps: grows with the size
                                   // (digital::default_normal_steps); 0: trivial normals (rho = 1)
+  // Each surfel is projected on the plane of its estimated normal n, bent towards the surfel's
+  // own normal t until n.t >= min_tangent_cos (the projected parallelogram keeps its orientation
+  // and at least this fraction of its width). kAutoTangentCos: kDiscTangentCos for a single
+  // layout (parameterize), kAtlasTangentCos for the charts of an atlas (parameterize_atlas),
+  // where a surfel a few hundredths wide gets no texel of a baked texture and its float32 UVs
+  // may fold. Else a number in [0.001, 0.9].
+  static constexpr double kAutoTangentCos = -1, kDiscTangentCos = 0.01, kAtlasTangentCos = 0.2;
+  double min_tangent_cos = kAutoTangentCos;
   // Optional: one unit normal per input face, used instead of estimating them here. For charts
   // of a closed object (the atlas path), estimate them once on the whole object
   // (digital::estimate_surfel_normals) so that chart boundaries do not bias them. Not part of the

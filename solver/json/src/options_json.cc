@@ -57,7 +57,7 @@ const char* const kTopKeys[] = {"preset",     "weights",  "structure",
                                 "pins",       "solver",   "digital"};
 const char* const kWeightKeys[] = {"conformal",   "circle", "boundary_length",
                                    "edge_length", "area",   "boundary_angle"};
-const char* const kDigitalKeys[] = {"normal_steps"};
+const char* const kDigitalKeys[] = {"normal_steps", "min_tangent_cos"};
 const char* const kSolverKeys[] = {"algorithm",    "max_iterations", "tolerance",
                                    "time_limit_s", "prevent_flips",  "initialization"};
 const char* const kPinKeys[] = {"vertex", "uv"};
@@ -293,7 +293,8 @@ Status read_solver(const Json& v, const std::string& path, SolverOptions* s) {
   return Status::Ok();
 }
 
-// "digital": {"normal_steps": "auto" | integer in [0, 100000]}.
+// "digital": {"normal_steps": "auto" | integer in [0, 100000],
+//             "min_tangent_cos": "auto" | number in [0.001, 0.9]}.
 Status read_digital(const Json& v, const std::string& path, DigitalOptions* d) {
   UNFOLD_RETURN_IF_ERROR(check_object(v, path));
   UNFOLD_RETURN_IF_ERROR(check_keys(v, path, kDigitalKeys));
@@ -303,6 +304,16 @@ Status read_digital(const Json& v, const std::string& path, DigitalOptions* d) {
     } else {
       UNFOLD_RETURN_IF_ERROR(read_int(*it, path + ".normal_steps", 0, 100000,
                                       "\"auto\" or an integer in [0, 100000]", &d->normal_steps));
+    }
+  }
+  if (auto it = v.find("min_tangent_cos"); it != v.end()) {
+    if (it->is_string() && it->get_ref<const std::string&>() == "auto") {
+      d->min_tangent_cos = DigitalOptions::kAutoTangentCos;
+    } else {
+      double c = 0;
+      if (!it->is_number() || !read_finite(*it, path, &c).ok() || !(c >= 0.001 && c <= 0.9))
+        return error(path + ".min_tangent_cos", "must be \"auto\" or a number in [0.001, 0.9], " + got(*it));
+      d->min_tangent_cos = c;
     }
   }
   return Status::Ok();
@@ -545,9 +556,9 @@ nlohmann::json options_to_json(const ParameterizeOptions& o) {
                    {"prevent_flips", o.solver.prevent_flips},
                    {"initialization", enum_to_json(kInitializations, o.solver.initialization)}};
   // Written only when not automatic, so documents of non-digital options stay as they were.
-  if (o.digital.normal_steps != DigitalOptions::kAutoSteps) {
-    doc["digital"] = {{"normal_steps", o.digital.normal_steps}};
-  }
+  if (o.digital.normal_steps != DigitalOptions::kAutoSteps) doc["digital"]["normal_steps"] = o.digital.normal_steps;
+  if (o.digital.min_tangent_cos != DigitalOptions::kAutoTangentCos)
+    doc["digital"]["min_tangent_cos"] = number(o.digital.min_tangent_cos);
   return doc;
 }
 
