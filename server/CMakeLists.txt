@@ -24,7 +24,7 @@ add_library(unfold_service STATIC
 )
 target_include_directories(unfold_service PUBLIC src)
 target_link_libraries(unfold_service
-  PUBLIC unfold_gltf unfold_json unfold_io unfold_solver Threads::Threads
+  PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver Threads::Threads
   PRIVATE unfold_warnings)
 
 add_executable(unfold-server src/main.cc src/http_api.cc)

@@ -15,6 +15,7 @@ add_library(unfold_solver
   src/charts.cc
   src/pack.cc
   src/atlas.cc
+  src/unwrap_mesh.cc
 )
 target_include_directories(unfold_solver PUBLIC include PRIVATE src)
 target_link_libraries(unfold_solver

@@ -14,6 +14,7 @@
 #include "log.h"
 #include "mesh_codec.h"
 #include "problem.h"
+#include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 
 namespace unfold::service {
@@ -474,24 +475,22 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
   if (req.has_param("format")) *requested_format = req.get_param_value("format");
 
   // Options first: cheap, and a typo should not cost a decode.
-  ParameterizeOptions options;
-  std::string preset = "abf_like";
+  SolveOptions solve;
   if (has_options && !options_text.empty()) {
     Json doc = Json::parse(options_text, nullptr, /*allow_exceptions=*/false);
     if (doc.is_discarded()) {
-      const Status s = parse_options(options_text, &options);
+      ParameterizeOptions unused;
+      const Status s = parse_options(options_text, &unused);
       Problem p = MakeProblem(400, "options-not-json", "Options are not valid JSON",
                               s.ok() ? std::string("options: invalid JSON") : s.message());
       p.extensions["key"] = "options";
       return p;
     }
-    if (const Status s = parse_options(doc, &options); !s.ok()) return OptionsProblem(s);
-    if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
-      preset = doc["preset"].get<std::string>();
-    }
-  } else if (const Status s = parse_options(Json::object(), &options); !s.ok()) {
+    if (const Status s = parse_solve_options(doc, &solve); !s.ok()) return OptionsProblem(s);
+  } else if (const Status s = parse_solve_options(Json::object(), &solve); !s.ok()) {
     return OptionsProblem(s);
   }
+  const ParameterizeOptions& options = solve.parameterize;
 
   StatusOr<DecodedMesh> decoded = decode_request_mesh(upload);
   if (!decoded.ok()) return StatusProblem(decoded.status());
@@ -515,6 +514,10 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
       return p;
     }
   }
+  if (solve.open_floor && !decoded->is_voxel()) {
+    return OptionsProblem(InvalidArgument(
+        "options.open_floor: applies to voxel input (vox, vol) only, not " + decoded->format));
+  }
   if (StatusOr<std::string> f = result_format(*decoded, *requested_format); !f.ok()) {
     Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", f.status().message());
     p.extensions["key"] = "format";
@@ -527,11 +530,14 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
                  (std::hash<std::string>()(data) * 7u);
   }
   input->payload_hash = std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
-                        (std::hash<std::string>()(dump(options_to_json(options))) * 31u);
+                        (std::hash<std::string>()(dump(options_to_json(options)) +
+                                                  dump(atlas_options_to_json(solve.atlas)) +
+                                                  (solve.open_floor ? "f" : "") +
+                                                  (solve.atlas_resolution_given ? "r" : "")) *
+                         31u);
   input->upload_bytes = upload.bytes.size();
   input->mesh = std::move(decoded).value();
-  input->options = std::move(options);
-  input->preset = preset;
+  input->options = std::move(solve);
   input->options_text = has_options ? options_text : "";
   input->idempotency_key = req.get_header_value("Idempotency-Key");
   return std::nullopt;

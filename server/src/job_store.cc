@@ -157,6 +157,15 @@ Status JobStore::save_state(const std::string& id, const StoredState& state) {
     if (Status s = write_atomic(dir / "uv.bin", uv_bytes(*state.uv)); !s.ok()) return s;
     record["uv"] = {{"file", "uv.bin"}, {"count", state.uv->size()}};
   }
+  if (state.encoded != nullptr) {
+    Json results = Json::array();
+    for (const auto& [format, asset] : *state.encoded) {
+      const std::string file = "result-" + format + ".bin";
+      if (Status s = write_atomic(dir / file, asset.bytes); !s.ok()) return s;
+      results.push_back({{"format", format}, {"content_type", asset.content_type}, {"file", file}});
+    }
+    record["results"] = results;
+  }
   return write_atomic(dir / "job.json", record.dump(-1, ' ', false, Json::error_handler_t::replace));
 }
 
@@ -240,6 +249,20 @@ std::vector<StoredJob> JobStore::load(std::vector<std::string>* skipped) {
           for (std::size_t i = 0; i < count; ++i) {
             std::memcpy(job.uv[i].data(), &bytes[i * 2 * sizeof(double)], 2 * sizeof(double));
           }
+        }
+      }
+      if (job.status == "succeeded" && r.contains("results")) {
+        bool results_ok = true;
+        for (const Json& res : r["results"]) {
+          EncodedAsset asset;
+          asset.format = res.at("format").get<std::string>();
+          asset.content_type = res.at("content_type").get<std::string>();
+          if (!read_all(dir / res.at("file").get<std::string>(), &asset.bytes)) results_ok = false;
+          job.encoded[asset.format] = std::move(asset);
+        }
+        if (!results_ok) {
+          bad("a result file is missing");
+          continue;
         }
       }
       out.push_back(std::move(job));

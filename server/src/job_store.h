@@ -2,13 +2,15 @@
 //
 // Layout: DIR/jobs/<id>/job.json (the record), input.bin (the mesh bytes as uploaded), res-<n>
 // (a .gltf's further parts), and once succeeded result.bin (the default-format result) and, for
-// OBJ / OFF / PLY input, uv.bin (the UVs, for results in other formats). Every file is written to a
+// an OBJ / OFF / PLY disc, uv.bin (the UVs, for results in other formats), for an atlas or voxel
+// result result-<format>.bin (the result in every format, encoded when it was solved). Every file is written to a
 // temporary name and renamed into place, job.json last: a job exists on disk once its job.json
 // does, and a crash mid-write leaves the previous record. A job whose record says queued or
 // running is queued again at start; a job stopped by a shutdown keeps its queued record.
 #pragma once
 
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -35,6 +37,7 @@ struct StoredJob {
   nlohmann::json stats;
   std::optional<EncodedAsset> result;
   std::vector<Vec2d> uv;
+  std::map<std::string, EncodedAsset> encoded;  // an atlas or voxel result in every format
 };
 
 // What a job record holds besides its input.
@@ -44,7 +47,8 @@ struct StoredState {
   const Problem* error = nullptr;
   const nlohmann::json* stats = nullptr;
   const EncodedAsset* result = nullptr;
-  const std::vector<Vec2d>* uv = nullptr;  // OBJ / OFF / PLY input
+  const std::vector<Vec2d>* uv = nullptr;  // OBJ / OFF / PLY disc
+  const std::map<std::string, EncodedAsset>* encoded = nullptr;  // atlas / voxel: every format
 };
 
 class JobStore {

@@ -133,14 +133,15 @@ void JobService::restore() {
 void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
   {
     JobInput input;
-    input.preset = sj.preset;
     input.options_text = sj.options_text;
     input.idempotency_key = sj.idempotency_key;
     input.payload_hash = sj.payload_hash;
     input.upload_bytes = sj.upload.bytes.size();
     std::optional<Problem> problem;
-    Status st = parse_options(sj.options_text.empty() ? std::string("{}") : sj.options_text,
-                              &input.options);
+    const nlohmann::json doc = nlohmann::json::parse(
+        sj.options_text.empty() ? std::string("{}") : sj.options_text, nullptr, false);
+    Status st = doc.is_discarded() ? InvalidArgument("options: invalid JSON")
+                                   : parse_solve_options(doc, &input.options);
     if (!st.ok()) problem = OptionsProblem(st);
     StatusOr<DecodedMesh> decoded = decode_request_mesh(sj.upload);
     if (!decoded.ok()) {
@@ -153,7 +154,7 @@ void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
     std::shared_ptr<const SolvedMesh> solved;
     if (!problem && sj.status == "succeeded" && sj.result) {
       StatusOr<SolvedMesh> s = solved_from_result(job->input().mesh, *sj.result, sj.stats,
-                                                  std::move(sj.uv));
+                                                  std::move(sj.uv), std::move(sj.encoded));
       if (s.ok()) {
         solved = std::make_shared<const SolvedMesh>(std::move(s).value());
       } else {
@@ -207,7 +208,8 @@ void JobService::persist_final(const Job& job) {
   if (s.status == JobStatus::kSucceeded) {
     stored.stats = &s.stats;
     if (s.result) stored.result = s.result.get();
-    if (s.solved && !s.solved->asset) stored.uv = &s.solved->uv;
+    if (s.solved && !s.solved->asset && s.solved->encoded.empty()) stored.uv = &s.solved->uv;
+    if (s.solved && !s.solved->encoded.empty()) stored.encoded = &s.solved->encoded;
   }
   if (const Status st = store_->save_state(job.id(), stored); !st.ok()) {
     log_line("error", "data-dir: cannot save job", {{"job", job.id()}, {"error", st.message()}});
@@ -257,7 +259,7 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
     const Status st = upload == nullptr
                           ? InvalidArgument("no upload to store")
                           : store_->save_accepted(created->id(), *upload, in.options_text,
-                                                  in.preset, in.idempotency_key, in.payload_hash,
+                                                  in.options.preset, in.idempotency_key, in.payload_hash,
                                                   created->state().created);
     if (!st.ok()) {
       log_line("error", "data-dir: cannot save job",
@@ -371,7 +373,7 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
   doc["progress"] = {{"fraction", s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
                      {"iteration", s.iteration},
                      {"energy", s.energy},
-                     {"max_iterations", job.input().options.solver.max_iterations}};
+                     {"max_iterations", job.input().options.parameterize.solver.max_iterations}};
   if (s.status == JobStatus::kQueued) {
     const int pos = queue_position(job);
     doc["queue_position"] = pos < 0 ? json(nullptr) : json(pos);
@@ -496,7 +498,9 @@ void JobService::evict_locked(Clock::time_point now) {
       by_id_.erase(it->second->id());
       it = jobs_.erase(it);
     } else {
-      const std::size_t bytes = s.result ? s.result->bytes.size() : 0;
+      // An atlas's or voxel model's other formats are held encoded beside the default one.
+      const std::size_t bytes = (s.result ? s.result->bytes.size() : 0) +
+                                (s.solved ? s.solved->encoded_bytes() : 0);
       finished.emplace_back(it->first, bytes);
       result_bytes += bytes;
       ++it;
@@ -601,7 +605,7 @@ void JobService::run_job(Job& job) {
   const bool has_deadline = config_.job_timeout_s > 0;
   const auto deadline = started + std::chrono::duration_cast<Clock::duration>(
                                       std::chrono::duration<double>(config_.job_timeout_s));
-  const int max_iterations = std::max(1, job.input().options.solver.max_iterations);
+  const int max_iterations = std::max(1, job.input().options.parameterize.solver.max_iterations);
   try {
     auto progress = [&](const Progress& p) {
       job.update([&](JobState& s) {
@@ -622,7 +626,7 @@ void JobService::run_job(Job& job) {
       return true;
     };
     StatusOr<SolvedMesh> solved =
-        solve_mesh(job.input().mesh, job.input().options, job.input().preset, progress);
+        solve_mesh(job.input().mesh, job.input().options, progress);
     slot.release();
     const CancelReason reason = job.cancel_reason();
     if (reason == CancelReason::kTimeout) {

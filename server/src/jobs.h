@@ -39,8 +39,7 @@ enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown };
 // What a job was asked to do; fixed once the job exists.
 struct JobInput {
   DecodedMesh mesh;
-  ParameterizeOptions options;
-  std::string preset = "abf_like";  // the options' preset, recorded in glTF stats
+  SolveOptions options;             // parse_solve_options of the options document
   std::string options_text;         // the options as sent ("" = none), kept by --data-dir
   std::size_t upload_bytes = 0;
   std::string idempotency_key;   // "" when none

@@ -9,7 +9,11 @@
 #include <limits>
 #include <string_view>
 
+#include "unfold/io/atlas_io.h"
+#include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
+#include "unfold/unwrap_mesh.h"
+#include "unfold/voxel/voxel_unwrap.h"
 
 namespace unfold::service {
 namespace {
@@ -74,6 +78,7 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
   }
   const std::string_view bytes(upload.bytes);
   if (bytes.substr(0, 4) == "glTF") return by_name("glb");
+  if (bytes.substr(0, 4) == "VOX ") return by_name("vox");
   if (auto sniffed = io::SniffMeshFormat(bytes)) return by_name(io::MeshFormatName(*sniffed));
   const std::size_t first = bytes.find_first_not_of(" \t\r\n");
   if (first != std::string_view::npos && bytes[first] == '{' &&
@@ -115,10 +120,12 @@ void append_raw(std::string* out, T value) {
 }
 
 // A mesh with one UV per vertex as a minimal glTF 2.0 asset: one node, one triangle primitive
-// (polygons fanned from their first corner) with POSITION, TEXCOORD_0 (scaled into [0,1]^2
-// keeping the aspect ratio, v from the top as glTF wants, like unfold_gltf's unwrapper) and
-// 32-bit indices. GLB, or .gltf with the buffer as a data URI.
-std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, bool glb) {
+// (polygons fanned from their first corner) with POSITION, TEXCOORD_0 (with `fit`, scaled into
+// [0,1]^2 keeping the aspect ratio; an atlas is already packed there; v from the top as glTF
+// wants, like unfold_gltf's unwrapper) and 32-bit indices. GLB, or .gltf with the buffer as a
+// data URI.
+std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, bool glb,
+                         bool fit = true) {
   using Json = nlohmann::json;
   const std::size_t n = mesh.num_vertices();
   std::string positions, texcoords, indices;
@@ -144,7 +151,8 @@ std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, 
     }
   }
   const double extent = std::max(uhi[0] - ulo[0], uhi[1] - ulo[1]);
-  const double scale = extent > 0 ? 1.0 / extent : 1.0;
+  const double scale = !fit ? 1.0 : extent > 0 ? 1.0 / extent : 1.0;
+  if (!fit) ulo[0] = ulo[1] = 0;
   std::array<float, 2> tlo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
   std::array<float, 2> thi{std::numeric_limits<float>::lowest(),
                            std::numeric_limits<float>::lowest()};
@@ -232,6 +240,53 @@ Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Ve
   return Status::Ok();
 }
 
+const std::vector<std::string>& output_names(const DecodedMesh& input) {
+  static const std::vector<std::string> voxel = {"glb", "obj", "ply"};
+  static const std::vector<std::string> mesh = [] {
+    std::vector<std::string> names;
+    for (const auto& k : known_formats()) {
+      if (k.output) names.push_back(k.name);
+    }
+    return names;
+  }();
+  return input.is_voxel() ? voxel : mesh;
+}
+
+Status put(std::map<std::string, EncodedAsset>* out, const std::string& format,
+           StatusOr<std::string> bytes) {
+  if (!bytes.ok()) return Status(bytes.status().code(), format + ": " + bytes.status().message());
+  (*out)[format] = EncodedAsset{format, by_name(format)->media_types.front(), std::move(bytes).value()};
+  return Status::Ok();
+}
+
+// An atlas of an OBJ / OFF / PLY mesh in every output format: OBJ / PLY as the CLI writes them
+// (io::encode_mesh_atlas), glTF the mesh split at the seams with the packed UVs.
+Status encode_atlas(const io::MeshFile& file, const Atlas& atlas,
+                    std::map<std::string, EncodedAsset>* out) {
+  if (Status s = put(out, "obj", io::encode_mesh_atlas(file, atlas, io::MeshFormat::kObj)); !s.ok())
+    return s;
+  if (Status s = put(out, "ply", io::encode_mesh_atlas(file, atlas, io::MeshFormat::kPly)); !s.ok())
+    return s;
+  const PolygonMesh split = split_mesh(file.mesh, atlas);
+  if (Status s = put(out, "glb", mesh_as_gltf(split, atlas.uv, true, false)); !s.ok()) return s;
+  return put(out, "gltf", mesh_as_gltf(split, atlas.uv, false, false));
+}
+
+// A voxel model's unwrap as the CLI writes it: GLB (voxel_glb), OBJ / PLY of the surfel mesh.
+Status encode_voxels(const voxel::VoxelModel& model, const voxel::VoxelUnwrap& unwrap,
+                     std::map<std::string, EncodedAsset>* out) {
+  if (Status s = put(out, "glb", voxel::voxel_glb(model, unwrap)); !s.ok()) return s;
+  for (const io::MeshFormat format : {io::MeshFormat::kObj, io::MeshFormat::kPly}) {
+    io::MeshFile file;
+    file.format = format;
+    file.mesh = unwrap.surfels.mesh;
+    StatusOr<std::string> bytes = unwrap.atlas ? io::encode_mesh_atlas(file, *unwrap.atlas, format)
+                                               : io::encode_mesh(file, unwrap.disc->uv, format);
+    if (Status s = put(out, io::MeshFormatName(format), std::move(bytes)); !s.ok()) return s;
+  }
+  return Status::Ok();
+}
+
 }  // namespace
 
 const std::vector<FormatInfo>& known_formats() {
@@ -245,6 +300,8 @@ const std::vector<FormatInfo>& known_formats() {
       {"off", {".off"}, {"model/x-off", "application/x-off", "application/off"}, true, false},
       {"glb", {".glb"}, {"model/gltf-binary"}, true, true},
       {"gltf", {".gltf"}, {"model/gltf+json"}, true, true},
+      {"vox", {".vox"}, {"model/vnd.magicavoxel", "model/x-vox"}, true, false},
+      {"vol", {".vol"}, {"model/x-vol"}, true, false},
   };
   return formats;
 }
@@ -280,6 +337,25 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     decoded.gltf_files = std::move(files);
     return decoded;
   }
+  if (info.name == "vox" || info.name == "vol") {
+    // MagicaVoxel by its magic, whatever the name says.
+    decoded.format = upload.bytes.compare(0, 4, "VOX ") == 0 ? "vox" : info.name;
+    StatusOr<voxel::VoxelModel> model = decoded.format == "vox" ? voxel::read_vox(upload.bytes)
+                                                                : voxel::read_vol(upload.bytes);
+    if (!model.ok()) {
+      const Status& s = model.status();
+      if (s.message().rfind(decoded.format + ":", 0) == 0) return s;
+      return Status(s.code(), decoded.format + ": " + s.message());
+    }
+    // The surfels are the mesh the solver sees: their count is the face count the limits apply to.
+    StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume);
+    if (!surfels.ok()) return Status(surfels.status().code(), decoded.format + ": " + surfels.status().message());
+    if (surfels->mesh.num_faces() == 0) return InvalidMesh(decoded.format + ": the model has no voxels");
+    decoded.faces = surfels->mesh.num_faces();
+    decoded.vertices = surfels->mesh.num_vertices();
+    decoded.voxel = std::make_shared<const voxel::VoxelModel>(std::move(model).value());
+    return decoded;
+  }
   StatusOr<io::MeshFile> file = io::read_mesh_bytes(upload.bytes, info.name);
   if (!file.ok()) return file.status();
   if (file->mesh.num_faces() == 0) return InvalidMesh("the mesh has no faces");
@@ -289,36 +365,81 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
   return decoded;
 }
 
+Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
+  nlohmann::json doc = doc_in.is_null() ? nlohmann::json::object() : doc_in;
+  SolveOptions o;
+  if (doc.is_object()) {
+    if (auto it = doc.find("open_floor"); it != doc.end()) {
+      if (!it->is_boolean()) return InvalidArgument("options.open_floor: must be true or false");
+      o.open_floor = it->get<bool>();
+      doc.erase("open_floor");
+    }
+    o.atlas_resolution_given = doc.contains("packing") && doc["packing"].is_object() &&
+                               doc["packing"].contains("resolution");
+    if (doc.contains("preset") && doc["preset"].is_string()) o.preset = doc["preset"].get<std::string>();
+  }
+  if (Status s = parse_atlas_options(doc, &o.parameterize, &o.atlas); !s.ok()) return s;
+  *out = std::move(o);
+  return Status::Ok();
+}
+
 StatusOr<std::string> result_format(const DecodedMesh& input, const std::string& requested) {
   if (requested.empty()) {
+    if (input.is_voxel()) return std::string("glb");
     const FormatInfo* own = by_name(input.format);
     return own != nullptr && own->output ? input.format : std::string("obj");
   }
+  const std::vector<std::string>& names = output_names(input);
   const FormatInfo* f = by_name(lower(requested));
-  if (f == nullptr || !f->output) {
-    std::string names;
-    for (const auto& k : known_formats()) {
-      if (k.output) names += (names.empty() ? "" : ", ") + k.name;
-    }
-    return Unsupported("result format '" + requested + "' is not available (expected one of " +
-                       names + ")");
+  if (f == nullptr || std::find(names.begin(), names.end(), f->name) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    return Unsupported("result format '" + requested + "' is not available" +
+                       (input.is_voxel() ? std::string(" for voxel input") : std::string()) +
+                       " (expected one of " + list + ")");
   }
   return f->name;
 }
 
-StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOptions& options,
-                                const std::string& preset, const ProgressCallback& progress) {
+std::size_t SolvedMesh::encoded_bytes() const {
+  std::size_t n = 0;
+  for (const auto& [name, asset] : encoded) n += asset.bytes.size();
+  return n;
+}
+
+StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& options,
+                                const ProgressCallback& progress) {
   SolvedMesh solved;
-  if (!input.is_gltf()) {
-    StatusOr<Parameterization> result = parameterize(input.file->mesh, options, progress);
-    if (!result.ok()) return result.status();
-    if (result->uv.size() != input.file->mesh.num_vertices()) {
-      return SolverFailed("the solver returned " + std::to_string(result->uv.size()) +
-                          " texture coordinates for " +
-                          std::to_string(input.file->mesh.num_vertices()) + " vertices");
+  if (input.is_voxel()) {
+    voxel::VoxelUnwrapOptions unwrap_options;
+    unwrap_options.parameterize = options.parameterize;
+    unwrap_options.atlas = options.atlas;
+    unwrap_options.atlas_resolution_given = options.atlas_resolution_given;
+    unwrap_options.open_floor = options.open_floor;
+    StatusOr<voxel::VoxelUnwrap> unwrap = voxel::unwrap_voxels(*input.voxel, unwrap_options, progress);
+    if (!unwrap.ok()) return unwrap.status();
+    const std::vector<Vec2d>& uv = unwrap->atlas ? unwrap->atlas->uv : unwrap->disc->uv;
+    if (!std::all_of(uv.begin(), uv.end(),
+                     [](const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); }) ||
+        (!unwrap->atlas && uv.size() != unwrap->surfels.mesh.num_vertices())) {
+      return SolverFailed("the solver returned invalid texture coordinates");
     }
-    solved.stats = stats_to_json(*result);
-    solved.uv = std::move(result->uv);
+    if (Status s = encode_voxels(*input.voxel, *unwrap, &solved.encoded); !s.ok()) return s;
+    solved.stats = unwrap->atlas ? atlas_stats_to_json(*unwrap->atlas) : stats_to_json(*unwrap->disc);
+    return solved;
+  }
+  if (!input.is_gltf()) {
+    // A disc keeps the disc path (one UV per vertex); anything else becomes the CLI's atlas.
+    StatusOr<MeshUnwrap> result =
+        unwrap_mesh(input.file->mesh, options.parameterize, options.atlas, progress);
+    if (!result.ok()) return result.status();
+    if (result->atlas) {
+      if (Status s = encode_atlas(*input.file, *result->atlas, &solved.encoded); !s.ok()) return s;
+      solved.stats = atlas_stats_to_json(*result->atlas);
+      return solved;
+    }
+    solved.stats = stats_to_json(*result->disc);
+    solved.uv = std::move(result->disc->uv);
     return solved;
   }
   // The asset is decoded again from the request's bytes: a job owns its copy, and the decoded
@@ -326,8 +447,9 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOpti
   StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(*input.gltf_bytes, *input.gltf_files);
   if (!asset.ok()) return asset.status();
   gltf::UnwrapOptions unwrap;
-  unwrap.parameterize = options;
-  unwrap.preset = preset;
+  unwrap.parameterize = options.parameterize;
+  unwrap.atlas = options.atlas;
+  unwrap.preset = options.preset;
   unwrap.progress = progress;
   StatusOr<nlohmann::json> stats = gltf::unwrap_asset(&*asset, unwrap);
   if (!stats.ok()) return stats.status();
@@ -338,9 +460,17 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOpti
 }
 
 StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedAsset& result,
-                                        const nlohmann::json& stats, std::vector<Vec2d> uv) {
+                                        const nlohmann::json& stats, std::vector<Vec2d> uv,
+                                        std::map<std::string, EncodedAsset> encoded) {
   SolvedMesh solved;
   solved.stats = stats;
+  if (!encoded.empty() || input.is_voxel()) {
+    if (encoded.find(result.format) == encoded.end()) {
+      return InvalidMesh("stored result: the " + result.format + " result is not among the stored formats");
+    }
+    solved.encoded = std::move(encoded);
+    return solved;
+  }
   if (!input.is_gltf()) {
     if (uv.size() != input.vertices) {
       return InvalidMesh("stored result: " + std::to_string(uv.size()) + " UVs for " +
@@ -362,6 +492,13 @@ StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh&
                                      const std::string& format) {
   const FormatInfo* f = by_name(format);
   if (f == nullptr || !f->output) return Unsupported("cannot write format '" + format + "'");
+  if (!solved.encoded.empty() || input.is_voxel()) {
+    const auto it = solved.encoded.find(f->name);
+    if (it == solved.encoded.end()) {
+      return InvalidArgument("format: this result cannot be written as " + f->name);
+    }
+    return it->second;
+  }
   const bool gltf_out = f->name == "glb" || f->name == "gltf";
   const bool glb = f->name == "glb";
   std::string bytes;

@@ -4,9 +4,11 @@
 // that can hold the result. Handlers and workers never name a format.
 //
 // Conversions (result_format): OBJ / OFF / PLY input -> obj, ply, glb, gltf (one triangulated
-// primitive with TEXCOORD_0); glTF / GLB input -> glb, gltf (the whole asset, new UVs added), obj,
-// ply (the parameterized primitives only, in mesh coordinates, seams split). OFF is never an
-// output (it cannot hold texture coordinates).
+// primitive with TEXCOORD_0; a mesh that is not a disc gets the CLI's atlas: one vt per chart
+// corner in OBJ, vertices split at the seams in PLY and glTF); glTF / GLB input -> glb, gltf (the
+// whole asset, new UVs added), obj, ply (the parameterized primitives only, in mesh coordinates,
+// seams split); voxel input (.vox, .vol) -> glb (the CLI's surfel mesh with TEXCOORD_0, textured
+// for .vox), obj, ply. OFF is never an output (it cannot hold texture coordinates).
 #pragma once
 
 #include <map>
@@ -15,11 +17,13 @@
 #include <string>
 #include <vector>
 
+#include "unfold/atlas.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/mesh.h"
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
+#include "unfold/voxel/voxel_io.h"
 
 namespace unfold::service {
 
@@ -47,32 +51,33 @@ struct DecodedMesh {
   // glTF / GLB source, as decoded (never modified: solve_mesh unwraps a copy).
   std::shared_ptr<const std::string> gltf_bytes;
   std::shared_ptr<const gltf::FileMap> gltf_files;
-  std::size_t faces = 0;     // faces (glTF: triangles of the triangle primitives)
-  std::size_t vertices = 0;  // vertices (glTF: POSITION counts)
+  std::shared_ptr<const voxel::VoxelModel> voxel;  // .vox / .vol source
+  std::size_t faces = 0;     // faces (glTF: triangles of the triangle primitives; voxels: surfels)
+  std::size_t vertices = 0;  // vertices (glTF: POSITION counts; voxels: surfel corners)
   bool is_gltf() const { return gltf_bytes != nullptr; }
+  bool is_voxel() const { return voxel != nullptr; }
 };
+
+// What a request asks of the solve besides the mesh: the options document's keys (parsed as the
+// CLI parses --options: parse_atlas_options, so "charts" and "packing" are accepted).
+struct SolveOptions {
+  ParameterizeOptions parameterize;
+  AtlasOptions atlas;
+  bool atlas_resolution_given = false;  // "packing.resolution" was sent (voxels: else sized)
+  bool open_floor = false;              // "open_floor": voxel input only (the CLI's --open-floor)
+  std::string preset = "abf_like";      // the options' preset, recorded in glTF stats
+};
+// `doc` an object (or null: defaults). kInvalidArgument naming the key on error.
+Status parse_solve_options(const nlohmann::json& doc, SolveOptions* out);
 
 // kUnsupported (-> 415) when the format is not recognised or not supported, kInvalidMesh
 // (-> 422) when the bytes are not a valid file of the recognised format (naming the defect).
 StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload);
 
 // The format a result is written in: `requested` ("" = the input's own format when it can hold
-// UVs, else obj). kUnsupported for a name that is not an output format.
+// UVs, else obj; voxel input: glb). kUnsupported for a name that is not an output format of this
+// input.
 StatusOr<std::string> result_format(const DecodedMesh& input, const std::string& requested);
-
-// A succeeded solve, enough to encode the result in every output format.
-struct SolvedMesh {
-  std::vector<Vec2d> uv;                      // OBJ / OFF / PLY input: one per mesh vertex
-  std::shared_ptr<const gltf::Asset> asset;   // glTF input: the asset with the new UVs
-  nlohmann::json stats;                       // stats_to_json, or unwrap_asset's document
-  int parameterized_primitives = 0;           // glTF input
-};
-
-// Parameterizes an OBJ / OFF / PLY mesh, or unwraps every mesh of a glTF asset (primitives that
-// cannot be parameterized pass through with their reason in the stats; when none can be, the
-// first reason is the error). `preset` is recorded in glTF stats.
-StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const ParameterizeOptions& options,
-                                const std::string& preset, const ProgressCallback& progress);
 
 struct EncodedAsset {
   std::string format;        // "obj"
@@ -80,10 +85,31 @@ struct EncodedAsset {
   std::string bytes;
 };
 
-// A SolvedMesh rebuilt from a stored result (--data-dir): `uv` for OBJ / OFF / PLY input, else
-// the glTF result (self-contained .glb / .gltf) read back as the solved asset.
+// A succeeded solve, enough to encode the result in every output format.
+struct SolvedMesh {
+  std::vector<Vec2d> uv;                      // OBJ / OFF / PLY disc: one per mesh vertex
+  std::shared_ptr<const gltf::Asset> asset;   // glTF input: the asset with the new UVs
+  // An atlas of an OBJ / OFF / PLY mesh, or voxel input: the result in every output format of
+  // the input, encoded by solve_mesh (by format name).
+  std::map<std::string, EncodedAsset> encoded;
+  nlohmann::json stats;                       // stats_to_json, atlas_stats_to_json, or unwrap_asset's
+  int parameterized_primitives = 0;           // glTF input
+  std::size_t encoded_bytes() const;
+};
+
+// Parameterizes an OBJ / OFF / PLY mesh (a disc as one chart, anything else as the CLI's atlas:
+// unwrap_mesh), unwraps every mesh of a glTF asset (primitives that cannot be parameterized pass
+// through with their reason in the stats; when none can be, the first reason is the error), or
+// unwraps a voxel model's surfels (unwrap_voxels). The preset is recorded in glTF stats.
+StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& options,
+                                const ProgressCallback& progress);
+
+// A SolvedMesh rebuilt from a stored result (--data-dir): `encoded` (an atlas or voxel
+// result), else `uv` for OBJ / OFF / PLY input, else the glTF result (self-contained .glb /
+// .gltf) read back as the solved asset.
 StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedAsset& result,
-                                        const nlohmann::json& stats, std::vector<Vec2d> uv);
+                                        const nlohmann::json& stats, std::vector<Vec2d> uv,
+                                        std::map<std::string, EncodedAsset> encoded = {});
 // `format` from result_format(). kInvalidArgument (-> 422) when this result cannot be written in
 // that format.
 StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,

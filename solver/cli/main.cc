@@ -33,10 +33,12 @@
 #include "unfold/atlas.h"
 #include "unfold/digital.h"
 #include "unfold/gltf/gltf_asset.h"
+#include "unfold/io/atlas_io.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
+#include "unfold/unwrap_mesh.h"
 #include "unfold/voxel/surfel_gltf.h"
 #include "unfold/voxel/voxel_io.h"
 #include "unfold/voxel/voxel_unwrap.h"
@@ -570,14 +572,7 @@ int run_voxel(const Args& args) {
     file.format = out_ext == ".obj" ? io::MeshFormat::kObj : io::MeshFormat::kPly;
     file.mesh = mesh;
     if (atlas) {
-      std::vector<int> corner_uv = atlas->corner_uv;
-      for (std::size_t f = 0; f < file.mesh.num_faces(); ++f) {
-        if (!atlas->face_reversed[f]) continue;
-        const int b = file.mesh.face_offsets[f], e = file.mesh.face_offsets[f + 1];
-        std::reverse(file.mesh.face_indices.begin() + b, file.mesh.face_indices.begin() + e);
-        std::reverse(corner_uv.begin() + b, corner_uv.begin() + e);
-      }
-      written = io::write_mesh_file_wedges(file, atlas->uv, atlas->uv_vertex, corner_uv, *args.output);
+      written = io::write_mesh_file_atlas(file, *atlas, *args.output);
     } else {
       written = io::write_mesh_file(file, result->uv, *args.output);
     }
@@ -628,63 +623,22 @@ int run(int argc, char** argv) {
   const bool interactive = !args.quiet && isatty(STDERR_FILENO) == 1;
   install_sigint_handler();
   ProgressLine progress(interactive);
-  StatusOr<Parameterization> result = parameterize(
-      file->mesh, options, [&progress](const Progress& p) { return progress.update(p); });
   // A disc keeps the disc path (one vt per vertex); anything else becomes an atlas of disc charts.
-  std::optional<Atlas> atlas;
-  if (!result.ok() && (result.status().code() == StatusCode::kNotADisc ||
-                       result.status().code() == StatusCode::kInvalidMesh)) {
-    StatusOr<Atlas> a = parameterize_atlas(
-        file->mesh, options, atlas_options,
-        [&progress](const Progress& p) { return progress.update(p); });
-    if (!a.ok()) {
-      progress.clear();
-      const Status s = result.status().code() == StatusCode::kInvalidMesh &&
-                               a.status().code() != StatusCode::kCancelled
-                           ? result.status()
-                           : a.status();
-      complain(describe(s, args.input));
-      return exit_code_for_solver(s.code());
-    }
-    atlas = std::move(a).value();
-  }
+  StatusOr<MeshUnwrap> unwrap = unwrap_mesh(
+      file->mesh, options, atlas_options, [&progress](const Progress& p) { return progress.update(p); });
   progress.clear();
-  if (!atlas && !result.ok()) {
-    const Status s = result.status();
-    complain(describe(s, args.input));
-    return exit_code_for_solver(s.code());
+  if (!unwrap.ok()) {
+    complain(describe(unwrap.status(), args.input));
+    return exit_code_for_solver(unwrap.status().code());
   }
-  if (atlas) {
-    if (!all_finite(atlas->uv)) {
-      complain(describe(SolverFailed("the atlas has invalid texture coordinates"), args.input));
-      return kExitSolverFailed;
-    }
-    // Faces the repair reoriented are written reversed (their UVs run counter-clockwise so).
-    io::MeshFile& out = *file;
-    std::vector<int> corner_uv = atlas->corner_uv;
-    const bool normals = out.obj.corner_normals.size() == out.mesh.face_indices.size();
-    for (std::size_t f = 0; f < out.mesh.num_faces(); ++f) {
-      if (!atlas->face_reversed[f]) continue;
-      const int b = out.mesh.face_offsets[f], e = out.mesh.face_offsets[f + 1];
-      std::reverse(out.mesh.face_indices.begin() + b, out.mesh.face_indices.begin() + e);
-      std::reverse(corner_uv.begin() + b, corner_uv.begin() + e);
-      if (normals) std::reverse(out.obj.corner_normals.begin() + b, out.obj.corner_normals.begin() + e);
-    }
-    if (const Status s = io::write_mesh_file_wedges(out, atlas->uv, atlas->uv_vertex, corner_uv,
-                                                    *args.output);
-        !s.ok()) {
-      complain(describe(s, *args.output));
-      return kExitWriteFailed;
-    }
-  } else {
-    if (result->uv.size() != file->mesh.num_vertices() || !all_finite(result->uv)) {
-      complain(describe(SolverFailed("the solver returned invalid texture coordinates"), args.input));
-      return kExitSolverFailed;
-    }
-    if (const Status s = io::write_mesh_file(*file, result->uv, *args.output); !s.ok()) {
-      complain(describe(s, *args.output));
-      return kExitWriteFailed;
-    }
+  const std::optional<Atlas>& atlas = unwrap->atlas;
+  const std::optional<Parameterization>& result = unwrap->disc;
+  // Faces the repair reoriented are written reversed (their UVs run counter-clockwise so).
+  const Status written = atlas ? io::write_mesh_file_atlas(*file, *atlas, *args.output)
+                               : io::write_mesh_file(*file, result->uv, *args.output);
+  if (!written.ok()) {
+    complain(describe(written, *args.output));
+    return kExitWriteFailed;
   }
 
   const Json stats_json = atlas ? atlas_stats_to_json(*atlas) : stats_to_json(*result);

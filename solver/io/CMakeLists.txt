@@ -1,6 +1,7 @@
 # unfold_io: OBJ / OFF / PLY reading and writing. Depends only on the neutral mesh and Status
-# headers of unfold_solver; no Eigen, no JSON, no threads.
+# headers (mesh, atlas, status) of unfold_solver; no Eigen, no JSON, no threads.
 add_library(unfold_io
+  src/atlas_io.cc
   src/mesh_io.cc
   src/obj.cc
   src/off.cc

@@ -145,8 +145,11 @@ check "raw result: obj with vt" 145 "$(grep -c '^vt ' "$WORK/body")"
 request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary "@$CAT"
 check "sync: 200" 200 "$STATUS"
 check "sync: vt lines" 131 "$(grep -c '^vt ' "$WORK/body")"
-request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/closed/sphere.obj"
-expect_problem "sync: not a disc" 422
+# A mesh that decodes but has no usable face (collinear corners) fails in both paths.
+printf 'v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n' >"$WORK/degenerate.obj"
+request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/degenerate.obj"
+expect_problem "sync: no usable face" 422
+check "sync: no usable face: invalid-mesh" "urn:unfold:problem:invalid-mesh" "$(jq -r .type <<<"$BODY")"
 
 # ---------------------------------------------------------------- glTF / GLB / Draco
 CLI="$(dirname "$BIN")/unfold"
@@ -337,6 +340,169 @@ printf '{"asset": {"version": "2.0"}, "meshes": [' >"$WORK/broken.gltf"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/broken.gltf"
 expect_problem "broken glTF JSON" 422
 
+# ---------------------------------------------------------------- atlas (OBJ / OFF / PLY not a disc)
+# A closed OBJ gets the CLI's atlas: charts packed into [0,1]^2, one vt per chart corner.
+SPHERE="$MESHES/closed/sphere.obj"  # 760 faces, genus 0
+uv_in_unit() {  # uv_in_unit FILE: every vt of an OBJ in [0,1]^2 (and at least one)
+  awk '$1 == "vt" { n++; if ($2 < 0 || $2 > 1 || $3 < 0 || $3 > 1) bad++ } END { print (n > 0 && bad == 0) ? "true" : "false" }' "$1"
+}
+glb_texcoord_in_unit() {  # glb_texcoord_in_unit FILE: every TEXCOORD_0 value of a GLB in [0,1]
+  python3 -c '
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+n = struct.unpack("<I", b[12:16])[0]
+d = json.loads(b[20:20 + n])
+bin_chunk = b[20 + n + 8:]
+values = []
+for m in d["meshes"]:
+    for p in m["primitives"]:
+        a = d["accessors"][p["attributes"]["TEXCOORD_0"]]
+        if a["componentType"] != 5126:
+            continue  # normalized integers are in [0,1] by construction
+        v = d["bufferViews"][a["bufferView"]]
+        start = v.get("byteOffset", 0) + a.get("byteOffset", 0)
+        stride = v.get("byteStride", 8)
+        for i in range(a["count"]):
+            values += struct.unpack_from("<2f", bin_chunk, start + i * stride)
+print("true" if values and all(0 <= x <= 1 for x in values) else "false")' "$1"
+}
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE"
+check "closed obj: 202" 202 "$STATUS"
+ATLAS_ID="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$ATLAS_ID" 30
+check "closed obj: job succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$ATLAS_ID"
+validate "closed obj job" job
+check "closed obj: stats.charts > 1" true "$(jq '.stats.charts > 1' <<<"$BODY")"
+check "closed obj: atlas stats keys" true \
+  "$(jq '.stats | has("seam_length_ratio") and has("packing_efficiency") and (.chart_stats | length) == .charts and (.repairs | type) == "array"' <<<"$BODY")"
+request GET "$BASE/v1/jobs/$ATLAS_ID/stats"
+validate "closed obj stats" stats
+cp "$WORK/body" "$WORK/atlas_stats.json"
+request GET "$BASE/v1/jobs/$ATLAS_ID/result"
+check "closed obj -> obj: model/obj" "model/obj" "$CTYPE"
+cp "$WORK/body" "$WORK/atlas.obj"
+check "closed obj -> obj: one vt per chart corner (more vt than v)" true \
+  "$([[ $(grep -c '^vt ' "$WORK/atlas.obj") -gt $(grep -c '^v ' "$WORK/atlas.obj") ]] && echo true || echo false)"
+check "closed obj -> obj: faces f v/vt" 760 "$(grep -cE '^f [0-9]+/[0-9]+ [0-9]+/[0-9]+ [0-9]+/[0-9]+$' "$WORK/atlas.obj")"
+check "closed obj -> obj: every vt in [0,1]" true "$(uv_in_unit "$WORK/atlas.obj")"
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$SPHERE" -o "$WORK/atlas_cli.obj" --stats "$WORK/atlas_cli.json" --quiet
+  if cmp -s "$WORK/atlas.obj" "$WORK/atlas_cli.obj"; then pass "closed obj -> obj: identical to the CLI's"; else fail "closed obj -> obj: differs from the CLI's"; fi
+  check "closed obj: stats as the CLI prints them (times aside)" \
+    "$(jq -S 'del(.time_ms, .chart_stats[].time_ms)' "$WORK/atlas_cli.json")" \
+    "$(jq -S 'del(.time_ms, .chart_stats[].time_ms)' "$WORK/atlas_stats.json")"
+fi
+request GET "$BASE/v1/jobs/$ATLAS_ID/result?format=glb"
+check "closed obj -> glb: model/gltf-binary" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/atlas.glb"; gltf_valid "closed obj -> glb" "$WORK/atlas.glb"
+check "closed obj -> glb: TEXCOORD_0 in [0,1]" true "$(glb_texcoord_in_unit "$WORK/atlas.glb")"
+request GET "$BASE/v1/jobs/$ATLAS_ID/result?format=gltf"
+check "closed obj -> gltf: model/gltf+json" "model/gltf+json" "$CTYPE"
+cp "$WORK/body" "$WORK/atlas.gltf"; gltf_valid "closed obj -> gltf" "$WORK/atlas.gltf"
+request GET "$BASE/v1/jobs/$ATLAS_ID/result?format=ply"
+check "closed obj -> ply" "ply" "$(head -c 3 "$WORK/body")"
+request GET "$BASE/v1/jobs/$ATLAS_ID/result?format=off"
+expect_problem "closed obj -> off" 400
+# A closed PLY, synchronous, as GLB.
+request POST "$BASE/v1/parameterize?format=glb" -F "mesh=@$MESHES/closed/fox.ply"
+check "closed ply -> glb (sync): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/fox.glb"; gltf_valid "closed ply -> glb (sync)" "$WORK/fox.glb"
+
+# charts / packing options: parsed as the CLI parses them; they change the atlas.
+request POST "$BASE/v1/parameterize" -F "mesh=@$SPHERE" -F 'options={"packing": {"resolution": 64, "padding": 1}}'
+check "packing.resolution 64: 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/atlas_64.obj"
+check "packing.resolution 64: every vt in [0,1]" true "$(uv_in_unit "$WORK/atlas_64.obj")"
+if cmp -s "$WORK/atlas.obj" "$WORK/atlas_64.obj"; then fail "packing.resolution changes the result"; else pass "packing.resolution changes the result"; fi
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angle_error": 0.02}}'
+check "charts.max_angle_error: 202" 202 "$STATUS"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 30
+check "charts.max_angle_error: succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid/stats"
+check "charts.max_angle_error 0.02: more charts than the default 0.12" true \
+  "$(jq --argjson d "$(jq .charts "$WORK/atlas_stats.json")" '.charts > $d' <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"packing": {"padding": 65}}'
+expect_problem "packing.padding 65" 422
+check "packing.padding 65: key" "options.packing.padding" "$(jq -r .key <<<"$BODY")"
+request POST "$BASE/v1/parameterize" -F "mesh=@$SPHERE" -F 'options={"packing": {"padding": "4"}}'
+expect_problem "packing.padding not an integer" 422
+check "packing.padding not an integer: key" "options.packing.padding" "$(jq -r .key <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angel": 0.1}}'
+expect_problem "charts unknown key" 422
+check "charts unknown key: key" "options.charts.max_angel" "$(jq -r .key <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"open_floor": true}'
+expect_problem "open_floor on a mesh" 422
+check "open_floor on a mesh: key" "options.open_floor" "$(jq -r .key <<<"$BODY")"
+
+# ---------------------------------------------------------------- voxels (.vox / .vol)
+VOX="$MESHES/voxel/chr_cat.vox"
+glb_has_texture() {
+  python3 -c '
+import json, struct, sys
+b = open(sys.argv[1], "rb").read()
+n = struct.unpack("<I", b[12:16])[0]
+d = json.loads(b[20:20 + n])
+print("true" if d.get("images") and d.get("textures") and d.get("materials") else "false")' "$1"
+}
+request POST "$BASE/v1/parameterize" -F "mesh=@$VOX;type=application/octet-stream"
+check "vox (sync): 200" 200 "$STATUS"
+check "vox: default result glb" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/vox.glb"; gltf_valid "vox -> glb" "$WORK/vox.glb"
+check "vox -> glb: has an image and a texture" true "$(glb_has_texture "$WORK/vox.glb")"
+check "vox -> glb: TEXCOORD_0 in [0,1]" true "$(glb_texcoord_in_unit "$WORK/vox.glb")"
+if [[ -x "$CLI" ]]; then
+  "$CLI" "$VOX" -o "$WORK/vox_cli.glb" --quiet >/dev/null
+  if cmp -s "$WORK/vox.glb" "$WORK/vox_cli.glb"; then pass "vox -> glb: identical to the CLI's"; else fail "vox -> glb: differs from the CLI's"; fi
+fi
+# Raw body without a name: recognised by its "VOX " magic; async, then other formats.
+request POST "$BASE/v1/jobs" -H "Content-Type: application/octet-stream" --data-binary "@$VOX"
+check "raw vox: 202" 202 "$STATUS"
+check "raw vox: input format" vox "$(jq -r .input.format <<<"$BODY")"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 30
+check "raw vox: succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid/stats"
+validate "vox stats" stats
+check "vox stats: an atlas" true "$(jq '.charts >= 1 and has("packing_efficiency")' <<<"$BODY")"
+request GET "$BASE/v1/jobs/$sid/result?format=obj"
+check "vox -> obj: model/obj" "model/obj" "$CTYPE"
+check "vox -> obj: every vt in [0,1]" true "$(uv_in_unit "$WORK/body")"
+request GET "$BASE/v1/jobs/$sid/result?format=gltf"
+expect_problem "vox -> gltf" 400
+# A DGtal .vol: a 2x2x2 cube in a 4^3 grid.
+python3 - "$WORK/cube.vol" "$WORK/truncated.vol" <<'PY'
+import sys
+header = b"Version: 2\nX: 4\nY: 4\nZ: 4\n.\n"
+cells = bytearray(64)
+for z in (1, 2):
+    for y in (1, 2):
+        for x in (1, 2):
+            cells[x + 4 * (y + 4 * z)] = 255
+open(sys.argv[1], "wb").write(header + bytes(cells))
+open(sys.argv[2], "wb").write(header + bytes(cells[:20]))
+PY
+request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/cube.vol"
+check "vol (sync): 200" 200 "$STATUS"
+cp "$WORK/body" "$WORK/vol.glb"; gltf_valid "vol -> glb" "$WORK/vol.glb"
+request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/truncated.vol"
+expect_problem "truncated vol" 422
+check "truncated vol: says so" true "$(jq '.detail | startswith("vol: ") and contains("truncated")' <<<"$BODY")"
+# Truncated and empty .vox: 422 naming the defect; the server keeps serving.
+head -c 300 "$VOX" >"$WORK/truncated.vox"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.vox"
+expect_problem "truncated vox" 422
+check "truncated vox: invalid-mesh naming the defect" true \
+  "$(jq '.type == "urn:unfold:problem:invalid-mesh" and (.detail | startswith("vox: ") and contains("exceed"))' <<<"$BODY")"
+head -c 10 "$VOX" >"$WORK/stub.vox"
+request POST "$BASE/v1/parameterize" -H "Content-Type: application/octet-stream" --data-binary "@$WORK/stub.vox"
+expect_problem "10-byte vox (raw)" 422
+check "10-byte vox: truncated" true "$(jq '.detail | contains("truncated")' <<<"$BODY")"
+request GET "$BASE/healthz"; check "healthz after the bad uploads" 200 "$STATUS"
+request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary "@$CAT"
+check "a good request after the bad uploads: 200" 200 "$STATUS"
+
 # 20 concurrent jobs (cat_head and woody, alternating): all succeed, each result byte-identical
 # to the CLI's. With a thread-safe BLAS (openblas-pthread, linked when installed) the two workers
 # solve side by side by default (--concurrent-solves auto): the jobs must overlap in time.
@@ -473,15 +639,15 @@ request OPTIONS "$BASE/v1/jobs" -H "Origin: http://example.test" -H "Access-Cont
 check "CORS preflight" 204 "$STATUS"
 check "CORS allow origin" "1" "$(grep -ci '^access-control-allow-origin: http://example.test' "$WORK/headers")"
 
-# A bad job (not a disc) beside a good one: the bad one fails alone.
-request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/closed/sphere.obj"
+# A bad job (no usable face) beside a good one: the bad one fails alone.
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/degenerate.obj"
 BAD_ID="$(jq -r .id <<<"$BODY")"
 request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
 GOOD_ID="$(jq -r .id <<<"$BODY")"
 wait_final "$BASE" "$BAD_ID" 20; check "bad job failed" failed "$JOB_STATUS"
 request GET "$BASE/v1/jobs/$BAD_ID"
 validate "failed job" job
-check "bad job: error is a problem" "urn:unfold:problem:not-a-disc" "$(jq -r .error.type <<<"$BODY")"
+check "bad job: error is a problem" "urn:unfold:problem:invalid-mesh" "$(jq -r .error.type <<<"$BODY")"
 request GET "$BASE/v1/jobs/$BAD_ID/result"
 expect_problem "result of a failed job" 409
 wait_final "$BASE" "$GOOD_ID" 20; check "good job beside it succeeded" succeeded "$JOB_STATUS"
@@ -561,8 +727,15 @@ request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
 D_DONE="$(jq -r .id <<<"$BODY")"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc.glb"
 D_GLB="$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE"
+D_ATLAS="$(jq -r .id <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$VOX"
+D_VOX="$(jq -r .id <<<"$BODY")"
 wait_final "$BASE" "$D_DONE" 20; wait_final "$BASE" "$D_GLB" 20
+wait_final "$BASE" "$D_ATLAS" 30; wait_final "$BASE" "$D_VOX" 30
 "${CURL[@]}" -o "$WORK/d_done.obj" "$BASE/v1/jobs/$D_DONE/result"
+"${CURL[@]}" -o "$WORK/d_atlas.glb" "$BASE/v1/jobs/$D_ATLAS/result?format=glb"
+"${CURL[@]}" -o "$WORK/d_vox.ply" "$BASE/v1/jobs/$D_VOX/result?format=ply"
 request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
 D_SLOW="$(jq -r .id <<<"$BODY")"
 wait_status "$BASE" "$D_SLOW" running 10 || fail "data-dir: slow job never ran"
@@ -574,7 +747,7 @@ mkdir -p "$DATA/jobs/jinterrupted" && echo x >"$DATA/jobs/jinterrupted/input.bin
 
 start_server "$WORK/data2.log" --workers 1 --data-dir "$DATA" --shutdown-grace-s 0.5
 BASE="http://127.0.0.1:$PORT"
-check "data-dir after SIGKILL: restore logged" "2 2" \
+check "data-dir after SIGKILL: restore logged" "4 2" \
   "$(grep -m1 'jobs restored' "$WORK/data2.log" | jq -r '"\(.finished) \(.queued_again)"')"
 check "data-dir: interrupted folder skipped and removed" "1 no" \
   "$(grep -c 'job skipped' "$WORK/data2.log") $([[ -e "$DATA/jobs/jinterrupted" ]] && echo yes || echo no)"
@@ -587,6 +760,14 @@ request GET "$BASE/v1/jobs/$D_DONE/result?format=glb"
 cp "$WORK/body" "$WORK/d_done.glb"; gltf_valid "data-dir: restored OBJ job -> glb" "$WORK/d_done.glb"
 request GET "$BASE/v1/jobs/$D_GLB/result?format=obj"
 check "data-dir: restored glb job -> obj" 131 "$(grep -c '^vt ' "$WORK/body")"
+"${CURL[@]}" -o "$WORK/d_atlas2.glb" "$BASE/v1/jobs/$D_ATLAS/result?format=glb"
+cmp -s "$WORK/d_atlas.glb" "$WORK/d_atlas2.glb" && pass "data-dir: restored atlas job -> glb unchanged" || fail "data-dir: restored atlas job -> glb changed"
+request GET "$BASE/v1/jobs/$D_ATLAS/result"
+check "data-dir: restored atlas job -> obj" true "$(uv_in_unit "$WORK/body")"
+"${CURL[@]}" -o "$WORK/d_vox2.ply" "$BASE/v1/jobs/$D_VOX/result?format=ply"
+cmp -s "$WORK/d_vox.ply" "$WORK/d_vox2.ply" && pass "data-dir: restored vox job -> ply unchanged" || fail "data-dir: restored vox job -> ply changed"
+request GET "$BASE/v1/jobs/$D_VOX/result"
+check "data-dir: restored vox job: glb result" "model/gltf-binary" "$CTYPE"
 request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
 check "data-dir: idempotency key survives" "$D_QUEUED" "$(jq -r .id <<<"$BODY")"
 request GET "$BASE/v1/jobs/$D_QUEUED"
