@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -13,8 +14,10 @@
 
 #include "atlas_check.h"
 #include "unfold/atlas.h"
+#include "unfold/io/atlas_io.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/atlas_json.h"
+#include "unfold/unwrap_mesh.h"
 
 namespace unfold {
 namespace {
@@ -324,6 +327,91 @@ TEST(AtlasIo, ObjWritesOneVtPerChartCorner) {
   std::vector<int> bad_corner = a->corner_uv;
   bad_corner[0] = -1;
   EXPECT_FALSE(io::encode_mesh_wedges(*f, a->uv, a->uv_vertex, bad_corner, io::MeshFormat::kObj).ok());
+}
+
+// A closed cube of 12 triangles with two faces wound the other way: the repair reorients them.
+io::MeshFile misoriented_cube() {
+  io::MeshFile f;
+  f.format = io::MeshFormat::kObj;
+  for (int i = 0; i < 8; ++i) f.mesh.positions.push_back({double(i & 1), double(i >> 1 & 1), double(i >> 2 & 1)});
+  const std::vector<std::array<int, 3>> tris = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                                                {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  for (std::size_t t = 0; t < tris.size(); ++t) {
+    const auto& v = tris[t];
+    if (t == 3 || t == 8) {
+      f.mesh.add_face({v[0], v[2], v[1]});
+    } else {
+      f.mesh.add_face({v[0], v[1], v[2]});
+    }
+  }
+  return f;
+}
+
+TEST(AtlasIo, AtlasWriterWritesTheRepairedOrientation) {
+  const io::MeshFile f = misoriented_cube();
+  StatusOr<Atlas> a = parameterize_atlas(f.mesh, default_options(), AtlasOptions{});
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  int reversed = 0;
+  for (char r : a->face_reversed) reversed += r != 0;
+  ASSERT_GT(reversed, 0);
+  StatusOr<std::string> text = io::encode_mesh_atlas(f, *a, io::MeshFormat::kObj);
+  ASSERT_TRUE(text.ok()) << text.status().ToString();
+  StatusOr<io::MeshFile> back = io::read_mesh_bytes(*text, "obj");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->mesh.num_faces(), f.mesh.num_faces());
+  for (std::size_t t = 0; t < f.mesh.num_faces(); ++t) {
+    std::vector<int> in(f.mesh.face_begin(t), f.mesh.face_begin(t) + 3);
+    const std::vector<int> out(back->mesh.face_begin(t), back->mesh.face_begin(t) + 3);
+    if (a->face_reversed[t]) std::reverse(in.begin(), in.end());
+    EXPECT_EQ(out, in) << "face " << t;
+  }
+  // The same as the wedge writer given the reoriented faces and corner UVs.
+  io::MeshFile oriented = f;
+  std::vector<int> corner_uv = a->corner_uv;
+  for (std::size_t t = 0; t < f.mesh.num_faces(); ++t) {
+    if (!a->face_reversed[t]) continue;
+    std::reverse(oriented.mesh.face_indices.begin() + 3 * t, oriented.mesh.face_indices.begin() + 3 * t + 3);
+    std::reverse(corner_uv.begin() + 3 * t, corner_uv.begin() + 3 * t + 3);
+  }
+  StatusOr<std::string> ply = io::encode_mesh_atlas(f, *a, io::MeshFormat::kPly);
+  StatusOr<std::string> ply_wedges =
+      io::encode_mesh_wedges(oriented, a->uv, a->uv_vertex, corner_uv, io::MeshFormat::kPly);
+  ASSERT_TRUE(ply.ok() && ply_wedges.ok());
+  EXPECT_EQ(*ply, *ply_wedges);
+  EXPECT_FALSE(io::encode_mesh_atlas(f, *a, io::MeshFormat::kOff).ok());
+}
+
+TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
+  StatusOr<io::MeshFile> disc = io::read_mesh_file(kMeshDir + "/disk/cat_head.obj");
+  ASSERT_TRUE(disc.ok());
+  StatusOr<MeshUnwrap> d = unwrap_mesh(disc->mesh, default_options(), AtlasOptions{});
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  ASSERT_TRUE(d->disc.has_value());
+  EXPECT_FALSE(d->atlas.has_value());
+  EXPECT_EQ(d->disc->uv.size(), disc->mesh.num_vertices());
+
+  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/sphere.obj");
+  ASSERT_TRUE(closed.ok());
+  StatusOr<MeshUnwrap> c = unwrap_mesh(closed->mesh, default_options(), AtlasOptions{});
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_FALSE(c->disc.has_value());
+  ASSERT_TRUE(c->atlas.has_value());
+  EXPECT_GT(c->atlas->charts, 1);
+
+  // No face of non-zero area: parameterize()'s reason, not the atlas's.
+  PolygonMesh flat;
+  flat.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  flat.add_face({0, 1, 2});
+  StatusOr<MeshUnwrap> bad = unwrap_mesh(flat, default_options(), AtlasOptions{});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), StatusCode::kInvalidMesh);
+  EXPECT_EQ(bad.status().message(), parameterize(flat, default_options()).status().message());
+
+  // Cancelled through the progress callback: kCancelled.
+  StatusOr<MeshUnwrap> cancelled =
+      unwrap_mesh(closed->mesh, default_options(), AtlasOptions{}, [](const Progress&) { return false; });
+  ASSERT_FALSE(cancelled.ok());
+  EXPECT_EQ(cancelled.status().code(), StatusCode::kCancelled);
 }
 
 }  // namespace
