@@ -3,10 +3,11 @@
 // Layout: DIR/jobs/<id>/job.json (the record), input.bin (the mesh bytes as uploaded), res-<n>
 // (a .gltf's further parts), and once succeeded result.bin (the default-format result) and, for
 // an OBJ / OFF / PLY disc, uv.bin (the UVs, for results in other formats), for an atlas or voxel
-// result result-<format>.bin (the result in every format, encoded when it was solved). Every file is written to a
-// temporary name and renamed into place, job.json last: a job exists on disk once its job.json
-// does, and a crash mid-write leaves the previous record. A job whose record says queued or
-// running is queued again at start; a job stopped by a shutdown keeps its queued record.
+// result result-<format>.bin (the result in every format, encoded when it was solved). Every
+// file is written to a temporary name and renamed into place, job.json last: a job exists on
+// disk once its job.json does, and a crash mid-write leaves the previous record. A job whose
+// record says queued or running is queued again at start; a job stopped by a shutdown keeps its
+// queued record.
 #pragma once
 
 #include <chrono>

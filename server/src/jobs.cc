@@ -259,7 +259,8 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
     const Status st = upload == nullptr
                           ? InvalidArgument("no upload to store")
                           : store_->save_accepted(created->id(), *upload, in.options_text,
-                                                  in.options.preset, in.idempotency_key, in.payload_hash,
+                                                  in.options.preset, in.idempotency_key,
+                                                  in.payload_hash,
                                                   created->state().created);
     if (!st.ok()) {
       log_line("error", "data-dir: cannot save job",

@@ -255,7 +255,8 @@ const std::vector<std::string>& output_names(const DecodedMesh& input) {
 Status put(std::map<std::string, EncodedAsset>* out, const std::string& format,
            StatusOr<std::string> bytes) {
   if (!bytes.ok()) return Status(bytes.status().code(), format + ": " + bytes.status().message());
-  (*out)[format] = EncodedAsset{format, by_name(format)->media_types.front(), std::move(bytes).value()};
+  (*out)[format] =
+      EncodedAsset{format, by_name(format)->media_types.front(), std::move(bytes).value()};
   return Status::Ok();
 }
 
@@ -349,8 +350,12 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     }
     // The surfels are the mesh the solver sees: their count is the face count the limits apply to.
     StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume);
-    if (!surfels.ok()) return Status(surfels.status().code(), decoded.format + ": " + surfels.status().message());
-    if (surfels->mesh.num_faces() == 0) return InvalidMesh(decoded.format + ": the model has no voxels");
+    if (!surfels.ok()) {
+      return Status(surfels.status().code(), decoded.format + ": " + surfels.status().message());
+    }
+    if (surfels->mesh.num_faces() == 0) {
+      return InvalidMesh(decoded.format + ": the model has no voxels");
+    }
     decoded.faces = surfels->mesh.num_faces();
     decoded.vertices = surfels->mesh.num_vertices();
     decoded.voxel = std::make_shared<const voxel::VoxelModel>(std::move(model).value());
@@ -376,7 +381,9 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
     }
     o.atlas_resolution_given = doc.contains("packing") && doc["packing"].is_object() &&
                                doc["packing"].contains("resolution");
-    if (doc.contains("preset") && doc["preset"].is_string()) o.preset = doc["preset"].get<std::string>();
+    if (doc.contains("preset") && doc["preset"].is_string()) {
+      o.preset = doc["preset"].get<std::string>();
+    }
   }
   if (Status s = parse_atlas_options(doc, &o.parameterize, &o.atlas); !s.ok()) return s;
   *out = std::move(o);
@@ -416,7 +423,8 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
     unwrap_options.atlas = options.atlas;
     unwrap_options.atlas_resolution_given = options.atlas_resolution_given;
     unwrap_options.open_floor = options.open_floor;
-    StatusOr<voxel::VoxelUnwrap> unwrap = voxel::unwrap_voxels(*input.voxel, unwrap_options, progress);
+    StatusOr<voxel::VoxelUnwrap> unwrap =
+        voxel::unwrap_voxels(*input.voxel, unwrap_options, progress);
     if (!unwrap.ok()) return unwrap.status();
     const std::vector<Vec2d>& uv = unwrap->atlas ? unwrap->atlas->uv : unwrap->disc->uv;
     if (!std::all_of(uv.begin(), uv.end(),
@@ -425,7 +433,8 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
       return SolverFailed("the solver returned invalid texture coordinates");
     }
     if (Status s = encode_voxels(*input.voxel, *unwrap, &solved.encoded); !s.ok()) return s;
-    solved.stats = unwrap->atlas ? atlas_stats_to_json(*unwrap->atlas) : stats_to_json(*unwrap->disc);
+    solved.stats =
+        unwrap->atlas ? atlas_stats_to_json(*unwrap->atlas) : stats_to_json(*unwrap->disc);
     return solved;
   }
   if (!input.is_gltf()) {
@@ -466,7 +475,8 @@ StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedA
   solved.stats = stats;
   if (!encoded.empty() || input.is_voxel()) {
     if (encoded.find(result.format) == encoded.end()) {
-      return InvalidMesh("stored result: the " + result.format + " result is not among the stored formats");
+      return InvalidMesh("stored result: the " + result.format +
+                         " result is not among the stored formats");
     }
     solved.encoded = std::move(encoded);
     return solved;

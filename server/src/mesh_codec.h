@@ -92,7 +92,7 @@ struct SolvedMesh {
   // An atlas of an OBJ / OFF / PLY mesh, or voxel input: the result in every output format of
   // the input, encoded by solve_mesh (by format name).
   std::map<std::string, EncodedAsset> encoded;
-  nlohmann::json stats;                       // stats_to_json, atlas_stats_to_json, or unwrap_asset's
+  nlohmann::json stats;  // stats_to_json, atlas_stats_to_json, or unwrap_asset's document
   int parameterized_primitives = 0;           // glTF input
   std::size_t encoded_bytes() const;
 };
