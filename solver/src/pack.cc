@@ -1,11 +1,14 @@
 // Packing (atlas.h, stage 4), see pack.h. Footprints are kept as per-column row ranges: the
 // lowest and highest texel row a chart's triangles touch in each texel column (conservative:
-// exact y-extent of each triangle clipped to the column). The skyline then only needs, per
-// column, the first row above everything placed so far (holes under overhangs are given up).
+// exact y-extent of each triangle clipped to the column). Two packers share them: the skyline
+// (per column, the first row above everything placed so far; holes under overhangs are given
+// up), fast enough to bisect the scale, and the bitmap (a column-major occupancy bit grid),
+// which also fills those holes and then raises the scale further.
 #include "pack.h"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numeric>
 
@@ -97,16 +100,20 @@ Vec2d place_point(const Prepared& c, const Vec2d& p, double s, bool turned, int 
 }
 
 struct Footprint {
-  int width = 0;                  // dilated columns
-  std::vector<int> raw_bottom;    // per dilated column: lowest raw row (kEmpty if none)
-  std::vector<int> dilated_top;   // per dilated column: highest dilated row (-1 if none)
+  int width = 0;                     // dilated columns
+  std::vector<int> raw_bottom;       // per dilated column: lowest raw row (kEmpty if none)
+  std::vector<int> raw_top;          // per dilated column: highest raw row (-1 if none)
+  std::vector<int> dilated_bottom;   // per dilated column: lowest dilated row (kEmpty if none)
+  std::vector<int> dilated_top;      // per dilated column: highest dilated row (-1 if none)
+  int max_dilated_top = 0;
 };
 
 Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool turned, int pad) {
   Footprint fp;
   const double w = (turned ? c.h : c.w) * s;
   fp.width = static_cast<int>(std::floor(w)) + 1 + 2 * pad;
-  std::vector<int> raw_top(fp.width, -1);
+  std::vector<int>& raw_top = fp.raw_top;
+  raw_top.assign(fp.width, -1);
   fp.raw_bottom.assign(fp.width, kEmpty);
   for (const auto& t : chart.triangles) {
     Vec2d q[3];
@@ -136,12 +143,89 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool tu
   // Dilation by pad texels (Chebyshev): a column's dilated top is the highest raw top within
   // pad columns, plus pad.
   fp.dilated_top.assign(fp.width, -1);
+  fp.dilated_bottom.assign(fp.width, kEmpty);
   for (int col = 0; col < fp.width; ++col) {
     if (raw_top[col] < 0) continue;
-    for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j)
+    for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j) {
       fp.dilated_top[j] = std::max(fp.dilated_top[j], raw_top[col] + pad);
+      fp.dilated_bottom[j] = std::min(fp.dilated_bottom[j], fp.raw_bottom[col] - pad);
+    }
   }
+  for (int v : fp.dilated_top) fp.max_dilated_top = std::max(fp.max_dilated_top, v);
   return fp;
+}
+
+// Column-major occupancy of the atlas: bit y of column x is set where a placed chart's dilated
+// footprint lies.
+class Occupancy {
+ public:
+  explicit Occupancy(int res)
+      : res_(res), words_((res + 63) / 64), bits_(static_cast<std::size_t>(res) * words_, 0), floor_(res, 0) {}
+
+  // The first clear row of column col (every row below it is set): no texel can go lower.
+  int floor(int col) const { return floor_[col]; }
+
+  // The first set row >= from in column col, or res when there is none.
+  int next_set(int col, int from) const {
+    if (from >= res_) return res_;
+    const std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
+    int i = from >> 6;
+    std::uint64_t word = w[i] & (~std::uint64_t{0} << (from & 63));
+    for (;;) {
+      if (word != 0) return std::min(res_, (i << 6) + __builtin_ctzll(word));
+      if (++i >= words_) return res_;
+      word = w[i];
+    }
+  }
+
+  // Sets rows lo..hi (clipped to the atlas) of column col.
+  void fill(int col, int lo, int hi) {
+    lo = std::max(lo, 0);
+    hi = std::min(hi, res_ - 1);
+    std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
+    for (int y = lo; y <= hi;) {
+      const int i = y >> 6, b = y & 63;
+      const int n = std::min(64 - b, hi - y + 1);
+      const std::uint64_t mask = (n == 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << n) - 1)) << b;
+      w[i] |= mask;
+      y += n;
+    }
+    int& f = floor_[col];
+    while (f < res_ && ((w[f >> 6] >> (f & 63)) & 1)) ++f;
+  }
+
+ private:
+  int res_, words_;
+  std::vector<std::uint64_t> bits_;
+  std::vector<int> floor_;
+};
+
+// The lowest row at which footprint fp placed at column x clears everything in occ (its raw
+// texels off every placed dilated footprint), or kEmpty when there is none whose top stays below
+// `top_limit` (the best top found so far: a higher placement cannot win).
+int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int top_limit) {
+  int y = 0;
+  for (int col = 0; col < fp.width; ++col)
+    if (fp.raw_bottom[col] != kEmpty) y = std::max(y, occ.floor(x + col) - fp.raw_bottom[col]);
+  // Columns are checked from the one that blocked last: it usually blocks again.
+  int start = 0;
+  for (;;) {
+    if (y + fp.max_dilated_top >= top_limit || y + fp.max_dilated_top >= res) return kEmpty;
+    bool clear = true;
+    for (int k = 0; k < fp.width; ++k) {
+      const int col = start + k < fp.width ? start + k : start + k - fp.width;
+      if (fp.raw_bottom[col] == kEmpty) continue;
+      const int lo = y + fp.raw_bottom[col], hi = y + fp.raw_top[col];
+      const int n = occ.next_set(x + col, lo);
+      if (n <= hi) {
+        y = n - fp.raw_bottom[col] + 1;  // the first row at which this column clears that texel
+        start = col;
+        clear = false;
+        break;
+      }
+    }
+    if (clear) return y;
+  }
 }
 
 struct Placement {
@@ -149,8 +233,47 @@ struct Placement {
   int x = 0, y = 0;
 };
 
-// Places every chart at scale s; false when something does not fit in res x res.
-bool try_pack(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
+// Bitmap packing: places every chart at scale s where its dilated top is lowest (then lowest
+// row, then lowest column), in the holes that earlier charts left as well as above them; false
+// when something does not fit in res x res. Candidate columns are a quarter of the chart's
+// width apart (every column costs several times the skyline's time for ~0.01 of efficiency).
+bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
+              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+  Occupancy occ(res);
+  out->assign(charts.size(), Placement{});
+  for (int i : order) {
+    int best_top = kEmpty, best_y = 0, best_x = 0;
+    bool best_turned = false;
+    Footprint best_fp;
+    for (bool turned : {false, true}) {
+      Footprint fp = rasterise(charts[i], prep[i], s, turned, pad);
+      if (fp.width > res) continue;
+      bool improved = false;
+      const int stride = std::max(1, fp.width / 4);
+      for (int x = 0; x + fp.width <= res; x += stride) {
+        const int y = lowest_fit(occ, fp, x, res, best_top);
+        if (y == kEmpty) continue;
+        const int top = y + fp.max_dilated_top;
+        if (top < best_top || (top == best_top && y < best_y)) {
+          best_top = top, best_y = y, best_x = x, best_turned = turned;
+          improved = true;
+        }
+      }
+      if (improved) best_fp = std::move(fp);
+    }
+    if (best_top == kEmpty || best_top >= res) return false;
+    for (int col = 0; col < best_fp.width; ++col)
+      if (best_fp.dilated_top[col] >= 0)
+        occ.fill(best_x + col, best_y + best_fp.dilated_bottom[col], best_y + best_fp.dilated_top[col]);
+    (*out)[i] = {best_turned, best_x, best_y};
+  }
+  return true;
+}
+
+// Skyline packing: places every chart at scale s on the skyline of those placed before (holes
+// under overhangs are given up); false when something does not fit in res x res. Fast: it
+// finds the scale.
+bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
               const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
   std::vector<int> sky(res, 0);
   out->assign(charts.size(), Placement{});
@@ -160,8 +283,7 @@ bool try_pack(const std::vector<PackChart>& charts, const std::vector<Prepared>&
     for (bool turned : {false, true}) {
       const Footprint fp = rasterise(charts[i], prep[i], s, turned, pad);
       if (fp.width > res) continue;
-      int max_dtop = 0;
-      for (int v : fp.dilated_top) max_dtop = std::max(max_dtop, v);
+      const int max_dtop = fp.max_dilated_top;
       for (int x = 0; x + fp.width <= res; ++x) {
         int y = 0;
         for (int col = 0; col < fp.width; ++col) {
@@ -212,7 +334,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   for (;;) {
     // Bracket: lo fits, hi does not.
     double s = 0.8 * s_full;
-    bool fits = try_pack(charts, prep, order, s, res, pad, &placement);
+    bool fits = try_pack_skyline(charts, prep, order, s, res, pad, &placement);
     if (fits) {
       lo = s;
       best_placement = placement;
@@ -221,7 +343,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
       hi = s;
       for (int k = 0; k < 30 && !fits; ++k) {
         s *= 0.75;
-        fits = try_pack(charts, prep, order, s, res, pad, &placement);
+        fits = try_pack_skyline(charts, prep, order, s, res, pad, &placement);
         if (fits) {
           lo = s;
           best_placement = placement;
@@ -239,11 +361,31 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   }
   for (int it = 0; it < 10 && hi / lo > 1.002; ++it) {
     const double s = std::sqrt(lo * hi);
-    if (try_pack(charts, prep, order, s, res, pad, &placement)) {
+    if (try_pack_skyline(charts, prep, order, s, res, pad, &placement)) {
       lo = s;
       best_placement = placement;
     } else {
       hi = s;
+    }
+  }
+
+  // The bitmap packer fills the skyline's holes: grow the scale from the skyline's while it
+  // still fits (steps of 4%, then one bisection step).
+  double fail = 0;
+  for (int k = 0; k < 10; ++k) {
+    const double s = lo * 1.04;
+    if (!try_pack_bitmap(charts, prep, order, s, res, pad, &placement)) {
+      fail = s;
+      break;
+    }
+    lo = s;
+    best_placement = placement;
+  }
+  if (fail > 0) {
+    const double s = std::sqrt(lo * fail);
+    if (try_pack_bitmap(charts, prep, order, s, res, pad, &placement)) {
+      lo = s;
+      best_placement = placement;
     }
   }
 

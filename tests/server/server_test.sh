@@ -437,7 +437,23 @@ expect_problem "open_floor on a mesh" 422
 check "open_floor on a mesh: key" "options.open_floor" "$(jq -r .key <<<"$BODY")"
 
 # ---------------------------------------------------------------- voxels (.vox / .vol)
-VOX="$MESHES/voxel/chr_cat.vox"
+# A small MagicaVoxel model written here (a 4x3x2 block with a 2x1x1 bump, three palette
+# colours): the shared models' atlases take tens of seconds in the sanitizer build.
+# Without UNFOLD_SMALL_TESTS the shared chr_cat.vox is used.
+VOX="$WORK/block.vox"
+python3 - "$VOX" <<'PY'
+import struct, sys
+voxels = [(x, y, z, 1 + (x + y + z) % 3) for x in range(4) for y in range(3) for z in range(2)]
+voxels += [(1, 1, 2, 2), (2, 1, 2, 3)]
+def chunk(tag, content, children=b""):
+    return tag + struct.pack("<ii", len(content), len(children)) + content + children
+size = chunk(b"SIZE", struct.pack("<iii", 4, 3, 3))
+xyzi = chunk(b"XYZI", struct.pack("<i", len(voxels)) + b"".join(struct.pack("<BBBB", *v) for v in voxels))
+palette = [(200, 40, 40, 255), (40, 200, 40, 255), (40, 40, 200, 255)] + [(128, 128, 128, 255)] * 253
+rgba = chunk(b"RGBA", b"".join(struct.pack("<BBBB", *c) for c in palette))
+open(sys.argv[1], "wb").write(b"VOX " + struct.pack("<i", 150) + chunk(b"MAIN", b"", size + xyzi + rgba))
+PY
+if [[ -z "${UNFOLD_SMALL_TESTS:-}" ]]; then VOX="$MESHES/voxel/chr_cat.vox"; fi
 glb_has_texture() {
   python3 -c '
 import json, struct, sys
@@ -490,12 +506,12 @@ request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/truncated.vol"
 expect_problem "truncated vol" 422
 check "truncated vol: says so" true "$(jq '.detail | startswith("vol: ") and contains("truncated")' <<<"$BODY")"
 # Truncated and empty .vox: 422 naming the defect; the server keeps serving.
-head -c 300 "$VOX" >"$WORK/truncated.vox"
+head -c 300 "$MESHES/voxel/chr_cat.vox" >"$WORK/truncated.vox"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.vox"
 expect_problem "truncated vox" 422
 check "truncated vox: invalid-mesh naming the defect" true \
   "$(jq '.type == "urn:unfold:problem:invalid-mesh" and (.detail | startswith("vox: ") and contains("exceed"))' <<<"$BODY")"
-head -c 10 "$VOX" >"$WORK/stub.vox"
+head -c 10 "$MESHES/voxel/chr_cat.vox" >"$WORK/stub.vox"
 request POST "$BASE/v1/parameterize" -H "Content-Type: application/octet-stream" --data-binary "@$WORK/stub.vox"
 expect_problem "10-byte vox (raw)" 422
 check "10-byte vox: truncated" true "$(jq '.detail | contains("truncated")' <<<"$BODY")"
