@@ -231,6 +231,23 @@ TEST(Normals, ConvolutionErrorOnBallsDecreasesWithRadius) {
   }
 }
 
+// The same on hemispheres (the caps of the layout tests: open surfaces, whose boundary surfels
+// average over one side only).
+TEST(Normals, ConvolutionErrorOnHemispheresDecreasesWithRadius) {
+  double previous = M_PI;
+  for (double r : radii()) {
+    const SurfelMesh cap = digitised_cap(r);
+    const int steps = default_normal_steps(cap.mesh.num_faces());
+    const double trivial = mean_normal_error(cap, ball_centre(r), 0);
+    const double smooth = mean_normal_error(cap, ball_centre(r), steps);
+    std::printf("hemisphere r=%g: %zu surfels, %d steps, normal error trivial %.4f rad, convolution %.4f rad\n", r,
+                cap.mesh.num_faces(), steps, trivial, smooth);
+    EXPECT_LT(smooth, previous) << "r = " << r;
+    EXPECT_LT(smooth, 0.5 * trivial) << "r = " << r;
+    previous = smooth;
+  }
+}
+
 // ---- layouts of caps (discs) ----
 
 // The cap's surfel vertices moved radially onto the smooth sphere: the surface the layout's
