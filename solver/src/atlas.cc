@@ -15,10 +15,11 @@
 #include <unordered_map>
 
 #include "charts.h"
-#include "unfold/digital.h"
 #include "pack.h"
 #include "repair.h"
+#include "surfel_normals.h"
 #include "tangent_plane.h"
+#include "unfold/digital.h"
 
 namespace unfold {
 
@@ -210,8 +211,8 @@ class Flattener {
     std::vector<Vec2d>& soup_uv = *uv_out;
     std::vector<int> face;
     for (std::size_t i = 0; i < faces.size(); ++i) {
-      const Vec3d n =
-          internal::tangent_plane_normal(grower_.face_normals()[faces[i]], grower_.own_face_normals()[faces[i]], min_tangent_cos_);
+      const Vec3d n = internal::tangent_plane_normal(grower_.face_normals()[faces[i]],
+                                                     grower_.own_face_normals()[faces[i]], min_tangent_cos_);
       const int* v = cm.face_begin(i);
       const int k = cm.face_size(i);
       Vec3d c{0, 0, 0};
@@ -279,26 +280,24 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // projected surfels. With the raw, axis-aligned normals every chart would be a flat patch of
   // one staircase direction, and every layout of the smooth shape would look distorted against
   // the staircase (most charts ended as single surfels).
+  // (As in parameterize: auto with boundary dual points on edge midpoints, the lscm preset,
+  // takes the dual structure.)
   const bool digital = options.structure == Structure::kDigital ||
-                       (options.structure == Structure::kAuto && digital::is_digital_surface(r.mesh));
+                       (options.structure == Structure::kAuto && options.boundary_dual != BoundaryDual::kMidpoint &&
+                        digital::is_digital_surface(r.mesh));
   if (digital) {
-    std::vector<Vec3d> normals;
-    if (!options.digital.face_normals.empty()) {
-      if (options.digital.face_normals.size() != mesh.num_faces())
-        return InvalidArgument("digital.face_normals: one normal per input face");
-      normals.resize(r.mesh.num_faces());
-      for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) normals[f] = options.digital.face_normals[r.face_to_input[f]];
-    } else if (options.digital.object_normals) {
-      normals.resize(r.mesh.num_faces());
+    DigitalOptions on_repaired = options.digital;  // face_normals are per input face
+    if (!on_repaired.face_normals.empty()) {
+      if (on_repaired.face_normals.size() != mesh.num_faces())
+        return InvalidArgument("digital.face_normals: " + std::to_string(on_repaired.face_normals.size()) +
+                               " normals for " + std::to_string(mesh.num_faces()) + " faces");
+      on_repaired.face_normals.resize(r.mesh.num_faces());
       for (std::size_t f = 0; f < r.mesh.num_faces(); ++f)
-        if (!options.digital.object_normals->find(r.mesh, f, &normals[f]))
-          return InvalidArgument("digital.object_normals: no normal for surfel " + std::to_string(r.face_to_input[f]));
-    } else {
-      const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
-                            ? digital::default_normal_steps(r.mesh.num_faces())
-                            : options.digital.normal_steps;
-      normals = digital::estimate_surfel_normals(r.mesh, steps);
+        on_repaired.face_normals[f] = options.digital.face_normals[r.face_to_input[f]];
     }
+    StatusOr<std::vector<Vec3d>> normals_or = internal::resolve_surfel_normals(r.mesh, on_repaired);
+    if (!normals_or.ok()) return normals_or.status();
+    std::vector<Vec3d> normals = std::move(normals_or).value();
     for (Vec3d& n : normals) {
       const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
       n = len > 0 && std::isfinite(len) ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 1};

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <unordered_map>
 
+#include "surfel_normals.h"
 #include "unfold/digital.h"
 
 namespace unfold::digital {
@@ -129,3 +130,33 @@ bool SurfelNormalTable::find(const PolygonMesh& mesh, std::size_t f, Vec3d* norm
 }
 
 }  // namespace unfold::digital
+
+namespace unfold::internal {
+
+StatusOr<std::vector<Vec3d>> resolve_surfel_normals(const PolygonMesh& mesh, const DigitalOptions& options,
+                                                    std::string* note) {
+  std::vector<Vec3d> normals;
+  if (!options.face_normals.empty()) {
+    if (options.face_normals.size() != mesh.num_faces())
+      return InvalidArgument("digital.face_normals: " + std::to_string(options.face_normals.size()) +
+                             " normals for " + std::to_string(mesh.num_faces()) + " faces");
+    normals = options.face_normals;
+    if (note) *note = "digital surface: normals given";
+  } else if (options.object_normals) {
+    normals.resize(mesh.num_faces());
+    for (std::size_t f = 0; f < mesh.num_faces(); ++f)
+      if (!options.object_normals->find(mesh, f, &normals[f]))
+        return InvalidArgument("digital.object_normals: face " + std::to_string(f) +
+                               " is no surfel of the object the normals were estimated on");
+    if (note) *note = "digital surface: normals of the whole object";
+  } else {
+    const int steps = options.normal_steps == DigitalOptions::kAutoSteps
+                          ? digital::default_normal_steps(mesh.num_faces())
+                          : options.normal_steps;
+    normals = digital::estimate_surfel_normals(mesh, steps);
+    if (note) *note = "digital surface: normals from " + std::to_string(steps) + " averaging steps";
+  }
+  return normals;
+}
+
+}  // namespace unfold::internal

@@ -14,6 +14,7 @@
 #include "disc_mesh.h"
 #include "initialization.h"
 #include "least_squares.h"
+#include "surfel_normals.h"
 #include "telescoped.h"
 #include "unfold/digital.h"
 
@@ -291,26 +292,10 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   t = Clock::now();
   StatusOr<ConformalStructure> cs_or = Status::Ok();
   if (digital) {
-    const int steps = options.digital.normal_steps == DigitalOptions::kAutoSteps
-                          ? digital::default_normal_steps(input.num_faces())
-                          : options.digital.normal_steps;
-    const bool given = !options.digital.face_normals.empty();
-    const bool from_object = !given && options.digital.object_normals != nullptr;
-    if (given && options.digital.face_normals.size() != input.num_faces())
-      return InvalidArgument("digital.face_normals: " + std::to_string(options.digital.face_normals.size()) +
-                             " normals for " + std::to_string(input.num_faces()) + " faces");
-    std::vector<Vec3d> normals;
-    if (given) {
-      normals = options.digital.face_normals;
-    } else if (from_object) {
-      normals.resize(input.num_faces());
-      for (std::size_t f = 0; f < input.num_faces(); ++f)
-        if (!options.digital.object_normals->find(input, f, &normals[f]))
-          return InvalidArgument("digital.object_normals: face " + std::to_string(f) +
-                                 " is no surfel of the object the normals were estimated on");
-    } else {
-      normals = digital::estimate_surfel_normals(input, steps);
-    }
+    std::string note;
+    StatusOr<std::vector<Vec3d>> normals_or = resolve_surfel_normals(input, options.digital, &note);
+    if (!normals_or.ok()) return normals_or.status();
+    const std::vector<Vec3d>& normals = *normals_or;
     std::vector<Eigen::Vector3d> face_normals(mesh.num_faces());
     for (int f = 0; f < mesh.num_faces(); ++f) {
       const Vec3d& n = normals[mesh.face_source[f]];
@@ -320,9 +305,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
                                ? DigitalOptions::kDiscTangentCos
                                : options.digital.min_tangent_cos;
     cs_or = build_digital_structure(mesh, face_normals, min_cos);
-    summary.notes.push_back(given         ? std::string("digital surface: normals given")
-                            : from_object ? std::string("digital surface: normals of the whole object")
-                                  : "digital surface: normals from " + std::to_string(steps) + " averaging steps");
+    summary.notes.push_back(note);
   } else {
     cs_or = build_conformal_structure(mesh, kind, options.dual_point);
   }
