@@ -16,6 +16,7 @@ namespace unfold::internal {
 namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
+constexpr std::size_t kBitmapMaxCharts = 4000;
 
 double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
@@ -370,9 +371,11 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   }
 
   // The bitmap packer fills the skyline's holes: grow the scale from the skyline's while it
-  // still fits (steps of 4%, then one bisection step).
+  // still fits (steps of 4%, then one bisection step). Its search walks every candidate column
+  // up through the charts already placed, so it is left out for very many charts (the teapot's
+  // 17,921 voxel charts took 4 minutes instead of 10 s).
   double fail = 0;
-  for (int k = 0; k < 10; ++k) {
+  for (int k = 0; k < 10 && charts.size() <= kBitmapMaxCharts; ++k) {
     const double s = lo * 1.04;
     if (!try_pack_bitmap(charts, prep, order, s, res, pad, &placement)) {
       fail = s;

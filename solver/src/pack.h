@@ -4,9 +4,9 @@
 // scale and placed on a skyline of the rasterised footprints (the lowest position whose bottom
 // profile clears the skyline, trying 0 and 90 degrees), its footprint dilated by the padding so
 // that no chart comes within `padding` texels of another. The texel scale is the largest one
-// (bisection) at which everything fits in resolution x resolution texels. Then a bitmap packer,
-// which also uses the holes under the skyline, grows that scale in 4% steps while everything
-// still fits (2CylinderEngine at padding 1: efficiency 0.48 -> 0.53; CesiumMilkTruck 0.62 ->
+// (bisection) at which everything fits in resolution x resolution texels. Then (up to 4,000
+// charts) a bitmap packer, which also uses the holes under the skyline, grows that scale in 4%
+// steps while everything still fits (2CylinderEngine at padding 1: efficiency 0.48 -> 0.53; CesiumMilkTruck 0.62 ->
 // 0.67).
 #pragma once
 

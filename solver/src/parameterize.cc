@@ -538,14 +538,24 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   }
 
   // Injectivity safeguard (free boundary): when the minimum of E flips a triangle or folds the
-  // boundary over itself, restart from a Tutte embedding (injective), minimise E plus a
-  // vanishing area barrier with steps that never flip a triangle nor cross the boundary.
+  // boundary over itself, restart from an injective layout, minimise E plus a vanishing area
+  // barrier with steps that never flip a triangle nor cross the boundary. That layout is the
+  // LSCM start itself when it is injective (it usually is, and it is far closer to the minimum:
+  // on kitten_hires' charts the restart from a Tutte embedding ended at 0.3-0.6 rad of angle
+  // error against 0.004 for LSCM, after 2-22 s each), else a Tutte embedding (also for the
+  // circle start of digital surfaces, whose barrier descent from the start was 3x slower on
+  // the teapot's charts).
   const bool folded = count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
   if (folded && safeguard) {
-    auto tl = tutte_layout(mesh, circle);
-    if (!tl.ok()) return tl.status();
+    const bool from_start = !start_folded && summary.initialization == "lscm";
+    std::vector<cplx> safe_start = uv;
+    if (!from_start) {
+      auto tl = tutte_layout(mesh, circle);
+      if (!tl.ok()) return tl.status();
+      safe_start = *tl;
+    }
     LeastSquaresProblem safe;
-    auto xs_or = build_problem(*tl, &safe);
+    auto xs_or = build_problem(safe_start, &safe);
     if (!xs_or.ok()) return xs_or.status();
     Eigen::VectorXd xs = *xs_or;
     safe.boundary_loop = mesh.boundary;
@@ -565,9 +575,9 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       last = *sr;
     }
     safe.to_z(xs, &zs);
-    summary.notes.push_back("the minimum from " + summary.initialization +
-                            " folded: restarted from a Tutte embedding with the injectivity safeguard");
-    summary.initialization = "tutte_safeguard";
+    summary.notes.push_back("the minimum from " + summary.initialization + " folded: restarted from " +
+                            (from_start ? "that start" : "a Tutte embedding") + " with the injectivity safeguard");
+    summary.initialization = from_start ? "lscm_safeguard" : "tutte_safeguard";
     last.iterations = iterations;
     final_run = last;
     z = zs;
