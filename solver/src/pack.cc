@@ -109,9 +109,15 @@ struct Footprint {
   int max_dilated_top = 0;
 };
 
-Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool turned, int pad) {
+// A footprint wider than max_width columns (it cannot be placed) comes back empty with width
+// max_width + 1: a needle chart turned the wrong way can be millions of texels long.
+Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool turned, int pad, int max_width) {
   Footprint fp;
   const double w = (turned ? c.h : c.w) * s;
+  if (!(std::floor(w) + 1 + 2 * pad <= max_width)) {
+    fp.width = max_width + 1;
+    return fp;
+  }
   fp.width = static_cast<int>(std::floor(w)) + 1 + 2 * pad;
   std::vector<int>& raw_top = fp.raw_top;
   raw_top.assign(fp.width, -1);
@@ -247,7 +253,7 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
     bool best_turned = false;
     Footprint best_fp;
     for (bool turned : {false, true}) {
-      Footprint fp = rasterise(charts[i], prep[i], s, turned, pad);
+      Footprint fp = rasterise(charts[i], prep[i], s, turned, pad, res);
       if (fp.width > res) continue;
       bool improved = false;
       const int stride = std::max(1, fp.width / 4);
@@ -282,7 +288,7 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
     int best_top = kEmpty, best_y = 0, best_x = 0;
     bool best_turned = false;
     for (bool turned : {false, true}) {
-      const Footprint fp = rasterise(charts[i], prep[i], s, turned, pad);
+      const Footprint fp = rasterise(charts[i], prep[i], s, turned, pad, res);
       if (fp.width > res) continue;
       const int max_dtop = fp.max_dilated_top;
       for (int x = 0; x + fp.width <= res; ++x) {
@@ -298,7 +304,7 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
       }
     }
     if (best_top == kEmpty || best_top >= res) return false;
-    const Footprint fp = rasterise(charts[i], prep[i], s, best_turned, pad);
+    const Footprint fp = rasterise(charts[i], prep[i], s, best_turned, pad, res);
     for (int col = 0; col < fp.width; ++col)
       if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
     (*out)[i] = {best_turned, best_x, best_y};

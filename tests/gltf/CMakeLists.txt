@@ -23,7 +23,9 @@ add_dependencies(gltf_cli_test unfold)
 add_executable(gltf_fuzz_replay gltf_fuzzer.cc)
 target_include_directories(gltf_fuzz_replay PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
 target_link_libraries(gltf_fuzz_replay PRIVATE unfold_gltf unfold_warnings)
-add_test(NAME gltf_fuzz_replay COMMAND gltf_fuzz_replay ${UNFOLD_MESH_DIR}/gltf)
+# fuzz_regressions/: inputs the fuzzer once failed on (pack-needle-chart-oom.bin: a needle chart
+# whose unturned footprint was millions of texels wide, 2 GB of column arrays).
+add_test(NAME gltf_fuzz_replay COMMAND gltf_fuzz_replay ${UNFOLD_MESH_DIR}/gltf ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions)
 set_tests_properties(gltf_fuzz_replay PROPERTIES TIMEOUT 600)
 
 option(UNFOLD_BUILD_FUZZERS "Build the libFuzzer targets (clang only)" OFF)
@@ -40,6 +42,6 @@ if(UNFOLD_BUILD_FUZZERS)
   set(UNFOLD_FUZZ_SECONDS 30 CACHE STRING "How long ctest runs each fuzzer")
   add_test(NAME gltf_fuzzer
            COMMAND gltf_fuzzer -max_total_time=${UNFOLD_FUZZ_SECONDS} -seed=1 -max_len=262144
-                   -rss_limit_mb=2048 ${UNFOLD_MESH_DIR}/gltf/special)
+                   -rss_limit_mb=2048 ${UNFOLD_MESH_DIR}/gltf/special ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions)
   set_tests_properties(gltf_fuzzer PROPERTIES TIMEOUT 300)
 endif()
