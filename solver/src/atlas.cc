@@ -19,6 +19,7 @@
 #include "repair.h"
 #include "surfel_normals.h"
 #include "tangent_plane.h"
+#include "trace.h"
 #include "unfold/digital.h"
 
 namespace unfold {
@@ -58,6 +59,9 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kScreenAreaSlack = 0.1;
 constexpr double kMinAreaScale = 1e-4;
+// A merged chart may be at most this long (packed_extent, at 3D scale) relative to the square
+// root of the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
+constexpr double kMaxMergedExtent = 1.0;
 
 // min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
 // are degenerate in 3D are skipped; a flipped triangle gives a negative value.
@@ -311,6 +315,18 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     grower.set_face_normals(std::move(normals));
   }
   std::vector<std::vector<int>> initial = grower.segment(internal::ChartingParams{});
+  const int grown = static_cast<int>(initial.size());
+  // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
+  // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
+  // two charts it was made of.
+  internal::ChartMerges merges;
+  if (!digital) {
+    merges = grower.merge(std::move(initial), internal::MergeParams{});
+  } else {
+    merges.children.assign(initial.size(), {-1, -1});
+    for (int k = 0; k < grown; ++k) merges.roots.push_back(k);
+    merges.leaf_faces = std::move(initial);
+  }
   summary.time_ms["charts"] = ms_since(t);
 
   // Flatten; split what folds (always) or distorts too much (up to max_charts).
@@ -326,11 +342,14 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   struct Todo {
     std::vector<int> faces;
     bool screened = false;
+    int node = -1;  // in `merges`, -1 for the pieces of a split
   };
+  double total_area = 0;
+  for (double a : grower.face_areas()) total_area += a;
   std::deque<Todo> todo;
-  for (auto& c : initial) todo.push_back({std::move(c), !screen});
+  for (int root : merges.roots) todo.push_back({merges.faces(root), !screen, root});
   std::vector<ChartLayout> done;
-  int total = static_cast<int>(initial.size()), split_distortion = 0, split_invalid = 0;
+  int total = static_cast<int>(merges.roots.size()), split_distortion = 0, split_invalid = 0, unmerged = 0;
   const ChartOptions& co = atlas_options.charts;
   while (!todo.empty()) {
     Todo item = std::move(todo.front());
@@ -348,11 +367,23 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
       distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
     }
-    // A screening layout that folds only says the linear map folds: the nonlinear solve (with
-    // its injectivity safeguard) decides.
-    if (screening && invalid && layout.ok()) invalid = false;
+    const bool merged = item.node >= 0 && merges.children[item.node][0] >= 0;
+    // A merged chart too long for the atlas (a strip over roof, hood and front) would bound the
+    // packing scale by itself: taken apart like a distorted one.
+    if (layout.ok() && merged && internal::packed_extent(layout->uv) > kMaxMergedExtent * std::sqrt(total_area))
+      distorted = true;
+    // A chart whose screening layout folds is split at once (a merged one taken apart): the
+    // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
+    // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
+    // of angle error in 163 of them, split anyway.
     const bool may_split = item.faces.size() > 1 &&
                            (invalid || (distorted && (co.max_charts == 0 || total < co.max_charts)));
+    if (may_split && merged) {
+      total += 1;
+      ++unmerged;
+      for (int child : merges.children[item.node]) todo.push_back({merges.faces(child), !screen, child});
+      continue;
+    }
     if (may_split) {
       std::vector<std::vector<int>> pieces = grower.split(item.faces);
       if (pieces.size() > 1) {
@@ -363,7 +394,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       }
     }
     if (screening) {
-      todo.push_front({std::move(item.faces), true});  // passed: now the real solve
+      todo.push_front({std::move(item.faces), true, item.node});  // passed: now the real solve
       continue;
     }
     if (!layout.ok()) return layout.status();
@@ -514,8 +545,10 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   summary.structure = merged(structures, "face");
   summary.termination = largest >= 0 ? done[largest].result.summary.termination : Termination::kLinearSolve;
   for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
-  summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(initial.size()) +
-                          " grown (" + std::to_string(split_distortion) + " splits for distortion, " +
+  summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(grown) + " grown, " +
+                          std::to_string(merges.merges - unmerged) + " merges kept of " +
+                          std::to_string(merges.merges) + " (" + std::to_string(split_distortion) +
+                          " splits for distortion, " +
                           std::to_string(split_invalid) + " for folds or failures, " + std::to_string(planar) +
                           " single faces laid flat)");
   if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));

@@ -242,6 +242,182 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
   return out;
 }
 
+std::vector<int> ChartMerges::faces(int node) const {
+  std::vector<int> out, stack{node};
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
+    if (children[n][0] < 0) {
+      out.insert(out.end(), leaf_faces[n].begin(), leaf_faces[n].end());
+    } else {
+      stack.push_back(children[n][1]);
+      stack.push_back(children[n][0]);
+    }
+  }
+  return out;
+}
+
+ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const MergeParams& params) const {
+  const PolygonMesh& m = r_.mesh;
+  const int nf = static_cast<int>(m.num_faces()), nv = static_cast<int>(m.num_vertices());
+  const int n0 = static_cast<int>(charts.size());
+  ChartMerges out;
+  out.children.assign(n0, {-1, -1});
+  // Union-find over nodes: a face's chart is the root above its leaf.
+  std::vector<int> parent(n0), leaf_of(nf, -1);
+  for (int k = 0; k < n0; ++k) {
+    parent[k] = k;
+    for (int f : charts[k]) leaf_of[f] = k;
+  }
+  auto find = [&](int k) {
+    int root = k;
+    while (parent[root] != root) root = parent[root];
+    while (parent[k] != root) k = std::exchange(parent[k], root);
+    return root;
+  };
+  auto chart_of = [&](int f) { return leaf_of[f] < 0 ? -1 : find(leaf_of[f]); };
+  // Vertex -> incident faces.
+  std::vector<int> vf_begin(nv + 1, 0), vf;
+  for (int c : m.face_indices) ++vf_begin[c + 1];
+  for (int v = 0; v < nv; ++v) vf_begin[v + 1] += vf_begin[v];
+  vf.resize(m.face_indices.size());
+  {
+    std::vector<int> fill(vf_begin.begin(), vf_begin.end() - 1);
+    for (int f = 0; f < nf; ++f)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) vf[fill[m.face_indices[c]]++] = f;
+  }
+  auto edge_length = [&](int c) {
+    const Vec3d& a = m.positions[m.face_indices[c]];
+    const Vec3d& b = m.positions[m.face_indices[next_corner(m, r_.corner_face, c)]];
+    const Vec3d d{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+    return std::sqrt(dot(d, d));
+  };
+  struct Shared {
+    double length = 0;
+    int edges = 0;
+  };
+  struct Node {
+    int faces = 0;
+    double perimeter = 0, curvature = 0;
+    std::unordered_map<int, Shared> next;  // neighbouring chart -> shared seam
+    bool alive = true;
+  };
+  std::vector<Node> node(n0);
+  for (int k = 0; k < n0; ++k) node[k].faces = static_cast<int>(charts[k].size());
+  for (int f = 0; f < nf; ++f) {
+    const int a = chart_of(f);
+    if (a < 0) continue;
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+      const int o = r_.opposite[c];
+      const int b = o >= 0 ? chart_of(r_.corner_face[o]) : -1;
+      if (b == a) continue;
+      const double len = edge_length(c);
+      node[a].perimeter += len;
+      if (b >= 0) {
+        Shared& s = node[a].next[b];
+        s.length += len;
+        s.edges += 1;
+      }
+    }
+  }
+  // Interior curvature of the grown charts.
+  for (int v = 0; v < nv; ++v) {
+    if (defect_[v] == 0 || vf_begin[v] == vf_begin[v + 1]) continue;
+    const int a = chart_of(vf[vf_begin[v]]);
+    bool inside = a >= 0;
+    for (int i = vf_begin[v]; i < vf_begin[v + 1] && inside; ++i) inside = chart_of(vf[i]) == a;
+    if (inside) node[a].curvature += defect_[v];
+  }
+  struct Candidate {
+    double score;
+    int a, b;
+    bool operator<(const Candidate& o) const { return score < o.score; }
+  };
+  std::priority_queue<Candidate> queue;
+  auto push = [&](int a, int b, const Shared& s) {
+    const double p = std::min(node[a].perimeter, node[b].perimeter);
+    if (p > 0) queue.push({s.length / p, a, b});
+  };
+  for (int a = 0; a < n0; ++a)
+    for (const auto& [b, s] : node[a].next)
+      if (a < b) push(a, b, s);
+  std::vector<int> seen(nv, -1);
+  int trial = 0;
+  while (!queue.empty()) {
+    const Candidate cand = queue.top();
+    queue.pop();
+    if (!node[cand.a].alive || !node[cand.b].alive) continue;
+    const int small = node[cand.a].faces <= node[cand.b].faces ? cand.a : cand.b;
+    const int large = small == cand.a ? cand.b : cand.a;
+    const Shared shared = node[small].next.at(large);
+    // The union is a disc when the shared edges form one path and the charts meet nowhere else:
+    // shared vertices = shared edges + 1. Vertices inside the union add their curvature.
+    ++trial;
+    int shared_vertices = 0;
+    double curvature = node[small].curvature + node[large].curvature;
+    std::vector<int> small_faces;
+    {
+      std::vector<int> stack{small};
+      while (!stack.empty()) {
+        const int k = stack.back();
+        stack.pop_back();
+        if (out.children[k][0] < 0) {
+          small_faces.insert(small_faces.end(), charts[k].begin(), charts[k].end());
+        } else {
+          stack.push_back(out.children[k][0]);
+          stack.push_back(out.children[k][1]);
+        }
+      }
+    }
+    for (int f : small_faces)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+        const int v = m.face_indices[c];
+        if (seen[v] == trial) continue;
+        seen[v] = trial;
+        bool touches = false, inside = true;
+        for (int i = vf_begin[v]; i < vf_begin[v + 1]; ++i) {
+          const int g = chart_of(vf[i]);
+          touches |= g == large;
+          inside &= g == large || g == small;
+        }
+        if (!touches) continue;
+        ++shared_vertices;
+        if (inside) curvature += defect_[v];
+      }
+    if (shared_vertices != shared.edges + 1 || curvature > params.curvature_budget) continue;
+    // Merge into a new node.
+    const int id = static_cast<int>(node.size());
+    node.emplace_back();
+    parent.push_back(id);
+    parent[small] = parent[large] = id;
+    out.children.push_back({large, small});
+    Node& merged = node.back();
+    merged.faces = node[small].faces + node[large].faces;
+    merged.perimeter = node[small].perimeter + node[large].perimeter - 2 * shared.length;
+    merged.curvature = curvature;
+    for (int k : {small, large}) {
+      for (const auto& [b, s] : node[k].next) {
+        if (b == small || b == large) continue;
+        Shared& t = merged.next[b];
+        t.length += s.length;
+        t.edges += s.edges;
+        node[b].next.erase(k);
+      }
+      node[k].alive = false;
+      node[k].next.clear();
+    }
+    for (const auto& [b, s] : merged.next) {
+      node[b].next[id] = s;
+      push(id, b, s);
+    }
+    ++out.merges;
+  }
+  for (int k = 0; k < static_cast<int>(node.size()); ++k)
+    if (node[k].alive) out.roots.push_back(k);
+  out.leaf_faces = std::move(charts);
+  return out;
+}
+
 std::vector<std::vector<int>> ChartGrower::split(const std::vector<int>& faces) {
   if (faces.size() <= 1) return {faces};
   const PolygonMesh& m = r_.mesh;

@@ -6,6 +6,7 @@
 // component that already is a disc stays one chart.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <utility>
 #include <vector>
@@ -25,12 +26,38 @@ struct ChartingParams {
   double curvature_budget = 0;
 };
 
+// Merging of grown charts (ChartGrower::merge). Region growing by a normal cone cuts CAD parts at
+// every crease and leaves many small charts at fillets and holes; most of those seams are not
+// needed: two charts that meet along one run of edges, and whose union stays a disc that is
+// nearly developable, flatten together with little distortion (a box's faces unfold into a net).
+struct MergeParams {
+  // The union's interior vertices may have a summed |angle defect| (discrete Gaussian
+  // curvature, radians) of at most this; a cube corner has pi/2.
+  double curvature_budget = M_PI / 2;
+};
+
+// A merge forest over the charts given to merge(): nodes [0, n) are those charts; every later
+// node is the union of its two children, which are kept so that a merged chart that distorts or
+// folds falls back to the two charts it was made of. roots: the charts after merging.
+struct ChartMerges {
+  std::vector<std::vector<int>> leaf_faces;   // faces of nodes [0, n)
+  std::vector<std::array<int, 2>> children;   // per node, {-1, -1} for a leaf
+  std::vector<int> roots;
+  int merges = 0;
+  // The repaired faces of a node (its leaves' faces, in leaf order).
+  std::vector<int> faces(int node) const;
+};
+
 class ChartGrower {
  public:
   explicit ChartGrower(const RepairedMesh& mesh);
 
   // Segments the whole mesh; returns charts as lists of repaired faces.
   std::vector<std::vector<int>> segment(const ChartingParams& params);
+
+  // Merges adjacent disc charts greedily (the longest shared seam relative to the smaller
+  // chart's perimeter first) while each union stays a disc within params.curvature_budget.
+  ChartMerges merge(std::vector<std::vector<int>> charts, const MergeParams& params) const;
 
   // Splits one chart (a disc or not) into at least two disc charts, grown together from two
   // faces far apart. A single face is returned as is.

@@ -1,9 +1,8 @@
-// Packing (atlas.h, stage 4), see pack.h. Footprints are kept as per-column row ranges: the
-// lowest and highest texel row a chart's triangles touch in each texel column (conservative:
-// exact y-extent of each triangle clipped to the column). Two packers share them: the skyline
-// (per column, the first row above everything placed so far; holes under overhangs are given
-// up), fast enough to bisect the scale, and the bitmap (a column-major occupancy bit grid),
-// which also fills those holes and then raises the scale further.
+// Packing (atlas.h, stage 4), see pack.h. Footprints are per-column row intervals, built from
+// one bit column per texel column (exact y-extent of each triangle clipped to the column, so
+// conservative). Two packers share them: the bitmap (a column-major occupancy bit grid, holes
+// and all) and, for very many charts, the skyline (per column, the first row above everything
+// placed so far).
 #include "pack.h"
 
 #include <algorithm>
@@ -11,6 +10,8 @@
 #include <cstdint>
 #include <limits>
 #include <numeric>
+
+#include "trace.h"
 
 namespace unfold::internal {
 namespace {
@@ -93,38 +94,92 @@ Prepared prepare(const PackChart& chart) {
   return out;
 }
 
-// Texel-space position of a prepared point at scale s, turned by 90 degrees or not, with the
+// Texel-space position of a prepared point at scale s, turned by rot x 90 degrees, with the
 // raw footprint starting at (pad, pad).
-Vec2d place_point(const Prepared& c, const Vec2d& p, double s, bool turned, int pad) {
-  if (turned) return {(c.h - p[1]) * s + pad, p[0] * s + pad};
-  return {p[0] * s + pad, p[1] * s + pad};
+Vec2d place_point(const Prepared& c, const Vec2d& p, double s, int rot, int pad) {
+  switch (rot) {
+    case 1: return {(c.h - p[1]) * s + pad, p[0] * s + pad};
+    case 2: return {(c.w - p[0]) * s + pad, (c.h - p[1]) * s + pad};
+    case 3: return {p[1] * s + pad, (c.w - p[0]) * s + pad};
+    default: return {p[0] * s + pad, p[1] * s + pad};
+  }
 }
+
+// Rows [lo, hi] of one texel column.
+struct Interval {
+  int lo, hi;
+};
 
 struct Footprint {
   int width = 0;                     // dilated columns
-  std::vector<int> raw_bottom;       // per dilated column: lowest raw row (kEmpty if none)
-  std::vector<int> raw_top;          // per dilated column: highest raw row (-1 if none)
-  std::vector<int> dilated_bottom;   // per dilated column: lowest dilated row (kEmpty if none)
-  std::vector<int> dilated_top;      // per dilated column: highest dilated row (-1 if none)
+  // Per dilated column, as sorted disjoint row intervals: the texels the chart's triangles touch
+  // (raw) and those within the padding of them (dilated). Holes stay holes: a ring's inside is
+  // free for smaller charts. Column col's intervals are [begin[col], begin[col + 1]).
+  std::vector<int> raw_begin, dilated_begin;
+  std::vector<Interval> raw, dilated;
+  // Envelopes (the skyline packer's view): lowest and highest row per column.
+  std::vector<int> raw_bottom;       // kEmpty if none
+  std::vector<int> dilated_top;      // -1 if none
   int max_dilated_top = 0;
 };
 
-// A footprint wider than max_width columns (it cannot be placed) comes back empty with width
-// max_width + 1: a needle chart turned the wrong way can be millions of texels long.
-Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool turned, int pad, int max_width) {
+// The first bit at or after `from` in w (nw words) that is set (or clear, set = false), or
+// 64 nw when there is none.
+int next_bit(const std::uint64_t* w, int nw, int from, bool set) {
+  if (from >= 64 * nw) return 64 * nw;
+  int i = from >> 6;
+  std::uint64_t word = (set ? w[i] : ~w[i]) & (~std::uint64_t{0} << (from & 63));
+  for (;;) {
+    if (word != 0) return (i << 6) + __builtin_ctzll(word);
+    if (++i >= nw) return 64 * nw;
+    word = set ? w[i] : ~w[i];
+  }
+}
+
+// Appends the runs of set bits of one column (nw words) to out as row intervals grown by
+// `grow` rows on each side, merged with the last one (from index `first` on) where they touch.
+void append_runs(const std::uint64_t* w, int nw, int grow, std::vector<Interval>* out, std::size_t first) {
+  const int end = 64 * nw;
+  for (int y = next_bit(w, nw, 0, true); y < end;) {
+    const int z = next_bit(w, nw, y, false);
+    const Interval iv{y - grow, z - 1 + grow};
+    if (out->size() > first && iv.lo <= out->back().hi + 1) {
+      out->back().hi = std::max(out->back().hi, iv.hi);
+    } else {
+      out->push_back(iv);
+    }
+    y = next_bit(w, nw, z, true);
+  }
+}
+
+// A footprint wider or taller than max_width texels (it cannot be placed) comes back empty with
+// width max_width + 1: a needle chart turned the wrong way can be millions of texels long.
+Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot, int pad, int max_width) {
   Footprint fp;
-  const double w = (turned ? c.h : c.w) * s;
-  if (!(std::floor(w) + 1 + 2 * pad <= max_width)) {
+  const double w = (rot % 2 ? c.h : c.w) * s, h = (rot % 2 ? c.w : c.h) * s;
+  if (!(std::floor(w) + 1 + 2 * pad <= max_width) || !(std::floor(h) + 1 + 2 * pad <= max_width)) {
     fp.width = max_width + 1;
     return fp;
   }
   fp.width = static_cast<int>(std::floor(w)) + 1 + 2 * pad;
-  std::vector<int>& raw_top = fp.raw_top;
-  raw_top.assign(fp.width, -1);
-  fp.raw_bottom.assign(fp.width, kEmpty);
+  const int height = static_cast<int>(std::floor(h)) + 1 + 2 * pad;
+  const int nw = (height + 63) / 64;
+  // Raw texels as one bit column per texel column.
+  std::vector<std::uint64_t> bits(static_cast<std::size_t>(fp.width) * nw, 0);
+  auto set_rows = [&](int col, int lo, int hi) {
+    lo = std::max(lo, 0);
+    hi = std::min(hi, height - 1);
+    std::uint64_t* wc = &bits[static_cast<std::size_t>(col) * nw];
+    for (int y = lo; y <= hi;) {
+      const int i = y >> 6, b = y & 63;
+      const int n = std::min(64 - b, hi - y + 1);
+      wc[i] |= (n == 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << n) - 1)) << b;
+      y += n;
+    }
+  };
   for (const auto& t : chart.triangles) {
     Vec2d q[3];
-    for (int k = 0; k < 3; ++k) q[k] = place_point(c, c.p[t[k]], s, turned, pad);
+    for (int k = 0; k < 3; ++k) q[k] = place_point(c, c.p[t[k]], s, rot, pad);
     const double x0 = std::min({q[0][0], q[1][0], q[2][0]}), x1 = std::max({q[0][0], q[1][0], q[2][0]});
     const int c0 = std::max(0, static_cast<int>(std::floor(x0)));
     const int c1 = std::min(fp.width - 1, static_cast<int>(std::floor(x1)));
@@ -143,22 +198,33 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, bool tu
         }
       }
       if (ylo > yhi) continue;
-      fp.raw_bottom[col] = std::min(fp.raw_bottom[col], static_cast<int>(std::floor(ylo)));
-      raw_top[col] = std::max(raw_top[col], static_cast<int>(std::floor(yhi)));
+      set_rows(col, static_cast<int>(std::floor(ylo)), static_cast<int>(std::floor(yhi)));
     }
   }
-  // Dilation by pad texels (Chebyshev): a column's dilated top is the highest raw top within
-  // pad columns, plus pad.
-  fp.dilated_top.assign(fp.width, -1);
-  fp.dilated_bottom.assign(fp.width, kEmpty);
+  fp.raw_begin.assign(fp.width + 1, 0);
   for (int col = 0; col < fp.width; ++col) {
-    if (raw_top[col] < 0) continue;
-    for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j) {
-      fp.dilated_top[j] = std::max(fp.dilated_top[j], raw_top[col] + pad);
-      fp.dilated_bottom[j] = std::min(fp.dilated_bottom[j], fp.raw_bottom[col] - pad);
+    append_runs(&bits[static_cast<std::size_t>(col) * nw], nw, 0, &fp.raw, fp.raw.size());
+    fp.raw_begin[col + 1] = static_cast<int>(fp.raw.size());
+  }
+  // Dilation by pad texels (Chebyshev): the columns within pad OR-ed, every run grown by pad.
+  fp.dilated_begin.assign(fp.width + 1, 0);
+  std::vector<std::uint64_t> wide(nw);
+  for (int col = 0; col < fp.width; ++col) {
+    std::fill(wide.begin(), wide.end(), 0);
+    for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j)
+      for (int i = 0; i < nw; ++i) wide[i] |= bits[static_cast<std::size_t>(j) * nw + i];
+    append_runs(wide.data(), nw, pad, &fp.dilated, fp.dilated.size());
+    fp.dilated_begin[col + 1] = static_cast<int>(fp.dilated.size());
+  }
+  fp.raw_bottom.assign(fp.width, kEmpty);
+  fp.dilated_top.assign(fp.width, -1);
+  for (int col = 0; col < fp.width; ++col) {
+    if (fp.raw_begin[col] < fp.raw_begin[col + 1]) fp.raw_bottom[col] = fp.raw[fp.raw_begin[col]].lo;
+    if (fp.dilated_begin[col] < fp.dilated_begin[col + 1]) {
+      fp.dilated_top[col] = fp.dilated[fp.dilated_begin[col + 1] - 1].hi;
+      fp.max_dilated_top = std::max(fp.max_dilated_top, fp.dilated_top[col]);
     }
   }
-  for (int v : fp.dilated_top) fp.max_dilated_top = std::max(fp.max_dilated_top, v);
   return fp;
 }
 
@@ -219,16 +285,17 @@ int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int to
   for (;;) {
     if (y + fp.max_dilated_top >= top_limit || y + fp.max_dilated_top >= res) return kEmpty;
     bool clear = true;
-    for (int k = 0; k < fp.width; ++k) {
+    for (int k = 0; k < fp.width && clear; ++k) {
       const int col = start + k < fp.width ? start + k : start + k - fp.width;
-      if (fp.raw_bottom[col] == kEmpty) continue;
-      const int lo = y + fp.raw_bottom[col], hi = y + fp.raw_top[col];
-      const int n = occ.next_set(x + col, lo);
-      if (n <= hi) {
-        y = n - fp.raw_bottom[col] + 1;  // the first row at which this column clears that texel
-        start = col;
-        clear = false;
-        break;
+      for (int i = fp.raw_begin[col]; i < fp.raw_begin[col + 1]; ++i) {
+        const Interval& iv = fp.raw[i];
+        const int n = occ.next_set(x + col, y + iv.lo);
+        if (n <= y + iv.hi) {
+          y = n - iv.lo + 1;  // the first row at which this interval clears that texel
+          start = col;
+          clear = false;
+          break;
+        }
       }
     }
     if (clear) return y;
@@ -236,7 +303,7 @@ int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int to
 }
 
 struct Placement {
-  bool turned = false;
+  int rot = 0;  // quarter turns
   int x = 0, y = 0;
 };
 
@@ -246,14 +313,15 @@ struct Placement {
 // width apart (every column costs several times the skyline's time for ~0.01 of efficiency).
 bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
               const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+  TraceTimer trace("pack bitmap");
   Occupancy occ(res);
   out->assign(charts.size(), Placement{});
   for (int i : order) {
     int best_top = kEmpty, best_y = 0, best_x = 0;
-    bool best_turned = false;
+    int best_rot = 0;
     Footprint best_fp;
-    for (bool turned : {false, true}) {
-      Footprint fp = rasterise(charts[i], prep[i], s, turned, pad, res);
+    for (int rot = 0; rot < 4; ++rot) {
+      Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res);
       if (fp.width > res) continue;
       bool improved = false;
       const int stride = std::max(1, fp.width / 4);
@@ -262,7 +330,7 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
         if (y == kEmpty) continue;
         const int top = y + fp.max_dilated_top;
         if (top < best_top || (top == best_top && y < best_y)) {
-          best_top = top, best_y = y, best_x = x, best_turned = turned;
+          best_top = top, best_y = y, best_x = x, best_rot = rot;
           improved = true;
         }
       }
@@ -270,9 +338,9 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
     }
     if (best_top == kEmpty || best_top >= res) return false;
     for (int col = 0; col < best_fp.width; ++col)
-      if (best_fp.dilated_top[col] >= 0)
-        occ.fill(best_x + col, best_y + best_fp.dilated_bottom[col], best_y + best_fp.dilated_top[col]);
-    (*out)[i] = {best_turned, best_x, best_y};
+      for (int k = best_fp.dilated_begin[col]; k < best_fp.dilated_begin[col + 1]; ++k)
+        occ.fill(best_x + col, best_y + best_fp.dilated[k].lo, best_y + best_fp.dilated[k].hi);
+    (*out)[i] = {best_rot, best_x, best_y};
   }
   return true;
 }
@@ -282,13 +350,14 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
 // finds the scale.
 bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
               const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+  TraceTimer trace("pack skyline");
   std::vector<int> sky(res, 0);
   out->assign(charts.size(), Placement{});
   for (int i : order) {
     int best_top = kEmpty, best_y = 0, best_x = 0;
-    bool best_turned = false;
-    for (bool turned : {false, true}) {
-      const Footprint fp = rasterise(charts[i], prep[i], s, turned, pad, res);
+    int best_rot = 0;
+    for (int rot : {0, 1}) {
+      const Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res);
       if (fp.width > res) continue;
       const int max_dtop = fp.max_dilated_top;
       for (int x = 0; x + fp.width <= res; ++x) {
@@ -299,15 +368,15 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
         }
         const int top = y + max_dtop;
         if (top < best_top || (top == best_top && y < best_y)) {
-          best_top = top, best_y = y, best_x = x, best_turned = turned;
+          best_top = top, best_y = y, best_x = x, best_rot = rot;
         }
       }
     }
     if (best_top == kEmpty || best_top >= res) return false;
-    const Footprint fp = rasterise(charts[i], prep[i], s, best_turned, pad, res);
+    const Footprint fp = rasterise(charts[i], prep[i], s, best_rot, pad, res);
     for (int col = 0; col < fp.width; ++col)
       if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
-    (*out)[i] = {best_turned, best_x, best_y};
+    (*out)[i] = {best_rot, best_x, best_y};
   }
   return true;
 }
@@ -315,6 +384,30 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
 double triangle_area(const Vec2d& a, const Vec2d& b, const Vec2d& c) { return 0.5 * std::abs(cross(a, b, c)); }
 
 }  // namespace
+
+double packed_extent(const std::vector<Vec2d>& uv) {
+  const std::vector<Vec2d> hull = convex_hull(uv);
+  double best = std::numeric_limits<double>::infinity(), extent = 0;
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Vec2d& a = hull[i];
+    const Vec2d& b = hull[(i + 1) % hull.size()];
+    const double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+    if (!(len > 0)) continue;
+    const double c = (b[0] - a[0]) / len, s = (b[1] - a[1]) / len;
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const Vec2d& q : hull) {
+      const double x = c * q[0] + s * q[1], y = -s * q[0] + c * q[1];
+      lo[0] = std::min(lo[0], x), hi[0] = std::max(hi[0], x);
+      lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
+    }
+    const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+    if (area < best) {
+      best = area;
+      extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    }
+  }
+  return extent;
+}
 
 StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options) {
   PackResult result;
@@ -334,29 +427,30 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
            std::max(prep[b].w, prep[b].h) * std::min(prep[b].w, prep[b].h);
   });
 
+  // The bitmap packer (holes used) up to kBitmapMaxCharts, the skyline beyond: the bitmap's
+  // search walks every candidate column up through the charts already placed (the teapot's
+  // 17,921 voxel charts took 4 minutes instead of 10 s).
+  const bool bitmap = charts.size() <= kBitmapMaxCharts;
+  auto try_pack = [&](double s, int pad, std::vector<Placement>* out) {
+    return bitmap ? try_pack_bitmap(charts, prep, order, s, res, pad, out)
+                  : try_pack_skyline(charts, prep, order, s, res, pad, out);
+  };
   std::vector<Placement> placement, best_placement;
   int pad = options.padding;
   double lo = 0, hi = 0;
   const double s_full = res / std::sqrt(area);  // the charts' area would fill the atlas
   for (;;) {
-    // Bracket: lo fits, hi does not.
-    double s = 0.8 * s_full;
-    bool fits = try_pack_skyline(charts, prep, order, s, res, pad, &placement);
-    if (fits) {
-      lo = s;
-      best_placement = placement;
-      hi = s_full * 1.01;
-    } else {
-      hi = s;
-      for (int k = 0; k < 30 && !fits; ++k) {
-        s *= 0.75;
-        fits = try_pack_skyline(charts, prep, order, s, res, pad, &placement);
-        if (fits) {
-          lo = s;
-          best_placement = placement;
-        } else {
-          hi = s;
-        }
+    // Bracket: lo fits, hi does not (nothing fits at s_full: gutters and rounding take room).
+    double s = 0.72 * s_full;
+    hi = s_full;
+    bool fits = false;
+    for (int k = 0; k < 40 && !fits; ++k, s *= 0.8) {
+      fits = try_pack(s, pad, &placement);
+      if (fits) {
+        lo = s;
+        best_placement = placement;
+      } else {
+        hi = s;
       }
     }
     if (fits) break;
@@ -366,35 +460,14 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     result.notes.push_back("padding reduced to " + std::to_string(pad) + " texels: " +
                            std::to_string(charts.size()) + " charts did not fit");
   }
-  for (int it = 0; it < 10 && hi / lo > 1.002; ++it) {
+  // Bisection to 1% (greedy packing is not monotone in the scale: lo is a scale that fitted).
+  for (int it = 0; it < 10 && hi / lo > 1.01; ++it) {
     const double s = std::sqrt(lo * hi);
-    if (try_pack_skyline(charts, prep, order, s, res, pad, &placement)) {
+    if (try_pack(s, pad, &placement)) {
       lo = s;
       best_placement = placement;
     } else {
       hi = s;
-    }
-  }
-
-  // The bitmap packer fills the skyline's holes: grow the scale from the skyline's while it
-  // still fits (steps of 4%, then one bisection step). Its search walks every candidate column
-  // up through the charts already placed, so it is left out for very many charts (the teapot's
-  // 17,921 voxel charts took 4 minutes instead of 10 s).
-  double fail = 0;
-  for (int k = 0; k < 10 && charts.size() <= kBitmapMaxCharts; ++k) {
-    const double s = lo * 1.04;
-    if (!try_pack_bitmap(charts, prep, order, s, res, pad, &placement)) {
-      fail = s;
-      break;
-    }
-    lo = s;
-    best_placement = placement;
-  }
-  if (fail > 0) {
-    const double s = std::sqrt(lo * fail);
-    if (try_pack_bitmap(charts, prep, order, s, res, pad, &placement)) {
-      lo = s;
-      best_placement = placement;
     }
   }
 
@@ -404,7 +477,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     const Placement& pl = best_placement[i];
     result.uv[i].resize(charts[i].uv.size());
     for (std::size_t v = 0; v < charts[i].uv.size(); ++v) {
-      const Vec2d q = place_point(prep[i], prep[i].p[v], lo, pl.turned, pad);
+      const Vec2d q = place_point(prep[i], prep[i].p[v], lo, pl.rot, pad);
       result.uv[i][v] = {std::clamp((q[0] + pl.x) / res, 0.0, 1.0), std::clamp((q[1] + pl.y) / res, 0.0, 1.0)};
     }
   }

@@ -1,13 +1,13 @@
 // Stage "pack" of the atlas (atlas.h): flattened charts -> one square atlas in [0,1]^2.
 // Every chart keeps its 3D scale (common texel density), is rotated to its minimum-area bounding
 // rectangle (rotating calipers on the convex hull), rasterised conservatively at the texel
-// scale and placed on a skyline of the rasterised footprints (the lowest position whose bottom
-// profile clears the skyline, trying 0 and 90 degrees), its footprint dilated by the padding so
-// that no chart comes within `padding` texels of another. The texel scale is the largest one
-// (bisection) at which everything fits in resolution x resolution texels. Then (up to 4,000
-// charts) a bitmap packer, which also uses the holes under the skyline, grows that scale in 4%
-// steps while everything still fits (2CylinderEngine at padding 1: efficiency 0.48 -> 0.53; CesiumMilkTruck 0.62 ->
-// 0.67).
+// scale (per texel column, the row intervals its triangles touch: holes stay free, so small
+// charts go inside rings and windows), its footprint dilated by the padding so that no chart
+// comes within `padding` texels of another. Up to 4,000 charts a bitmap packer places each
+// chart (largest first) where its top is lowest, in any of 4 quarter turns, holes included;
+// beyond, a skyline packer (0 and 90 degrees, holes under overhangs given up) is fast enough.
+// The texel scale is the largest one (bisection to 1%) at which everything fits in
+// resolution x resolution texels.
 #pragma once
 
 #include <array>
@@ -31,6 +31,10 @@ struct PackResult {
   int padding = 0;                     // gutter actually used (reduced if nothing fitted)
   std::vector<std::string> notes;
 };
+
+// The longer side of the minimum-area rectangle around the points: how long a chart with these
+// UVs is in the atlas, at their scale.
+double packed_extent(const std::vector<Vec2d>& uv);
 
 StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options);
 

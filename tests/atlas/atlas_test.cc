@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -412,6 +414,111 @@ TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
       unwrap_mesh(closed->mesh, default_options(), AtlasOptions{}, [](const Progress&) { return false; });
   ASSERT_FALSE(cancelled.ok());
   EXPECT_EQ(cancelled.status().code(), StatusCode::kCancelled);
+}
+
+
+// A cube whose faces are k x k grids of triangulated quads.
+PolygonMesh grid_cube(int k) {
+  PolygonMesh m;
+  std::map<std::array<int, 3>, int> index;
+  auto vertex = [&](std::array<int, 3> p) {
+    auto [it, added] = index.emplace(p, static_cast<int>(m.positions.size()));
+    if (added) m.positions.push_back({double(p[0]) / k, double(p[1]) / k, double(p[2]) / k});
+    return it->second;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side)
+      for (int i = 0; i < k; ++i)
+        for (int j = 0; j < k; ++j) {
+          std::array<int, 4> q;
+          const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+          const int di[4] = {0, 1, 1, 0}, dj[4] = {0, 0, 1, 1};
+          for (int c = 0; c < 4; ++c) {
+            std::array<int, 3> p{};
+            p[axis] = side * k;
+            p[a] = i + di[c];
+            p[b] = j + dj[c];
+            q[c] = vertex(p);
+          }
+          if (side == 0) std::swap(q[1], q[3]);  // outward normals
+          m.add_face({q[0], q[1], q[2]});
+          m.add_face({q[0], q[2], q[3]});
+        }
+  return m;
+}
+
+// The normal cone alone cuts a cube at every crease (6 charts); merged while the union stays a
+// disc within the curvature budget, faces unfold into nets: fewer charts, still a valid atlas.
+TEST(AtlasCharts, BoxFacesMergeIntoNets) {
+  const PolygonMesh cube = grid_cube(4);
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(cube, default_options(), options);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  expect_valid_atlas(cube, *a, options, "grid cube");
+  EXPECT_LT(a->charts, 6);
+  EXPECT_GE(a->charts, 2);
+  EXPECT_TRUE(mentions(a->summary.notes, "merges kept")) << a->summary.notes.size();
+  // Nets of flat faces across at most one corner each stay close to isometric.
+  EXPECT_LT(a->metrics.angle_error_mean_rad, 0.12);
+}
+
+// Packing keeps the holes of a footprint: a thin ring (a disc cut along one radius) takes the
+// whole atlas, and small squares go inside it instead of shrinking everything to fit beside it.
+TEST(AtlasPacking, SmallChartsFillARingsHole) {
+  PolygonMesh m;
+  constexpr int kSegments = 96;
+  constexpr double kOuter = 1.0, kInner = 0.85;
+  // The ring: kSegments quads around, not closed (the slit keeps it a disc).
+  for (int i = 0; i <= kSegments; ++i) {
+    const double t = 2 * M_PI * (0.999 * i) / kSegments;
+    m.positions.push_back({kInner * std::cos(t), kInner * std::sin(t), 0});
+    m.positions.push_back({kOuter * std::cos(t), kOuter * std::sin(t), 0});
+  }
+  for (int i = 0; i < kSegments; ++i) {
+    const int a = 2 * i, b = a + 1, c = a + 3, d = a + 2;
+    m.add_face({a, b, c});
+    m.add_face({a, c, d});
+  }
+  const int ring_faces = static_cast<int>(m.num_faces());
+  // 16 squares of side 0.25 (area 1, the ring's 0.88; the hole's 2.27), each its own component.
+  constexpr int kSquares = 16;
+  for (int s = 0; s < kSquares; ++s) {
+    const int base = static_cast<int>(m.positions.size());
+    const double x = 3 + s, y = 0;
+    m.positions.push_back({x, y, 0});
+    m.positions.push_back({x + 0.25, y, 0});
+    m.positions.push_back({x + 0.25, y + 0.25, 0});
+    m.positions.push_back({x, y + 0.25, 0});
+    m.add_face({base, base + 1, base + 2});
+    m.add_face({base, base + 2, base + 3});
+  }
+  AtlasOptions options;
+  options.packing.resolution = 256;
+  options.packing.padding = 1;
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  expect_valid_atlas(m, *a, options, "ring and squares");
+  ASSERT_EQ(a->charts, 1 + kSquares);
+  // The ring's centre and inner radius in the atlas, from its inner boundary's UVs.
+  std::vector<Vec2d> inner;
+  for (int f = 0; f < ring_faces; ++f)
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
+      if (m.face_indices[c] % 2 == 0) inner.push_back(a->uv[a->corner_uv[c]]);
+  Vec2d centre{0, 0};
+  for (const Vec2d& p : inner) centre = {centre[0] + p[0] / inner.size(), centre[1] + p[1] / inner.size()};
+  double radius = 1e300;
+  for (const Vec2d& p : inner) radius = std::min(radius, std::hypot(p[0] - centre[0], p[1] - centre[1]));
+  int inside = 0;
+  for (int s = 0; s < kSquares; ++s) {
+    bool all = true;
+    for (int f = ring_faces + 2 * s; f < ring_faces + 2 * s + 2; ++f)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+        const Vec2d& p = a->uv[a->corner_uv[c]];
+        all &= std::hypot(p[0] - centre[0], p[1] - centre[1]) < radius;
+      }
+    inside += all;
+  }
+  EXPECT_GE(inside, kSquares / 2) << "squares inside the ring: " << inside << " of " << kSquares;
 }
 
 }  // namespace
