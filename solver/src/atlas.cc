@@ -378,6 +378,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     // of angle error in 163 of them, split anyway.
     const bool may_split = item.faces.size() > 1 &&
                            (invalid || (distorted && (co.max_charts == 0 || total < co.max_charts)));
+    if (internal::trace_enabled() && may_split && layout.ok())
+      std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
+                   screening ? "screen" : "solve", merged ? " merged" : "", item.faces.size(), layout->judged.flipped_faces,
+                   layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
+                   layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
     if (may_split && merged) {
       total += 1;
       ++unmerged;

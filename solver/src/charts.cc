@@ -3,10 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <queue>
 #include <unordered_map>
 #include <utility>
+
+#include "trace.h"
 
 namespace unfold::internal {
 namespace {
@@ -342,7 +345,7 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     for (const auto& [b, s] : node[a].next)
       if (a < b) push(a, b, s);
   std::vector<int> seen(nv, -1);
-  int trial = 0;
+  int trial = 0, reject_disc = 0, reject_curv = 0;
   while (!queue.empty()) {
     const Candidate cand = queue.top();
     queue.pop();
@@ -384,7 +387,8 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
         ++shared_vertices;
         if (inside) curvature += defect_[v];
       }
-    if (shared_vertices != shared.edges + 1 || curvature > params.curvature_budget) continue;
+    if (shared_vertices != shared.edges + 1) { ++reject_disc; continue; }
+    if (curvature > params.curvature_budget) { ++reject_curv; continue; }
     // Merge into a new node.
     const int id = static_cast<int>(node.size());
     node.emplace_back();
@@ -414,6 +418,8 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
   }
   for (int k = 0; k < static_cast<int>(node.size()); ++k)
     if (node[k].alive) out.roots.push_back(k);
+  if (trace_enabled())
+    std::fprintf(stderr, "[unfold] merge: %d charts, %d trials, %d merges, rejected %d disc %d curvature -> %zu roots\n", n0, trial, out.merges, reject_disc, reject_curv, out.roots.size());
   out.leaf_faces = std::move(charts);
   return out;
 }

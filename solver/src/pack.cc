@@ -238,16 +238,32 @@ class Occupancy {
   // The first clear row of column col (every row below it is set): no texel can go lower.
   int floor(int col) const { return floor_[col]; }
 
-  // The first set row >= from in column col, or res when there is none.
-  int next_set(int col, int from) const {
+  // The first set row in from..to (to < res) of column col, or to + 1 when there is none.
+  int first_set(int col, int from, int to) const {
+    const std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
+    int i = from >> 6;
+    const int last = to >> 6;
+    std::uint64_t word = w[i] & (~std::uint64_t{0} << (from & 63));
+    for (;;) {
+      if (word != 0) {
+        const int y = (i << 6) + __builtin_ctzll(word);
+        return y <= to ? y : to + 1;
+      }
+      if (++i > last) return to + 1;
+      word = w[i];
+    }
+  }
+
+  // The first clear row >= from of column col, or res when there is none.
+  int first_clear(int col, int from) const {
     if (from >= res_) return res_;
     const std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
     int i = from >> 6;
-    std::uint64_t word = w[i] & (~std::uint64_t{0} << (from & 63));
+    std::uint64_t word = ~w[i] & (~std::uint64_t{0} << (from & 63));
     for (;;) {
       if (word != 0) return std::min(res_, (i << 6) + __builtin_ctzll(word));
       if (++i >= words_) return res_;
-      word = w[i];
+      word = ~w[i];
     }
   }
 
@@ -289,9 +305,10 @@ int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int to
       const int col = start + k < fp.width ? start + k : start + k - fp.width;
       for (int i = fp.raw_begin[col]; i < fp.raw_begin[col + 1]; ++i) {
         const Interval& iv = fp.raw[i];
-        const int n = occ.next_set(x + col, y + iv.lo);
+        const int n = occ.first_set(x + col, y + iv.lo, y + iv.hi);
         if (n <= y + iv.hi) {
-          y = n - iv.lo + 1;  // the first row at which this interval clears that texel
+          // Every row up to the end of that texel's run conflicts: past it.
+          y = occ.first_clear(x + col, n) - iv.lo;
           start = col;
           clear = false;
           break;
@@ -309,8 +326,8 @@ struct Placement {
 
 // Bitmap packing: places every chart at scale s where its dilated top is lowest (then lowest
 // row, then lowest column), in the holes that earlier charts left as well as above them; false
-// when something does not fit in res x res. Candidate columns are a quarter of the chart's
-// width apart (every column costs several times the skyline's time for ~0.01 of efficiency).
+// when something does not fit in res x res. Candidate columns are an eighth of the chart's
+// width apart.
 bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
               const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
   TraceTimer trace("pack bitmap");
@@ -319,23 +336,21 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
   for (int i : order) {
     int best_top = kEmpty, best_y = 0, best_x = 0;
     int best_rot = 0;
-    Footprint best_fp;
+    Footprint fps[4];
+    auto consider = [&](int rot, int x) {
+      const int y = lowest_fit(occ, fps[rot], x, res, best_top);
+      if (y == kEmpty) return;
+      const int top = y + fps[rot].max_dilated_top;
+      if (top < best_top || (top == best_top && y < best_y)) best_top = top, best_y = y, best_x = x, best_rot = rot;
+    };
+    // Candidate columns an eighth of the chart's width apart, in every quarter turn.
     for (int rot = 0; rot < 4; ++rot) {
-      Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res);
-      if (fp.width > res) continue;
-      bool improved = false;
-      const int stride = std::max(1, fp.width / 4);
-      for (int x = 0; x + fp.width <= res; x += stride) {
-        const int y = lowest_fit(occ, fp, x, res, best_top);
-        if (y == kEmpty) continue;
-        const int top = y + fp.max_dilated_top;
-        if (top < best_top || (top == best_top && y < best_y)) {
-          best_top = top, best_y = y, best_x = x, best_rot = rot;
-          improved = true;
-        }
-      }
-      if (improved) best_fp = std::move(fp);
+      fps[rot] = rasterise(charts[i], prep[i], s, rot, pad, res);
+      if (fps[rot].width > res) continue;
+      const int stride = std::max(1, fps[rot].width / 8);
+      for (int x = 0; x + fps[rot].width <= res; x += stride) consider(rot, x);
     }
+    const Footprint& best_fp = fps[best_rot];
     if (best_top == kEmpty || best_top >= res) return false;
     for (int col = 0; col < best_fp.width; ++col)
       for (int k = best_fp.dilated_begin[col]; k < best_fp.dilated_begin[col + 1]; ++k)
