@@ -59,9 +59,18 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kScreenAreaSlack = 0.1;
 constexpr double kMinAreaScale = 1e-4;
-// A merged chart may be at most this long (packed_extent, at 3D scale) relative to the square
-// root of the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
-constexpr double kMaxMergedExtent = 1.0;
+// A chart may be at most this long (packed_extent, at 3D scale) relative to the square root of
+// the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
+constexpr double kMaxExtent = 1.0;
+// The second, verified merge round only puts charts of at most this fraction of a union's faces
+// into their neighbours (2CylinderEngine at padding 1: 0.1 -> 1355 charts, packing efficiency
+// 0.554; 0.2 -> 1234, 0.539; 0.3 -> 1148, 0.520; any -> 1017, 0.508).
+constexpr double kSecondRoundSmallerFraction = 0.2;
+// Packing splits (see parameterize_atlas): a chart "spans" the atlas when its extent reaches
+// this fraction of the resolution; a split is kept when the efficiency grows by this factor.
+constexpr double kSpanningExtent = 0.9;
+constexpr double kPackingSplitGain = 1.02;
+constexpr int kMaxPackingSplits = 8;
 
 // min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
 // are degenerate in 3D are skipped; a flipped triangle gives a negative value.
@@ -339,90 +348,194 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // No screening of digital charts: the lscm preset takes the dual structure, which sees the
   // staircase.
   const bool screen = !digital && options_to_compare(chart_options) != options_to_compare(screen_options);
+  double total_area = 0;
+  for (double a : grower.face_areas()) total_area += a;
+  const ChartOptions& co = atlas_options.charts;
+  struct Verdict {
+    bool invalid = false, distorted = false;
+  };
+  // Folds, overlaps or slivers make a layout invalid; distortion beyond co (the screening map
+  // gets kScreenAreaSlack more), or a merged chart too long for the atlas, distorted.
+  auto judge = [&](const StatusOr<ChartLayout>& layout, bool screening, bool merged) {
+    Verdict v;
+    v.invalid = !layout.ok();
+    if (!layout.ok()) return v;
+    const Metrics& mt = layout->judged;
+    v.invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale;
+    // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
+    // area ratio on the same chart, so screening allows that much more.
+    const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
+    v.distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
+    // A chart too long for the atlas (a strip over roof, hood and front) would bound the packing
+    // scale by itself: taken apart like a distorted one.
+    if (merged && internal::packed_extent(layout->uv) > kMaxExtent * std::sqrt(total_area)) v.distorted = true;
+    return v;
+  };
   struct Todo {
     std::vector<int> faces;
     bool screened = false;
-    int node = -1;  // in `merges`, -1 for the pieces of a split
+    int node = -1;  // in the merge forest, -1 for the pieces of a split
+    std::shared_ptr<ChartLayout> screen_layout;  // the screening layout it passed, if any
   };
-  double total_area = 0;
-  for (double a : grower.face_areas()) total_area += a;
-  std::deque<Todo> todo;
-  for (int root : merges.roots) todo.push_back({merges.faces(root), !screen, root});
-  std::vector<ChartLayout> done;
+  // Charts that passed their screening solve without the fold safeguard: where the preset's
+  // minimum folds or distorts, the screening layout is kept if it meets the limits itself (on
+  // 2CylinderEngine the safeguard restarts took 0.6 s for 19 charts).
+  if (screen) chart_options.solver.fold_safeguard = false;
   int total = static_cast<int>(merges.roots.size()), split_distortion = 0, split_invalid = 0, unmerged = 0;
-  const ChartOptions& co = atlas_options.charts;
-  while (!todo.empty()) {
-    Todo item = std::move(todo.front());
-    todo.pop_front();
-    const bool screening = !item.screened && item.faces.size() > 1;
-    StatusOr<ChartLayout> layout = flattener.flatten(item.faces, screening ? screen_options : chart_options);
-    if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
-    bool invalid = !layout.ok();
-    bool distorted = false;
-    if (layout.ok()) {
-      const Metrics& mt = layout->judged;
-      invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale;
-      // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
-      // area ratio on the same chart, so screening allows that much more.
-      const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
-      distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
-    }
-    const bool merged = item.node >= 0 && merges.children[item.node][0] >= 0;
-    // A merged chart too long for the atlas (a strip over roof, hood and front) would bound the
-    // packing scale by itself: taken apart like a distorted one.
-    if (layout.ok() && merged && internal::packed_extent(layout->uv) > kMaxMergedExtent * std::sqrt(total_area))
-      distorted = true;
-    // A chart whose screening layout folds is split at once (a merged one taken apart): the
-    // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
-    // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
-    // of angle error in 163 of them, split anyway.
-    const bool may_split = item.faces.size() > 1 &&
-                           (invalid || (distorted && (co.max_charts == 0 || total < co.max_charts)));
-    if (internal::trace_enabled() && may_split && layout.ok())
-      std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
-                   screening ? "screen" : "solve", merged ? " merged" : "", item.faces.size(), layout->judged.flipped_faces,
-                   layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
-                   layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
-    if (may_split && merged) {
-      total += 1;
-      ++unmerged;
-      for (int child : merges.children[item.node]) todo.push_back({merges.faces(child), !screen, child});
-      continue;
-    }
-    if (may_split) {
-      std::vector<std::vector<int>> pieces = grower.split(item.faces);
-      if (pieces.size() > 1) {
-        total += static_cast<int>(pieces.size()) - 1;
-        (invalid ? split_invalid : split_distortion) += 1;
-        for (auto& p : pieces) todo.push_back({std::move(p), !screen});
+  // Lays out every chart of `todo` into *done: screening first, then the chart options; a
+  // merged chart (a node of `forest` with children) that fails falls back to its children
+  // (those with a layout in `known`, by node, are taken as they are), any other is split.
+  auto flatten_all = [&](std::deque<Todo> todo, const internal::ChartMerges& forest,
+                         std::unordered_map<int, ChartLayout>* known, std::vector<ChartLayout>* done) -> Status {
+    while (!todo.empty()) {
+      Todo item = std::move(todo.front());
+      todo.pop_front();
+      if (item.node >= 0 && known != nullptr) {
+        auto it = known->find(item.node);
+        if (it != known->end()) {
+          done->push_back(std::move(it->second));
+          known->erase(it);
+          continue;
+        }
+      }
+      const bool screening = !item.screened && item.faces.size() > 1;
+      StatusOr<ChartLayout> layout = flattener.flatten(item.faces, screening ? screen_options : chart_options);
+      if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
+      const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
+      const Verdict v = judge(layout, screening, merged);
+      // A chart whose screening layout folds is split at once (a merged one taken apart): the
+      // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
+      // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
+      // of angle error in 163 of them, split anyway.
+      const bool may_split = item.faces.size() > 1 &&
+                             (v.invalid || (v.distorted && (co.max_charts == 0 || total < co.max_charts)));
+      if (internal::trace_enabled() && may_split && layout.ok())
+        std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
+                     screening ? "screen" : "solve", merged ? " merged" : "", item.faces.size(), layout->judged.flipped_faces,
+                     layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
+                     layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
+      // (Only a layout of the same structure: an explicit "quad" stays quad.)
+      if (may_split && item.screen_layout && layout.ok() &&
+          item.screen_layout->result.summary.structure == layout->result.summary.structure) {
+        const Verdict sv = judge(StatusOr<ChartLayout>(*item.screen_layout), false, merged);
+        if (!sv.invalid && !sv.distorted) {
+          done->push_back(std::move(*item.screen_layout));
+          continue;
+        }
+      }
+      if (may_split && merged) {
+        total += 1;
+        ++unmerged;
+        for (int child : forest.children[item.node]) todo.push_back({forest.faces(child), !screen, child, nullptr});
         continue;
       }
+      if (may_split) {
+        std::vector<std::vector<int>> pieces = grower.split(item.faces);
+        if (pieces.size() > 1) {
+          total += static_cast<int>(pieces.size()) - 1;
+          (v.invalid ? split_invalid : split_distortion) += 1;
+          for (auto& p : pieces) todo.push_back({std::move(p), !screen, -1, nullptr});
+          continue;
+        }
+      }
+      if (screening) {  // passed: now the real solve
+        todo.push_front({std::move(item.faces), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
+        continue;
+      }
+      if (!layout.ok()) return layout.status();
+      done->push_back(std::move(layout).value());
     }
-    if (screening) {
-      todo.push_front({std::move(item.faces), true, item.node});  // passed: now the real solve
-      continue;
+    return Status::Ok();
+  };
+  std::vector<ChartLayout> done;
+  {
+    std::deque<Todo> todo;
+    for (int root : merges.roots) todo.push_back({merges.faces(root), !screen, root, nullptr});
+    if (Status s = flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
+  }
+  int second_merges = 0;
+  if (!digital && done.size() > 1) {
+    // Second round: the laid-out charts (split pieces and charts taken apart included) merge
+    // again, each union verified by its screening layout before it is kept.
+    std::vector<std::vector<int>> laid;
+    for (const ChartLayout& c : done) laid.push_back(c.faces);
+    internal::MergeParams params;
+    params.max_verified_faces = 4 * static_cast<long>(r.mesh.num_faces());
+    params.max_smaller_fraction = kSecondRoundSmallerFraction;
+    std::unordered_map<int, ChartLayout> known;
+    std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
+    internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const std::vector<int>& faces) {
+      StatusOr<ChartLayout> layout = flattener.flatten(faces, screen ? screen_options : chart_options);
+      const Verdict v = judge(layout, screen, true);
+      if (v.invalid || v.distorted) return false;
+      if (!screen) known.emplace(id, std::move(layout).value());
+      else screen_of.emplace(id, std::make_shared<ChartLayout>(std::move(layout).value()));
+      return true;
+    });
+    second_merges = again.merges;
+    total -= again.merges;
+    std::deque<Todo> todo;
+    for (std::size_t k = 0; k < done.size(); ++k) known.emplace(static_cast<int>(k), std::move(done[k]));
+    done.clear();
+    for (int root : again.roots) {
+      auto it = screen_of.find(root);
+      todo.push_back({again.faces(root), true, root, it == screen_of.end() ? nullptr : it->second});
     }
-    if (!layout.ok()) return layout.status();
-    done.push_back(std::move(layout).value());
+    if (Status s = flatten_all(std::move(todo), again, &known, &done); !s.ok()) return s;
   }
   summary.time_ms["parameterize"] = ms_since(t);
 
   // Pack.
   t = Clock::now();
-  std::vector<internal::PackChart> pack_in(done.size());
-  for (std::size_t i = 0; i < done.size(); ++i) {
-    const ChartLayout& c = done[i];
-    std::unordered_map<int, int> local;
-    for (std::size_t k = 0; k < c.vertices.size(); ++k) local[c.vertices[k]] = static_cast<int>(k);
-    pack_in[i].uv = c.uv;
-    for (int f : c.faces) {
-      const int* v = r.mesh.face_begin(f);
-      for (int k = 1; k + 1 < r.mesh.face_size(f); ++k)
-        pack_in[i].triangles.push_back({local[v[0]], local[v[k]], local[v[k + 1]]});
+  auto pack_layouts = [&](const std::vector<ChartLayout>& charts) {
+    std::vector<internal::PackChart> pack_in(charts.size());
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+      const ChartLayout& c = charts[i];
+      std::unordered_map<int, int> local;
+      for (std::size_t k = 0; k < c.vertices.size(); ++k) local[c.vertices[k]] = static_cast<int>(k);
+      pack_in[i].uv = c.uv;
+      for (int f : c.faces) {
+        const int* v = r.mesh.face_begin(f);
+        for (int k = 1; k + 1 < r.mesh.face_size(f); ++k)
+          pack_in[i].triangles.push_back({local[v[0]], local[v[k]], local[v[k + 1]]});
+      }
     }
-  }
-  StatusOr<internal::PackResult> packed = internal::pack_charts(pack_in, atlas_options.packing);
+    return internal::pack_charts(pack_in, atlas_options.packing);
+  };
+  StatusOr<internal::PackResult> packed = pack_layouts(done);
   if (!packed.ok()) return packed.status();
+  // When the longest chart alone sets the texel scale (it spans the atlas: a spring's strip, a
+  // rod), it is split across its length and the charts packed again, kept while that fills the
+  // atlas better.
+  int split_packing = 0;
+  for (int round = 0; round < kMaxPackingSplits && (co.max_charts == 0 || total < co.max_charts); ++round) {
+    int longest = -1;
+    double extent = 0;
+    for (std::size_t i = 0; i < done.size(); ++i) {
+      const double e = internal::packed_extent(done[i].uv);
+      if (e > extent) extent = e, longest = static_cast<int>(i);
+    }
+    if (longest < 0 || done[longest].faces.size() < 2 ||
+        extent * packed->texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
+      break;
+    std::deque<Todo> todo;
+    for (auto& p : grower.split(done[longest].faces)) todo.push_back({std::move(p), !screen, -1, nullptr});
+    if (todo.size() < 2) break;
+    std::vector<ChartLayout> trial;
+    for (std::size_t i = 0; i < done.size(); ++i)
+      if (static_cast<int>(i) != longest) trial.push_back(done[i]);
+    const int total_before = total;
+    total += static_cast<int>(todo.size()) - 1;
+    if (Status s = flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
+    StatusOr<internal::PackResult> repacked = pack_layouts(trial);
+    if (!repacked.ok() || !(repacked->efficiency > packed->efficiency * kPackingSplitGain)) {
+      total = total_before;
+      break;
+    }
+    done = std::move(trial);
+    packed = std::move(repacked);
+    ++split_packing;
+  }
   summary.time_ms["pack"] = ms_since(t);
 
   // Wedge UVs on the input mesh.
@@ -551,10 +664,12 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   summary.termination = largest >= 0 ? done[largest].result.summary.termination : Termination::kLinearSolve;
   for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
   summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(grown) + " grown, " +
-                          std::to_string(merges.merges - unmerged) + " merges kept of " +
-                          std::to_string(merges.merges) + " (" + std::to_string(split_distortion) +
+                          std::to_string(merges.merges + second_merges - unmerged) + " merges kept of " +
+                          std::to_string(merges.merges + second_merges) + ", " + std::to_string(second_merges) +
+                          " of them verified (" + std::to_string(split_distortion) +
                           " splits for distortion, " +
-                          std::to_string(split_invalid) + " for folds or failures, " + std::to_string(planar) +
+                          std::to_string(split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
+                          " for packing, " + std::to_string(planar) +
                           " single faces laid flat)");
   if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));
   for (const auto& n : notes) summary.notes.push_back(n);

@@ -260,7 +260,8 @@ std::vector<int> ChartMerges::faces(int node) const {
   return out;
 }
 
-ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const MergeParams& params) const {
+ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const MergeParams& params,
+                               const std::function<bool(int, const std::vector<int>&)>& verify) const {
   const PolygonMesh& m = r_.mesh;
   const int nf = static_cast<int>(m.num_faces()), nv = static_cast<int>(m.num_vertices());
   const int n0 = static_cast<int>(charts.size());
@@ -345,7 +346,22 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     for (const auto& [b, s] : node[a].next)
       if (a < b) push(a, b, s);
   std::vector<int> seen(nv, -1);
-  int trial = 0, reject_disc = 0, reject_curv = 0;
+  int trial = 0, reject_disc = 0, reject_curv = 0, reject_verify = 0;
+  long verified = 0;
+  auto faces_of = [&](int top) {
+    std::vector<int> faces, stack{top};
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      if (out.children[k][0] < 0) {
+        faces.insert(faces.end(), charts[k].begin(), charts[k].end());
+      } else {
+        stack.push_back(out.children[k][0]);
+        stack.push_back(out.children[k][1]);
+      }
+    }
+    return faces;
+  };
   while (!queue.empty()) {
     const Candidate cand = queue.top();
     queue.pop();
@@ -353,25 +369,13 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     const int small = node[cand.a].faces <= node[cand.b].faces ? cand.a : cand.b;
     const int large = small == cand.a ? cand.b : cand.a;
     const Shared shared = node[small].next.at(large);
+    if (node[small].faces > params.max_smaller_fraction * (node[small].faces + node[large].faces)) continue;
     // The union is a disc when the shared edges form one path and the charts meet nowhere else:
     // shared vertices = shared edges + 1. Vertices inside the union add their curvature.
     ++trial;
     int shared_vertices = 0;
     double curvature = node[small].curvature + node[large].curvature;
-    std::vector<int> small_faces;
-    {
-      std::vector<int> stack{small};
-      while (!stack.empty()) {
-        const int k = stack.back();
-        stack.pop_back();
-        if (out.children[k][0] < 0) {
-          small_faces.insert(small_faces.end(), charts[k].begin(), charts[k].end());
-        } else {
-          stack.push_back(out.children[k][0]);
-          stack.push_back(out.children[k][1]);
-        }
-      }
-    }
+    const std::vector<int> small_faces = faces_of(small);
     for (int f : small_faces)
       for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
         const int v = m.face_indices[c];
@@ -389,6 +393,17 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
       }
     if (shared_vertices != shared.edges + 1) { ++reject_disc; continue; }
     if (curvature > params.curvature_budget) { ++reject_curv; continue; }
+    if (verify) {
+      const long size = node[small].faces + node[large].faces;
+      if (params.max_verified_faces > 0 && verified + size > params.max_verified_faces) break;
+      verified += size;
+      std::vector<int> both = faces_of(large);
+      both.insert(both.end(), small_faces.begin(), small_faces.end());
+      if (!verify(static_cast<int>(node.size()), both)) {
+        ++reject_verify;
+        continue;
+      }
+    }
     // Merge into a new node.
     const int id = static_cast<int>(node.size());
     node.emplace_back();
@@ -419,7 +434,8 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
   for (int k = 0; k < static_cast<int>(node.size()); ++k)
     if (node[k].alive) out.roots.push_back(k);
   if (trace_enabled())
-    std::fprintf(stderr, "[unfold] merge: %d charts, %d trials, %d merges, rejected %d disc %d curvature -> %zu roots\n", n0, trial, out.merges, reject_disc, reject_curv, out.roots.size());
+    std::fprintf(stderr, "[unfold] merge: %d charts, %d trials, %d merges, rejected %d disc %d curvature %d verify -> %zu roots\n",
+                 n0, trial, out.merges, reject_disc, reject_curv, reject_verify, out.roots.size());
   out.leaf_faces = std::move(charts);
   return out;
 }

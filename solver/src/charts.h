@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cmath>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -34,6 +35,12 @@ struct MergeParams {
   // The union's interior vertices may have a summed |angle defect| (discrete Gaussian
   // curvature, radians) of at most this; a cube corner has pi/2.
   double curvature_budget = M_PI / 2;
+  // With a verifier (merge()'s `verify`): at most this many faces verified in all (the sum of
+  // the unions' sizes), 0 = no limit; once spent, no further merges.
+  long max_verified_faces = 0;
+  // Only unions whose smaller chart has at most this fraction of their faces (1 = any): small
+  // charts into their neighbours, not two large charts into one irregular one.
+  double max_smaller_fraction = 1;
 };
 
 // A merge forest over the charts given to merge(): nodes [0, n) are those charts; every later
@@ -57,7 +64,10 @@ class ChartGrower {
 
   // Merges adjacent disc charts greedily (the longest shared seam relative to the smaller
   // chart's perimeter first) while each union stays a disc within params.curvature_budget.
-  ChartMerges merge(std::vector<std::vector<int>> charts, const MergeParams& params) const;
+  // With `verify`, a union that passes those tests merges only when verify(id, faces) accepts it
+  // (id: the node it would become).
+  ChartMerges merge(std::vector<std::vector<int>> charts, const MergeParams& params,
+                    const std::function<bool(int, const std::vector<int>&)>& verify = {}) const;
 
   // Splits one chart (a disc or not) into at least two disc charts, grown together from two
   // faces far apart. A single face is returned as is.

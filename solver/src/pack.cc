@@ -94,13 +94,18 @@ Prepared prepare(const PackChart& chart) {
   return out;
 }
 
+// Footprint size in texels of a chart of extent (w, h) at scale s: the texel columns or rows
+// its raw footprint can touch, plus the padding on both sides.
+int texel_span(double w, double s, int pad) { return static_cast<int>(std::floor(w * s)) + 1 + 2 * pad; }
+
 // Texel-space position of a prepared point at scale s, turned by rot x 90 degrees, with the
-// raw footprint starting at (pad, pad).
+// raw footprint starting at (pad, pad). Half turns are exact mirrors of the footprint in its
+// texel box (so rasterise mirrors rather than rasterising again).
 Vec2d place_point(const Prepared& c, const Vec2d& p, double s, int rot, int pad) {
   switch (rot) {
     case 1: return {(c.h - p[1]) * s + pad, p[0] * s + pad};
-    case 2: return {(c.w - p[0]) * s + pad, (c.h - p[1]) * s + pad};
-    case 3: return {p[1] * s + pad, (c.w - p[0]) * s + pad};
+    case 2: return {texel_span(c.w, s, pad) - (p[0] * s + pad), texel_span(c.h, s, pad) - (p[1] * s + pad)};
+    case 3: return {texel_span(c.h, s, pad) - ((c.h - p[1]) * s + pad), texel_span(c.w, s, pad) - (p[0] * s + pad)};
     default: return {p[0] * s + pad, p[1] * s + pad};
   }
 }
@@ -161,8 +166,8 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
     fp.width = max_width + 1;
     return fp;
   }
-  fp.width = static_cast<int>(std::floor(w)) + 1 + 2 * pad;
-  const int height = static_cast<int>(std::floor(h)) + 1 + 2 * pad;
+  fp.width = texel_span(rot % 2 ? c.h : c.w, s, pad);
+  const int height = texel_span(rot % 2 ? c.w : c.h, s, pad);
   const int nw = (height + 63) / 64;
   // Raw texels as one bit column per texel column.
   std::vector<std::uint64_t> bits(static_cast<std::size_t>(fp.width) * nw, 0);
@@ -226,6 +231,36 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
     }
   }
   return fp;
+}
+
+// The footprint turned by a half turn: columns and rows mirrored in the footprint's texel box
+// (place_point's rot + 2).
+Footprint half_turn(const Footprint& fp, int height) {
+  Footprint out;
+  out.width = fp.width;
+  if (fp.raw_begin.empty()) return out;
+  auto mirror = [&](const std::vector<int>& begin, const std::vector<Interval>& in, std::vector<int>* out_begin,
+                    std::vector<Interval>* out_iv) {
+    out_begin->assign(fp.width + 1, 0);
+    out_iv->reserve(in.size());
+    for (int col = 0; col < fp.width; ++col) {
+      const int src = fp.width - 1 - col;
+      for (int k = begin[src + 1] - 1; k >= begin[src]; --k) out_iv->push_back({height - 1 - in[k].hi, height - 1 - in[k].lo});
+      (*out_begin)[col + 1] = static_cast<int>(out_iv->size());
+    }
+  };
+  mirror(fp.raw_begin, fp.raw, &out.raw_begin, &out.raw);
+  mirror(fp.dilated_begin, fp.dilated, &out.dilated_begin, &out.dilated);
+  out.raw_bottom.assign(fp.width, kEmpty);
+  out.dilated_top.assign(fp.width, -1);
+  for (int col = 0; col < fp.width; ++col) {
+    if (out.raw_begin[col] < out.raw_begin[col + 1]) out.raw_bottom[col] = out.raw[out.raw_begin[col]].lo;
+    if (out.dilated_begin[col] < out.dilated_begin[col + 1]) {
+      out.dilated_top[col] = out.dilated[out.dilated_begin[col + 1] - 1].hi;
+      out.max_dilated_top = std::max(out.max_dilated_top, out.dilated_top[col]);
+    }
+  }
+  return out;
 }
 
 // Column-major occupancy of the atlas: bit y of column x is set where a placed chart's dilated
@@ -345,7 +380,10 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
     };
     // Candidate columns an eighth of the chart's width apart, in every quarter turn.
     for (int rot = 0; rot < 4; ++rot) {
-      fps[rot] = rasterise(charts[i], prep[i], s, rot, pad, res);
+      if (rot < 2 || fps[rot - 2].width > res)
+        fps[rot] = rot < 2 ? rasterise(charts[i], prep[i], s, rot, pad, res) : fps[rot - 2];
+      else
+        fps[rot] = half_turn(fps[rot - 2], texel_span(rot == 2 ? prep[i].h : prep[i].w, s, pad));
       if (fps[rot].width > res) continue;
       const int stride = std::max(1, fps[rot].width / 8);
       for (int x = 0; x + fps[rot].width <= res; x += stride) consider(rot, x);
@@ -486,6 +524,17 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     }
   }
 
+  if (trace_enabled()) {
+    double raw = 0, dil = 0;
+    for (std::size_t i = 0; i < charts.size(); ++i) {
+      const Footprint fp = rasterise(charts[i], prep[i], lo, 0, pad, res);
+      for (const auto& iv : fp.raw) raw += iv.hi - iv.lo + 1;
+      for (const auto& iv : fp.dilated) dil += iv.hi - iv.lo + 1;
+    }
+    const double uv_area = area * lo * lo;
+    std::fprintf(stderr, "[unfold] pack: %zu charts, uv %.3f raw %.3f dilated %.3f of the atlas\n", charts.size(),
+                 uv_area / res / res, raw / res / res, dil / res / res);
+  }
   result.padding = pad;
   result.uv.resize(charts.size());
   for (std::size_t i = 0; i < charts.size(); ++i) {
@@ -501,6 +550,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     for (const auto& t : charts[i].triangles)
       packed += triangle_area(result.uv[i][t[0]], result.uv[i][t[1]], result.uv[i][t[2]]);
   result.efficiency = packed;
+  result.texels_per_unit = lo;
   return result;
 }
 

@@ -28,6 +28,7 @@ struct PackChart {
 struct PackResult {
   std::vector<std::vector<Vec2d>> uv;  // per chart: its vertices in [0,1]^2
   double efficiency = 0;               // UV area of the charts / 1
+  double texels_per_unit = 0;          // the common scale: texels per unit of the charts' UVs
   int padding = 0;                     // gutter actually used (reduced if nothing fitted)
   std::vector<std::string> notes;
 };

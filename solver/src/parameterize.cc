@@ -516,7 +516,8 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   problem.to_z(x, &z);
   summary.initial_energy = problem.energy(z);
   if (!report(Stage::kSolving, 0, summary.initial_energy.total)) return Cancelled("cancelled");
-  const bool safeguard = options.solver.prevent_flips && options.boundary == BoundaryMode::kFree && pins.size() < 3 &&
+  const bool safeguard = options.solver.prevent_flips && options.solver.fold_safeguard &&
+                         options.boundary == BoundaryMode::kFree && pins.size() < 3 &&
                          !problem.is_linear();
   const bool start_folded = count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
   MinimizeResult final_run;

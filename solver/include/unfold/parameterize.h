@@ -71,6 +71,10 @@ struct SolverOptions {
   double tolerance = 1e-4;     // stop when the relative energy decrease of a step is below this
   double time_limit_s = 0;     // 0 = none
   bool prevent_flips = true;   // line search never crosses a triangle flip (from a flip-free start)
+  // With prevent_flips: a minimum that still folds (its boundary crosses itself) restarts with
+  // the injectivity safeguard. The atlas turns it off for charts it has an injective screening
+  // layout of (it falls back to that layout, or splits the chart); not an options-JSON key.
+  bool fold_safeguard = true;
   Initialization initialization = Initialization::kAuto;
 };
 
