@@ -3,7 +3,8 @@
 // face normals stay within a cone around the chart's mean normal, so seams fall on creases and
 // each chart is close to a height field; a face joins only when the chart stays a topological
 // disc (its shared edges with the chart form one run and its other corners are new). A
-// component that already is a disc stays one chart.
+// component that already is a disc stays one chart. Grown charts then merge (merge()) where the
+// cone cut a nearly developable surface at a crease.
 #pragma once
 
 #include <array>

@@ -4,11 +4,14 @@
 // Data flow (style.md; the stages are also the source files):
 //   PolygonMesh -> repair (repair.cc: drop degenerate / duplicate faces, orient, split
 //   non-manifold edges and vertices) -> charts (charts.cc: disc charts grown by normal cone,
-//   seams along creases; a disc component starts as one chart) -> per chart parameterize()
-//   (the core method, the chosen preset; the existing validation verifies each chart is a disc)
-//   -> split charts whose distortion or flips exceed AtlasOptions::charts -> pack (pack.cc:
-//   common texel density, rotation to the minimum-area box, skyline packing of the rasterised
-//   footprints with a gutter) -> Atlas (atlas.cc).
+//   seams along creases; a disc component starts as one chart) -> merge (charts.cc: neighbours
+//   whose union stays a nearly developable disc, kept as a merge forest) -> per chart an lscm
+//   screening solve, then parameterize() (the core method, the chosen preset; the existing
+//   validation verifies each chart is a disc) -> charts that fold or distort beyond
+//   AtlasOptions::charts fall back to their merge parts or are split -> a second, verified merge
+//   round of small charts -> pack (pack.cc: common texel density, rotation to the minimum-area
+//   box, bitmap packing of the rasterised footprints, holes kept, with a gutter) -> Atlas
+//   (atlas.cc).
 // No HTTP, JSON or threads in here.
 #pragma once
 
