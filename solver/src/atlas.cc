@@ -515,6 +515,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       const double e = internal::packed_extent(done[i].uv);
       if (e > extent) extent = e, longest = static_cast<int>(i);
     }
+    if (internal::trace_enabled())
+      std::fprintf(stderr, "[unfold] packing: longest chart %d (%zu faces) spans %.0f texels, efficiency %.3f\n", longest,
+                   longest < 0 ? 0 : done[longest].faces.size(), extent * packed->texels_per_unit, packed->efficiency);
     if (longest < 0 || done[longest].faces.size() < 2 ||
         extent * packed->texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
       break;
