@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "gltf_test_util.h"
 
@@ -51,6 +53,27 @@ TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
   EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "parameterized");
   EXPECT_GE(stats["charts"].get<int>(), 2);
   EXPECT_EQ(stats["flipped_faces"], 0);  // overlaps: rasterised in tests/atlas/atlas_gltf_test.cc
+}
+
+// The same input and options give the same bytes (the stats embedded in the mesh extras carry
+// no timings), for a disc and for an atlas.
+TEST(GltfCli, SameInputSameBytes) {
+  const fs::path dir = temp_dir("cli_same_bytes");
+  write_file(dir / "disc.glb", make_disc_glb());
+  std::vector<fs::path> inputs{dir / "disc.glb"};
+  const fs::path duck = kGltf / "Duck/glTF-Binary/Duck.glb";
+  if (fs::exists(duck)) inputs.push_back(duck);
+  for (const fs::path& in : inputs) {
+    std::string bytes[2];
+    for (int k = 0; k < 2; ++k) {
+      const fs::path out = dir / ("out" + std::to_string(k) + ".glb");
+      const CliRun r = run_unfold(in.string() + " -o " + out.string(), dir);
+      ASSERT_EQ(r.rc, 0) << r.err;
+      bytes[k] = read_file(out);
+    }
+    EXPECT_FALSE(bytes[0].empty());
+    EXPECT_TRUE(bytes[0] == bytes[1]) << in << ": outputs differ between two identical runs";
+  }
 }
 
 TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {

@@ -206,11 +206,16 @@ cp "$WORK/body" "$WORK/disc_out.glb"
 gltf_valid "glb -> glb (async)" "$WORK/disc_out.glb"
 if [[ -x "$CLI" ]]; then
   "$CLI" "$WORK/disc.glb" -o "$WORK/disc_cli.glb" --quiet >/dev/null
-  # The JSON chunk holds timings (extras.unfold); the binary chunk must match exactly.
+  # The whole file, extras.unfold included (its stats carry no timings), must match exactly.
   if cmp -s <(glb_bin "$WORK/disc_out.glb") <(glb_bin "$WORK/disc_cli.glb"); then
     pass "glb result: binary chunk identical to the CLI's"
   else
     fail "glb result: binary chunk differs from the CLI's"
+  fi
+  if cmp -s "$WORK/disc_out.glb" "$WORK/disc_cli.glb"; then
+    pass "glb result: file identical to the CLI's"
+  else
+    fail "glb result: file differs from the CLI's"
   fi
 fi
 request GET "$BASE/v1/jobs/$GLB_ID/result?format=gltf"

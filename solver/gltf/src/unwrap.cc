@@ -328,6 +328,22 @@ double num(const Json& j, const char* key) {
   return it != j.end() && it->is_number() ? it->get<double>() : 0.0;
 }
 
+// A copy of j without its "time_ms" objects, at any depth.
+Json without_timings(const Json& j) {
+  if (j.is_object()) {
+    Json out = Json::object();
+    for (const auto& [k, v] : j.items())
+      if (k != "time_ms") out[k] = without_timings(v);
+    return out;
+  }
+  if (j.is_array()) {
+    Json out = Json::array();
+    for (const auto& v : j) out.push_back(without_timings(v));
+    return out;
+  }
+  return j;
+}
+
 // Whole-asset (or whole-mesh) stats from parts with the same keys: counts summed, means
 // weighted by faces, maxima and percentiles as maxima, L2 stretch as a face-weighted RMS.
 Json aggregate(const std::vector<Json>& parts) {
@@ -603,10 +619,12 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
     meshes.push_back(mesh_json);
 
     if (done > 0) {
+      // The stats travel in the asset without their timings: the same input and options give
+      // the same bytes on every run (the stats JSON printed beside keeps them).
       Json extras = {{"method", "generalized discrete conformal map (Cartade et al. 2013)"},
                      {"preset", options.preset},
-                     {"stats", mesh_json["stats"]},
-                     {"primitives", prim_json}};
+                     {"stats", without_timings(mesh_json["stats"])},
+                     {"primitives", without_timings(prim_json)}};
       impl.mesh_extras[m] = extras.dump(-1, ' ', false, Json::error_handler_t::replace);
     }
   }
