@@ -42,20 +42,14 @@ std::vector<Vec2d> convex_hull(std::vector<Vec2d> p) {
   return h;
 }
 
-// A chart rotated to its minimum-area bounding rectangle, moved to the origin.
-struct Prepared {
-  std::vector<Vec2d> p;
-  double w = 0, h = 0;
-  double cos = 1, sin = 0;  // rotation applied
-  Vec2d shift{0, 0};        // then this translation
+// The minimum-area rectangle around a convex hull (rotating calipers: one side on a hull edge):
+// its direction and side lengths.
+struct MinRect {
+  double cos = 1, sin = 0, w = 0, h = 0;
 };
 
-Prepared prepare(const PackChart& chart) {
-  Prepared out;
-  std::vector<Vec2d> used;
-  for (const auto& t : chart.triangles)
-    for (int v : t) used.push_back(chart.uv[v]);
-  const std::vector<Vec2d> hull = convex_hull(used);
+MinRect min_area_rect(const std::vector<Vec2d>& hull) {
+  MinRect out;
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < hull.size(); ++i) {
     const Vec2d& a = hull[i];
@@ -72,10 +66,28 @@ Prepared prepare(const PackChart& chart) {
     const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
     if (area < best) {
       best = area;
-      out.cos = c;
-      out.sin = s;
+      out = {c, s, hi[0] - lo[0], hi[1] - lo[1]};
     }
   }
+  return out;
+}
+
+// A chart rotated to its minimum-area bounding rectangle, moved to the origin.
+struct Prepared {
+  std::vector<Vec2d> p;
+  double w = 0, h = 0;
+  double cos = 1, sin = 0;  // rotation applied
+  Vec2d shift{0, 0};        // then this translation
+};
+
+Prepared prepare(const PackChart& chart) {
+  Prepared out;
+  std::vector<Vec2d> used;
+  for (const auto& t : chart.triangles)
+    for (int v : t) used.push_back(chart.uv[v]);
+  const MinRect rect = min_area_rect(convex_hull(used));
+  out.cos = rect.cos;
+  out.sin = rect.sin;
   out.p.resize(chart.uv.size());
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   for (std::size_t v = 0; v < chart.uv.size(); ++v) {
@@ -439,27 +451,8 @@ double triangle_area(const Vec2d& a, const Vec2d& b, const Vec2d& c) { return 0.
 }  // namespace
 
 double packed_extent(const std::vector<Vec2d>& uv) {
-  const std::vector<Vec2d> hull = convex_hull(uv);
-  double best = std::numeric_limits<double>::infinity(), extent = 0;
-  for (std::size_t i = 0; i < hull.size(); ++i) {
-    const Vec2d& a = hull[i];
-    const Vec2d& b = hull[(i + 1) % hull.size()];
-    const double len = std::hypot(b[0] - a[0], b[1] - a[1]);
-    if (!(len > 0)) continue;
-    const double c = (b[0] - a[0]) / len, s = (b[1] - a[1]) / len;
-    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-    for (const Vec2d& q : hull) {
-      const double x = c * q[0] + s * q[1], y = -s * q[0] + c * q[1];
-      lo[0] = std::min(lo[0], x), hi[0] = std::max(hi[0], x);
-      lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
-    }
-    const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
-    if (area < best) {
-      best = area;
-      extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
-    }
-  }
-  return extent;
+  const MinRect rect = min_area_rect(convex_hull(uv));
+  return std::max(rect.w, rect.h);
 }
 
 StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options) {
