@@ -169,6 +169,21 @@ void append_runs(const std::uint64_t* w, int nw, int grow, std::vector<Interval>
   }
 }
 
+// The skyline's view of a footprint from its intervals: lowest raw row and highest dilated row
+// per column.
+void set_envelopes(Footprint* fp) {
+  fp->raw_bottom.assign(fp->width, kEmpty);
+  fp->dilated_top.assign(fp->width, -1);
+  fp->max_dilated_top = 0;
+  for (int col = 0; col < fp->width; ++col) {
+    if (fp->raw_begin[col] < fp->raw_begin[col + 1]) fp->raw_bottom[col] = fp->raw[fp->raw_begin[col]].lo;
+    if (fp->dilated_begin[col] < fp->dilated_begin[col + 1]) {
+      fp->dilated_top[col] = fp->dilated[fp->dilated_begin[col + 1] - 1].hi;
+      fp->max_dilated_top = std::max(fp->max_dilated_top, fp->dilated_top[col]);
+    }
+  }
+}
+
 // A footprint wider or taller than max_width texels (it cannot be placed) comes back empty with
 // width max_width + 1: a needle chart turned the wrong way can be millions of texels long.
 Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot, int pad, int max_width) {
@@ -233,15 +248,7 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
     append_runs(wide.data(), nw, pad, &fp.dilated, fp.dilated.size());
     fp.dilated_begin[col + 1] = static_cast<int>(fp.dilated.size());
   }
-  fp.raw_bottom.assign(fp.width, kEmpty);
-  fp.dilated_top.assign(fp.width, -1);
-  for (int col = 0; col < fp.width; ++col) {
-    if (fp.raw_begin[col] < fp.raw_begin[col + 1]) fp.raw_bottom[col] = fp.raw[fp.raw_begin[col]].lo;
-    if (fp.dilated_begin[col] < fp.dilated_begin[col + 1]) {
-      fp.dilated_top[col] = fp.dilated[fp.dilated_begin[col + 1] - 1].hi;
-      fp.max_dilated_top = std::max(fp.max_dilated_top, fp.dilated_top[col]);
-    }
-  }
+  set_envelopes(&fp);
   return fp;
 }
 
@@ -263,15 +270,7 @@ Footprint half_turn(const Footprint& fp, int height) {
   };
   mirror(fp.raw_begin, fp.raw, &out.raw_begin, &out.raw);
   mirror(fp.dilated_begin, fp.dilated, &out.dilated_begin, &out.dilated);
-  out.raw_bottom.assign(fp.width, kEmpty);
-  out.dilated_top.assign(fp.width, -1);
-  for (int col = 0; col < fp.width; ++col) {
-    if (out.raw_begin[col] < out.raw_begin[col + 1]) out.raw_bottom[col] = out.raw[out.raw_begin[col]].lo;
-    if (out.dilated_begin[col] < out.dilated_begin[col + 1]) {
-      out.dilated_top[col] = out.dilated[out.dilated_begin[col + 1] - 1].hi;
-      out.max_dilated_top = std::max(out.max_dilated_top, out.dilated_top[col]);
-    }
-  }
+  set_envelopes(&out);
   return out;
 }
 
@@ -303,15 +302,7 @@ class Occupancy {
 
   // The first clear row >= from of column col, or res when there is none.
   int first_clear(int col, int from) const {
-    if (from >= res_) return res_;
-    const std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
-    int i = from >> 6;
-    std::uint64_t word = ~w[i] & (~std::uint64_t{0} << (from & 63));
-    for (;;) {
-      if (word != 0) return std::min(res_, (i << 6) + __builtin_ctzll(word));
-      if (++i >= words_) return res_;
-      word = ~w[i];
-    }
+    return std::min(res_, next_bit(&bits_[static_cast<std::size_t>(col) * words_], words_, from, false));
   }
 
   // Sets rows lo..hi (clipped to the atlas) of column col.
