@@ -58,6 +58,7 @@ using internal::RepairedMesh;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kScreenAreaSlack = 0.1;
+using internal::kPlanarTolerance;  // planar charts are laid out by projection: distortion of its square
 constexpr double kMinAreaScale = 1e-4;
 // A chart may be at most this long (packed_extent, at 3D scale) relative to the square root of
 // the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
@@ -107,7 +108,9 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 
 struct ChartLayout {
   std::vector<int> faces;     // repaired faces
-  std::vector<int> vertices;  // local vertex -> repaired vertex
+  std::vector<int> cuts;      // its cut half-edges (internal::Chart)
+  std::vector<int> vertices;  // local vertex (a wedge: one fan of a vertex's corners) -> repaired vertex
+  std::vector<int> corners;   // per corner of its faces, in order: the local vertex
   std::vector<Vec2d> uv;      // per local vertex, at the chart's 3D scale
   Parameterization result;
   // The metrics the split decision reads: result.metrics, except on digital surfaces, where the
@@ -119,7 +122,9 @@ struct ChartLayout {
   // samples (and float32 texcoords may flip), so its chart is split like a folded one.
   double min_area_scale = 1;
   bool planar = false;        // a single face laid out in its own plane
+  bool projected = false;     // a planar chart laid out by projection on its plane
   double area_3d = 0;
+  internal::Chart chart() const { return {faces, cuts}; }
 };
 
 double signed_area(const PolygonMesh& m, const std::vector<Vec2d>& uv) {
@@ -143,30 +148,58 @@ class Flattener {
   Flattener(const RepairedMesh& r, const ChartGrower& grower, bool digital, double min_tangent_cos,
             const ProgressCallback& progress)
       : r_(r), grower_(grower), digital_(digital), min_tangent_cos_(min_tangent_cos), progress_(progress),
-        local_of_(r.mesh.num_vertices(), -1) {}
+        local_of_(r.mesh.face_indices.size(), -1), wedge_(r.mesh.face_indices.size()),
+        cut_(r.mesh.face_indices.size(), 0), in_chart_(r.mesh.num_faces(), 0) {}
 
-  // Lays out one chart: the core method, or a single face in its own plane.
-  StatusOr<ChartLayout> flatten(const std::vector<int>& faces, const ParameterizeOptions& options) {
+  // Lays out one chart: the core method, a single face in its own plane, or a planar chart
+  // projected on its plane (below). Its local mesh has a vertex per wedge: faces glued along
+  // their shared edges except the chart's cuts.
+  StatusOr<ChartLayout> flatten(const internal::Chart& chart, const ParameterizeOptions& options) {
     const PolygonMesh& m = r_.mesh;
+    const std::vector<int>& faces = chart.faces;
     ChartLayout out;
     out.faces = faces;
+    out.cuts = chart.cuts;
+    for (int f : faces) in_chart_[f] = 1;
+    for (int c : chart.cuts) cut_[c] = 1;
+    // Wedges: union-find over the chart's corners across its glued edges.
+    auto root = [&](int c) {
+      int w = c;
+      while (wedge_[w] != w) w = wedge_[w];
+      while (wedge_[c] != w) c = std::exchange(wedge_[c], w);
+      return w;
+    };
+    for (int f : faces)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) wedge_[c] = c;
+    for (int f : faces)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+        const int o = r_.opposite[c];
+        if (o < c || cut_[c] || !in_chart_[r_.corner_face[o]]) continue;
+        wedge_[root(c)] = root(internal::next_corner(m, r_.corner_face, o));
+        wedge_[root(internal::next_corner(m, r_.corner_face, c))] = root(o);
+      }
     PolygonMesh cm;
     std::vector<int> face;
     for (int f : faces) {
       out.area_3d += grower_.face_areas()[f];
       face.clear();
       for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
-        const int v = m.face_indices[c];
-        if (local_of_[v] < 0) {
-          local_of_[v] = static_cast<int>(out.vertices.size());
-          out.vertices.push_back(v);
-          cm.positions.push_back(m.positions[v]);
+        const int w = root(c);
+        if (local_of_[w] < 0) {
+          local_of_[w] = static_cast<int>(out.vertices.size());
+          out.vertices.push_back(m.face_indices[c]);
+          cm.positions.push_back(m.positions[m.face_indices[c]]);
         }
-        face.push_back(local_of_[v]);
+        face.push_back(local_of_[w]);
+        out.corners.push_back(local_of_[w]);
       }
       cm.add_face(face);
     }
-    for (int v : out.vertices) local_of_[v] = -1;
+    for (int f : faces) {
+      in_chart_[f] = 0;
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) local_of_[root(c)] = -1;
+    }
+    for (int c : chart.cuts) cut_[c] = 0;
     if (faces.size() == 1) {
       out.planar = true;
       out.uv = planar_layout(cm, grower_.own_face_normals()[faces[0]]);
@@ -174,6 +207,25 @@ class Flattener {
       out.result.summary.termination = Termination::kLinearSolve;
       out.judged = out.result.metrics;
       return out;
+    }
+    // A planar chart: its projection on the plane is isometric, the exact minimum of every
+    // energy but the circle term's (H, L', L, A, B all vanish) with a free boundary, and puts
+    // both sides of a cut on the same points.
+    if (!digital_ && options.boundary == BoundaryMode::kFree && options.weights.circle == 0 &&
+        options.pins.empty()) {
+      const Vec3d n = plane_normal(cm, faces);
+      if (n[0] != 0 || n[1] != 0 || n[2] != 0) {
+        out.uv = planar_layout(cm, n);
+        out.result.metrics = compute_metrics(cm, out.uv);
+        if (out.result.metrics.flipped_faces == 0 && out.result.metrics.overlapping_faces == 0) {
+          out.projected = true;
+          out.result.summary.termination = Termination::kLinearSolve;
+          out.judged = out.result.metrics;
+          out.min_area_scale = min_area_scale(cm, out.uv);
+          return out;
+        }
+        out.uv.clear();
+      }
     }
     StatusOr<Parameterization> res = parameterize(cm, options, progress_);
     if (!res.ok()) return res.status();
@@ -202,9 +254,36 @@ class Flattener {
   }
 
  private:
+  // The unit normal of the plane a chart lies in (its area-weighted mean face normal), when
+  // every vertex lies within kPlanarTolerance of its diagonal from the plane through the
+  // centroid; else zero.
+  Vec3d plane_normal(const PolygonMesh& cm, const std::vector<int>& faces) const {
+    Vec3d n{0, 0, 0};
+    for (int f : faces)
+      for (int d = 0; d < 3; ++d) n[d] += grower_.face_areas()[f] * grower_.own_face_normals()[f][d];
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0)) return {0, 0, 0};
+    n = {n[0] / len, n[1] / len, n[2] / len};
+    Vec3d lo = cm.positions[0], hi = cm.positions[0], c{0, 0, 0};
+    for (const Vec3d& p : cm.positions)
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], p[d]);
+        hi[d] = std::max(hi[d], p[d]);
+        c[d] += p[d] / static_cast<double>(cm.positions.size());
+      }
+    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    for (const Vec3d& p : cm.positions)
+      if (std::fabs((p[0] - c[0]) * n[0] + (p[1] - c[1]) * n[1] + (p[2] - c[2]) * n[2]) > kPlanarTolerance * diagonal)
+        return {0, 0, 0};
+    return n;
+  }
+
   static std::vector<Vec2d> planar_layout(const PolygonMesh& cm, const Vec3d& n) {
     const Vec3d& o = cm.positions[0];
     Vec3d u{cm.positions[1][0] - o[0], cm.positions[1][1] - o[1], cm.positions[1][2] - o[2]};
+    const double un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
+    u = {u[0] - un * n[0], u[1] - un * n[1], u[2] - un * n[2]};
     const double ul = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
     u = {u[0] / ul, u[1] / ul, u[2] / ul};
     const Vec3d w{n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0]};
@@ -248,7 +327,9 @@ class Flattener {
   const bool digital_;
   const double min_tangent_cos_;
   const ProgressCallback& progress_;
-  std::vector<int> local_of_;
+  std::vector<int> local_of_;  // per wedge (its root corner): the local vertex, -1 between calls
+  std::vector<int> wedge_;     // union-find over corners (only the current chart's are set)
+  std::vector<char> cut_, in_chart_;
 };
 
 // The fields that make two option sets solve the same problem.
@@ -323,7 +404,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     chart_options.digital.face_normals.clear();  // per input face: charts renumber faces
     grower.set_face_normals(std::move(normals));
   }
-  std::vector<std::vector<int>> initial = grower.segment(internal::ChartingParams{});
+  std::vector<internal::Chart> initial;
+  for (auto& faces : grower.segment(internal::ChartingParams{})) initial.push_back({std::move(faces), {}});
   const int grown = static_cast<int>(initial.size());
   // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
   // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
@@ -333,8 +415,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     merges = grower.merge(std::move(initial), internal::MergeParams{});
   } else {
     merges.children.assign(initial.size(), {-1, -1});
+    merges.own_cuts.assign(initial.size(), {});
     for (int k = 0; k < grown; ++k) merges.roots.push_back(k);
-    merges.leaf_faces = std::move(initial);
+    merges.leaves = std::move(initial);
   }
   summary.time_ms["charts"] = ms_since(t);
 
@@ -372,7 +455,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     return v;
   };
   struct Todo {
-    std::vector<int> faces;
+    internal::Chart chart;
     bool screened = false;
     int node = -1;  // in the merge forest, -1 for the pieces of a split
     std::shared_ptr<ChartLayout> screen_layout;  // the screening layout it passed, if any
@@ -398,8 +481,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
           continue;
         }
       }
-      const bool screening = !item.screened && item.faces.size() > 1;
-      StatusOr<ChartLayout> layout = flattener.flatten(item.faces, screening ? screen_options : chart_options);
+      const std::size_t num_faces = item.chart.faces.size();
+      const bool screening = !item.screened && num_faces > 1;
+      StatusOr<ChartLayout> layout = flattener.flatten(item.chart, screening ? screen_options : chart_options);
       if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
       const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
       const Verdict v = judge(layout, screening, merged);
@@ -407,11 +491,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
       // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
       // of angle error in 163 of them, split anyway.
-      const bool may_split = item.faces.size() > 1 &&
+      const bool may_split = num_faces > 1 &&
                              (v.invalid || (v.distorted && (co.max_charts == 0 || total < co.max_charts)));
       if (internal::trace_enabled() && may_split && layout.ok())
         std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
-                     screening ? "screen" : "solve", merged ? " merged" : "", item.faces.size(), layout->judged.flipped_faces,
+                     screening ? "screen" : "solve", merged ? " merged" : "", num_faces, layout->judged.flipped_faces,
                      layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
                      layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
       // (Only a layout of the same structure: an explicit "quad" stays quad.)
@@ -426,20 +510,21 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       if (may_split && merged) {
         total += 1;
         ++unmerged;
-        for (int child : forest.children[item.node]) todo.push_back({forest.faces(child), !screen, child, nullptr});
+        for (int child : forest.children[item.node]) todo.push_back({forest.chart(child), !screen, child, nullptr});
         continue;
       }
       if (may_split) {
-        std::vector<std::vector<int>> pieces = grower.split(item.faces);
+        std::vector<std::vector<int>> pieces = grower.split(item.chart.faces);
         if (pieces.size() > 1) {
           total += static_cast<int>(pieces.size()) - 1;
           (v.invalid ? split_invalid : split_distortion) += 1;
-          for (auto& p : pieces) todo.push_back({std::move(p), !screen, -1, nullptr});
+          for (auto& p : pieces) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
           continue;
         }
       }
-      if (screening) {  // passed: now the real solve
-        todo.push_front({std::move(item.faces), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
+      // Passed: now the real solve (a projected planar chart is already its exact minimum).
+      if (screening && !layout->projected) {
+        todo.push_front({std::move(item.chart), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
         continue;
       }
       if (!layout.ok()) return layout.status();
@@ -450,25 +535,26 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   std::vector<ChartLayout> done;
   {
     std::deque<Todo> todo;
-    for (int root : merges.roots) todo.push_back({merges.faces(root), !screen, root, nullptr});
+    for (int root : merges.roots) todo.push_back({merges.chart(root), !screen, root, nullptr});
     if (Status s = flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
   }
   int second_merges = 0;
   if (!digital && done.size() > 1) {
     // Second round: the laid-out charts (split pieces and charts taken apart included) merge
     // again, each union verified by its screening layout before it is kept.
-    std::vector<std::vector<int>> laid;
-    for (const ChartLayout& c : done) laid.push_back(c.faces);
+    std::vector<internal::Chart> laid;
+    for (const ChartLayout& c : done) laid.push_back(c.chart());
     internal::MergeParams params;
     params.max_verified_faces = 4 * static_cast<long>(r.mesh.num_faces());
     params.max_smaller_fraction = kSecondRoundSmallerFraction;
     std::unordered_map<int, ChartLayout> known;
     std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
-    internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const std::vector<int>& faces) {
-      StatusOr<ChartLayout> layout = flattener.flatten(faces, screen ? screen_options : chart_options);
+    internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
+      StatusOr<ChartLayout> layout = flattener.flatten(chart, screen ? screen_options : chart_options);
       const Verdict v = judge(layout, screen, true);
       if (v.invalid || v.distorted) return false;
       if (!screen) known.emplace(id, std::move(layout).value());
+      else if (layout->projected) known.emplace(id, std::move(layout).value());
       else screen_of.emplace(id, std::make_shared<ChartLayout>(std::move(layout).value()));
       return true;
     });
@@ -479,7 +565,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     done.clear();
     for (int root : again.roots) {
       auto it = screen_of.find(root);
-      todo.push_back({again.faces(root), true, root, it == screen_of.end() ? nullptr : it->second});
+      todo.push_back({again.chart(root), true, root, it == screen_of.end() ? nullptr : it->second});
     }
     if (Status s = flatten_all(std::move(todo), again, &known, &done); !s.ok()) return s;
   }
@@ -491,13 +577,12 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     std::vector<internal::PackChart> pack_in(charts.size());
     for (std::size_t i = 0; i < charts.size(); ++i) {
       const ChartLayout& c = charts[i];
-      std::unordered_map<int, int> local;
-      for (std::size_t k = 0; k < c.vertices.size(); ++k) local[c.vertices[k]] = static_cast<int>(k);
       pack_in[i].uv = c.uv;
+      const int* corner = c.corners.data();
       for (int f : c.faces) {
-        const int* v = r.mesh.face_begin(f);
-        for (int k = 1; k + 1 < r.mesh.face_size(f); ++k)
-          pack_in[i].triangles.push_back({local[v[0]], local[v[k]], local[v[k + 1]]});
+        const int n = r.mesh.face_size(f);
+        for (int k = 1; k + 1 < n; ++k) pack_in[i].triangles.push_back({corner[0], corner[k], corner[k + 1]});
+        corner += n;
       }
     }
     return internal::pack_charts(pack_in, atlas_options.packing);
@@ -522,7 +607,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         extent * packed->texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
       break;
     std::deque<Todo> todo;
-    for (auto& p : grower.split(done[longest].faces)) todo.push_back({std::move(p), !screen, -1, nullptr});
+    for (auto& p : grower.split(done[longest].faces)) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
     if (todo.size() < 2) break;
     std::vector<ChartLayout> trial;
     for (std::size_t i = 0; i < done.size(); ++i)
@@ -548,21 +633,19 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   atlas.face_chart.assign(mesh.num_faces(), -1);
   atlas.face_reversed.assign(mesh.num_faces(), 0);
   for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) atlas.face_reversed[r.face_to_input[f]] = r.reversed[f];
-  std::vector<int> local_of(r.mesh.num_vertices(), -1);
   for (std::size_t i = 0; i < done.size(); ++i) {
     const ChartLayout& c = done[i];
     const int base = static_cast<int>(atlas.uv.size());
     for (std::size_t k = 0; k < c.vertices.size(); ++k) {
-      local_of[c.vertices[k]] = base + static_cast<int>(k);
       atlas.uv.push_back(packed->uv[i][k]);
       atlas.uv_vertex.push_back(r.vertex_to_input[c.vertices[k]]);
     }
+    const int* corner = c.corners.data();
     for (int f : c.faces) {
       atlas.face_chart[r.face_to_input[f]] = static_cast<int>(i);
       for (int cc = r.mesh.face_offsets[f]; cc < r.mesh.face_offsets[f + 1]; ++cc)
-        atlas.corner_uv[r.corner_to_input[cc]] = local_of[r.mesh.face_indices[cc]];
+        atlas.corner_uv[r.corner_to_input[cc]] = base + *corner++;
     }
-    for (int v : c.vertices) local_of[v] = -1;
   }
   // Faces the repair dropped: a duplicate takes its original's UVs; a degenerate face gets its
   // own UVs, all at one point of the atlas (a UV triangle of zero area overlaps nothing).
@@ -604,9 +687,12 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     }
   }
 
-  // Seams: edges whose two faces lie in different charts, by 3D length.
+  // Seams: edges whose two faces lie in different charts, or cut within one, by 3D length.
   std::vector<int> chart_of_repaired(r.mesh.num_faces());
   for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) chart_of_repaired[f] = atlas.face_chart[r.face_to_input[f]];
+  std::vector<char> is_cut(r.mesh.face_indices.size(), 0);
+  for (const ChartLayout& c : done)
+    for (int cc : c.cuts) is_cut[cc] = 1;
   double all_length = 0, seam_length = 0;
   for (std::size_t c = 0; c < r.mesh.face_indices.size(); ++c) {
     const int o = r.opposite[c];
@@ -615,7 +701,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     const Vec3d& b = r.mesh.positions[r.mesh.face_indices[internal::next_corner(r.mesh, r.corner_face, static_cast<int>(c))]];
     const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
     all_length += len;
-    if (o >= 0 && chart_of_repaired[r.corner_face[c]] != chart_of_repaired[r.corner_face[o]]) seam_length += len;
+    if (o >= 0 && (is_cut[c] || chart_of_repaired[r.corner_face[c]] != chart_of_repaired[r.corner_face[o]])) seam_length += len;
   }
   atlas.seam_length_ratio = all_length > 0 ? seam_length / all_length : 0;
   atlas.packing_efficiency = packed->efficiency;
@@ -623,7 +709,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // Per-chart stats and the merged summary.
   std::map<std::string, int> terminations;
   std::set<std::string> algorithms, initializations, structures, notes;
-  int largest = -1, planar = 0;
+  int largest = -1, planar = 0, projected = 0;
   for (std::size_t i = 0; i < done.size(); ++i) {
     const ChartLayout& c = done[i];
     ChartStats st;
@@ -636,6 +722,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       st.summary.initialization = "none";
       st.summary.structure = "face";
       ++planar;
+    } else if (c.projected) {
+      st.summary.algorithm = "projection";
+      st.summary.initialization = "none";
+      st.summary.structure = "plane";
+      ++projected;
     } else {
       const Summary& s = c.result.summary;
       ++terminations[TerminationName(s.termination)];
@@ -672,8 +763,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                           " of them verified (" + std::to_string(split_distortion) +
                           " splits for distortion, " +
                           std::to_string(split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
-                          " for packing, " + std::to_string(planar) +
-                          " single faces laid flat)");
+                          " for packing, " + std::to_string(planar) + " single faces laid flat, " +
+                          std::to_string(projected) + " planar charts projected; " +
+                          std::to_string(merges.cut_merges) + " merges along one of several shared runs)");
   if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));
   for (const auto& n : notes) summary.notes.push_back(n);
   for (const auto& n : packed->notes) summary.notes.push_back(n);

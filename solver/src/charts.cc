@@ -245,13 +245,16 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
   return out;
 }
 
-std::vector<int> ChartMerges::faces(int node) const {
-  std::vector<int> out, stack{node};
+Chart ChartMerges::chart(int node) const {
+  Chart out;
+  std::vector<int> stack{node};
   while (!stack.empty()) {
     const int n = stack.back();
     stack.pop_back();
+    out.cuts.insert(out.cuts.end(), own_cuts[n].begin(), own_cuts[n].end());
     if (children[n][0] < 0) {
-      out.insert(out.end(), leaf_faces[n].begin(), leaf_faces[n].end());
+      out.faces.insert(out.faces.end(), leaves[n].faces.begin(), leaves[n].faces.end());
+      out.cuts.insert(out.cuts.end(), leaves[n].cuts.begin(), leaves[n].cuts.end());
     } else {
       stack.push_back(children[n][1]);
       stack.push_back(children[n][0]);
@@ -260,18 +263,20 @@ std::vector<int> ChartMerges::faces(int node) const {
   return out;
 }
 
-ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const MergeParams& params,
-                               const std::function<bool(int, const std::vector<int>&)>& verify) const {
+ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& params,
+                               const std::function<bool(int, const Chart&)>& verify) const {
   const PolygonMesh& m = r_.mesh;
   const int nf = static_cast<int>(m.num_faces()), nv = static_cast<int>(m.num_vertices());
+  const int nc = static_cast<int>(m.face_indices.size());
   const int n0 = static_cast<int>(charts.size());
   ChartMerges out;
   out.children.assign(n0, {-1, -1});
+  out.own_cuts.assign(n0, {});
   // Union-find over nodes: a face's chart is the root above its leaf.
   std::vector<int> parent(n0), leaf_of(nf, -1);
   for (int k = 0; k < n0; ++k) {
     parent[k] = k;
-    for (int f : charts[k]) leaf_of[f] = k;
+    for (int f : charts[k].faces) leaf_of[f] = k;
   }
   auto find = [&](int k) {
     int root = k;
@@ -280,6 +285,33 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     return root;
   };
   auto chart_of = [&](int f) { return leaf_of[f] < 0 ? -1 : find(leaf_of[f]); };
+  auto next = [&](int c) { return next_corner(m, r_.corner_face, c); };
+  // Cut half-edges, and the wedges: union-find over corners, a class per fan of a vertex's
+  // corners in one chart glued along its non-cut edges.
+  std::vector<char> cut(nc, 0);
+  for (const Chart& ch : charts)
+    for (int c : ch.cuts) {
+      cut[c] = 1;
+      if (r_.opposite[c] >= 0) cut[r_.opposite[c]] = 1;
+    }
+  std::vector<int> wedge(nc);
+  for (int c = 0; c < nc; ++c) wedge[c] = c;
+  auto wedge_of = [&](int c) {
+    int root = c;
+    while (wedge[root] != root) root = wedge[root];
+    while (wedge[c] != root) c = std::exchange(wedge[c], root);
+    return root;
+  };
+  auto glue = [&](int c) {  // joins the wedges at both ends of half-edge c and its opposite
+    const int o = r_.opposite[c];
+    wedge[wedge_of(c)] = wedge_of(next(o));
+    wedge[wedge_of(next(c))] = wedge_of(o);
+  };
+  for (int f = 0; f < nf; ++f)
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+      const int o = r_.opposite[c];
+      if (o > c && !cut[c] && leaf_of[f] >= 0 && leaf_of[r_.corner_face[o]] == leaf_of[f]) glue(c);
+    }
   // Vertex -> incident faces.
   std::vector<int> vf_begin(nv + 1, 0), vf;
   for (int c : m.face_indices) ++vf_begin[c + 1];
@@ -292,7 +324,7 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
   }
   auto edge_length = [&](int c) {
     const Vec3d& a = m.positions[m.face_indices[c]];
-    const Vec3d& b = m.positions[m.face_indices[next_corner(m, r_.corner_face, c)]];
+    const Vec3d& b = m.positions[m.face_indices[next(c)]];
     const Vec3d d{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
     return std::sqrt(dot(d, d));
   };
@@ -305,32 +337,89 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     double perimeter = 0, curvature = 0;
     std::unordered_map<int, Shared> next;  // neighbouring chart -> shared seam
     bool alive = true;
+    bool planar = false;  // all its vertices on one plane (kPlanarTolerance): normal . x = offset
+    bool cut = false;     // it has cuts
+    Vec3d normal{0, 0, 0}, lo{0, 0, 0}, hi{0, 0, 0};
+    double offset = 0;
   };
   std::vector<Node> node(n0);
-  for (int k = 0; k < n0; ++k) node[k].faces = static_cast<int>(charts[k].size());
+  auto diagonal = [](const Vec3d& lo, const Vec3d& hi) {
+    const Vec3d d{hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+    return std::sqrt(dot(d, d));
+  };
+  for (int k = 0; k < n0; ++k) {
+    Node& nd = node[k];
+    nd.faces = static_cast<int>(charts[k].faces.size());
+    nd.cut = !charts[k].cuts.empty();
+    Vec3d n{0, 0, 0};
+    nd.lo = {1e300, 1e300, 1e300};
+    nd.hi = {-1e300, -1e300, -1e300};
+    for (int f : charts[k].faces) {
+      for (int d = 0; d < 3; ++d) n[d] += area_[f] * own_face_normals()[f][d];
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
+        for (int d = 0; d < 3; ++d) {
+          nd.lo[d] = std::min(nd.lo[d], m.positions[m.face_indices[c]][d]);
+          nd.hi[d] = std::max(nd.hi[d], m.positions[m.face_indices[c]][d]);
+        }
+    }
+    const double len = std::sqrt(dot(n, n));
+    if (!(len > 0) || charts[k].faces.empty()) continue;
+    nd.normal = {n[0] / len, n[1] / len, n[2] / len};
+    const Vec3d& p0 = m.positions[m.face_indices[m.face_offsets[charts[k].faces[0]]]];
+    nd.offset = dot(nd.normal, p0);
+    const double tol = kPlanarTolerance * diagonal(nd.lo, nd.hi);
+    nd.planar = true;
+    for (int f : charts[k].faces)
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1] && nd.planar; ++c)
+        nd.planar = std::fabs(dot(nd.normal, m.positions[m.face_indices[c]]) - nd.offset) <= tol;
+  }
+  // Two planar charts on one plane: normals within kPlanarTolerance radians, plane offsets
+  // within its fraction of the union's diagonal.
+  auto coplanar = [&](const Node& a, const Node& b) {
+    if (!a.planar || !b.planar) return false;
+    if (1 - dot(a.normal, b.normal) > 0.5 * kPlanarTolerance * kPlanarTolerance) return false;
+    Vec3d lo, hi;
+    for (int d = 0; d < 3; ++d) lo[d] = std::min(a.lo[d], b.lo[d]), hi[d] = std::max(a.hi[d], b.hi[d]);
+    return std::fabs(a.offset - b.offset) <= kPlanarTolerance * diagonal(lo, hi);
+  };
   for (int f = 0; f < nf; ++f) {
     const int a = chart_of(f);
     if (a < 0) continue;
     for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
       const int o = r_.opposite[c];
       const int b = o >= 0 ? chart_of(r_.corner_face[o]) : -1;
-      if (b == a) continue;
+      if (b == a && !cut[c]) continue;
       const double len = edge_length(c);
       node[a].perimeter += len;
-      if (b >= 0) {
+      if (b >= 0 && b != a) {
         Shared& s = node[a].next[b];
         s.length += len;
         s.edges += 1;
       }
     }
   }
-  // Interior curvature of the grown charts.
+  // A vertex is inside a chart when every edge around it joins two faces of the chart uncut.
+  // `glued(c)`: half-edge c is glued within the chart being tested.
+  auto inside = [&](int v, const auto& in_chart, const auto& glued) {
+    for (int i = vf_begin[v]; i < vf_begin[v + 1]; ++i) {
+      const int f = vf[i];
+      if (!in_chart(f)) return false;
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
+        if (m.face_indices[c] != v) continue;
+        const int prev = c == m.face_offsets[f] ? m.face_offsets[f + 1] - 1 : c - 1;
+        if (!glued(c) || !glued(prev)) return false;
+      }
+    }
+    return true;
+  };
+  // Interior curvature of the given charts.
   for (int v = 0; v < nv; ++v) {
     if (defect_[v] == 0 || vf_begin[v] == vf_begin[v + 1]) continue;
-    const int a = chart_of(vf[vf_begin[v]]);
-    bool inside = a >= 0;
-    for (int i = vf_begin[v]; i < vf_begin[v + 1] && inside; ++i) inside = chart_of(vf[i]) == a;
-    if (inside) node[a].curvature += defect_[v];
+    const int a = leaf_of[vf[vf_begin[v]]];
+    if (a < 0) continue;
+    auto in_a = [&](int f) { return leaf_of[f] == a; };
+    auto glued = [&](int c) { return r_.opposite[c] >= 0 && !cut[c] && leaf_of[r_.corner_face[r_.opposite[c]]] == a; };
+    if (inside(v, in_a, glued)) node[a].curvature += defect_[v];
   }
   struct Candidate {
     double score;
@@ -345,7 +434,7 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
   for (int a = 0; a < n0; ++a)
     for (const auto& [b, s] : node[a].next)
       if (a < b) push(a, b, s);
-  std::vector<int> seen(nv, -1);
+  std::vector<int> seen(nv, -1), glue_mark(nc, -1);
   int trial = 0, reject_disc = 0, reject_curv = 0, reject_verify = 0;
   long verified = 0;
   auto faces_of = [&](int top) {
@@ -354,7 +443,7 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
       const int k = stack.back();
       stack.pop_back();
       if (out.children[k][0] < 0) {
-        faces.insert(faces.end(), charts[k].begin(), charts[k].end());
+        faces.insert(faces.end(), charts[k].faces.begin(), charts[k].faces.end());
       } else {
         stack.push_back(out.children[k][0]);
         stack.push_back(out.children[k][1]);
@@ -362,58 +451,165 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
     }
     return faces;
   };
+  // Gluing half-edges `glue_set` (small's side) joins two discs into a disc exactly when it
+  // joins k + 1 pairs of distinct wedges for k edges (Euler characteristic 1 + 1 - merges + k);
+  // a closed run or a run that pinches a chart's boundary joins more or fewer.
+  std::unordered_map<int, int> tentative;
+  auto joins_disc = [&](const std::vector<int>& glue_set) {
+    tentative.clear();
+    auto root = [&](int w) {
+      auto it = tentative.find(w);
+      while (it != tentative.end() && it->second != w) {
+        w = it->second;
+        it = tentative.find(w);
+      }
+      return w;
+    };
+    long joined = 0;
+    auto join = [&](int a, int b) {
+      a = root(wedge_of(a));
+      b = root(wedge_of(b));
+      if (a == b) return;
+      tentative[a] = b;
+      tentative.emplace(b, b);
+      ++joined;
+    };
+    for (int c : glue_set) {
+      const int o = r_.opposite[c];
+      join(c, next(o));
+      join(next(c), o);
+    }
+    return joined == static_cast<long>(glue_set.size()) + 1;
+  };
+  std::vector<int> shared_edges, glue_set, run_of;
+  std::unordered_map<long long, int> run_at;
   while (!queue.empty()) {
     const Candidate cand = queue.top();
     queue.pop();
     if (!node[cand.a].alive || !node[cand.b].alive) continue;
     const int small = node[cand.a].faces <= node[cand.b].faces ? cand.a : cand.b;
     const int large = small == cand.a ? cand.b : cand.a;
-    const Shared shared = node[small].next.at(large);
     if (node[small].faces > params.max_smaller_fraction * (node[small].faces + node[large].faces)) continue;
-    // The union is a disc when the shared edges form one path and the charts meet nowhere else:
-    // shared vertices = shared edges + 1. Vertices inside the union add their curvature.
+    // A chart with cuts stays planar: laid out by projection, both sides of each cut fall on the
+    // same points; in a curved union they would only nearly meet.
+    const bool union_planar = coplanar(node[small], node[large]);
+    if ((node[small].cut || node[large].cut) && !union_planar) continue;
     ++trial;
-    int shared_vertices = 0;
-    double curvature = node[small].curvature + node[large].curvature;
     const std::vector<int> small_faces = faces_of(small);
+    shared_edges.clear();
     for (int f : small_faces)
       for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
-        const int v = m.face_indices[c];
+        const int o = r_.opposite[c];
+        if (o >= 0 && chart_of(r_.corner_face[o]) == large) shared_edges.push_back(c);
+      }
+    // All shared edges, else the longest run of them (edges that meet in one wedge of each
+    // chart at a common vertex are consecutive on both boundaries).
+    glue_set = shared_edges;
+    if (!joins_disc(glue_set)) {
+      const int k = static_cast<int>(shared_edges.size());
+      run_of.resize(k);
+      for (int i = 0; i < k; ++i) run_of[i] = i;
+      auto run_root = [&](int i) {
+        while (run_of[i] != i) i = run_of[i] = run_of[run_of[i]];
+        return i;
+      };
+      run_at.clear();
+      for (int i = 0; i < k; ++i) {
+        const int c = shared_edges[i], o = r_.opposite[c];
+        for (const auto& [s_side, l_side] : {std::pair<int, int>{c, next(o)}, std::pair<int, int>{next(c), o}}) {
+          const long long key = static_cast<long long>(wedge_of(s_side)) * nc + wedge_of(l_side);
+          auto [it, fresh] = run_at.emplace(key, i);
+          if (!fresh) run_of[run_root(i)] = run_root(it->second);
+        }
+      }
+      std::unordered_map<int, double> run_length;
+      for (int i = 0; i < k; ++i) run_length[run_root(i)] += edge_length(shared_edges[i]);
+      int best = -1;
+      for (const auto& [rt, len] : run_length)
+        if (best < 0 || len > run_length[best] || (len == run_length[best] && rt < best)) best = rt;
+      glue_set.clear();
+      for (int i = 0; i < k; ++i)
+        if (run_root(i) == best) glue_set.push_back(shared_edges[i]);
+      // Only where the union is planar: its layout (a projection) puts both sides of a cut on the
+      // same points, a plate with its hole. Curved unions cut open (tubes merged with their
+      // flanges) packed worse on 2CylinderEngine.
+      if (glue_set.size() == shared_edges.size() || !union_planar || !joins_disc(glue_set)) {
+        ++reject_disc;
+        continue;
+      }
+    }
+    // Vertices the glued edges make interior add their curvature.
+    for (int c : glue_set) glue_mark[c] = glue_mark[r_.opposite[c]] = trial;
+    auto in_union = [&](int f) {
+      const int g = chart_of(f);
+      return g == small || g == large;
+    };
+    auto glued = [&](int c) {
+      const int o = r_.opposite[c];
+      if (o < 0 || cut[c]) return false;
+      const int a = chart_of(r_.corner_face[c]), b = chart_of(r_.corner_face[o]);
+      return a == b || glue_mark[c] == trial;
+    };
+    double curvature = node[small].curvature + node[large].curvature, glued_length = 0;
+    for (int c : glue_set) {
+      glued_length += edge_length(c);
+      for (int v : {m.face_indices[c], m.face_indices[next(c)]}) {
         if (seen[v] == trial) continue;
         seen[v] = trial;
-        bool touches = false, inside = true;
-        for (int i = vf_begin[v]; i < vf_begin[v + 1]; ++i) {
-          const int g = chart_of(vf[i]);
-          touches |= g == large;
-          inside &= g == large || g == small;
-        }
-        if (!touches) continue;
-        ++shared_vertices;
-        if (inside) curvature += defect_[v];
+        if (defect_[v] > 0 && inside(v, in_union, glued)) curvature += defect_[v];
       }
-    if (shared_vertices != shared.edges + 1) { ++reject_disc; continue; }
+    }
     if (curvature > params.curvature_budget) { ++reject_curv; continue; }
+    std::vector<int> new_cuts;
+    if (glue_set.size() < shared_edges.size())
+      for (int c : shared_edges)
+        if (glue_mark[c] != trial) {
+          new_cuts.push_back(c);
+          new_cuts.push_back(r_.opposite[c]);
+        }
     if (verify) {
       const long size = node[small].faces + node[large].faces;
       if (params.max_verified_faces > 0 && verified + size > params.max_verified_faces) break;
       verified += size;
-      std::vector<int> both = faces_of(large);
-      both.insert(both.end(), small_faces.begin(), small_faces.end());
+      Chart both;
+      both.faces = faces_of(large);
+      both.faces.insert(both.faces.end(), small_faces.begin(), small_faces.end());
+      std::vector<int> stack{large, small};
+      while (!stack.empty()) {
+        const int k = stack.back();
+        stack.pop_back();
+        both.cuts.insert(both.cuts.end(), out.own_cuts[k].begin(), out.own_cuts[k].end());
+        if (out.children[k][0] < 0) both.cuts.insert(both.cuts.end(), charts[k].cuts.begin(), charts[k].cuts.end());
+        else stack.insert(stack.end(), out.children[k].begin(), out.children[k].end());
+      }
+      both.cuts.insert(both.cuts.end(), new_cuts.begin(), new_cuts.end());
       if (!verify(static_cast<int>(node.size()), both)) {
         ++reject_verify;
         continue;
       }
     }
     // Merge into a new node.
+    for (int c : glue_set) glue(c);
+    for (int c : new_cuts) cut[c] = 1;
+    if (!new_cuts.empty()) ++out.cut_merges;
     const int id = static_cast<int>(node.size());
     node.emplace_back();
     parent.push_back(id);
     parent[small] = parent[large] = id;
     out.children.push_back({large, small});
+    out.own_cuts.push_back(std::move(new_cuts));
     Node& merged = node.back();
     merged.faces = node[small].faces + node[large].faces;
-    merged.perimeter = node[small].perimeter + node[large].perimeter - 2 * shared.length;
+    merged.perimeter = node[small].perimeter + node[large].perimeter - 2 * glued_length;
     merged.curvature = curvature;
+    merged.planar = union_planar;
+    merged.cut = node[small].cut || node[large].cut || !out.own_cuts.back().empty();
+    merged.normal = node[large].normal;
+    merged.offset = node[large].offset;
+    for (int d = 0; d < 3; ++d) {
+      merged.lo[d] = std::min(node[small].lo[d], node[large].lo[d]);
+      merged.hi[d] = std::max(node[small].hi[d], node[large].hi[d]);
+    }
     for (int k : {small, large}) {
       for (const auto& [b, s] : node[k].next) {
         if (b == small || b == large) continue;
@@ -434,9 +630,9 @@ ChartMerges ChartGrower::merge(std::vector<std::vector<int>> charts, const Merge
   for (int k = 0; k < static_cast<int>(node.size()); ++k)
     if (node[k].alive) out.roots.push_back(k);
   if (trace_enabled())
-    std::fprintf(stderr, "[unfold] merge: %d charts, %d trials, %d merges, rejected %d disc %d curvature %d verify -> %zu roots\n",
-                 n0, trial, out.merges, reject_disc, reject_curv, reject_verify, out.roots.size());
-  out.leaf_faces = std::move(charts);
+    std::fprintf(stderr, "[unfold] merge: %d charts, %d trials, %d merges (%d with cuts), rejected %d disc %d curvature %d verify -> %zu roots\n",
+                 n0, trial, out.merges, out.cut_merges, reject_disc, reject_curv, reject_verify, out.roots.size());
+  out.leaves = std::move(charts);
   return out;
 }
 

@@ -17,6 +17,10 @@
 
 namespace unfold::internal {
 
+// A chart is planar when no vertex is farther from its plane than this fraction of its
+// bounding-box diagonal (float32 positions of CAD parts are flat to about 1e-7).
+constexpr double kPlanarTolerance = 1e-5;
+
 struct ChartingParams {
   double cone_deg = 66;          // face normals within this angle of the chart's mean normal
   double relaxed_cone_deg = 85;  // when tiny charts are absorbed by their neighbours
@@ -44,16 +48,28 @@ struct MergeParams {
   double max_smaller_fraction = 1;
 };
 
+// A chart: repaired faces and its cuts, edges between two of its faces that are seams all the
+// same (as corners: both half-edges of each cut edge). Its topology is that of the faces glued
+// along every other shared edge; a vertex whose faces there form several fans (wedges) is one
+// vertex per fan. A ring whose two halves were merged along one of their shared runs keeps the
+// other run as a cut: a disc with a slit.
+struct Chart {
+  std::vector<int> faces;
+  std::vector<int> cuts;
+};
+
 // A merge forest over the charts given to merge(): nodes [0, n) are those charts; every later
 // node is the union of its two children, which are kept so that a merged chart that distorts or
 // folds falls back to the two charts it was made of. roots: the charts after merging.
 struct ChartMerges {
-  std::vector<std::vector<int>> leaf_faces;   // faces of nodes [0, n)
+  std::vector<Chart> leaves;                  // nodes [0, n)
   std::vector<std::array<int, 2>> children;   // per node, {-1, -1} for a leaf
+  std::vector<std::vector<int>> own_cuts;     // per node: the shared edges its merge left cut
   std::vector<int> roots;
   int merges = 0;
-  // The repaired faces of a node (its leaves' faces, in leaf order).
-  std::vector<int> faces(int node) const;
+  int cut_merges = 0;                         // merges that left some shared edges cut
+  // The repaired faces of a node (its leaves' faces, in leaf order) and all its cuts.
+  Chart chart(int node) const;
 };
 
 class ChartGrower {
@@ -64,11 +80,13 @@ class ChartGrower {
   std::vector<std::vector<int>> segment(const ChartingParams& params);
 
   // Merges adjacent disc charts greedily (the longest shared seam relative to the smaller
-  // chart's perimeter first) while each union stays a disc within params.curvature_budget.
-  // With `verify`, a union that passes those tests merges only when verify(id, faces) accepts it
-  // (id: the node it would become).
-  ChartMerges merge(std::vector<std::vector<int>> charts, const MergeParams& params,
-                    const std::function<bool(int, const std::vector<int>&)>& verify = {}) const;
+  // chart's perimeter first) while each union stays a disc within params.curvature_budget. Two
+  // charts glue along all their shared edges when that gives a disc, else along their longest
+  // shared run alone, the other shared edges becoming cuts (two halves of a ring, of a plate
+  // with a hole, of a tube). With `verify`, a union that passes those tests merges only when
+  // verify(id, chart) accepts it (id: the node it would become).
+  ChartMerges merge(std::vector<Chart> charts, const MergeParams& params,
+                    const std::function<bool(int, const Chart&)>& verify = {}) const;
 
   // Splits one chart (a disc or not) into at least two disc charts, grown together from two
   // faces far apart. A single face is returned as is.

@@ -171,4 +171,60 @@ inline std::map<int, std::string> non_disc_charts(const std::vector<Tri>& tris) 
   return bad;
 }
 
+// True when the triangles of `chart` lie on one plane (every vertex within 1e-5 of the chart's
+// bounding-box diagonal from the plane through three of them) and their UVs are a similarity of
+// that plane (every edge's UV length / 3D length within 1e-4 of the mean ratio): a planar chart
+// laid out by projection. Such a chart may be an annulus or have several holes (a plate with
+// bolt holes: its cuts put both sides on the same UVs) and still map injectively, which
+// check_layout's rasteriser verifies.
+using P3 = std::array<double, 3>;
+inline bool planar_isometry(const std::vector<UV>& uv, const std::vector<P3>& pos, const std::vector<Tri>& tris,
+                            int chart) {
+  std::vector<int> ts;
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    if (tris[t].chart == chart) ts.push_back(static_cast<int>(t));
+  if (ts.empty()) return false;
+  auto sub = [](const P3& a, const P3& b) { return P3{a[0] - b[0], a[1] - b[1], a[2] - b[2]}; };
+  auto cross = [](const P3& a, const P3& b) {
+    return P3{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+  };
+  auto dot = [](const P3& a, const P3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+  // The plane: the largest triangle's.
+  P3 n{0, 0, 0}, o{0, 0, 0}, lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  double best = -1;
+  for (int t : ts) {
+    const P3 &a = pos[tris[t].uv[0]], &b = pos[tris[t].uv[1]], &c = pos[tris[t].uv[2]];
+    const P3 x = cross(sub(b, a), sub(c, a));
+    if (dot(x, x) > best) best = dot(x, x), n = x, o = a;
+    for (int k = 0; k < 3; ++k)
+      for (int d = 0; d < 3; ++d) {
+        lo[d] = std::min(lo[d], pos[tris[t].uv[k]][d]);
+        hi[d] = std::max(hi[d], pos[tris[t].uv[k]][d]);
+      }
+  }
+  if (!(best > 0)) return false;
+  const double len = std::sqrt(best);
+  n = {n[0] / len, n[1] / len, n[2] / len};
+  const P3 diag = sub(hi, lo);
+  const double size = std::sqrt(dot(diag, diag));
+  const double tol = 1e-5 * size;
+  std::vector<std::array<double, 2>> lengths;  // (3D, UV) per edge
+  double l3_sum = 0, l2_sum = 0;
+  for (int t : ts)
+    for (int k = 0; k < 3; ++k) {
+      const int a = tris[t].uv[k], b = tris[t].uv[(k + 1) % 3];
+      if (std::abs(dot(sub(pos[a], o), n)) > tol) return false;
+      const P3 e = sub(pos[b], pos[a]);
+      lengths.push_back({std::sqrt(dot(e, e)), std::hypot(uv[b][0] - uv[a][0], uv[b][1] - uv[a][1])});
+      l3_sum += lengths.back()[0];
+      l2_sum += lengths.back()[1];
+    }
+  if (!(l3_sum > 0)) return false;
+  // UV length = scale x 3D length, up to 1e-4 of the chart's UV size plus float32 rounding.
+  const double scale = l2_sum / l3_sum, slack = 1e-4 * scale * size + std::ldexp(1.0, -22);
+  for (const auto& l : lengths)
+    if (std::abs(l[1] - scale * l[0]) > slack) return false;
+  return true;
+}
+
 }  // namespace unfold::atlas_test

@@ -52,6 +52,7 @@ TEST_P(AtlasGltf, ValidAtlasPerMesh) {
   for (std::size_t m = 0; m < model.meshes.size(); ++m) {
     const Json& mj = (*stats)["meshes"][m];
     std::vector<UV> uv;
+    std::vector<atlas_test::P3> pos3;  // per welded vertex
     std::vector<Tri> tris;
     std::map<std::array<double, 5>, int> weld;
     for (std::size_t p = 0; p < model.meshes[m].primitives.size(); ++p) {
@@ -72,7 +73,10 @@ TEST_P(AtlasGltf, ValidAtlasPerMesh) {
         if (id[v] >= 0) continue;
         const std::array<double, 5> key = {pos.get(v, 0), pos.get(v, 1), pos.get(v, 2), tc.get(v, 0), tc.get(v, 1)};
         auto [it, inserted] = weld.emplace(key, static_cast<int>(uv.size()));
-        if (inserted) uv.push_back({tc.get(v, 0), 1.0 - tc.get(v, 1)});  // v from the top
+        if (inserted) {
+          uv.push_back({tc.get(v, 0), 1.0 - tc.get(v, 1)});  // v from the top
+          pos3.push_back({pos.get(v, 0), pos.get(v, 1), pos.get(v, 2)});
+        }
         id[v] = it->second;
       }
       for (std::size_t t = 0; t + 2 < corners.size(); t += 3) {
@@ -114,7 +118,10 @@ TEST_P(AtlasGltf, ValidAtlasPerMesh) {
     EXPECT_EQ(r.flipped, 0) << what << ": " << r.first_problem;
     EXPECT_EQ(r.overlap_texels, 0) << what << ": " << r.first_problem;
     EXPECT_EQ(r.gutter_texels, 0) << what << ": " << r.first_problem;
-    const auto bad = atlas_test::non_disc_charts(tris);
+    // Discs, or planar charts laid out isometrically (a plate with holes whose cuts coincide).
+    auto bad = atlas_test::non_disc_charts(tris);
+    for (auto it = bad.begin(); it != bad.end();)
+      it = atlas_test::planar_isometry(uv, pos3, tris, it->first) ? bad.erase(it) : std::next(it);
     EXPECT_TRUE(bad.empty()) << what << ": " << bad.size() << " charts are not discs, e.g. "
                              << (bad.empty() ? "" : bad.begin()->second);
   }
