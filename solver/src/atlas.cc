@@ -58,6 +58,7 @@ using internal::RepairedMesh;
 using Clock = std::chrono::steady_clock;
 
 constexpr double kScreenAreaSlack = 0.1;
+constexpr double kCopiesMeet = 1e-5;  // ChartLayout::copies_meet, relative to the layout's size
 using internal::kPlanarTolerance;  // planar charts are laid out by projection: distortion of its square
 constexpr double kMinAreaScale = 1e-4;
 // A chart may be at most this long (packed_extent, at 3D scale) relative to the square root of
@@ -66,12 +67,26 @@ constexpr double kMaxExtent = 1.0;
 // The second, verified merge round only puts charts of at most this fraction of a union's faces
 // into their neighbours (2CylinderEngine at padding 1: 0.1 -> 1355 charts, packing efficiency
 // 0.554; 0.2 -> 1234, 0.539; 0.3 -> 1148, 0.520; any -> 1017, 0.508).
-constexpr double kSecondRoundSmallerFraction = 0.2;
+constexpr double kSecondRoundSmallerFraction = 0.1;
 // Packing splits (see parameterize_atlas): a chart "spans" the atlas when its extent reaches
 // this fraction of the resolution; a split is kept when the efficiency grows by this factor.
 constexpr double kSpanningExtent = 0.9;
 constexpr double kPackingSplitGain = 1.02;
 constexpr int kMaxPackingSplits = 8;
+// Strips (see parameterize_atlas): a chart at least kStripAspect times longer than wide and
+// longer than kStripMinFraction of the atlas is cut across its length into pieces
+// kStripPieceAspect times as long as wide, or kStripPieceFraction of the atlas if longer.
+constexpr double kStripAspect = 6;
+constexpr double kStripMinFraction = 0.3;
+constexpr double kStripPieceAspect = 3;
+constexpr double kStripPieceFraction = 0.3;
+// The last packing's retries per scale and candidate columns per chart width (PackSearch).
+constexpr int kDenseRetries = 4;
+constexpr int kDenseColumns = 16;
+// The trial packings of charts split for packing only decide whether to keep the split: their
+// scale to 2% (which makes the decision conservative: the packing they are compared with is
+// found to 1%).
+constexpr double kTrialPrecision = 1.02;
 
 // min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
 // are degenerate in 3D are skipped; a flipped triangle gives a negative value.
@@ -123,6 +138,10 @@ struct ChartLayout {
   double min_area_scale = 1;
   bool planar = false;        // a single face laid out in its own plane
   bool projected = false;     // a planar chart laid out by projection on its plane
+  // Two copies of one vertex (the sides of a cut, or a pinch) on the same UVs in a layout that is
+  // not a projection: the sides of a cut through a nearly flat part nearly meet, and float32
+  // texcoords could not tell them apart (nor keep them from overlapping).
+  bool copies_meet = false;
   double area_3d = 0;
   internal::Chart chart() const { return {faces, cuts}; }
 };
@@ -245,6 +264,7 @@ class Flattener {
     }
     for (const Vec2d& p : out.uv)
       if (!std::isfinite(p[0]) || !std::isfinite(p[1])) return SolverFailed("non-finite chart layout");
+    out.copies_meet = copies_meet(out.vertices, out.uv);
     // Common texel density: every chart at the scale of its 3D area.
     const double a = signed_area(cm, out.uv);
     if (!(a > 0)) return SolverFailed("the chart layout has no positive area");
@@ -254,6 +274,25 @@ class Flattener {
   }
 
  private:
+  // True when two local vertices of one repaired vertex lie within kCopiesMeet of the layout's
+  // size of each other.
+  static bool copies_meet(const std::vector<int>& vertices, const std::vector<Vec2d>& uv) {
+    if (uv.empty()) return false;
+    Vec2d lo = uv[0], hi = uv[0];
+    for (const Vec2d& p : uv)
+      for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], p[d]), hi[d] = std::max(hi[d], p[d]);
+    const double tol = kCopiesMeet * std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    std::vector<std::pair<int, int>> by_vertex(vertices.size());  // (repaired vertex, local)
+    for (std::size_t k = 0; k < vertices.size(); ++k) by_vertex[k] = {vertices[k], static_cast<int>(k)};
+    std::sort(by_vertex.begin(), by_vertex.end());
+    for (std::size_t a = 0; a < by_vertex.size(); ++a)
+      for (std::size_t b = a + 1; b < by_vertex.size() && by_vertex[b].first == by_vertex[a].first; ++b) {
+        const Vec2d &p = uv[by_vertex[a].second], &q = uv[by_vertex[b].second];
+        if (std::hypot(p[0] - q[0], p[1] - q[1]) <= tol) return true;
+      }
+    return false;
+  }
+
   // The unit normal of the plane a chart lies in (its area-weighted mean face normal), when
   // every vertex lies within kPlanarTolerance of its diagonal from the plane through the
   // centroid; else zero.
@@ -331,6 +370,47 @@ class Flattener {
   std::vector<int> wedge_;     // union-find over corners (only the current chart's are set)
   std::vector<char> cut_, in_chart_;
 };
+
+// The piece of chart c's layout on its faces c.faces[which[..]]: the same UVs, its metrics
+// recomputed. The first piece keeps c's solver summary; the others get none of its iterations,
+// energies and times (the atlas sums them over its charts).
+ChartLayout sub_layout(const RepairedMesh& r, const std::vector<double>& face_area, const ChartLayout& c,
+                       const std::vector<int>& which, bool first) {
+  ChartLayout out;
+  std::vector<int> local(c.vertices.size(), -1), corner_begin(c.faces.size() + 1, 0);
+  for (std::size_t i = 0; i < c.faces.size(); ++i) corner_begin[i + 1] = corner_begin[i] + r.mesh.face_size(c.faces[i]);
+  PolygonMesh cm;
+  std::vector<int> face;
+  for (int i : which) {
+    out.faces.push_back(c.faces[i]);
+    out.area_3d += face_area[c.faces[i]];
+    face.clear();
+    for (int k = corner_begin[i]; k < corner_begin[i + 1]; ++k) {
+      int& l = local[c.corners[k]];
+      if (l < 0) {
+        l = static_cast<int>(out.vertices.size());
+        out.vertices.push_back(c.vertices[c.corners[k]]);
+        out.uv.push_back(c.uv[c.corners[k]]);
+        cm.positions.push_back(r.mesh.positions[c.vertices[c.corners[k]]]);
+      }
+      out.corners.push_back(l);
+      face.push_back(l);
+    }
+    cm.add_face(face);
+  }
+  out.result.summary = c.result.summary;
+  if (!first) {
+    out.result.summary.iterations = 0;
+    out.result.summary.initial_energy = {};
+    out.result.summary.final_energy = {};
+    out.result.summary.time_ms.clear();
+  }
+  out.result.metrics = compute_metrics(cm, out.uv);
+  out.judged = out.result.metrics;
+  out.min_area_scale = c.min_area_scale;
+  out.projected = c.projected;
+  return out;
+}
 
 // The fields that make two option sets solve the same problem.
 std::tuple<double, double, double, double, double, double, int, int, int, int> options_to_compare(
@@ -444,7 +524,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     v.invalid = !layout.ok();
     if (!layout.ok()) return v;
     const Metrics& mt = layout->judged;
-    v.invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale;
+    v.invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale ||
+                layout->copies_meet;
     // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
     // area ratio on the same chart, so screening allows that much more.
     const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
@@ -573,7 +654,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
 
   // Pack.
   t = Clock::now();
-  auto pack_layouts = [&](const std::vector<ChartLayout>& charts) {
+  auto pack_layouts = [&](const std::vector<ChartLayout>& charts, const internal::PackSearch& search) {
     std::vector<internal::PackChart> pack_in(charts.size());
     for (std::size_t i = 0; i < charts.size(); ++i) {
       const ChartLayout& c = charts[i];
@@ -585,9 +666,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         corner += n;
       }
     }
-    return internal::pack_charts(pack_in, atlas_options.packing);
+    return internal::pack_charts(pack_in, atlas_options.packing, search);
   };
-  StatusOr<internal::PackResult> packed = pack_layouts(done);
+  StatusOr<internal::PackResult> packed = pack_layouts(done, {});
   if (!packed.ok()) return packed.status();
   // When the longest chart alone sets the texel scale (it spans the atlas: a spring's strip, a
   // rod), it is split across its length and the charts packed again, kept while that fills the
@@ -615,7 +696,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     const int total_before = total;
     total += static_cast<int>(todo.size()) - 1;
     if (Status s = flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
-    StatusOr<internal::PackResult> repacked = pack_layouts(trial);
+    StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
     if (!repacked.ok() || !(repacked->efficiency > packed->efficiency * kPackingSplitGain)) {
       total = total_before;
       break;
@@ -623,6 +704,73 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     done = std::move(trial);
     packed = std::move(repacked);
     ++split_packing;
+  }
+  // Strips (tube walls, rods, bands) are as long as rings are wide and too long for their holes
+  // and for the gaps between large charts: cut across their length into pieces that keep their
+  // part of the strip's layout, and the charts packed again, kept when the atlas fills better.
+  int strip_pieces = 0;
+  if (!digital) {
+    const double res = atlas_options.packing.resolution, per_unit = packed->texels_per_unit;
+    std::vector<ChartLayout> trial;
+    int added = 0;
+    for (const ChartLayout& c : done) {
+      const internal::ChartAxis ax = internal::chart_axis(c.uv);
+      const double piece = std::max(kStripPieceAspect * ax.width, kStripPieceFraction * res / per_unit);
+      const int k = static_cast<int>(std::ceil(ax.length / piece - 1e-9));
+      bool cut = c.cuts.empty() && !c.planar && ax.length >= kStripAspect * ax.width &&
+                 ax.length * per_unit >= kStripMinFraction * res && k >= 2 && c.faces.size() >= 2 * static_cast<std::size_t>(k);
+      std::vector<std::vector<int>> bins;
+      if (internal::trace_enabled() && ax.length >= kStripAspect * ax.width)
+        std::fprintf(stderr, "[unfold] strip? faces %zu cuts %zu len %.1f texels width %.1f k %d\n", c.faces.size(), c.cuts.size(), ax.length * per_unit, ax.width * per_unit, k);
+      if (cut) {
+        // By each face's UV centroid along the long axis.
+        double lo = 1e300, hi = -1e300;
+        for (const Vec2d& p : c.uv) {
+          const double x = p[0] * ax.dir[0] + p[1] * ax.dir[1];
+          lo = std::min(lo, x), hi = std::max(hi, x);
+        }
+        bins.resize(k);
+        const int* corner = c.corners.data();
+        for (std::size_t i = 0; i < c.faces.size(); ++i) {
+          const int n = r.mesh.face_size(c.faces[i]);
+          double x = 0;
+          for (int j = 0; j < n; ++j) x += (c.uv[corner[j]][0] * ax.dir[0] + c.uv[corner[j]][1] * ax.dir[1]) / n;
+          corner += n;
+          bins[std::clamp(static_cast<int>((x - lo) / (hi - lo) * k), 0, k - 1)].push_back(static_cast<int>(i));
+        }
+        std::vector<int> faces;
+        for (const auto& b : bins) {
+          faces.clear();
+          for (int i : b) faces.push_back(c.faces[i]);
+          if (b.empty() || !grower.is_disc(faces)) cut = false;
+        }
+      }
+      if (!cut) {
+        trial.push_back(c);
+        continue;
+      }
+      for (std::size_t b = 0; b < bins.size(); ++b) trial.push_back(sub_layout(r, grower.face_areas(), c, bins[b], b == 0));
+      added += k - 1;
+    }
+    if (added > 0 && (co.max_charts == 0 || total + added <= co.max_charts)) {
+      StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
+      if (internal::trace_enabled())
+        std::fprintf(stderr, "[unfold] strips: %d more charts, efficiency %.3f -> %.3f\n", added, packed->efficiency,
+                     repacked.ok() ? repacked->efficiency : 0.0);
+      if (repacked.ok() && repacked->efficiency > packed->efficiency * kPackingSplitGain) {
+        done = std::move(trial);
+        packed = std::move(repacked);
+        total += added;
+        strip_pieces = added;
+      }
+    }
+  }
+  // The charts settled, a last, denser packing from the scale found: twice the candidate
+  // columns, and charts that do not fit go first and the packing is tried again.
+  {
+    internal::TraceTimer dense_timer("dense packing");
+    StatusOr<internal::PackResult> dense = pack_layouts(done, {packed->texels_per_unit, kDenseRetries, kDenseColumns});
+    if (dense.ok() && dense->efficiency > packed->efficiency) packed = std::move(dense);
   }
   summary.time_ms["pack"] = ms_since(t);
 
@@ -763,7 +911,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                           " of them verified (" + std::to_string(split_distortion) +
                           " splits for distortion, " +
                           std::to_string(split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
-                          " for packing, " + std::to_string(planar) + " single faces laid flat, " +
+                          " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
+                          std::to_string(planar) + " single faces laid flat, " +
                           std::to_string(projected) + " planar charts projected; " +
                           std::to_string(merges.cut_merges) + " merges along one of several shared runs)");
   if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));

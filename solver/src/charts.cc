@@ -7,6 +7,7 @@
 #include <deque>
 #include <queue>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 
 #include "trace.h"
@@ -148,12 +149,13 @@ bool ChartGrower::is_disc(const std::vector<int>& faces) const {
   const PolygonMesh& m = r_.mesh;
   std::unordered_map<int, int> boundary_from;  // vertex -> boundary half-edge leaving it
   std::unordered_map<int, char> vertices;
+  const std::unordered_set<int> members(faces.begin(), faces.end());
   long half_edges = 0, boundary = 0;
   for (int f : faces) {
     for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
       vertices.emplace(m.face_indices[c], 1);
       ++half_edges;
-      if (r_.opposite[c] < 0) {
+      if (r_.opposite[c] < 0 || !members.count(r_.corner_face[r_.opposite[c]])) {
         ++boundary;
         boundary_from[m.face_indices[c]] = c;
       }
@@ -530,10 +532,10 @@ ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& par
       glue_set.clear();
       for (int i = 0; i < k; ++i)
         if (run_root(i) == best) glue_set.push_back(shared_edges[i]);
-      // Only where the union is planar: its layout (a projection) puts both sides of a cut on the
-      // same points, a plate with its hole. Curved unions cut open (tubes merged with their
-      // flanges) packed worse on 2CylinderEngine.
-      if (glue_set.size() == shared_edges.size() || !union_planar || !joins_disc(glue_set)) {
+      // Planar unions (a plate with its hole: the projection puts both sides of the cut on the
+      // same points) and curved ones of two charts without cuts (the two halves of a tube
+      // unroll into one strip), which then merge no further.
+      if (glue_set.size() == shared_edges.size() || !joins_disc(glue_set)) {
         ++reject_disc;
         continue;
       }

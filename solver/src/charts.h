@@ -92,6 +92,9 @@ class ChartGrower {
   // faces far apart. A single face is returned as is.
   std::vector<std::vector<int>> split(const std::vector<int>& faces);
 
+  // True when `faces` (edges to other faces count as boundary) form a topological disc.
+  bool is_disc(const std::vector<int>& faces) const;
+
   const std::vector<Vec3d>& face_normals() const { return normal_; }
   // Replaces the (Newell) face normals that charts grow by, e.g. with the smoothed normals of a
   // digital surface, whose raw normals are axis-aligned (one per staircase direction). Call
@@ -112,8 +115,6 @@ class ChartGrower {
   void grow(int chart, std::vector<int>* members, double cos_cone, double budget = 0);
   // Summed |angle defect| of the corners of f that adding it to `chart` makes interior.
   double interior_defect(int f, int chart) const;
-  // True when `faces` (one component) is a topological disc.
-  bool is_disc(const std::vector<int>& faces) const;
 
   const RepairedMesh& r_;
   std::vector<Vec3d> normal_;  // unit (Newell) normal per face, or as set_face_normals gave

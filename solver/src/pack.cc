@@ -366,15 +366,51 @@ struct Placement {
 // row, then lowest column), in the holes that earlier charts left as well as above them; false
 // when something does not fit in res x res. Candidate columns are an eighth of the chart's
 // width apart.
-bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
-              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+// Per chart, its footprints in the 4 quarter turns at one scale and padding, made when first
+// asked for (a packing that fails stops early; its retries at the same scale reuse them).
+class FootprintCache {
+ public:
+  FootprintCache(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep, int res)
+      : charts_(charts), prep_(prep), res_(res) {}
+  void set_scale(double s, int pad) {
+    if (s == s_ && pad == pad_) return;
+    s_ = s, pad_ = pad;
+    made_.assign(charts_.size(), 0);
+    fps_.resize(charts_.size());
+  }
+  const std::array<Footprint, 4>& get(int i) {
+    if (made_[i]) return fps_[i];
+    std::array<Footprint, 4>& fps = fps_[i];
+    for (int rot = 0; rot < 4; ++rot) {
+      if (rot < 2 || fps[rot - 2].width > res_)
+        fps[rot] = rot < 2 ? rasterise(charts_[i], prep_[i], s_, rot, pad_, res_) : fps[rot - 2];
+      else
+        fps[rot] = half_turn(fps[rot - 2], texel_span(rot == 2 ? prep_[i].h : prep_[i].w, s_, pad_));
+    }
+    made_[i] = 1;
+    return fps;
+  }
+
+ private:
+  const std::vector<PackChart>& charts_;
+  const std::vector<Prepared>& prep_;
+  const int res_;
+  double s_ = -1;
+  int pad_ = -1;
+  std::vector<char> made_;
+  std::vector<std::array<Footprint, 4>> fps_;
+};
+
+bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, double s, int res, int pad,
+                     int columns, std::vector<Placement>* out, int* failed) {
   TraceTimer trace("pack bitmap");
   Occupancy occ(res);
-  out->assign(charts.size(), Placement{});
+  out->assign(order.size(), Placement{});
+  cache->set_scale(s, pad);
   for (int i : order) {
     int best_top = kEmpty, best_y = 0, best_x = 0;
     int best_rot = 0;
-    Footprint fps[4];
+    const std::array<Footprint, 4>& fps = cache->get(i);
     auto consider = [&](int rot, int x) {
       const int y = lowest_fit(occ, fps[rot], x, res, best_top);
       if (y == kEmpty) return;
@@ -383,16 +419,15 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
     };
     // Candidate columns an eighth of the chart's width apart, in every quarter turn.
     for (int rot = 0; rot < 4; ++rot) {
-      if (rot < 2 || fps[rot - 2].width > res)
-        fps[rot] = rot < 2 ? rasterise(charts[i], prep[i], s, rot, pad, res) : fps[rot - 2];
-      else
-        fps[rot] = half_turn(fps[rot - 2], texel_span(rot == 2 ? prep[i].h : prep[i].w, s, pad));
       if (fps[rot].width > res) continue;
-      const int stride = std::max(1, fps[rot].width / 8);
+      const int stride = std::max(1, fps[rot].width / columns);
       for (int x = 0; x + fps[rot].width <= res; x += stride) consider(rot, x);
     }
     const Footprint& best_fp = fps[best_rot];
-    if (best_top == kEmpty || best_top >= res) return false;
+    if (best_top == kEmpty || best_top >= res) {
+      *failed = i;
+      return false;
+    }
     for (int col = 0; col < best_fp.width; ++col)
       for (int k = best_fp.dilated_begin[col]; k < best_fp.dilated_begin[col + 1]; ++k)
         occ.fill(best_x + col, best_y + best_fp.dilated[k].lo, best_y + best_fp.dilated[k].hi);
@@ -405,7 +440,7 @@ bool try_pack_bitmap(const std::vector<PackChart>& charts, const std::vector<Pre
 // under overhangs are given up); false when something does not fit in res x res. Fast: it
 // finds the scale.
 bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
-              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out) {
+              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out, int* failed) {
   TraceTimer trace("pack skyline");
   std::vector<int> sky(res, 0);
   out->assign(charts.size(), Placement{});
@@ -428,7 +463,10 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
         }
       }
     }
-    if (best_top == kEmpty || best_top >= res) return false;
+    if (best_top == kEmpty || best_top >= res) {
+      *failed = i;
+      return false;
+    }
     const Footprint fp = rasterise(charts[i], prep[i], s, best_rot, pad, res);
     for (int col = 0; col < fp.width; ++col)
       if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
@@ -441,12 +479,22 @@ double triangle_area(const Vec2d& a, const Vec2d& b, const Vec2d& c) { return 0.
 
 }  // namespace
 
-double packed_extent(const std::vector<Vec2d>& uv) {
+ChartAxis chart_axis(const std::vector<Vec2d>& uv) {
   const MinRect rect = min_area_rect(convex_hull(uv));
-  return std::max(rect.w, rect.h);
+  ChartAxis out;
+  out.length = std::max(rect.w, rect.h);
+  out.width = std::min(rect.w, rect.h);
+  // The rectangle's x axis is (cos, sin); its y axis (-sin, cos).
+  out.dir = rect.w >= rect.h ? Vec2d{rect.cos, rect.sin} : Vec2d{-rect.sin, rect.cos};
+  return out;
 }
 
-StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options) {
+double packed_extent(const std::vector<Vec2d>& uv) { return chart_axis(uv).length; }
+
+StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options,
+                                 const PackSearch& search) {
+  const double scale_hint = search.scale_hint;
+  const int retries = search.retries;
   PackResult result;
   const int res = options.resolution;
   std::vector<Prepared> prep;
@@ -468,9 +516,22 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   // search walks every candidate column up through the charts already placed (the teapot's
   // 17,921 voxel charts took 4 minutes instead of 10 s).
   const bool bitmap = charts.size() <= kBitmapMaxCharts;
-  auto try_pack = [&](double s, int pad, std::vector<Placement>* out) {
-    return bitmap ? try_pack_bitmap(charts, prep, order, s, res, pad, out)
-                  : try_pack_skyline(charts, prep, order, s, res, pad, out);
+  // A chart that does not fit is moved to the front of the order and the packing tried again
+  // (up to `retries` times per scale, above the scale first found to fit; the order is kept for
+  // the later scales): a greedy packer fails on the charts it places last, when only scattered
+  // room is left.
+  FootprintCache cache(charts, prep, res);
+  auto try_pack = [&](double s, int pad, std::vector<Placement>* out, int tries_left) {
+    for (int attempt = 0;; ++attempt) {
+      int failed = -1;
+      if (bitmap ? try_pack_bitmap(&cache, order, s, res, pad, search.columns, out, &failed)
+                 : try_pack_skyline(charts, prep, order, s, res, pad, out, &failed))
+        return true;
+      // (A chart that fails first in the order fails whatever comes after it.)
+      if (attempt >= tries_left || failed < 0 || failed == order.front()) return false;
+      auto it = std::find(order.begin(), order.end(), failed);
+      std::rotate(order.begin(), it, it + 1);
+    }
   };
   std::vector<Placement> placement, best_placement;
   int pad = options.padding;
@@ -478,11 +539,33 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   const double s_full = res / std::sqrt(area);  // the charts' area would fill the atlas
   for (;;) {
     // Bracket: lo fits, hi does not (nothing fits at s_full: gutters and rounding take room).
-    double s = 0.72 * s_full;
+    // From a hint (the scale of a packing of nearly the same charts), within 4% of it (2% with
+    // retries, which cost more per scale).
+    double s = 0.72 * s_full, shrink = 0.8;
     hi = s_full;
     bool fits = false;
-    for (int k = 0; k < 40 && !fits; ++k, s *= 0.8) {
-      fits = try_pack(s, pad, &placement);
+    if (scale_hint > 0 && scale_hint < s_full && pad == options.padding) {
+      s = scale_hint;
+      shrink = retries > 0 ? 0.98 : 0.96;
+      if (try_pack(s, pad, &placement, 0)) {
+        lo = s;
+        best_placement = placement;
+        fits = true;
+        for (double up = s / shrink; up < s_full; up /= shrink) {
+          if (!try_pack(up, pad, &placement, retries)) {
+            hi = up;
+            break;
+          }
+          lo = up;
+          best_placement = placement;
+        }
+        break;
+      }
+      hi = s;
+      s *= shrink;
+    }
+    for (int k = 0; k < 40 && !fits; ++k, s *= shrink) {
+      fits = try_pack(s, pad, &placement, 0);
       if (fits) {
         lo = s;
         best_placement = placement;
@@ -497,10 +580,11 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     result.notes.push_back("padding reduced to " + std::to_string(pad) + " texels: " +
                            std::to_string(charts.size()) + " charts did not fit");
   }
-  // Bisection to 1% (greedy packing is not monotone in the scale: lo is a scale that fitted).
-  for (int it = 0; it < 10 && hi / lo > 1.01; ++it) {
+  // Bisection to search.precision (greedy packing is not monotone in the scale: lo is a scale
+  // that fitted).
+  for (int it = 0; it < 10 && hi / lo > search.precision; ++it) {
     const double s = std::sqrt(lo * hi);
-    if (try_pack(s, pad, &placement)) {
+    if (try_pack(s, pad, &placement, retries)) {
       lo = s;
       best_placement = placement;
     } else {

@@ -33,10 +33,33 @@ struct PackResult {
   std::vector<std::string> notes;
 };
 
+// The minimum-area rectangle around the points: its long axis (a unit vector) and its sides,
+// length >= width.
+struct ChartAxis {
+  Vec2d dir{1, 0};
+  double length = 0, width = 0;
+};
+ChartAxis chart_axis(const std::vector<Vec2d>& uv);
+
 // The longer side of the minimum-area rectangle around the points: how long a chart with these
 // UVs is in the atlas, at their scale.
 double packed_extent(const std::vector<Vec2d>& uv);
 
-StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options);
+// How hard pack_charts searches.
+struct PackSearch {
+  // The texels_per_unit of an earlier packing of nearly the same charts (0: none): the search for
+  // the scale starts there.
+  double scale_hint = 0;
+  // At each scale tried above the first that fits, a chart that does not fit is moved to the
+  // front of the order and the packing tried again, up to this many times (slower, denser).
+  int retries = 0;
+  // Candidate columns per chart width (the bitmap packer tries one every width / columns texels).
+  int columns = 8;
+  // The scale is found to this ratio (a scale that fits, and one above that did not).
+  double precision = 1.01;
+};
+
+StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options,
+                                 const PackSearch& search = {});
 
 }  // namespace unfold::internal
