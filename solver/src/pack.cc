@@ -17,6 +17,7 @@ namespace unfold::internal {
 namespace {
 
 constexpr int kEmpty = std::numeric_limits<int>::max();
+constexpr int kFar = 1 << 29;  // a row below which nothing lies: floor - kFar is never the max
 constexpr std::size_t kBitmapMaxCharts = 4000;
 
 double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
@@ -136,6 +137,7 @@ struct Footprint {
   std::vector<Interval> raw, dilated;
   // Envelopes (the skyline packer's view): lowest and highest row per column.
   std::vector<int> raw_bottom;       // kEmpty if none
+  std::vector<int> raw_bottom_or_far;  // the same, kFar where none (lowest_fit's branch-free bound)
   std::vector<int> dilated_top;      // -1 if none
   int max_dilated_top = 0;
 };
@@ -173,10 +175,12 @@ void append_runs(const std::uint64_t* w, int nw, int grow, std::vector<Interval>
 // per column.
 void set_envelopes(Footprint* fp) {
   fp->raw_bottom.assign(fp->width, kEmpty);
+  fp->raw_bottom_or_far.assign(fp->width, kFar);
   fp->dilated_top.assign(fp->width, -1);
   fp->max_dilated_top = 0;
   for (int col = 0; col < fp->width; ++col) {
-    if (fp->raw_begin[col] < fp->raw_begin[col + 1]) fp->raw_bottom[col] = fp->raw[fp->raw_begin[col]].lo;
+    if (fp->raw_begin[col] < fp->raw_begin[col + 1])
+      fp->raw_bottom[col] = fp->raw_bottom_or_far[col] = fp->raw[fp->raw_begin[col]].lo;
     if (fp->dilated_begin[col] < fp->dilated_begin[col + 1]) {
       fp->dilated_top[col] = fp->dilated[fp->dilated_begin[col + 1] - 1].hi;
       fp->max_dilated_top = std::max(fp->max_dilated_top, fp->dilated_top[col]);
@@ -209,9 +213,10 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
       y += n;
     }
   };
+  std::vector<Vec2d> placed(c.p.size());
+  for (std::size_t v = 0; v < c.p.size(); ++v) placed[v] = place_point(c, c.p[v], s, rot, pad);
   for (const auto& t : chart.triangles) {
-    Vec2d q[3];
-    for (int k = 0; k < 3; ++k) q[k] = place_point(c, c.p[t[k]], s, rot, pad);
+    const Vec2d q[3] = {placed[t[0]], placed[t[1]], placed[t[2]]};
     const double x0 = std::min({q[0][0], q[1][0], q[2][0]}), x1 = std::max({q[0][0], q[1][0], q[2][0]});
     const int c0 = std::max(0, static_cast<int>(std::floor(x0)));
     const int c1 = std::min(fp.width - 1, static_cast<int>(std::floor(x1)));
@@ -283,6 +288,7 @@ class Occupancy {
 
   // The first clear row of column col (every row below it is set): no texel can go lower.
   int floor(int col) const { return floor_[col]; }
+  const int* floors() const { return floor_.data(); }
 
   // The first set row in from..to (to < res) of column col, or to + 1 when there is none.
   int first_set(int col, int from, int to) const {
@@ -332,8 +338,9 @@ class Occupancy {
 // `top_limit` (the best top found so far: a higher placement cannot win).
 int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int top_limit) {
   int y = 0;
-  for (int col = 0; col < fp.width; ++col)
-    if (fp.raw_bottom[col] != kEmpty) y = std::max(y, occ.floor(x + col) - fp.raw_bottom[col]);
+  const int* floor = occ.floors() + x;
+  const int* bottom = fp.raw_bottom_or_far.data();
+  for (int col = 0; col < fp.width; ++col) y = std::max(y, floor[col] - bottom[col]);
   // Columns are checked from the one that blocked last: it usually blocks again.
   int start = 0;
   for (;;) {
