@@ -64,6 +64,7 @@ constexpr double kMinAreaScale = 1e-4;
 // A chart may be at most this long (packed_extent, at 3D scale) relative to the square root of
 // the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
 constexpr double kMaxExtent = 1.0;
+constexpr double kLongAspect = 2.0;
 // The second, verified merge round only puts charts of at most this fraction of a union's faces
 // into their neighbours (2CylinderEngine at padding 1: 0.1 -> 1355 charts, packing efficiency
 // 0.554; 0.2 -> 1234, 0.539; 0.3 -> 1148, 0.520; any -> 1017, 0.508).
@@ -532,7 +533,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     v.distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
     // A chart too long for the atlas (a strip over roof, hood and front) would bound the packing
     // scale by itself: taken apart like a distorted one.
-    if (merged && internal::packed_extent(layout->uv) > kMaxExtent * std::sqrt(total_area)) v.distorted = true;
+    // (Not a compact one, a plate with its hole: only charts kLongAspect times longer than wide.)
+    if (merged) {
+      const internal::ChartAxis ax = internal::chart_axis(layout->uv);
+      if (ax.length > kMaxExtent * std::sqrt(total_area) && ax.length >= kLongAspect * ax.width) v.distorted = true;
+    }
     return v;
   };
   struct Todo {

@@ -521,5 +521,69 @@ TEST(AtlasPacking, SmallChartsFillARingsHole) {
   EXPECT_GE(inside, kSquares / 2) << "squares inside the ring: " << inside << " of " << kSquares;
 }
 
+// A flat square plate with a square hole in the middle (an annulus, k x k grid of quads less the
+// middle ones, triangulated): the normal cone grows it in pieces (a chart never closes around a
+// hole), which merge along one of their shared runs into one chart with a cut, laid out by
+// projection, both sides of the cut on the same UVs.
+TEST(AtlasCharts, PlateWithAHoleIsOneChart) {
+  PolygonMesh m;
+  constexpr int k = 12;
+  for (int j = 0; j <= k; ++j)
+    for (int i = 0; i <= k; ++i) m.positions.push_back({0.1 * i, 0.1 * j, 0.3 * 0.1 * i});  // tilted plane
+  auto v = [&](int i, int j) { return j * (k + 1) + i; };
+  for (int j = 0; j < k; ++j)
+    for (int i = 0; i < k; ++i) {
+      if (i >= 4 && i < 8 && j >= 4 && j < 8) continue;  // the hole
+      m.add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m.add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  expect_valid_atlas(m, *a, options, "plate with a hole");
+  EXPECT_EQ(a->charts, 1);
+  ASSERT_EQ(a->chart_stats.size(), 1u);
+  EXPECT_EQ(a->chart_stats[0].summary.algorithm, "projection");
+  EXPECT_LT(a->metrics.angle_error_max_rad, 1e-9);
+  // The cut: some vertex has two UVs, at the same place (float rounding aside).
+  std::map<int, std::vector<Vec2d>> copies;
+  for (std::size_t i = 0; i < a->uv.size(); ++i) copies[a->uv_vertex[i]].push_back(a->uv[i]);
+  int cut_vertices = 0;
+  for (const auto& [vertex, uvs] : copies) {
+    if (uvs.size() < 2) continue;
+    ++cut_vertices;
+    for (const Vec2d& p : uvs) EXPECT_NEAR(std::hypot(p[0] - uvs[0][0], p[1] - uvs[0][1]), 0, 1e-12) << vertex;
+  }
+  EXPECT_GE(cut_vertices, 2);
+  EXPECT_GT(a->seam_length_ratio, 0);
+}
+
+// An open tube (a cylinder without caps, an annulus) is grown into pieces around its axis; the
+// last two pieces merge with a cut along one of their runs, and the tube unrolls into one
+// rectangle, isometrically.
+TEST(AtlasCharts, TubeUnrollsIntoOneStrip) {
+  PolygonMesh m;
+  constexpr int kAround = 32, kAlong = 8;  // 2 pi around, 4 along: not long enough to be split for packing
+  for (int j = 0; j <= kAlong; ++j)
+    for (int i = 0; i < kAround; ++i) {
+      const double t = 2 * M_PI * i / kAround;
+      m.positions.push_back({std::cos(t), std::sin(t), 0.5 * j});
+    }
+  auto v = [&](int i, int j) { return j * kAround + i % kAround; };
+  for (int j = 0; j < kAlong; ++j)
+    for (int i = 0; i < kAround; ++i) {
+      m.add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m.add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  expect_valid_atlas(m, *a, options, "tube");
+  EXPECT_EQ(a->charts, 1);
+  EXPECT_LT(a->metrics.angle_error_mean_rad, 1e-6);
+  EXPECT_GT(a->metrics.area_ratio_mean, 0.999999);
+  EXPECT_EQ(a->metrics.overlapping_faces, 0);
+}
+
 }  // namespace
 }  // namespace unfold
