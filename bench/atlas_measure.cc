@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
         if (!inserted) parent[root(parent, f)] = root(parent, it->second);
       }
     for (int f = 0; f < nf; ++f) charts += root(parent, f) == f;
-    const Metrics m = compute_metrics(pm, uv);
+    // (UVs read from 32-bit floats in [0,1]: penetrations within their rounding are touching.)
+    const Metrics m = compute_metrics(pm, uv, 0x1p-24);
     faces += nf;
     angle += m.angle_error_mean_rad * nf;
     area_ratio += m.area_ratio_mean * nf;

@@ -121,8 +121,10 @@ bool separates(const Vec2d& a, const Vec2d& b, const Vec2d* q, double tol) {
 // For convex polygons a weakly separating line, if any, can be taken along an edge of one of
 // them, so six edge tests decide. Shared vertices give orientations of exactly zero, so
 // neighbours that only share an edge or vertex are separated, while a folded neighbour is not.
-bool interiors_overlap(const UvTri& s, const UvTri& t) {
-  const double tol = kTouchEps * std::max(s.size, t.size);
+// uv_rounding: the coordinate error of the UVs (stored as floats); penetrations a few times that
+// deep cannot be told from touching.
+bool interiors_overlap(const UvTri& s, const UvTri& t, double uv_rounding) {
+  const double tol = std::max(kTouchEps * std::max(s.size, t.size), 4 * uv_rounding);
   for (int i = 0; i < 3; ++i) {
     if (separates(s.p[i], s.p[(i + 1) % 3], t.p, tol)) return false;
     if (separates(t.p[i], t.p[(i + 1) % 3], s.p, tol)) return false;
@@ -131,7 +133,7 @@ bool interiors_overlap(const UvTri& s, const UvTri& t) {
 }
 
 int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
-                   const std::vector<Vec2d>& uv) {
+                   const std::vector<Vec2d>& uv, double uv_rounding) {
   std::vector<UvTri> ts;
   ts.reserve(tris.size());
   for (const Tri& t : tris) {
@@ -256,7 +258,7 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
     const double iy0 = std::max(s.lo[1], t.lo[1]), iy1 = std::min(s.hi[1], t.hi[1]);
     if (!(ix0 < ix1 && iy0 < iy1)) return;
     if (cell_of(ix0, lo[0], l) != cx || cell_of(iy0, lo[1], l) != cy) return;
-    if (interiors_overlap(s, t)) {
+    if (interiors_overlap(s, t, uv_rounding)) {
       overlapping[s.face] = 1;
       overlapping[t.face] = 1;
     }
@@ -298,10 +300,10 @@ int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
 int count_overlapping_faces(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
   const std::vector<Tri> tris =
       triangulate(mesh, std::numeric_limits<std::size_t>::max(), uv.size());
-  return count_overlaps(mesh, tris, uv);
+  return count_overlaps(mesh, tris, uv, 0);
 }
 
-Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
+Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding) {
   Metrics m;
   m.faces = static_cast<int>(mesh.num_faces());
   {
@@ -338,7 +340,7 @@ Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
     if (std::isfinite(s2)) total_uv += std::fabs(area_uv[t]);
   }
   for (char f : flipped) m.flipped_faces += f;
-  m.overlapping_faces = count_overlaps(mesh, tris, uv);
+  m.overlapping_faces = count_overlaps(mesh, tris, uv, uv_rounding);
 
   // UV areas are multiplied by `scale`, UV lengths by `lscale` = sqrt(scale).
   const double scale = total_uv > 0 && total3 > 0 ? total3 / total_uv : 1.0;

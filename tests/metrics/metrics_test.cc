@@ -507,6 +507,18 @@ TEST(Overlap, TouchingTrianglesDoNotCount) {
             0);
 }
 
+// A vertex pushed 1e-7 past a neighbour's edge (what rounding to 32-bit floats does to a vertex
+// that lies on it): an overlap of doubles, touching for UVs stored as floats (rounding 2^-24).
+TEST(Overlap, FloatRoundingPenetrationIsTouching) {
+  std::vector<Vec2d> uv;
+  const PolygonMesh m = soup({{{{0.5, 0.5}, {0.9, 0.5}, {0.5, 0.9}}}, {{{0.7, 0.5 + 1e-7}, {0.8, 0.2}, {0.9, 0.45}}}}, &uv);
+  EXPECT_EQ(compute_metrics(m, uv).overlapping_faces, 2);
+  EXPECT_EQ(compute_metrics(m, uv, 0x1p-24).overlapping_faces, 0);
+  // Deeper than the rounding: still an overlap.
+  const PolygonMesh deep = soup({{{{0.5, 0.5}, {0.9, 0.5}, {0.5, 0.9}}}, {{{0.7, 0.5 + 1e-5}, {0.8, 0.2}, {0.9, 0.45}}}}, &uv);
+  EXPECT_EQ(compute_metrics(deep, uv, 0x1p-24).overlapping_faces, 2);
+}
+
 TEST(Overlap, AdjacentTrianglesDoNot) {
   PolygonMesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {-1, -0.2, 0}, {-0.3, -1, 0}};

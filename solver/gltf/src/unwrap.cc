@@ -21,6 +21,9 @@
 namespace unfold::gltf {
 namespace {
 
+// The coordinate error of UVs written as 32-bit floats in [0,1] (compute_metrics).
+constexpr double kFloatUvRounding = 0x1p-24;
+
 using Json = nlohmann::json;
 
 struct TrianglePrim {
@@ -147,7 +150,7 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
       out->texcoord[i] = {static_cast<float>(a.uv[i][0]), static_cast<float>(1.0 - a.uv[i][1])};
       out->written_uv[i] = {out->texcoord[i][0], 1.0 - out->texcoord[i][1]};
     }
-    out->atlas->metrics = compute_metrics(split_mesh(out->mesh, a), out->written_uv);
+    out->atlas->metrics = compute_metrics(split_mesh(out->mesh, a), out->written_uv, kFloatUvRounding);
     out->result.metrics = out->atlas->metrics;
     std::vector<int> any_uv(out->mesh.num_vertices(), -1);
     for (std::size_t i = 0; i < a.uv.size(); ++i)
@@ -587,7 +590,7 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
             if (face < 0) continue;
             sub.add_face({a.corner_uv[3 * face], a.corner_uv[3 * face + 1], a.corner_uv[3 * face + 2]});
           }
-          part.metrics = compute_metrics(sub, surface.written_uv);
+          part.metrics = compute_metrics(sub, surface.written_uv, kFloatUvRounding);
         } else {
           sub.positions = surface.mesh.positions;
           for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});

@@ -24,8 +24,11 @@ struct Metrics {
   int overlapping_faces = 0;            // faces whose UV triangle overlaps a non-adjacent one
 };
 
-// `uv` has one entry per mesh vertex. Degenerate 3D triangles are skipped.
-Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv);
+// `uv` has one entry per mesh vertex. Degenerate 3D triangles are skipped. uv_rounding: the
+// coordinate error of the UVs as stored (0 for doubles; 2^-24 for 32-bit floats in [0,1]): two
+// triangles that penetrate each other by no more than a few times that touch (a vertex of one on
+// an edge of the other, across a chart's boundary, rounded either way), they do not overlap.
+Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding = 0);
 
 // Number of faces whose UV triangles overlap the interior of another face's triangle
 // (triangles sharing a vertex are tested for interior overlap only). Grid broad phase.
