@@ -61,13 +61,15 @@ constexpr double kScreenAreaSlack = 0.1;
 constexpr double kCopiesMeet = 1e-5;  // ChartLayout::copies_meet, relative to the layout's size
 using internal::kPlanarTolerance;  // planar charts are laid out by projection: distortion of its square
 constexpr double kMinAreaScale = 1e-4;
-// A chart may be at most this long (packed_extent, at 3D scale) relative to the square root of
-// the mesh's surface area: the side of a square atlas filled to 64% is 1.25 of it.
+// A merged chart may be at most this long (packed_extent, at 3D scale) relative to the square
+// root of the mesh's surface area (the side of a square atlas filled to 64% is 1.25 of it),
+// unless it is less than kLongAspect times longer than wide (a plate with its hole).
 constexpr double kMaxExtent = 1.0;
 constexpr double kLongAspect = 2.0;
 // The second, verified merge round only puts charts of at most this fraction of a union's faces
-// into their neighbours (2CylinderEngine at padding 1: 0.1 -> 1355 charts, packing efficiency
-// 0.554; 0.2 -> 1234, 0.539; 0.3 -> 1148, 0.520; any -> 1017, 0.508).
+// into their neighbours (2CylinderEngine at padding 1, with cuts and strips: 0 (no round) ->
+// 1295 charts, packing efficiency 0.576; 0.05 -> 1252, 0.575; 0.1 -> 1207, 0.576; 0.2 -> 1109,
+// 0.568).
 constexpr double kSecondRoundSmallerFraction = 0.1;
 // Packing splits (see parameterize_atlas): a chart "spans" the atlas when its extent reaches
 // this fraction of the resolution; a split is kept when the efficiency grows by this factor.
@@ -81,7 +83,9 @@ constexpr double kStripAspect = 6;
 constexpr double kStripMinFraction = 0.3;
 constexpr double kStripPieceAspect = 3;
 constexpr double kStripPieceFraction = 0.3;
-// The last packing's retries per scale and candidate columns per chart width (PackSearch).
+// The last packing's retries per scale and candidate columns per chart width (PackSearch;
+// 2CylinderEngine: 8 columns 0.572, 12 0.569, 16 0.576; 2 retries 0.572, 4 0.576, 6 0.576 and
+// 10% slower).
 constexpr int kDenseRetries = 4;
 constexpr int kDenseColumns = 16;
 // The trial packings of charts split for packing only decide whether to keep the split: their
