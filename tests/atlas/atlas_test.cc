@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -521,6 +522,26 @@ TEST(AtlasPacking, SmallChartsFillARingsHole) {
   EXPECT_GE(inside, kSquares / 2) << "squares inside the ring: " << inside << " of " << kSquares;
 }
 
+// Two triangles per grid cell (i, j) of [0, ni) x [0, nj), corners v(i, j), except where skip(i, j).
+template <typename Vertex, typename Skip>
+void add_grid_triangles(PolygonMesh* m, int ni, int nj, const Vertex& v, const Skip& skip) {
+  for (int j = 0; j < nj; ++j)
+    for (int i = 0; i < ni; ++i) {
+      if (skip(i, j)) continue;
+      m->add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m->add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+}
+
+// The atlas of m with the default options, checked by expect_valid_atlas.
+void valid_default_atlas(const PolygonMesh& m, const std::string& name, std::optional<Atlas>* out) {
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
+  ASSERT_TRUE(a.ok()) << name << ": " << a.status().ToString();
+  expect_valid_atlas(m, *a, options, name);
+  *out = std::move(a).value();
+}
+
 // A flat square plate with a square hole in the middle (an annulus, k x k grid of quads less the
 // middle ones, triangulated): the normal cone grows it in pieces (a chart never closes around a
 // hole), which merge along one of their shared runs into one chart with a cut, laid out by
@@ -530,17 +551,10 @@ TEST(AtlasCharts, PlateWithAHoleIsOneChart) {
   constexpr int k = 12;
   for (int j = 0; j <= k; ++j)
     for (int i = 0; i <= k; ++i) m.positions.push_back({0.1 * i, 0.1 * j, 0.3 * 0.1 * i});  // tilted plane
-  auto v = [&](int i, int j) { return j * (k + 1) + i; };
-  for (int j = 0; j < k; ++j)
-    for (int i = 0; i < k; ++i) {
-      if (i >= 4 && i < 8 && j >= 4 && j < 8) continue;  // the hole
-      m.add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
-      m.add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
-    }
-  AtlasOptions options;
-  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
-  ASSERT_TRUE(a.ok()) << a.status().ToString();
-  expect_valid_atlas(m, *a, options, "plate with a hole");
+  add_grid_triangles(&m, k, k, [&](int i, int j) { return j * (k + 1) + i; },
+                     [](int i, int j) { return i >= 4 && i < 8 && j >= 4 && j < 8; });  // the hole
+  std::optional<Atlas> a;
+  ASSERT_NO_FATAL_FAILURE(valid_default_atlas(m, "plate with a hole", &a));
   EXPECT_EQ(a->charts, 1);
   ASSERT_EQ(a->chart_stats.size(), 1u);
   EXPECT_EQ(a->chart_stats[0].summary.algorithm, "projection");
@@ -569,16 +583,10 @@ TEST(AtlasCharts, TubeUnrollsIntoOneStrip) {
       const double t = 2 * M_PI * i / kAround;
       m.positions.push_back({std::cos(t), std::sin(t), 0.5 * j});
     }
-  auto v = [&](int i, int j) { return j * kAround + i % kAround; };
-  for (int j = 0; j < kAlong; ++j)
-    for (int i = 0; i < kAround; ++i) {
-      m.add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
-      m.add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
-    }
-  AtlasOptions options;
-  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
-  ASSERT_TRUE(a.ok()) << a.status().ToString();
-  expect_valid_atlas(m, *a, options, "tube");
+  add_grid_triangles(&m, kAround, kAlong, [&](int i, int j) { return j * kAround + i % kAround; },
+                     [](int, int) { return false; });
+  std::optional<Atlas> a;
+  ASSERT_NO_FATAL_FAILURE(valid_default_atlas(m, "tube", &a));
   EXPECT_EQ(a->charts, 1);
   EXPECT_LT(a->metrics.angle_error_mean_rad, 1e-6);
   EXPECT_GT(a->metrics.area_ratio_mean, 0.999999);
