@@ -92,6 +92,10 @@ constexpr int kDenseColumns = 16;
 // scale to 2% (which makes the decision conservative: the packing they are compared with is
 // found to 1%).
 constexpr double kTrialPrecision = 1.02;
+// Meshes of more faces than kLargeMeshFaces grow charts of at most 1 / kLargeMeshCharts of them
+// (and kLargeMeshFaces / 8 at least).
+constexpr std::size_t kLargeMeshFaces = 200000;
+constexpr std::size_t kLargeMeshCharts = 40;
 
 // min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
 // are degenerate in 3D are skipped; a flipped triangle gives a negative value.
@@ -490,14 +494,24 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     grower.set_face_normals(std::move(normals));
   }
   std::vector<internal::Chart> initial;
-  for (auto& faces : grower.segment(internal::ChartingParams{})) initial.push_back({std::move(faces), {}});
+  // Large meshes grow charts of at most a fraction of their faces: each chart's solve grows faster
+  // than its size, and a large chart that overlaps itself is only found out after its screening
+  // solve (the 1M-face torus: 8 grown charts of up to 416k faces, 13 of them or their pieces
+  // split again after screening).
+  internal::ChartingParams charting;
+  internal::MergeParams merging;
+  if (r.mesh.num_faces() > kLargeMeshFaces) {
+    charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 8, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
+    merging.max_faces = charting.max_chart_faces;
+  }
+  for (auto& faces : grower.segment(charting)) initial.push_back({std::move(faces), {}});
   const int grown = static_cast<int>(initial.size());
   // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
   // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
   // two charts it was made of.
   internal::ChartMerges merges;
   if (!digital) {
-    merges = grower.merge(std::move(initial), internal::MergeParams{});
+    merges = grower.merge(std::move(initial), merging);
   } else {
     merges.children.assign(initial.size(), {-1, -1});
     merges.own_cuts.assign(initial.size(), {});
@@ -628,7 +642,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     for (int root : merges.roots) todo.push_back({merges.chart(root), !screen, root, nullptr});
     if (Status s = flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
   }
-  int second_merges = 0;
+  int second_merges = 0, second_cut_merges = 0;
   if (!digital && done.size() > 1) {
     // Second round: the laid-out charts (split pieces and charts taken apart included) merge
     // again, each union verified by its screening layout before it is kept.
@@ -637,6 +651,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     internal::MergeParams params;
     params.max_verified_faces = 4 * static_cast<long>(r.mesh.num_faces());
     params.max_smaller_fraction = kSecondRoundSmallerFraction;
+    params.max_faces = merging.max_faces;
     std::unordered_map<int, ChartLayout> known;
     std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
     internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
@@ -649,6 +664,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       return true;
     });
     second_merges = again.merges;
+    second_cut_merges = again.cut_merges;
     total -= again.merges;
     std::deque<Todo> todo;
     for (std::size_t k = 0; k < done.size(); ++k) known.emplace(static_cast<int>(k), std::move(done[k]));
@@ -923,7 +939,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                           " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
                           std::to_string(planar) + " single faces laid flat, " +
                           std::to_string(projected) + " planar charts projected; " +
-                          std::to_string(merges.cut_merges) + " merges along one of several shared runs)");
+                          std::to_string(merges.cut_merges + second_cut_merges) + " merges along one of several shared runs)");
   if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));
   for (const auto& n : notes) summary.notes.push_back(n);
   for (const auto& n : packed->notes) summary.notes.push_back(n);

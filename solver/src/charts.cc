@@ -128,7 +128,7 @@ void ChartGrower::grow(int chart, std::vector<int>* members, double cos_cone, do
   Vec3d n = axis();
   for (int f : *members) push_neighbours(f, n);
   double used = 0;  // curvature of the chart's interior (members given: counted as we go)
-  while (!queue.empty()) {
+  while (!queue.empty() && (max_grow_ == 0 || members->size() < max_grow_)) {
     const int g = queue.top().second;
     queue.pop();
     if (chart_[g] != -1) continue;
@@ -183,6 +183,7 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
   const double cos_cone = std::cos(params.cone_deg * M_PI / 180);
   const double cos_relaxed = std::cos(params.relaxed_cone_deg * M_PI / 180);
   std::fill(chart_.begin(), chart_.end(), -1);
+  max_grow_ = params.max_chart_faces > 0 ? static_cast<std::size_t>(params.max_chart_faces) : 0;
   std::vector<std::vector<int>> charts;
   std::vector<int> component(nf, -1);
   std::vector<int> comp;
@@ -236,6 +237,7 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
       grow(id, &charts.back(), cos_relaxed);
     }
   }
+  max_grow_ = 0;
   // Renumber without the emptied charts.
   std::vector<std::vector<int>> out;
   for (auto& c : charts) {
@@ -492,6 +494,7 @@ ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& par
     const int small = node[cand.a].faces <= node[cand.b].faces ? cand.a : cand.b;
     const int large = small == cand.a ? cand.b : cand.a;
     if (node[small].faces > params.max_smaller_fraction * (node[small].faces + node[large].faces)) continue;
+    if (params.max_faces > 0 && node[small].faces + node[large].faces > params.max_faces) continue;
     // A chart with cuts stays planar: laid out by projection, both sides of each cut fall on the
     // same points; in a curved union they would only nearly meet.
     const bool union_planar = coplanar(node[small], node[large]);

@@ -25,6 +25,7 @@ struct ChartingParams {
   double cone_deg = 66;          // face normals within this angle of the chart's mean normal
   double relaxed_cone_deg = 85;  // when tiny charts are absorbed by their neighbours
   int min_chart_faces = 12;      // charts with fewer faces are dissolved into their neighbours
+  int max_chart_faces = 0;       // a chart stops growing at this many faces (0: no limit)
   // Developable growth: a face may also join, whatever its normal, while the summed |angle
   // defect| (discrete Gaussian curvature) of the chart's interior vertices stays below this
   // (a flat-sided box unfolds into one net). Off (0) by default: on CAD parts (2CylinderEngine)
@@ -46,6 +47,8 @@ struct MergeParams {
   // Only unions whose smaller chart has at most this fraction of their faces (1 = any): small
   // charts into their neighbours, not two large charts into one irregular one.
   double max_smaller_fraction = 1;
+  // Only unions of at most this many faces (0: no limit).
+  int max_faces = 0;
 };
 
 // A chart: repaired faces and its cuts, edges between two of its faces that are seams all the
@@ -125,6 +128,7 @@ class ChartGrower {
   std::vector<int> stamp_[2];  // per vertex: the stamp of the chart that last touched it
   int next_stamp_ = 0;
   int next_chart_ = 0;         // ids for the pieces of split charts
+  std::size_t max_grow_ = 0;   // segment()'s max_chart_faces while it grows, else 0
 };
 
 }  // namespace unfold::internal

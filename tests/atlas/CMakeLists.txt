@@ -1,5 +1,7 @@
 # The atlas path: repair, charts, packing (unfold/atlas.h), with independent layout checks.
 unfold_add_test(atlas_test SOURCES atlas_test.cc LIBS unfold_solver unfold_io unfold_json)
+# (The chart growing tests reach into solver/src for the internal stage.)
+target_include_directories(atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 
 # bench/atlas_vs_xatlas.sh measures both tools' glTF outputs with this one program.
 add_executable(atlas_measure ${CMAKE_SOURCE_DIR}/bench/atlas_measure.cc)

@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "atlas_check.h"
+#include "charts.h"
+#include "repair.h"
 #include "unfold/atlas.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/io/mesh_io.h"
@@ -591,6 +593,46 @@ TEST(AtlasCharts, TubeUnrollsIntoOneStrip) {
   EXPECT_LT(a->metrics.angle_error_mean_rad, 1e-6);
   EXPECT_GT(a->metrics.area_ratio_mean, 0.999999);
   EXPECT_EQ(a->metrics.overlapping_faces, 0);
+}
+
+// Large meshes grow charts of a bounded size (parameterize_atlas sets the bound above 200k
+// faces): on a torus every grown chart, and every merge, stays within max_chart_faces, the
+// charts cover the mesh and are discs; unbounded, the normal cone grows larger ones.
+TEST(AtlasCharts, GrowthStopsAtMaxChartFaces) {
+  PolygonMesh m;
+  constexpr int kAround = 48, kTube = 24;
+  for (int j = 0; j < kTube; ++j)
+    for (int i = 0; i < kAround; ++i) {
+      const double u = 2 * M_PI * i / kAround, v = 2 * M_PI * j / kTube;
+      m.positions.push_back({(2 + std::cos(v)) * std::cos(u), (2 + std::cos(v)) * std::sin(u), std::sin(v)});
+    }
+  add_grid_triangles(&m, kAround, kTube, [&](int i, int j) { return (j % kTube) * kAround + i % kAround; },
+                     [](int, int) { return false; });
+  StatusOr<internal::RepairedMesh> r = internal::repair_mesh(m);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  constexpr int kMax = 100;
+  std::size_t largest_unbounded = 0;
+  {
+    internal::ChartGrower grower(*r);
+    for (const auto& c : grower.segment(internal::ChartingParams{})) largest_unbounded = std::max(largest_unbounded, c.size());
+  }
+  EXPECT_GT(largest_unbounded, static_cast<std::size_t>(kMax));
+  internal::ChartGrower grower(*r);
+  internal::ChartingParams params;
+  params.max_chart_faces = kMax;
+  std::vector<internal::Chart> charts;
+  std::vector<int> covered(r->mesh.num_faces(), 0);
+  for (auto& c : grower.segment(params)) {
+    EXPECT_LE(c.size(), static_cast<std::size_t>(kMax));
+    EXPECT_TRUE(grower.is_disc(c));
+    for (int f : c) ++covered[f];
+    charts.push_back({std::move(c), {}});
+  }
+  for (int n : covered) EXPECT_EQ(n, 1);
+  internal::MergeParams merging;
+  merging.max_faces = kMax;
+  const internal::ChartMerges merges = grower.merge(std::move(charts), merging);
+  for (int root : merges.roots) EXPECT_LE(merges.chart(root).faces.size(), static_cast<std::size_t>(kMax));
 }
 
 }  // namespace
