@@ -155,6 +155,16 @@ int next_bit(const std::uint64_t* w, int nw, int from, bool set) {
   }
 }
 
+// Sets bits lo..hi of w.
+void set_bits(std::uint64_t* w, int lo, int hi) {
+  for (int y = lo; y <= hi;) {
+    const int i = y >> 6, b = y & 63;
+    const int n = std::min(64 - b, hi - y + 1);
+    w[i] |= (n == 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << n) - 1)) << b;
+    y += n;
+  }
+}
+
 // Appends the runs of set bits of one column (nw words) to out as row intervals grown by
 // `grow` rows on each side, merged with the last one (from index `first` on) where they touch.
 void append_runs(const std::uint64_t* w, int nw, int grow, std::vector<Interval>* out, std::size_t first) {
@@ -203,15 +213,7 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
   // Raw texels as one bit column per texel column.
   std::vector<std::uint64_t> bits(static_cast<std::size_t>(fp.width) * nw, 0);
   auto set_rows = [&](int col, int lo, int hi) {
-    lo = std::max(lo, 0);
-    hi = std::min(hi, height - 1);
-    std::uint64_t* wc = &bits[static_cast<std::size_t>(col) * nw];
-    for (int y = lo; y <= hi;) {
-      const int i = y >> 6, b = y & 63;
-      const int n = std::min(64 - b, hi - y + 1);
-      wc[i] |= (n == 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << n) - 1)) << b;
-      y += n;
-    }
+    set_bits(&bits[static_cast<std::size_t>(col) * nw], std::max(lo, 0), std::min(hi, height - 1));
   };
   std::vector<Vec2d> placed(c.p.size());
   for (std::size_t v = 0; v < c.p.size(); ++v) placed[v] = place_point(c, c.p[v], s, rot, pad);
@@ -313,16 +315,8 @@ class Occupancy {
 
   // Sets rows lo..hi (clipped to the atlas) of column col.
   void fill(int col, int lo, int hi) {
-    lo = std::max(lo, 0);
-    hi = std::min(hi, res_ - 1);
     std::uint64_t* w = &bits_[static_cast<std::size_t>(col) * words_];
-    for (int y = lo; y <= hi;) {
-      const int i = y >> 6, b = y & 63;
-      const int n = std::min(64 - b, hi - y + 1);
-      const std::uint64_t mask = (n == 64 ? ~std::uint64_t{0} : ((std::uint64_t{1} << n) - 1)) << b;
-      w[i] |= mask;
-      y += n;
-    }
+    set_bits(w, std::max(lo, 0), std::min(hi, res_ - 1));
     int& f = floor_[col];
     while (f < res_ && ((w[f >> 6] >> (f & 63)) & 1)) ++f;
   }
