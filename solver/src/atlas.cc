@@ -176,7 +176,7 @@ class Flattener {
   Flattener(const RepairedMesh& r, const ChartGrower& grower, bool digital, double min_tangent_cos,
             const ProgressCallback& progress)
       : r_(r), grower_(grower), digital_(digital), min_tangent_cos_(min_tangent_cos), progress_(progress),
-        local_of_(r.mesh.face_indices.size(), -1), wedge_(r.mesh.face_indices.size()),
+        local_of_(r.mesh.face_indices.size(), -1), wedges_(r),
         cut_(r.mesh.face_indices.size(), 0), in_chart_(r.mesh.num_faces(), 0) {}
 
   // Lays out one chart: the core method, a single face in its own plane, or a planar chart
@@ -190,21 +190,14 @@ class Flattener {
     out.cuts = chart.cuts;
     for (int f : faces) in_chart_[f] = 1;
     for (int c : chart.cuts) cut_[c] = 1;
-    // Wedges: union-find over the chart's corners across its glued edges.
-    auto root = [&](int c) {
-      int w = c;
-      while (wedge_[w] != w) w = wedge_[w];
-      while (wedge_[c] != w) c = std::exchange(wedge_[c], w);
-      return w;
-    };
+    // Wedges: the chart's corners joined across its glued edges.
+    auto root = [&](int c) { return wedges_.of(c); };
     for (int f : faces)
-      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) wedge_[c] = c;
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) wedges_.reset(c);
     for (int f : faces)
       for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
         const int o = r_.opposite[c];
-        if (o < c || cut_[c] || !in_chart_[r_.corner_face[o]]) continue;
-        wedge_[root(c)] = root(internal::next_corner(m, r_.corner_face, o));
-        wedge_[root(internal::next_corner(m, r_.corner_face, c))] = root(o);
+        if (o > c && !cut_[c] && in_chart_[r_.corner_face[o]]) wedges_.glue(c);
       }
     PolygonMesh cm;
     std::vector<int> face;
@@ -241,9 +234,9 @@ class Flattener {
     // both sides of a cut on the same points.
     if (!digital_ && options.boundary == BoundaryMode::kFree && options.weights.circle == 0 &&
         options.pins.empty()) {
-      const Vec3d n = plane_normal(cm, faces);
-      if (n[0] != 0 || n[1] != 0 || n[2] != 0) {
-        out.uv = planar_layout(cm, n);
+      const ChartGrower::Plane plane = grower_.plane(faces);
+      if (plane.planar) {
+        out.uv = planar_layout(cm, plane.normal);
         out.result.metrics = compute_metrics(cm, out.uv);
         if (out.result.metrics.flipped_faces == 0 && out.result.metrics.overlapping_faces == 0) {
           out.projected = true;
@@ -302,31 +295,6 @@ class Flattener {
     return false;
   }
 
-  // The unit normal of the plane a chart lies in (its area-weighted mean face normal), when
-  // every vertex lies within kPlanarTolerance of its diagonal from the plane through the
-  // centroid; else zero.
-  Vec3d plane_normal(const PolygonMesh& cm, const std::vector<int>& faces) const {
-    Vec3d n{0, 0, 0};
-    for (int f : faces)
-      for (int d = 0; d < 3; ++d) n[d] += grower_.face_areas()[f] * grower_.own_face_normals()[f][d];
-    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (!(len > 0)) return {0, 0, 0};
-    n = {n[0] / len, n[1] / len, n[2] / len};
-    Vec3d lo = cm.positions[0], hi = cm.positions[0], c{0, 0, 0};
-    for (const Vec3d& p : cm.positions)
-      for (int d = 0; d < 3; ++d) {
-        lo[d] = std::min(lo[d], p[d]);
-        hi[d] = std::max(hi[d], p[d]);
-        c[d] += p[d] / static_cast<double>(cm.positions.size());
-      }
-    const double diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                                      (hi[2] - lo[2]) * (hi[2] - lo[2]));
-    for (const Vec3d& p : cm.positions)
-      if (std::fabs((p[0] - c[0]) * n[0] + (p[1] - c[1]) * n[1] + (p[2] - c[2]) * n[2]) > kPlanarTolerance * diagonal)
-        return {0, 0, 0};
-    return n;
-  }
-
   static std::vector<Vec2d> planar_layout(const PolygonMesh& cm, const Vec3d& n) {
     const Vec3d& o = cm.positions[0];
     Vec3d u{cm.positions[1][0] - o[0], cm.positions[1][1] - o[1], cm.positions[1][2] - o[2]};
@@ -376,7 +344,7 @@ class Flattener {
   const double min_tangent_cos_;
   const ProgressCallback& progress_;
   std::vector<int> local_of_;  // per wedge (its root corner): the local vertex, -1 between calls
-  std::vector<int> wedge_;     // union-find over corners (only the current chart's are set)
+  internal::Wedges wedges_;    // over corners (only the current chart's are reset and used)
   std::vector<char> cut_, in_chart_;
 };
 
@@ -745,8 +713,6 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       bool cut = c.cuts.empty() && !c.planar && ax.length >= kStripAspect * ax.width &&
                  ax.length * per_unit >= kStripMinFraction * res && k >= 2 && c.faces.size() >= 2 * static_cast<std::size_t>(k);
       std::vector<std::vector<int>> bins;
-      if (internal::trace_enabled() && ax.length >= kStripAspect * ax.width)
-        std::fprintf(stderr, "[unfold] strip? faces %zu cuts %zu len %.1f texels width %.1f k %d\n", c.faces.size(), c.cuts.size(), ax.length * per_unit, ax.width * per_unit, k);
       if (cut) {
         // By each face's UV centroid along the long axis.
         double lo = 1e300, hi = -1e300;

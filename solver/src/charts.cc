@@ -17,6 +17,11 @@ namespace {
 
 double dot(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
+double diagonal(const Vec3d& lo, const Vec3d& hi) {
+  const Vec3d d{hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
+  return std::sqrt(dot(d, d));
+}
+
 }  // namespace
 
 ChartGrower::ChartGrower(const RepairedMesh& mesh) : r_(mesh) {
@@ -177,6 +182,40 @@ bool ChartGrower::is_disc(const std::vector<int>& faces) const {
   return c == start && steps + 1 == boundary;
 }
 
+ChartGrower::Plane ChartGrower::plane(const std::vector<int>& faces) const {
+  const PolygonMesh& m = r_.mesh;
+  Plane pl;
+  Vec3d n{0, 0, 0};
+  pl.lo = {1e300, 1e300, 1e300};
+  pl.hi = {-1e300, -1e300, -1e300};
+  for (int f : faces) {
+    for (int d = 0; d < 3; ++d) n[d] += area_[f] * own_face_normals()[f][d];
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
+      for (int d = 0; d < 3; ++d) {
+        pl.lo[d] = std::min(pl.lo[d], m.positions[m.face_indices[c]][d]);
+        pl.hi[d] = std::max(pl.hi[d], m.positions[m.face_indices[c]][d]);
+      }
+  }
+  const double len = std::sqrt(dot(n, n));
+  if (!(len > 0) || faces.empty()) return pl;
+  pl.normal = {n[0] / len, n[1] / len, n[2] / len};
+  // Through the centroid of the distinct corners.
+  std::unordered_set<int> seen;
+  Vec3d centroid{0, 0, 0};
+  for (int f : faces)
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
+      if (seen.insert(m.face_indices[c]).second)
+        for (int d = 0; d < 3; ++d) centroid[d] += m.positions[m.face_indices[c]][d];
+  for (double& x : centroid) x /= static_cast<double>(seen.size());
+  pl.offset = dot(pl.normal, centroid);
+  const double tol = kPlanarTolerance * diagonal(pl.lo, pl.hi);
+  pl.planar = true;
+  for (int f : faces)
+    for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1] && pl.planar; ++c)
+      pl.planar = std::fabs(dot(pl.normal, m.positions[m.face_indices[c]]) - pl.offset) <= tol;
+  return pl;
+}
+
 std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params) {
   const PolygonMesh& m = r_.mesh;
   const int nf = static_cast<int>(m.num_faces());
@@ -298,19 +337,9 @@ ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& par
       cut[c] = 1;
       if (r_.opposite[c] >= 0) cut[r_.opposite[c]] = 1;
     }
-  std::vector<int> wedge(nc);
-  for (int c = 0; c < nc; ++c) wedge[c] = c;
-  auto wedge_of = [&](int c) {
-    int root = c;
-    while (wedge[root] != root) root = wedge[root];
-    while (wedge[c] != root) c = std::exchange(wedge[c], root);
-    return root;
-  };
-  auto glue = [&](int c) {  // joins the wedges at both ends of half-edge c and its opposite
-    const int o = r_.opposite[c];
-    wedge[wedge_of(c)] = wedge_of(next(o));
-    wedge[wedge_of(next(c))] = wedge_of(o);
-  };
+  Wedges wedges(r_);
+  auto wedge_of = [&](int c) { return wedges.of(c); };
+  auto glue = [&](int c) { wedges.glue(c); };
   for (int f = 0; f < nf; ++f)
     for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
       const int o = r_.opposite[c];
@@ -341,41 +370,22 @@ ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& par
     double perimeter = 0, curvature = 0;
     std::unordered_map<int, Shared> next;  // neighbouring chart -> shared seam
     bool alive = true;
-    bool planar = false;  // all its vertices on one plane (kPlanarTolerance): normal . x = offset
+    bool planar = false;  // all its vertices on one plane (plane()): normal . x = offset
     bool cut = false;     // it has cuts
     Vec3d normal{0, 0, 0}, lo{0, 0, 0}, hi{0, 0, 0};
     double offset = 0;
   };
   std::vector<Node> node(n0);
-  auto diagonal = [](const Vec3d& lo, const Vec3d& hi) {
-    const Vec3d d{hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]};
-    return std::sqrt(dot(d, d));
-  };
   for (int k = 0; k < n0; ++k) {
     Node& nd = node[k];
     nd.faces = static_cast<int>(charts[k].faces.size());
     nd.cut = !charts[k].cuts.empty();
-    Vec3d n{0, 0, 0};
-    nd.lo = {1e300, 1e300, 1e300};
-    nd.hi = {-1e300, -1e300, -1e300};
-    for (int f : charts[k].faces) {
-      for (int d = 0; d < 3; ++d) n[d] += area_[f] * own_face_normals()[f][d];
-      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
-        for (int d = 0; d < 3; ++d) {
-          nd.lo[d] = std::min(nd.lo[d], m.positions[m.face_indices[c]][d]);
-          nd.hi[d] = std::max(nd.hi[d], m.positions[m.face_indices[c]][d]);
-        }
-    }
-    const double len = std::sqrt(dot(n, n));
-    if (!(len > 0) || charts[k].faces.empty()) continue;
-    nd.normal = {n[0] / len, n[1] / len, n[2] / len};
-    const Vec3d& p0 = m.positions[m.face_indices[m.face_offsets[charts[k].faces[0]]]];
-    nd.offset = dot(nd.normal, p0);
-    const double tol = kPlanarTolerance * diagonal(nd.lo, nd.hi);
-    nd.planar = true;
-    for (int f : charts[k].faces)
-      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1] && nd.planar; ++c)
-        nd.planar = std::fabs(dot(nd.normal, m.positions[m.face_indices[c]]) - nd.offset) <= tol;
+    const Plane pl = plane(charts[k].faces);
+    nd.planar = pl.planar;
+    nd.normal = pl.normal;
+    nd.lo = pl.lo;
+    nd.hi = pl.hi;
+    nd.offset = pl.offset;
   }
   // Two planar charts on one plane: normals within kPlanarTolerance radians, plane offsets
   // within its fraction of the union's diagonal.

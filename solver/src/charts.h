@@ -61,6 +61,32 @@ struct Chart {
   std::vector<int> cuts;
 };
 
+// Union-find over the corners of a mesh: a class per wedge, a fan of one vertex's corners
+// joined across the glued edges of a chart (Chart). Corners start alone (reset).
+class Wedges {
+ public:
+  explicit Wedges(const RepairedMesh& r) : r_(r), parent_(r.mesh.face_indices.size()) {
+    for (std::size_t c = 0; c < parent_.size(); ++c) parent_[c] = static_cast<int>(c);
+  }
+  void reset(int c) { parent_[c] = c; }
+  int of(int c) {
+    int root = c;
+    while (parent_[root] != root) root = parent_[root];
+    while (parent_[c] != root) c = std::exchange(parent_[c], root);
+    return root;
+  }
+  // Glues half-edge c to its opposite: joins the wedges at both of its ends.
+  void glue(int c) {
+    const int o = r_.opposite[c];
+    parent_[of(c)] = of(next_corner(r_.mesh, r_.corner_face, o));
+    parent_[of(next_corner(r_.mesh, r_.corner_face, c))] = of(o);
+  }
+
+ private:
+  const RepairedMesh& r_;
+  std::vector<int> parent_;
+};
+
 // A merge forest over the charts given to merge(): nodes [0, n) are those charts; every later
 // node is the union of its two children, which are kept so that a merged chart that distorts or
 // folds falls back to the two charts it was made of. roots: the charts after merging.
@@ -97,6 +123,16 @@ class ChartGrower {
 
   // True when `faces` (edges to other faces count as boundary) form a topological disc.
   bool is_disc(const std::vector<int>& faces) const;
+
+  // The plane of some faces: their area-weighted mean (own) normal, normal . x = offset through
+  // the centroid of their vertices, and their bounding box; planar when every vertex is within
+  // kPlanarTolerance of the box's diagonal from it. Merging and the projection layout both ask it.
+  struct Plane {
+    bool planar = false;
+    Vec3d normal{0, 0, 0}, lo{0, 0, 0}, hi{0, 0, 0};
+    double offset = 0;
+  };
+  Plane plane(const std::vector<int>& faces) const;
 
   const std::vector<Vec3d>& face_normals() const { return normal_; }
   // Replaces the (Newell) face normals that charts grow by, e.g. with the smoothed normals of a
