@@ -89,6 +89,75 @@ int eval_block(const Block& b, const std::vector<cplx>& z, double r[2], double g
   return 0;
 }
 
+// The blocks whose residual is a quadratic polynomial of z (A, C, L, L'): their second
+// derivatives are constant, so the exact Hessian of E is J^T J plus sum_rows s r nabla^2 r
+// (full Newton), where Gauss-Newton keeps only J^T J. Each visits the non-zero entries of
+// nabla^2 r over the block's real coordinates, upper and lower alike: f(c1, c2, value).
+template <typename F>
+void for_each_second_derivative(const Block& b, const F& f) {
+  switch (b.type) {
+    case BlockType::kArea:
+      // r = cross(z1 - z0, z2 - z0) - t: 1/2 dz^T nabla^2 r dz = sum over the cyclic pairs
+      // (k, l) of cross(dz_k, dz_l) = dx_k dy_l - dy_k dx_l.
+      for (int k = 0; k < 3; ++k) {
+        const int l = (k + 1) % 3;
+        f(2 * k, 2 * l + 1, 1.0);
+        f(2 * l + 1, 2 * k, 1.0);
+        f(2 * k + 1, 2 * l, -1.0);
+        f(2 * l, 2 * k + 1, -1.0);
+      }
+      break;
+    case BlockType::kCircle:  // |z0|^2 - 1
+      f(0, 0, 2.0);
+      f(1, 1, 2.0);
+      break;
+    case BlockType::kLength:  // |z0 - z1|^2 - t
+      for (int d = 0; d < 2; ++d) {
+        f(d, d, 2.0);
+        f(2 + d, 2 + d, 2.0);
+        f(d, 2 + d, -2.0);
+        f(2 + d, d, -2.0);
+      }
+      break;
+    case BlockType::kLinear:   // no second derivatives
+    case BlockType::kBarrier:  // not a polynomial: Gauss-Newton only
+      break;
+  }
+}
+
+// The same second-order term as a Hermitian form over the block's complex unknowns:
+// 1/2 dx^T nabla^2 r dx = dz^H M dz, f(k, l, M_kl) for every non-zero entry (both triangles).
+template <typename F>
+void for_each_hermitian_second_derivative(const Block& b, const F& f) {
+  using C = std::complex<double>;
+  switch (b.type) {
+    case BlockType::kArea:
+      // cross(a, b) = Im(conj(a) b) = conj(a) (-i/2) b + conj(b) (i/2) a.
+      for (int k = 0; k < 3; ++k) {
+        const int l = (k + 1) % 3;
+        f(k, l, C(0, -0.5));
+        f(l, k, C(0, 0.5));
+      }
+      break;
+    case BlockType::kCircle:
+      f(0, 0, C(1, 0));
+      break;
+    case BlockType::kLength:
+      f(0, 0, C(1, 0));
+      f(1, 1, C(1, 0));
+      f(0, 1, C(-1, 0));
+      f(1, 0, C(-1, 0));
+      break;
+    case BlockType::kLinear:
+    case BlockType::kBarrier:
+      break;
+  }
+}
+
+bool has_second_derivatives(BlockType t) {
+  return t == BlockType::kArea || t == BlockType::kCircle || t == BlockType::kLength;
+}
+
 double block_energy(const Block& b, const std::vector<cplx>& z) {
   switch (b.type) {
     case BlockType::kLinear: {
@@ -124,16 +193,33 @@ class NormalEquations {
  public:
   explicit NormalEquations(const LeastSquaresProblem& p) : p_(p) { build(); }
 
-  // Fills jtj_ values, grad (J^T r) and returns the energy sum of scale * r^2.
-  double assemble(const std::vector<cplx>& z, Eigen::VectorXd* grad) {
+  // Fills jtj_ values, grad (J^T r) and returns the energy sum of scale * r^2. With `newton`,
+  // jtj_ is half the exact Hessian of E: J^T J plus the second-order term of the quadratic
+  // residuals (for_each_second_derivative).
+  double assemble(const std::vector<cplx>& z, Eigen::VectorXd* grad, bool newton = false) {
     std::fill(jtj_.valuePtr(), jtj_.valuePtr() + jtj_.nonZeros(), 0.0);
     grad->setZero(p_.num_dofs);
-    double energy = 0, r[2], g[2][8], jl[2][16];
+    double energy = 0, r[2], g[2][8], jl[2][16], hl[16][16];
     for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
       const Block& b = p_.blocks[bi];
       const int rows = eval_block(b, z, r, g);
       const double s = std::sqrt(p_.scale[b.term]);
       const int d0 = dof_begin_[bi], nd = dof_begin_[bi + 1] - d0;
+      const bool second = newton && has_second_derivatives(b.type);
+      if (second) {
+        // scale * r * nabla^2 r mapped onto the block's dofs (r: unscaled here).
+        for (int a = 0; a < nd; ++a) std::fill(hl[a], hl[a] + nd, 0.0);
+        const double sr = p_.scale[b.term] * r[0];
+        for_each_second_derivative(b, [&](int c1, int c2, double v) {
+          const int s1 = coord_begin_[bi] + 2 * c1, s2 = coord_begin_[bi] + 2 * c2;
+          for (int t1 = 0; t1 < 2; ++t1) {
+            if (coord_local_[s1 + t1] < 0) continue;
+            for (int t2 = 0; t2 < 2; ++t2)
+              if (coord_local_[s2 + t2] >= 0)
+                hl[coord_local_[s1 + t1]][coord_local_[s2 + t2]] += sr * v * coord_w_[s1 + t1] * coord_w_[s2 + t2];
+          }
+        });
+      }
       for (int row = 0; row < rows; ++row) {
         r[row] *= s;
         energy += r[row] * r[row];
@@ -151,7 +237,7 @@ class NormalEquations {
       double* val = jtj_.valuePtr();
       for (int a = 0; a < nd; ++a)
         for (int c = a; c < nd; ++c) {
-          double v = 0;
+          double v = second ? hl[a][c] : 0.0;
           for (int row = 0; row < rows; ++row) v += jl[row][a] * jl[row][c];
           val[*pos++] += v;
         }
@@ -365,24 +451,51 @@ class ComplexPreconditioner {
           exact_ = false;
     }
     build_pattern();
+    llt_.cholmod().print = 0;
     TraceTimer t("complex analyze");
     llt_.analyzePattern(M_);
     if (trace_enabled()) std::fprintf(stderr, "[unfold] complex n %d nnz(L) %.0f flops %.3g\n", m_, llt_.cholmod().lnz, llt_.cholmod().fl);
   }
 
   // Assembles the complex-linear part of J^T J + lambda D at z and factorises it.
-  bool factorize(const std::vector<cplx>& z, double lambda, const Eigen::VectorXd& D) {
+  // With `newton`, the Hermitian second-order term of the quadratic residuals is added
+  // (for_each_hermitian_second_derivative): the Hermitian part of half the exact Hessian.
+  bool factorize(const std::vector<cplx>& z, double lambda, const Eigen::VectorXd& D, bool newton = false) {
     TraceTimer t("complex factorize");
+    assemble(z, lambda, D, newton);
+    llt_.factorize(M_);
+    return llt_.info() == Eigen::Success;
+  }
+
+  // The matrix factorize() factorises (upper triangle), and the real dofs of its variables.
+  const CSpMat& matrix() const { return M_; }
+  const std::vector<std::array<int, 2>>& real_of() const { return real_of_; }
+
+  void assemble(const std::vector<cplx>& z, double lambda, const Eigen::VectorXd& D, bool newton) {
     std::complex<double>* val = M_.valuePtr();
     std::fill(val, val + M_.nonZeros(), std::complex<double>(0));
     double r[2], g[2][8];
-    std::complex<double> w[8];
+    std::complex<double> w[8], ml[8][8];
     for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
       const Block& b = p_.blocks[bi];
       const double s = p_.scale[b.term];
       if (s == 0) continue;
       const int rows = eval_block(b, z, r, g);
       const int d0 = local_begin_[bi], nd = local_begin_[bi + 1] - d0;
+      if (newton && has_second_derivatives(b.type)) {
+        for (int a = 0; a < nd; ++a) std::fill(ml[a], ml[a] + nd, std::complex<double>(0));
+        const double sr = 2 * s * r[0];  // dx^T (s r nabla^2 r) dx = 2 s r dz^H M dz
+        for_each_hermitian_second_derivative(b, [&](int k, int l, std::complex<double> m) {
+          const CMap &ck = cmap_[b.var[k]], &cl = cmap_[b.var[l]];
+          for (int q = 0; q < ck.n; ++q)
+            for (int q2 = 0; q2 < cl.n; ++q2)
+              ml[local_index_[map_begin_[bi] + 2 * k + q]][local_index_[map_begin_[bi] + 2 * l + q2]] +=
+                  sr * ck.w[q] * cl.w[q2] * m;
+        });
+        const int* pos = &pos_[pos_begin_[bi]];
+        for (int a = 0; a < nd; ++a)
+          for (int c = a; c < nd; ++c) val[*pos++] += ml[a][c];
+      }
       for (int row = 0; row < rows; ++row) {
         std::fill(w, w + nd, std::complex<double>(0));
         for (int k = 0; k < b.nz; ++k) {
@@ -405,8 +518,6 @@ class ComplexPreconditioner {
         }
       val[diag_[k]] += lambda * dsum / std::max(count, 1);
     }
-    llt_.factorize(M_);
-    return llt_.info() == Eigen::Success;
   }
 
   bool exact() const { return exact_; }
@@ -569,6 +680,7 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
   Eigen::VectorXd g;
   ne.assemble(z, &g);
   Cholesky llt;
+  llt.cholmod().print = 0;  // singularity is reported below
   llt.compute(ne.jtj());
   if (llt.info() != Eigen::Success) return SolverFailed(singular);
   return refine_linear_solution(p, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt.solve(r); }, x);
@@ -582,12 +694,21 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
 // Levenberg-Marquardt's acceptance test still guards (on camel_b's safeguard stages inexact
 // steps also end lower than steps solved to 1e-8: E = 8.9e4 against 1.6e5).
 constexpr int kBlockedSteps = 8;
+// Gauss-Newton steps whose relative decreases shrink by less than this ratio (linear
+// convergence) hand over to full Newton.
+constexpr double kNewtonSwitchRatio = 0.25;
+// ... unless the remaining decrease is near the tolerance already (a few more steps suffice).
+constexpr double kNewtonMinDecrease = 10;
+// Gain ratio (actual / predicted decrease) from which a step's decrease says how near the
+// minimum is.
+constexpr double kTrustedGain = 0.25;
 constexpr double kNegligibleEnergyPerBlock = 1e-12;
 
 class DampedSolver {
  public:
   DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos)
       : H_(*H), diag_pos_(diag_pos) {
+    llt_.cholmod().print = 0;  // a matrix that is not positive definite is reported by info()
     if (p.num_dofs >= kComplexMinDofs)
       complex_ = std::make_unique<ComplexPreconditioner>(p);
   }
@@ -604,7 +725,7 @@ class DampedSolver {
       // The kept factorisation first (from an earlier iterate), a fresh one if CG is too slow.
       for (int attempt = 0; attempt < 2; ++attempt) {
         if (complex_point_ < 0 || attempt == 1) {
-          complex_ok_ = complex_->factorize(z, lambda, D);
+          complex_ok_ = complex_->factorize(z, lambda, D, newton_);
           complex_point_ = point;
           if (!complex_ok_) break;
         }
@@ -640,6 +761,7 @@ class DampedSolver {
     return dx->allFinite();
   }
   int factorizations() const { return factorizations_; }
+  void set_newton(bool n) { newton_ = n; }
   // Inexact Newton forcing term: CG's relative residual target for the next solves (clamped).
   void set_forcing(double eta) { forcing_ = std::clamp(eta, kMinForcing, kMaxForcing); }
 
@@ -680,6 +802,7 @@ class DampedSolver {
   static constexpr int kMaxComplexCg = 40;
   static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
   double forcing_ = 1e-3;
+  bool newton_ = false;
   SpMat& H_;
   const std::vector<int>& diag_pos_;
   std::unique_ptr<ComplexPreconditioner> complex_;
@@ -714,6 +837,14 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   p.to_z(*x, &z);
   const bool barrier = opt.prevent_flips && !p.flip_triangles.empty() && count_flips(p, z) == 0;
   Eigen::VectorXd g, D(p.num_dofs), dx;
+  // Full Newton: once Gauss-Newton converges only linearly (a large-residual minimum, where A
+  // holds most of E: charts of a curved closed surface took up to 200 Gauss-Newton steps that
+  // each lowered E by 0.5%), the second-order term of the quadratic residuals joins J^T J, the
+  // exact Hessian. Where it is not positive definite, Gauss-Newton for the rest of the solve.
+  bool newton_possible = false;
+  for (const Block& b : p.blocks)
+    if (has_second_derivatives(b.type) && p.scale[b.term] != 0) newton_possible = true;
+  bool newton = false, newton_tried = false;
   double energy = ne.assemble(z, &g);
   SpMat& H = ne.jtj();
   DampedSolver solver(p, &H, ne.diagonal());
@@ -726,7 +857,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   result.termination = Termination::kMaxIterations;
   for (int it = 1; it <= opt.max_iterations; ++it) {
     if (!fresh) {
-      energy = ne.assemble(z, &g);
+      energy = ne.assemble(z, &g, newton);
       fresh = true;
     }
     // Converged at once when E is negligible: below kNegligibleEnergyPerBlock per residual
@@ -737,13 +868,26 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       break;
     }
     // Marquardt scaling by the diagonal, floored so that no variable is left undamped.
-    double max_diag = 0;
-    for (int d = 0; d < p.num_dofs; ++d) max_diag = std::max(max_diag, H.valuePtr()[ne.diagonal()[d]]);
-    for (int d = 0; d < p.num_dofs; ++d) D[d] = std::max(H.valuePtr()[ne.diagonal()[d]], 1e-12 * max_diag);
+    auto marquardt_scaling = [&] {
+      double max_diag = 0;
+      for (int d = 0; d < p.num_dofs; ++d) max_diag = std::max(max_diag, H.valuePtr()[ne.diagonal()[d]]);
+      for (int d = 0; d < p.num_dofs; ++d) D[d] = std::max(H.valuePtr()[ne.diagonal()[d]], 1e-12 * max_diag);
+    };
+    marquardt_scaling();
     bool accepted = false;
-    double alpha = 1, e_new = energy;
+    double alpha = 1, e_new = energy, gain = 0;
     while (!accepted) {
-      if (solver.solve(z, point, D, lambda, g, &dx)) {
+      const bool solved = solver.solve(z, point, D, lambda, g, &dx);
+      if (!solved && newton) {
+        // The exact Hessian is indefinite here: Gauss-Newton from now on.
+        newton = false;
+        solver.set_newton(false);
+        energy = ne.assemble(z, &g);
+        marquardt_scaling();
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
+        continue;
+      }
+      if (solved) {
         alpha = 1;
         if (barrier) {
           step_to_dz(p, dx, &dz);
@@ -764,6 +908,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         const double rho = predicted > 0 ? (energy - e_new) / predicted : -1;
         if (e_new < energy && rho > 0) {
           accepted = true;
+          gain = rho;
           *x = x_new;
           z.swap(z_new);
           ++point;
@@ -787,8 +932,8 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     }
     result.records.push_back({it, e_new, alpha, lambda});
     if (trace_enabled())
-      std::fprintf(stderr, "[unfold] iteration %d: E %.10g (relative decrease %.2e), step %.3g, lambda %.2e\n", it, e_new,
-                   (energy - e_new) / energy, alpha, lambda);
+      std::fprintf(stderr, "[unfold] iteration %d: E %.10g (relative decrease %.2e), step %.3g, lambda %.2e, gain %.3f\n",
+                   it, e_new, (energy - e_new) / energy, alpha, lambda, gain);
     const double decrease = energy - e_new;
     fresh = false;
     if (progress && !progress({Stage::kSolving, it, e_new})) {
@@ -799,14 +944,26 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     // Converged: an unblocked step that barely lowers E, or that barely moves the layout; or
     // two full steps in a row whose relative decreases shrink so fast (ratio q <= 0.1, the
     // Gauss-Newton regime) that the next one, about q times this one, would be below the
-    // tolerance: computing it would only confirm convergence.
+    // tolerance: computing it would only confirm convergence. The decrease tests need a step
+    // whose decrease the quadratic model predicted (gain ratio >= kTrustedGain): a small decrease
+    // the model overestimated 50-fold says the model is off, not that the minimum is near (a
+    // torus strip "converged" there at an energy 6% above its minimum).
     const double moved = alpha * dx.lpNorm<Eigen::Infinity>() / std::max(x->lpNorm<Eigen::Infinity>(), 1e-300);
     const double rel_decrease = decrease / (energy + decrease);
     const double q = previous_full_step_decrease > 0 ? rel_decrease / previous_full_step_decrease : 1.0;
-    if (alpha == 1 && (rel_decrease <= opt.tolerance || moved <= 1e-2 * opt.tolerance ||
-                       (q <= 0.1 && q * rel_decrease <= opt.tolerance))) {
+    const bool trusted = gain >= kTrustedGain;
+    if (alpha == 1 && (moved <= 1e-2 * opt.tolerance ||
+                       (trusted && (rel_decrease <= opt.tolerance || (q <= 0.1 && q * rel_decrease <= opt.tolerance))))) {
       result.termination = Termination::kConverged;
       break;
+    }
+    if (newton_possible && !newton && !newton_tried && alpha == 1 && previous_full_step_decrease > 0 &&
+        q > kNewtonSwitchRatio && rel_decrease > kNewtonMinDecrease * opt.tolerance) {
+      newton = true;
+      newton_tried = true;  // once: an indefinite Hessian turns it off for good
+      solver.set_newton(true);
+      result.newton_from = it + 1;
+      if (trace_enabled()) std::fprintf(stderr, "[unfold] newton from iteration %d\n", it + 1);
     }
     previous_full_step_decrease = alpha == 1 ? rel_decrease : 0.0;
     // The next step needs to be about as accurate as this step's decrease is small.
@@ -1070,6 +1227,25 @@ double normal_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z
   const double e = ne.assemble(z, grad);
   *jtj = ne.jtj();
   return e;
+}
+
+double newton_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z, Eigen::SparseMatrix<double>* jtj,
+                        Eigen::VectorXd* grad) {
+  NormalEquations ne(p);
+  const double e = ne.assemble(z, grad, true);
+  *jtj = ne.jtj();
+  return e;
+}
+
+Eigen::MatrixXcd complex_normal_matrix(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
+                                       std::vector<std::array<int, 2>>* real_of) {
+  ComplexPreconditioner cp(p);
+  cp.assemble(z, 0.0, Eigen::VectorXd::Zero(p.num_dofs), newton);
+  const Eigen::MatrixXcd upper = Eigen::MatrixXcd(cp.matrix()).triangularView<Eigen::Upper>();
+  Eigen::MatrixXcd full = upper + upper.adjoint();
+  full.diagonal() = upper.diagonal();
+  *real_of = cp.real_of();
+  return full;
 }
 
 bool polyline_self_intersects(const std::vector<cplx>& z, const std::vector<int>& loop) {

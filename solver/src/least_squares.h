@@ -86,6 +86,7 @@ struct MinimizeResult {
   std::string algorithm;
   int iterations = 0;
   int factorizations = 0;  // numeric Cholesky factorisations
+  int newton_from = 0;     // first iteration with full Newton steps (0: Gauss-Newton throughout)
   std::vector<IterationRecord> records;
 };
 
@@ -106,6 +107,17 @@ void residuals_and_jacobian(const LeastSquaresProblem& p, const std::vector<cplx
 // J^T J (upper triangle) and J^T r as the Gauss-Newton solver assembles them; returns E.
 double normal_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z, Eigen::SparseMatrix<double>* jtj,
                         Eigen::VectorXd* grad);
+
+// Half the exact Hessian of E, J^T J plus the second-order term of the quadratic residuals
+// (A, C, L, L': sum of s r nabla^2 r), as the solver's full Newton steps assemble it.
+double newton_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z, Eigen::SparseMatrix<double>* jtj,
+                        Eigen::VectorXd* grad);
+// The Hermitian matrix M of the complex preconditioner at z (Gauss-Newton, or with `newton`
+// the second-order term too), dense, over its complex variables; (*real_of)[k]: the real dofs
+// (x, y) of variable k, -1 for none. dz^H M dz is the rotation-invariant part of the real
+// quadratic form: (q(dz) + q(i dz)) / 2. For tests, on small problems.
+Eigen::MatrixXcd complex_normal_matrix(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
+                                       std::vector<std::array<int, 2>>* real_of);
 
 // True when the closed polyline z[loop[0]], z[loop[1]], ... crosses itself.
 bool polyline_self_intersects(const std::vector<cplx>& z, const std::vector<int>& loop);

@@ -565,6 +565,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     add_barrier_blocks(cs, uv_area(mesh, std::vector<cplx>(zs.begin(), zs.begin() + nv)) / area3d, &safe);
     int iterations = final_run.iterations;
     MinimizeResult last;
+    last.newton_from = final_run.newton_from;
     MinimizeOptions stage = mo;
     stage.max_iterations = std::min(mo.max_iterations, 60);
     for (double mu : {1.0, 1e-2, 1e-4, 0.0}) {
@@ -572,8 +573,11 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       auto sr = minimize(safe, &xs, stage, progress);
       if (!sr.ok()) return sr.status();
       if (sr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
+      if (sr->newton_from > 0 && last.newton_from == 0) last.newton_from = iterations + sr->newton_from;
       iterations += sr->iterations;
+      const int newton_from = last.newton_from;
       last = *sr;
+      last.newton_from = newton_from;
     }
     safe.to_z(xs, &zs);
     summary.notes.push_back("the minimum from " + summary.initialization + " folded: restarted from " +
@@ -591,6 +595,9 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     if (a > 0)
       for (auto& zz : z) zz *= std::sqrt(area3d / a);
   }
+  if (final_run.newton_from > 0)
+    summary.notes.push_back("Gauss-Newton converged linearly: full Newton steps from iteration " +
+                            std::to_string(final_run.newton_from));
   summary.termination = final_run.termination;
   summary.algorithm = final_run.algorithm;
   summary.iterations = final_run.iterations;

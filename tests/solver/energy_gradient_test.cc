@@ -154,6 +154,58 @@ void check_term(const PolygonMesh& mesh, const Case& c, int term) {
   EXPECT_LT((upper - expected_upper).lpNorm<Eigen::Infinity>(), 1e-9 * (1 + full.lpNorm<Eigen::Infinity>()));
   EXPECT_LT((g - Jd.transpose() * res).lpNorm<Eigen::Infinity>(), 1e-9 * (1 + g.lpNorm<Eigen::Infinity>()));
   EXPECT_LT((2 * g - grad).lpNorm<Eigen::Infinity>(), 1e-9 * (1 + grad.lpNorm<Eigen::Infinity>()));
+
+  // Full Newton: half the exact Hessian of E, against central differences of the gradient (the
+  // barrier is not a polynomial: its Newton matrix is its Gauss-Newton one).
+  Eigen::SparseMatrix<double> hn;
+  Eigen::VectorXd gn;
+  internal::newton_equations(p, z, &hn, &gn);
+  EXPECT_LT((gn - g).lpNorm<Eigen::Infinity>(), 1e-12 * (1 + g.lpNorm<Eigen::Infinity>()));
+  const Eigen::MatrixXd hn_upper = Eigen::MatrixXd(hn).triangularView<Eigen::Upper>();
+  Eigen::MatrixXd half_hessian(p.num_dofs, p.num_dofs);
+  for (int k = 0; k < p.num_dofs; ++k) {
+    Eigen::VectorXd xp = x, xm = x, gp, gm;
+    xp[k] += h;
+    xm[k] -= h;
+    std::vector<cplx> zp, zm;
+    p.to_z(xp, &zp);
+    p.to_z(xm, &zm);
+    internal::energy_and_gradient(p, zp, &gp);
+    internal::energy_and_gradient(p, zm, &gm);
+    half_hessian.col(k) = (gp - gm) / (4 * h);
+  }
+  const Eigen::MatrixXd expected_newton =
+      term == internal::kTermBarrier ? expected_upper : Eigen::MatrixXd(half_hessian.triangularView<Eigen::Upper>());
+  EXPECT_LT((hn_upper - expected_newton).lpNorm<Eigen::Infinity>(), 1e-5 * (1 + expected_newton.lpNorm<Eigen::Infinity>()))
+      << "Newton matrix of term " << term;
+  if (term != internal::kTermBarrier && term != internal::kTermConformal && term != internal::kTermBoundaryAngle) {
+    EXPECT_GT((hn_upper - expected_upper).lpNorm<Eigen::Infinity>(), 1e-6 * (1 + full.lpNorm<Eigen::Infinity>()))
+        << "a quadratic residual with a second-order term of zero";
+  }
+
+  // The complex preconditioner's Hermitian matrix is the rotation-invariant part of the real
+  // quadratic form: dz^H M dz = (q(dz) + q(i dz)) / 2, for Gauss-Newton and Newton alike.
+  std::mt19937 dz_rng(7);
+  std::normal_distribution<double> normal;
+  for (bool newton : {false, true}) {
+    std::vector<std::array<int, 2>> real_of;
+    const Eigen::MatrixXcd M = internal::complex_normal_matrix(p, z, newton, &real_of);
+    const Eigen::MatrixXd R_upper = newton ? hn_upper : upper;
+    const Eigen::MatrixXd R = R_upper + R_upper.transpose() - Eigen::MatrixXd(R_upper.diagonal().asDiagonal());
+    for (int trial = 0; trial < 3; ++trial) {
+      Eigen::VectorXcd dz(M.rows());
+      Eigen::VectorXd dx = Eigen::VectorXd::Zero(p.num_dofs), dx_i = dx;
+      for (int k = 0; k < dz.size(); ++k) {
+        dz[k] = cplx(normal(dz_rng), normal(dz_rng));
+        const cplx iz = cplx(0, 1) * dz[k];
+        if (real_of[k][0] >= 0) dx[real_of[k][0]] = dz[k].real(), dx_i[real_of[k][0]] = iz.real();
+        if (real_of[k][1] >= 0) dx[real_of[k][1]] = dz[k].imag(), dx_i[real_of[k][1]] = iz.imag();
+      }
+      const double hermitian = (dz.adjoint() * M * dz)(0).real();
+      const double averaged = 0.5 * (dx.dot(R * dx) + dx_i.dot(R * dx_i));
+      EXPECT_NEAR(hermitian, averaged, 1e-9 * (1 + std::abs(averaged))) << "term " << term << " newton " << newton;
+    }
+  }
 }
 
 TEST(EnergyGradient, EveryTermEveryStructure) {

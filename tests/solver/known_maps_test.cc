@@ -2,6 +2,7 @@
 // meshes), pins, and the Riemann map's circle.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <complex>
 #include <map>
 #include <set>
@@ -183,6 +184,45 @@ TEST(KnownMaps, LbfgsAndCircleStartAgreeWithGaussNewton) {
   EXPECT_EQ(c->summary.initialization, "circle");
   EXPECT_NEAR(c->summary.final_energy.total, gn->summary.final_energy.total, 1e-6 * gn->summary.final_energy.total);
   EXPECT_NEAR(c->metrics.angle_error_mean_rad, gn->metrics.angle_error_mean_rad, 1e-4);
+}
+
+// A strip around most of a bumpy torus: a large-residual minimum (A holds most of E there), where
+// Gauss-Newton converges only linearly. The default solve hands over to full Newton steps and
+// ends at the minimum that a solve to a far tighter tolerance reaches (within 0.1% of E): a
+// step whose decrease the quadratic model overestimated does not count as convergence.
+TEST(KnownMaps, LargeResidualStripReachesItsMinimum) {
+  const double pi = 3.14159265358979323846;
+  // 99 of the 100 ring steps, 10 of the 50 tube steps (the lower outer part of the tube),
+  // every grid quad split along the same diagonal.
+  const int nu = 99, nv = 10;
+  PolygonMesh m;
+  for (int j = 0; j <= nu; ++j)
+    for (int i = 0; i <= nv; ++i) {
+      const double u = 2 * pi * j / 100, v = 2 * pi * (i - nv) / 50;
+      const double r = 0.35 + 0.02 * std::sin(10 * u) * std::cos(7 * v), c = 1 + r * std::cos(v);
+      m.positions.push_back({c * std::cos(u), c * std::sin(u), r * std::sin(v)});
+    }
+  for (int j = 0; j < nu; ++j)
+    for (int i = 0; i < nv; ++i) {
+      const int a = j * (nv + 1) + i, b = a + 1, c = a + nv + 1, d = c + 1;
+      m.add_face({a, c, d});
+      m.add_face({a, d, b});
+    }
+  ParameterizeOptions o;
+  ASSERT_TRUE(apply_preset("abf_like", &o).ok());
+  auto fast = parameterize(m, o);
+  ASSERT_TRUE(fast.ok()) << fast.status().ToString();
+  ParameterizeOptions tight = o;
+  tight.solver.tolerance = 1e-10;
+  tight.solver.max_iterations = 2000;
+  auto ref = parameterize(m, tight);
+  ASSERT_TRUE(ref.ok()) << ref.status().ToString();
+  const double e = fast->summary.final_energy.total, e_ref = ref->summary.final_energy.total;
+  EXPECT_LE(e, e_ref * (1 + 1e-3)) << "stopped above the minimum: " << fast->summary.iterations << " iterations";
+  bool newton = false;
+  for (const std::string& n : fast->summary.notes) newton = newton || n.find("full Newton steps") != std::string::npos;
+  EXPECT_TRUE(newton) << "no full Newton steps";
+  EXPECT_EQ(fast->metrics.flipped_faces, 0);
 }
 
 // The Remark 6 per-triangle structure and native quads also map planar meshes to themselves.
