@@ -12,7 +12,6 @@ string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," UNFOLD_OPENAPI_BYTES "${UNFOL
 configure_file(src/openapi_embed.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc @ONLY)
 
 add_library(unfold_service STATIC
-  src/blas_threads.cc
   src/config.cc
   src/problem.cc
   src/mesh_codec.cc
@@ -24,33 +23,13 @@ add_library(unfold_service STATIC
 )
 target_include_directories(unfold_service PUBLIC src)
 target_link_libraries(unfold_service
-  PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver Threads::Threads
+  PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver unfold_platform Threads::Threads
   PRIVATE unfold_warnings)
 
 add_executable(unfold-server src/main.cc src/http_api.cc)
 target_link_libraries(unfold-server PRIVATE unfold_service PkgConfig::HTTPLIB unfold_warnings)
-# A thread-safe BLAS for the solver pool (src/blas_threads.h): Debian's openblas-pthread, when
-# installed (scripts/install-deps.sh), is linked ahead of CHOLMOD's libblas/liblapack, whatever
-# the system's BLAS alternative says; its libraries share their sonames with the alternative's,
-# so CHOLMOD binds to these. Without it the server detects the BLAS at start and serialises
-# solves when it is openblas-serial.
-set(UNFOLD_OPENBLAS_PTHREAD_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/openblas-pthread"
-    CACHE PATH "Debian's openblas-pthread library folder, linked into unfold-server")
-if(EXISTS "${UNFOLD_OPENBLAS_PTHREAD_DIR}/libopenblas.so.0" AND
-   EXISTS "${UNFOLD_OPENBLAS_PTHREAD_DIR}/libblas.so.3" AND
-   EXISTS "${UNFOLD_OPENBLAS_PTHREAD_DIR}/liblapack.so.3")
-  message(STATUS "unfold-server: thread-safe BLAS from ${UNFOLD_OPENBLAS_PTHREAD_DIR}")
-  target_link_libraries(unfold-server PRIVATE
-    "-Wl,--no-as-needed"
-    "${UNFOLD_OPENBLAS_PTHREAD_DIR}/libopenblas.so.0"
-    "${UNFOLD_OPENBLAS_PTHREAD_DIR}/libblas.so.3"
-    "${UNFOLD_OPENBLAS_PTHREAD_DIR}/liblapack.so.3"
-    "-Wl,--as-needed")
-  set_target_properties(unfold-server PROPERTIES
-    BUILD_RPATH "${UNFOLD_OPENBLAS_PTHREAD_DIR}" INSTALL_RPATH "${UNFOLD_OPENBLAS_PTHREAD_DIR}")
-else()
-  message(STATUS "unfold-server: no openblas-pthread; solves serialised on openblas-serial")
-endif()
+# A thread-safe BLAS for the solver pool (solver/platform/blas_threads.h).
+unfold_link_thread_safe_blas(unfold-server)
 target_compile_definitions(unfold-server PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")
 
 # The C++ client example (client_examples/cpp_client.cc), exercised by tests/server.

@@ -23,7 +23,7 @@ struct ServerConfig {
   int max_jobs_kept = 1000;      // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
   double max_results_mb = 1024;  // --max-results-mb / UNFOLD_MAX_RESULTS_MB: results kept, in all
   double shutdown_grace_s = 10;  // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
-  // Whether solves run side by side on the workers (see blas_threads.h): -1 = auto (yes when
+  // Whether solves run side by side on the workers (see unfold/platform/blas_threads.h): -1 = auto (yes when
   // the loaded BLAS is thread-safe, else one solve at a time), 0 = one at a time, 1 = always.
   int concurrent_solves = -1;  // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (auto | 0 | 1)
   std::string data_dir;  // --data-dir / UNFOLD_DATA_DIR: jobs and results survive restarts (job_store.h)

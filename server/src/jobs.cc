@@ -5,7 +5,7 @@
 #include <exception>
 #include <random>
 
-#include "blas_threads.h"
+#include "unfold/platform/blas_threads.h"
 #include "job_store.h"
 #include "log.h"
 #include "unfold/json/options_json.h"
@@ -453,7 +453,7 @@ void JobService::finish_shutdown(std::chrono::milliseconds grace) {
 }
 
 void JobService::worker_loop() {
-  configure_solver_thread();
+  platform::configure_solver_thread();
   for (;;) {
     std::shared_ptr<Job> job;
     {

@@ -12,7 +12,7 @@
 #include <exception>
 #include <thread>
 
-#include "blas_threads.h"
+#include "unfold/platform/blas_threads.h"
 #include "config.h"
 #include "http_api.h"
 #include "job_store.h"
@@ -45,7 +45,7 @@ int run(int argc, char** argv) {
   }
 
   // Before any solver thread exists: the BLAS decides whether solves may run side by side.
-  const BlasInfo blas = configure_blas();
+  const unfold::platform::BlasInfo blas = unfold::platform::configure_blas();
   if (config.concurrent_solves < 0) config.concurrent_solves = blas.thread_safe ? 1 : 0;
   if (config.concurrent_solves == 1 && !blas.thread_safe) {
     log_line("warn", "concurrent solves on a BLAS that is not thread-safe",

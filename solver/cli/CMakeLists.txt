@@ -1,4 +1,8 @@
 # The `unfold` command-line tool: mesh file in, mesh file with UVs out, stats JSON on stdout.
 add_executable(unfold main.cc)
-target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_solver unfold_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_solver unfold_platform
+                      Threads::Threads unfold_warnings)
+# Chart tasks solve side by side: a thread-safe BLAS (solver/platform).
+unfold_link_thread_safe_blas(unfold)
 target_compile_definitions(unfold PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")

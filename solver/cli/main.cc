@@ -1,4 +1,4 @@
-// unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--quiet]
+// unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--threads N] [--quiet]
 //        [--embed] [--draco | --no-draco] [--open-floor]
 //
 // Reads a mesh (unfold_io, or unfold_gltf for .gltf / .glb assets, or unfold_voxel for .vox /
@@ -17,8 +17,10 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <atomic>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <fstream>
@@ -28,6 +30,7 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "unfold/atlas.h"
@@ -38,6 +41,7 @@
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
+#include "unfold/platform/blas_threads.h"
 #include "unfold/unwrap_mesh.h"
 #include "unfold/voxel/surfel_gltf.h"
 #include "unfold/voxel/voxel_io.h"
@@ -103,6 +107,9 @@ void print_usage(std::FILE* to) {
       "                        '{\"weights\": {\"area\": 2}, \"solver\": {\"max_iterations\": "
       "50}}'\n"
       "  --stats FILE          write the statistics JSON to FILE (default and \"-\": stdout)\n"
+      "  --threads N           atlas charts laid out on N threads side by side (default 0:\n"
+      "                        one per core; 1: one after the other); the output is the\n"
+      "                        same for every N\n"
       "  -q, --quiet           no progress display (shown only when stderr is a terminal)\n"
       "  -h, --help            show this help and exit\n"
       "  --version             show the version and exit\n"
@@ -148,7 +155,8 @@ int usage_error(const std::string& message) {
 
 struct Args {
   std::string input;
-  std::optional<std::string> output, preset, options, stats;
+  std::optional<std::string> output, preset, options, stats, threads_text;
+  int threads = 0;  // --threads: 0 = one per core
   bool quiet = false;
   bool embed = false;
   std::optional<bool> draco;  // --draco / --no-draco
@@ -205,6 +213,8 @@ int parse_args(int argc, char** argv, Args* args) {
       slot = &args->options;
     else if (a == "--stats")
       slot = &args->stats;
+    else if (a == "--threads")
+      slot = &args->threads_text;
 
     if (slot == nullptr) {
       if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco" ||
@@ -244,6 +254,14 @@ int parse_args(int argc, char** argv, Args* args) {
   if (!args->output) return usage_error("missing -o OUTPUT");
   if (args->output->empty()) return usage_error("-o: empty output file name");
   if (args->stats && args->stats->empty()) return usage_error("--stats: empty file name");
+  if (args->threads_text) {
+    const std::string& t = *args->threads_text;
+    char* end = nullptr;
+    const long n = t.empty() ? -1 : std::strtol(t.c_str(), &end, 10);
+    if (t.empty() || *end != '\0' || n < 0 || n > 256)
+      return usage_error("--threads: expected a whole number from 0 (one per core) to 256, got '" + t + "'");
+    args->threads = static_cast<int>(n);
+  }
   return -1;
 }
 
@@ -277,6 +295,27 @@ bool read_text_file(const std::string& path, std::string* text, std::string* err
 // Builds the effective options from --preset and --options. Returns -1 or an exit code.
 // With `overwrite` (glTF), the top-level key "overwrite" is taken out of the document first;
 // `preset` gets the effective preset name.
+// The atlas's chart tasks on `threads` threads (0: one per core), the calling one among them,
+// each solving with one BLAS and one OpenMP thread; none (one after the other) for 1, or when
+// the BLAS is not safe to call from several threads (openblas-serial).
+TaskRunner task_runner(int threads) {
+  static const bool blas_thread_safe = platform::configure_blas().thread_safe;
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads <= 1 || !blas_thread_safe) return {};
+  return [threads](const std::vector<std::function<void()>>& tasks) {
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+      platform::configure_solver_thread();
+      for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+    };
+    std::vector<std::thread> helpers;
+    const std::size_t n = std::min(static_cast<std::size_t>(threads), tasks.size());
+    for (std::size_t k = 1; k < n; ++k) helpers.emplace_back(work);
+    work();
+    for (std::thread& t : helpers) t.join();
+  };
+}
+
 int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
                   bool* overwrite = nullptr, std::string* preset = nullptr,
                   bool* resolution_given = nullptr) {
@@ -346,6 +385,7 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
     complain(s.code() == StatusCode::kInvalidArgument ? s.message() : s.ToString());
     return kExitUsage;
   }
+  atlas->run_tasks = task_runner(args.threads);
   return -1;
 }
 

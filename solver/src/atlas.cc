@@ -9,7 +9,11 @@
 #include <cmath>
 #include <deque>
 #include <map>
+#include <functional>
+#include <iterator>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <set>
 #include <tuple>
 #include <unordered_map>
@@ -389,6 +393,51 @@ ChartLayout sub_layout(const RepairedMesh& r, const std::vector<double>& face_ar
   return out;
 }
 
+// Flatteners handed out one per chart being laid out at a time (made on demand, kept for reuse).
+class FlattenerPool {
+ public:
+  explicit FlattenerPool(std::function<std::unique_ptr<Flattener>()> make) : make_(std::move(make)) {}
+  class Lease {
+   public:
+    Lease(FlattenerPool* pool, Flattener* f) : pool_(pool), f_(f) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() {
+      if (pool_) pool_->give_back(f_);
+    }
+    Flattener* operator->() const { return f_; }
+    // Keeps this flattener out of the pool for good (the serial stages' own).
+    Flattener* release_for_serial_use() {
+      pool_ = nullptr;
+      return f_;
+    }
+
+   private:
+    FlattenerPool* pool_;
+    Flattener* f_;
+  };
+  Lease lease() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (free_.empty()) {
+      all_.push_back(make_());
+      return Lease(this, all_.back().get());
+    }
+    Flattener* f = free_.back();
+    free_.pop_back();
+    return Lease(this, f);
+  }
+
+ private:
+  void give_back(Flattener* f) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(f);
+  }
+  std::function<std::unique_ptr<Flattener>()> make_;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Flattener>> all_;
+  std::vector<Flattener*> free_;
+};
+
 // The fields that make two option sets solve the same problem.
 std::tuple<double, double, double, double, double, double, int, int, int, int> options_to_compare(
     const ParameterizeOptions& o) {
@@ -492,7 +541,25 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   t = Clock::now();
   // Charts are screened with one linear solve (the lscm preset: cheap, and as conformal as the
   // others) so that a chart that must be split does not cost a full nonlinear solve first.
-  Flattener flattener(r, grower, digital, chart_options.digital.min_tangent_cos, progress);
+  // One flattener (its scratch arrays span the mesh) per chart laid out at a time; progress
+  // reports from charts laid out side by side reach the caller one at a time.
+  std::mutex progress_mutex;
+  const ProgressCallback serial_progress =
+      !progress ? ProgressCallback{} : ProgressCallback([&](const Progress& p) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        return progress(p);
+      });
+  FlattenerPool flatteners([&] {
+    return std::make_unique<Flattener>(r, grower, digital, chart_options.digital.min_tangent_cos, serial_progress);
+  });
+  Flattener& flattener = *flatteners.lease().release_for_serial_use();
+  auto run_tasks = [&](const std::vector<std::function<void()>>& tasks) {
+    if (atlas_options.run_tasks && tasks.size() > 1) {
+      atlas_options.run_tasks(tasks);
+    } else {
+      for (const auto& task : tasks) task();
+    }
+  };
   ParameterizeOptions screen_options;
   if (Status s = apply_preset("lscm", &screen_options); !s.ok()) return s;
   // No screening of digital charts: the lscm preset takes the dual structure, which sees the
@@ -542,65 +609,84 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // (those with a layout in `known`, by node, are taken as they are), any other is split.
   auto flatten_all = [&](std::deque<Todo> todo, const internal::ChartMerges& forest,
                          std::unordered_map<int, ChartLayout>* known, std::vector<ChartLayout>* done) -> Status {
+    // In waves: every chart of the queue is laid out (side by side through
+    // AtlasOptions::run_tasks when the caller gives one), then judged in queue order; what the
+    // judging queues, the real solves of screened charts first, is the next wave. The waves,
+    // and so the result, do not depend on how the tasks ran.
     while (!todo.empty()) {
-      Todo item = std::move(todo.front());
-      todo.pop_front();
-      if (item.node >= 0 && known != nullptr) {
-        auto it = known->find(item.node);
-        if (it != known->end()) {
+      std::vector<Todo> wave(std::make_move_iterator(todo.begin()), std::make_move_iterator(todo.end()));
+      todo.clear();
+      std::vector<std::optional<StatusOr<ChartLayout>>> layouts(wave.size());
+      std::vector<std::function<void()>> tasks;
+      for (std::size_t i = 0; i < wave.size(); ++i) {
+        const Todo& item = wave[i];
+        if (item.node >= 0 && known != nullptr && known->count(item.node)) continue;
+        const bool screening = !item.screened && item.chart.faces.size() > 1;
+        tasks.push_back([&, i, screening] {
+          FlattenerPool::Lease f = flatteners.lease();
+          layouts[i] = f->flatten(wave[i].chart, screening ? screen_options : chart_options);
+        });
+      }
+      run_tasks(tasks);
+      std::deque<Todo> next;  // queued to the front: the real solves, in wave order
+      for (std::size_t i = 0; i < wave.size(); ++i) {
+        Todo& item = wave[i];
+        if (!layouts[i]) {
+          auto it = known->find(item.node);
           done->push_back(std::move(it->second));
           known->erase(it);
           continue;
         }
-      }
-      const std::size_t num_faces = item.chart.faces.size();
-      const bool screening = !item.screened && num_faces > 1;
-      StatusOr<ChartLayout> layout = flattener.flatten(item.chart, screening ? screen_options : chart_options);
-      if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
-      const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
-      const Verdict v = judge(layout, screening, merged);
-      // A chart whose screening layout folds is split at once (a merged one taken apart): the
-      // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
-      // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
-      // of angle error in 163 of them, split anyway.
-      const bool may_split = num_faces > 1 &&
-                             (v.invalid || (v.distorted && (co.max_charts == 0 || total < co.max_charts)));
-      if (internal::trace_enabled() && may_split && layout.ok())
-        std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
-                     screening ? "screen" : "solve", merged ? " merged" : "", num_faces, layout->judged.flipped_faces,
-                     layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
-                     layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
-      // (Only a layout of the same structure: an explicit "quad" stays quad.)
-      if (may_split && item.screen_layout && layout.ok() &&
-          item.screen_layout->result.summary.structure == layout->result.summary.structure) {
-        const Verdict sv = judge(StatusOr<ChartLayout>(*item.screen_layout), false, merged);
-        if (!sv.invalid && !sv.distorted) {
-          done->push_back(std::move(*item.screen_layout));
+        StatusOr<ChartLayout>& layout = *layouts[i];
+        const std::size_t num_faces = item.chart.faces.size();
+        const bool screening = !item.screened && num_faces > 1;
+        if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
+        const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
+        const Verdict v = judge(layout, screening, merged);
+        // A chart whose screening layout folds is split at once (a merged one taken apart): the
+        // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
+        // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
+        // of angle error in 163 of them, split anyway.
+        const bool may_split = num_faces > 1 &&
+                               (v.invalid || (v.distorted && (co.max_charts == 0 || total < co.max_charts)));
+        if (internal::trace_enabled() && may_split && layout.ok())
+          std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
+                       screening ? "screen" : "solve", merged ? " merged" : "", num_faces, layout->judged.flipped_faces,
+                       layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
+                       layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
+        // (Only a layout of the same structure: an explicit "quad" stays quad.)
+        if (may_split && item.screen_layout && layout.ok() &&
+            item.screen_layout->result.summary.structure == layout->result.summary.structure) {
+          const Verdict sv = judge(StatusOr<ChartLayout>(*item.screen_layout), false, merged);
+          if (!sv.invalid && !sv.distorted) {
+            done->push_back(std::move(*item.screen_layout));
+            continue;
+          }
+        }
+        if (may_split && merged) {
+          total += 1;
+          ++unmerged;
+          for (int child : forest.children[item.node]) todo.push_back({forest.chart(child), !screen, child, nullptr});
           continue;
         }
-      }
-      if (may_split && merged) {
-        total += 1;
-        ++unmerged;
-        for (int child : forest.children[item.node]) todo.push_back({forest.chart(child), !screen, child, nullptr});
-        continue;
-      }
-      if (may_split) {
-        std::vector<std::vector<int>> pieces = grower.split(item.chart.faces);
-        if (pieces.size() > 1) {
-          total += static_cast<int>(pieces.size()) - 1;
-          (v.invalid ? split_invalid : split_distortion) += 1;
-          for (auto& p : pieces) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
+        if (may_split) {
+          std::vector<std::vector<int>> pieces = grower.split(item.chart.faces);
+          if (pieces.size() > 1) {
+            total += static_cast<int>(pieces.size()) - 1;
+            (v.invalid ? split_invalid : split_distortion) += 1;
+            for (auto& p : pieces) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
+            continue;
+          }
+        }
+        // Passed: now the real solve (a projected planar chart is already its exact minimum).
+        if (screening && !layout->projected) {
+          next.push_back({std::move(item.chart), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
           continue;
         }
+        if (!layout.ok()) return layout.status();
+        done->push_back(std::move(layout).value());
       }
-      // Passed: now the real solve (a projected planar chart is already its exact minimum).
-      if (screening && !layout->projected) {
-        todo.push_front({std::move(item.chart), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
-        continue;
-      }
-      if (!layout.ok()) return layout.status();
-      done->push_back(std::move(layout).value());
+      for (auto it = next.rbegin(); it != next.rend(); ++it) todo.push_front(std::move(*it));
     }
     return Status::Ok();
   };

@@ -1,5 +1,7 @@
 # The atlas path: repair, charts, packing (unfold/atlas.h), with independent layout checks.
-unfold_add_test(atlas_test SOURCES atlas_test.cc LIBS unfold_solver unfold_io unfold_json)
+unfold_add_test(atlas_test SOURCES atlas_test.cc LIBS unfold_solver unfold_io unfold_json unfold_platform)
+# (Charts laid out on two threads: a thread-safe BLAS, as the CLI's.)
+unfold_link_thread_safe_blas(atlas_test)
 # (The chart growing tests reach into solver/src for the internal stage.)
 target_include_directories(atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 

@@ -7,18 +7,22 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "atlas_check.h"
 #include "charts.h"
 #include "repair.h"
 #include "unfold/atlas.h"
+#include "unfold/platform/blas_threads.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/atlas_json.h"
@@ -633,6 +637,46 @@ TEST(AtlasCharts, GrowthStopsAtMaxChartFaces) {
   merging.max_faces = kMax;
   const internal::ChartMerges merges = grower.merge(std::move(charts), merging);
   for (int root : merges.roots) EXPECT_LE(merges.chart(root).faces.size(), static_cast<std::size_t>(kMax));
+}
+
+// Charts laid out through AtlasOptions::run_tasks: in reverse order, or on two threads, the
+// atlas is the one laid out one chart after the other, to the bit.
+TEST(AtlasTasks, SameAtlasWhateverOrderOrThreads) {
+  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/3holes.off");
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  std::vector<TaskRunner> runners;
+  int reversed_tasks = 0;
+  runners.push_back([&](const std::vector<std::function<void()>>& tasks) {
+    reversed_tasks += static_cast<int>(tasks.size());
+    for (auto it = tasks.rbegin(); it != tasks.rend(); ++it) (*it)();
+  });
+  if (platform::configure_blas().thread_safe) {
+    runners.push_back([](const std::vector<std::function<void()>>& tasks) {
+      std::atomic<std::size_t> next{0};
+      auto work = [&] {
+        for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+      };
+      std::thread helper(work);
+      work();
+      helper.join();
+    });
+  }
+  int progress_calls = 0;  // the callback is called one at a time: no data race on this
+  const ProgressCallback progress = [&](const Progress&) { return ++progress_calls > 0; };
+  StatusOr<Atlas> serial = parameterize_atlas(f->mesh, default_options(), AtlasOptions{}, progress);
+  ASSERT_TRUE(serial.ok()) << serial.status().ToString();
+  ASSERT_GT(serial->charts, 2);
+  for (std::size_t k = 0; k < runners.size(); ++k) {
+    AtlasOptions options;
+    options.run_tasks = runners[k];
+    StatusOr<Atlas> a = parameterize_atlas(f->mesh, default_options(), options, progress);
+    ASSERT_TRUE(a.ok()) << a.status().ToString();
+    EXPECT_EQ(a->charts, serial->charts) << "runner " << k;
+    EXPECT_TRUE(a->uv == serial->uv) << "runner " << k << ": other UVs";
+    EXPECT_EQ(a->corner_uv, serial->corner_uv) << "runner " << k;
+    EXPECT_EQ(a->face_chart, serial->face_chart) << "runner " << k;
+  }
+  EXPECT_GT(reversed_tasks, serial->charts) << "the charts were not laid out through run_tasks";
 }
 
 }  // namespace

@@ -63,16 +63,31 @@ TEST(GltfCli, SameInputSameBytes) {
   std::vector<fs::path> inputs{dir / "disc.glb"};
   const fs::path duck = kGltf / "Duck/glTF-Binary/Duck.glb";
   if (fs::exists(duck)) inputs.push_back(duck);
+  // The Duck's atlas lays out its charts on 3 threads, then on one: the same bytes.
+  const char* threads[3] = {"", " --threads 3", " --threads 1"};
   for (const fs::path& in : inputs) {
-    std::string bytes[2];
-    for (int k = 0; k < 2; ++k) {
+    std::string bytes[3];
+    for (int k = 0; k < 3; ++k) {
       const fs::path out = dir / ("out" + std::to_string(k) + ".glb");
-      const CliRun r = run_unfold(in.string() + " -o " + out.string(), dir);
+      const CliRun r = run_unfold(in.string() + " -o " + out.string() + threads[k], dir);
       ASSERT_EQ(r.rc, 0) << r.err;
       bytes[k] = read_file(out);
     }
     EXPECT_FALSE(bytes[0].empty());
-    EXPECT_TRUE(bytes[0] == bytes[1]) << in << ": outputs differ between two identical runs";
+    EXPECT_TRUE(bytes[0] == bytes[1]) << in << ": outputs differ between two runs (default and 3 threads)";
+    EXPECT_TRUE(bytes[0] == bytes[2]) << in << ": outputs differ between 1 thread and the default";
+  }
+}
+
+TEST(GltfCli, ThreadsOptionIsChecked) {
+  const fs::path dir = temp_dir("cli_threads");
+  write_file(dir / "disc.glb", make_disc_glb());
+  for (const char* bad : {"-1", "x", "257", "2.5", ""}) {
+    const CliRun r = run_unfold((dir / "disc.glb").string() + " -o " + (dir / "o.glb").string() + " --threads '" +
+                                    bad + "'",
+                                dir);
+    EXPECT_EQ(r.rc, 2) << bad;
+    EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
   }
 }
 

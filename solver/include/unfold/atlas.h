@@ -15,6 +15,7 @@
 // No HTTP, JSON or threads in here.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -41,9 +42,16 @@ struct PackingOptions {
   int padding = 4;        // gutter texels around every chart, in [0, 64]
 };
 
+// Runs independent tasks, each exactly once, and returns when all have finished. A caller
+// with threads runs them side by side (the library makes none); the atlas is the same either way.
+using TaskRunner = std::function<void(const std::vector<std::function<void()>>& tasks)>;
+
 struct AtlasOptions {
   ChartOptions charts;
   PackingOptions packing;
+  // Lays out the charts of each stage through this when set (not part of the options JSON);
+  // otherwise one after the other. Progress reports still reach the callback one at a time.
+  TaskRunner run_tasks;
   // OK, or kInvalidArgument naming the field ("charts.max_angle_error: must be > 0").
   Status Validate() const;
 };

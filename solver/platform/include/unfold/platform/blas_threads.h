@@ -1,16 +1,17 @@
-// The BLAS under CHOLMOD, seen from the solver pool. Debian's openblas-serial (0.3.21, built
+// The BLAS under CHOLMOD, seen from threads that solve side by side (unfold-server's solver
+// pool, the `unfold` CLI's chart tasks). Debian's openblas-serial (0.3.21, built
 // without USE_LOCKING) is not safe for calls from several threads at once: concurrent supernodal
 // factorisations then give wrong results (measured: 4 of 20 concurrent jobs on woody.obj differed
 // from the CLI's). OpenBLAS built with threads (openblas-pthread, openblas-openmp) and reference
-// BLAS are. unfold-server links openblas-pthread when it is installed (server/CMakeLists.txt), so
-// the check below normally finds a thread-safe BLAS; each solve then uses one BLAS thread, the
-// pool of solver threads being the parallelism.
+// BLAS are. unfold-server and unfold link openblas-pthread when it is installed
+// (solver/platform/CMakeLists.txt), so the check below normally finds a thread-safe BLAS; each
+// solve then uses one BLAS thread, the solving threads being the parallelism.
 #pragma once
 
 #include <nlohmann/json.hpp>
 #include <string>
 
-namespace unfold::service {
+namespace unfold::platform {
 
 struct BlasInfo {
   std::string name;          // "openblas-pthread", "openblas-serial", "openblas-openmp", "other"
@@ -27,4 +28,4 @@ BlasInfo configure_blas();
 // so N workers use N cores, not N x cores.
 void configure_solver_thread();
 
-}  // namespace unfold::service
+}  // namespace unfold::platform

@@ -1,4 +1,4 @@
-#include "blas_threads.h"
+#include "unfold/platform/blas_threads.h"
 
 // Weak: resolved at load time against whichever OpenBLAS / OpenMP runtime CHOLMOD pulled in; null
 // when there is none (reference BLAS, no OpenMP).
@@ -9,7 +9,7 @@ char* openblas_get_config(void) __attribute__((weak));
 void omp_set_num_threads(int) __attribute__((weak));
 }
 
-namespace unfold::service {
+namespace unfold::platform {
 
 nlohmann::json BlasInfo::ToJson() const {
   return {{"blas", name}, {"thread_safe", thread_safe}, {"config", config}};
@@ -46,4 +46,4 @@ void configure_solver_thread() {
   if (omp_set_num_threads != nullptr) omp_set_num_threads(1);
 }
 
-}  // namespace unfold::service
+}  // namespace unfold::platform
