@@ -62,10 +62,11 @@ echo "install-deps: installing ${missing[*]}"
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive apt-get update
 ${SUDO[@]+"${SUDO[@]}"} env DEBIAN_FRONTEND=noninteractive \
   apt-get install -y --no-install-recommends "${missing[@]}"
-# libopenblas0-pthread is for unfold-server only, which links it ahead of CHOLMOD's BLAS (thread-
-# safe for its pool of solver threads; server/src/blas_threads.h). Installing it makes it the
-# system's BLAS alternative; keep openblas-serial there, as before, so the CLI and the tests see
-# the same single-threaded BLAS on every machine.
+# libopenblas0-pthread is for the executables that solve on several threads (unfold-server's
+# solver pool, the unfold CLI's chart threads, atlas_test), which link it ahead of CHOLMOD's BLAS
+# (solver/platform/include/unfold/platform/blas_threads.h). Installing it makes it the system's
+# BLAS alternative; keep openblas-serial there, as before, so every other program sees the same
+# single-threaded BLAS on every machine.
 if [[ " ${missing[*]} " == *" libopenblas0-pthread "* ]]; then
   libdir="/usr/lib/$(gcc -print-multiarch)"
   for alt in libblas.so.3 liblapack.so.3 libopenblas.so.0; do

@@ -97,9 +97,11 @@ constexpr int kDenseColumns = 16;
 // found to 1%).
 constexpr double kTrialPrecision = 1.02;
 // Meshes of more faces than kLargeMeshFaces grow charts of at most 1 / kLargeMeshCharts of them
-// (and kLargeMeshFaces / 8 at least).
+// (and kLargeMeshFaces / 16 at least). On the 1M-face bumpy torus (bench/make_bumpy_torus.py),
+// 1/80 against 1/40: 53.6 s against 65.9 s on 2 threads, 383 charts against 219, packing 0.432
+// against 0.459, angle error 0.00040 against 0.00049 rad.
 constexpr std::size_t kLargeMeshFaces = 200000;
-constexpr std::size_t kLargeMeshCharts = 40;
+constexpr std::size_t kLargeMeshCharts = 80;
 
 // min over triangles of (UV area / 3D area) / (total UV area / total 3D area); triangles that
 // are degenerate in 3D are skipped; a flipped triangle gives a negative value.
@@ -518,7 +520,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   internal::ChartingParams charting;
   internal::MergeParams merging;
   if (r.mesh.num_faces() > kLargeMeshFaces) {
-    charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 8, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
+    charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 16, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
     merging.max_faces = charting.max_chart_faces;
   }
   for (auto& faces : grower.segment(charting)) initial.push_back({std::move(faces), {}});
@@ -617,11 +619,16 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       std::vector<Todo> wave(std::make_move_iterator(todo.begin()), std::make_move_iterator(todo.end()));
       todo.clear();
       std::vector<std::optional<StatusOr<ChartLayout>>> layouts(wave.size());
+      // Largest charts first, so that side by side no large chart starts last.
+      std::vector<std::size_t> order;
+      for (std::size_t i = 0; i < wave.size(); ++i)
+        if (!(wave[i].node >= 0 && known != nullptr && known->count(wave[i].node))) order.push_back(i);
+      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+        return wave[a].chart.faces.size() > wave[b].chart.faces.size();
+      });
       std::vector<std::function<void()>> tasks;
-      for (std::size_t i = 0; i < wave.size(); ++i) {
-        const Todo& item = wave[i];
-        if (item.node >= 0 && known != nullptr && known->count(item.node)) continue;
-        const bool screening = !item.screened && item.chart.faces.size() > 1;
+      for (std::size_t i : order) {
+        const bool screening = !wave[i].screened && wave[i].chart.faces.size() > 1;
         tasks.push_back([&, i, screening] {
           FlattenerPool::Lease f = flatteners.lease();
           layouts[i] = f->flatten(wave[i].chart, screening ? screen_options : chart_options);
@@ -658,6 +665,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         if (may_split && item.screen_layout && layout.ok() &&
             item.screen_layout->result.summary.structure == layout->result.summary.structure) {
           const Verdict sv = judge(StatusOr<ChartLayout>(*item.screen_layout), false, merged);
+          if (internal::trace_enabled())
+            std::fprintf(stderr, "[unfold] screening layout instead: invalid %d distorted %d\n", sv.invalid, sv.distorted);
           if (!sv.invalid && !sv.distorted) {
             done->push_back(std::move(*item.screen_layout));
             continue;

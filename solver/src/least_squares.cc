@@ -704,13 +704,33 @@ constexpr double kNewtonMinDecrease = 10;
 constexpr double kTrustedGain = 0.25;
 constexpr double kNegligibleEnergyPerBlock = 1e-12;
 
+// Share of trace(J^T J) from the residuals that are not complex-linear (A, C, L, L', the
+// barrier) at z: where it is large the complex preconditioner leaves out much of J^T J.
+double real_residual_share(const LeastSquaresProblem& p, const std::vector<cplx>& z) {
+  double r[2], g[2][8], linear = 0, other = 0;
+  for (const Block& b : p.blocks) {
+    const double s = p.scale[b.term];
+    if (s == 0) continue;
+    const int rows = eval_block(b, z, r, g);
+    double t = 0;
+    for (int row = 0; row < rows; ++row)
+      for (int c = 0; c < 2 * b.nz; ++c) t += g[row][c] * g[row][c];
+    (b.type == BlockType::kLinear ? linear : other) += s * t;
+  }
+  return other / std::max(linear + other, 1e-300);
+}
+
 class DampedSolver {
  public:
-  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos)
+  // z: the start, where the share of the real residuals decides for the complex preconditioner.
+  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, const std::vector<cplx>& z)
       : H_(*H), diag_pos_(diag_pos) {
     llt_.cholmod().print = 0;  // a matrix that is not positive definite is reported by info()
-    if (p.num_dofs >= kComplexMinDofs)
-      complex_ = std::make_unique<ComplexPreconditioner>(p);
+    if (p.num_dofs >= kComplexMinDofs) {
+      const double share = real_residual_share(p, z);
+      if (trace_enabled()) std::fprintf(stderr, "[unfold] real residual share %.4f\n", share);
+      if (share < kComplexMaxRealShare) complex_ = std::make_unique<ComplexPreconditioner>(p);
+    }
   }
 
   // z: the current iterate (H and g belong to it); `point` numbers the iterates.
@@ -798,6 +818,10 @@ class DampedSolver {
   }
 
   static constexpr int kComplexMinDofs = 50000;  // below: the real factorisation is faster (measured)
+  // Above this share of trace(J^T J) from real residuals, CG with the complex preconditioner
+  // stalled and fell back to the real factorisation (charts of a bumpy torus: 0.0156-0.016,
+  // 0.3 s lost per chart), below it converged (face.obj 0.0093, camelhead 0.0057).
+  static constexpr double kComplexMaxRealShare = 0.0125;
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
   static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
@@ -847,7 +871,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   bool newton = false, newton_tried = false;
   double energy = ne.assemble(z, &g);
   SpMat& H = ne.jtj();
-  DampedSolver solver(p, &H, ne.diagonal());
+  DampedSolver solver(p, &H, ne.diagonal(), z);
   int point = 0;  // numbers the accepted iterates
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
