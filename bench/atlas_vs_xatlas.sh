@@ -6,11 +6,13 @@
 #
 #   bench/atlas_vs_xatlas.sh [SAMPLE.glb ...]
 # Environment: BUILD_DIR (default build), PADDING (our packing.padding, default 1: xatlas'
-# bilinear margin; ours defaults to 4), PRESET (default abf_like).
+# bilinear margin; ours defaults to 4), PRESET (default abf_like), THREADS (our --threads, default
+# 0: one per core).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-build}"
+THREADS="${THREADS:-0}"
 UNFOLD="$ROOT/$BUILD_DIR/bin/unfold"
 MEASURE="$ROOT/$BUILD_DIR/bin/atlas_measure"
 XATLAS="$ROOT/tools/node/node_modules/.bin/gltf-transform"
@@ -40,7 +42,7 @@ for src in "${samples[@]}"; do
   "$XATLAS" unwrap "$src" "$WORK/$name.xatlas.glb" --overwrite >/dev/null 2>"$WORK/$name.xatlas.err" ||
     { echo "xatlas failed on $src" >&2; cat "$WORK/$name.xatlas.err" >&2; exit 1; }
   t1=$(now)
-  "$UNFOLD" "$src" -o "$WORK/$name.unfold.glb" --options "$OPTIONS" --quiet >/dev/null
+  "$UNFOLD" "$src" -o "$WORK/$name.unfold.glb" --options "$OPTIONS" --threads "$THREADS" --quiet >/dev/null
   t2=$(now)
   x="$("$MEASURE" "$WORK/$name.xatlas.glb" 0)"
   u="$("$MEASURE" "$WORK/$name.unfold.glb" 0)"
