@@ -27,6 +27,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -304,15 +305,25 @@ TaskRunner task_runner(int threads) {
   if (threads <= 1 || !blas_thread_safe) return {};
   return [threads](const std::vector<std::function<void()>>& tasks) {
     std::atomic<std::size_t> next{0};
+    std::mutex failure_mutex;
+    std::exception_ptr failure;  // the first task that threw (std::bad_alloc ...), rethrown here
     auto work = [&] {
       platform::configure_solver_thread();
-      for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+      for (std::size_t i = next++; i < tasks.size(); i = next++) {
+        try {
+          tasks[i]();
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(failure_mutex);
+          if (!failure) failure = std::current_exception();
+        }
+      }
     };
     std::vector<std::thread> helpers;
     const std::size_t n = std::min(static_cast<std::size_t>(threads), tasks.size());
     for (std::size_t k = 1; k < n; ++k) helpers.emplace_back(work);
     work();
     for (std::thread& t : helpers) t.join();
+    if (failure) std::rethrow_exception(failure);
   };
 }
 

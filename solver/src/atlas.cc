@@ -639,7 +639,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       for (std::size_t i = 0; i < wave.size(); ++i) {
         Todo& item = wave[i];
         if (!layouts[i]) {
-          auto it = known->find(item.node);
+          auto it = known != nullptr ? known->find(item.node) : decltype(known->end()){};
+          if (known == nullptr || it == known->end())
+            return SolverFailed("AtlasOptions::run_tasks returned before running every task");
           done->push_back(std::move(it->second));
           known->erase(it);
           continue;

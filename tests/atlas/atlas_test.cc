@@ -677,6 +677,12 @@ TEST(AtlasTasks, SameAtlasWhateverOrderOrThreads) {
     EXPECT_EQ(a->face_chart, serial->face_chart) << "runner " << k;
   }
   EXPECT_GT(reversed_tasks, serial->charts) << "the charts were not laid out through run_tasks";
+  // A runner that runs nothing is an error, not a crash.
+  AtlasOptions broken;
+  broken.run_tasks = [](const std::vector<std::function<void()>>&) {};
+  StatusOr<Atlas> b = parameterize_atlas(f->mesh, default_options(), broken);
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), StatusCode::kSolverFailed) << b.status().ToString();
 }
 
 }  // namespace
