@@ -10,6 +10,12 @@
 namespace unfold::internal {
 namespace {
 
+// Below this many complex unknowns the primal system is factorised by Eigen's simplicial LL^H:
+// CHOLMOD's supernodal set-up costs more than the factorisation there (the lscm preset, best of
+// 5: grid.off 1.30 -> 0.78 ms, cat_head 1.36 -> 0.78 ms, woody 4.6 -> 3.8 ms; CGAL LSCM 1.0, 0.8,
+// 5.1 ms in the README's table).
+constexpr int kSimplicialMaxUnknowns = 3000;
+
 enum class Kind { kFixed, kFree, kTied, kOther };
 
 Kind kind_of(const LeastSquaresProblem& p, int u) {
@@ -125,11 +131,20 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
       // i A: real part symmetric, imaginary part antisymmetric, i.e. Hermitian: a complex
       // Cholesky factorisation of its upper triangle (half the work of the real 2n x 2n form).
       const SpC M = SpC((cplx(0, 1) * A).triangularView<Eigen::Upper>());
-      Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt(M);
-      if (llt.info() == Eigen::Success) {
+      auto factor_and_solve = [&](auto& llt) {
+        llt.compute(M);
+        if (llt.info() != Eigen::Success) return;
         x = llt.solve(cplx(0, 1) * rhs);
         // Guard against a numerically indefinite matrix: accept only a true solution.
         solved = x.allFinite() && (A * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300);
+      };
+      // Small systems: Eigen's simplicial factorisation, without the supernodal set-up.
+      if (n < kSimplicialMaxUnknowns) {
+        Eigen::SimplicialLLT<SpC, Eigen::Upper> llt;
+        factor_and_solve(llt);
+      } else {
+        Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt;
+        factor_and_solve(llt);
       }
       if (trace_enabled()) std::fprintf(stderr, "[unfold] telescoped: Cholesky %s\n", solved ? "solved" : "failed");
     }
