@@ -13,8 +13,9 @@ namespace {
 // Below this many complex unknowns the primal system is factorised by Eigen's simplicial LL^H:
 // CHOLMOD's supernodal set-up costs more than the factorisation there (the lscm preset, best of
 // 5: grid.off 1.30 -> 0.78 ms, cat_head 1.36 -> 0.78 ms, woody 4.6 -> 3.8 ms; CGAL LSCM 1.0, 0.8,
-// 5.1 ms in the README's table).
-constexpr int kSimplicialMaxUnknowns = 3000;
+// 5.1 ms in the README's table; best of 3 up to 6k vertices: alligator 22.3 -> 19.9 ms, maze
+// 26.0 -> 23.2 ms; face.obj, 17k vertices, 155 -> 159 ms: CHOLMOD there).
+constexpr int kSimplicialMaxUnknowns = 8000;
 
 enum class Kind { kFixed, kFree, kTied, kOther };
 
@@ -124,8 +125,13 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
     // symmetric positive semi-definite matrix plus an antisymmetric real part from the midpoints,
     // whose real 2n x 2n form is symmetric (the cotan Laplacian, or LSCM's E_D - A): a Cholesky
     // solve. Other dual points give a general complex matrix: sparse LU.
+    // (Measured against the mean |rho|: an edge whose two opposite angles sum to pi, four
+    // co-circular points, has rho = 0 up to rounding, real part included: snail.obj, alligator.)
+    double mean_rho = 0;
+    for (const cplx& r : cs.edge_rho) mean_rho += std::abs(r);
+    mean_rho /= std::max<std::size_t>(cs.edge_rho.size(), 1);
     bool imaginary = true;
-    for (const cplx& r : cs.edge_rho) imaginary = imaginary && std::abs(r.real()) <= 1e-8 * std::abs(r);
+    for (const cplx& r : cs.edge_rho) imaginary = imaginary && std::abs(r.real()) <= 1e-8 * mean_rho;
     bool solved = false;
     if (imaginary) {
       // i A: real part symmetric, imaginary part antisymmetric, i.e. Hermitian: a complex
