@@ -404,15 +404,8 @@ class FlattenerPool {
     Lease(FlattenerPool* pool, Flattener* f) : pool_(pool), f_(f) {}
     Lease(const Lease&) = delete;
     Lease& operator=(const Lease&) = delete;
-    ~Lease() {
-      if (pool_) pool_->give_back(f_);
-    }
+    ~Lease() { pool_->give_back(f_); }
     Flattener* operator->() const { return f_; }
-    // Keeps this flattener out of the pool for good (the serial stages' own).
-    Flattener* release_for_serial_use() {
-      pool_ = nullptr;
-      return f_;
-    }
 
    private:
     FlattenerPool* pool_;
@@ -551,10 +544,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         std::lock_guard<std::mutex> lock(progress_mutex);
         return progress(p);
       });
-  FlattenerPool flatteners([&] {
+  auto make_flattener = [&] {
     return std::make_unique<Flattener>(r, grower, digital, chart_options.digital.min_tangent_cos, serial_progress);
-  });
-  Flattener& flattener = *flatteners.lease().release_for_serial_use();
+  };
+  FlattenerPool flatteners(make_flattener);  // the charts laid out as tasks
+  const std::unique_ptr<Flattener> serial_flattener = make_flattener();  // the second round's merges
   auto run_tasks = [&](const std::vector<std::function<void()>>& tasks) {
     if (atlas_options.run_tasks && tasks.size() > 1) {
       atlas_options.run_tasks(tasks);
@@ -611,6 +605,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // (those with a layout in `known`, by node, are taken as they are), any other is split.
   auto flatten_all = [&](std::deque<Todo> todo, const internal::ChartMerges& forest,
                          std::unordered_map<int, ChartLayout>* known, std::vector<ChartLayout>* done) -> Status {
+    // A chart not laid out yet gets its screening layout first (a single face needs none).
+    auto screens = [](const Todo& item) { return !item.screened && item.chart.faces.size() > 1; };
     // In waves: every chart of the queue is laid out (side by side through
     // AtlasOptions::run_tasks when the caller gives one), then judged in queue order; what the
     // judging queues, the real solves of screened charts first, is the next wave. The waves,
@@ -628,7 +624,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       });
       std::vector<std::function<void()>> tasks;
       for (std::size_t i : order) {
-        const bool screening = !wave[i].screened && wave[i].chart.faces.size() > 1;
+        const bool screening = screens(wave[i]);
         tasks.push_back([&, i, screening] {
           FlattenerPool::Lease f = flatteners.lease();
           layouts[i] = f->flatten(wave[i].chart, screening ? screen_options : chart_options);
@@ -648,7 +644,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         }
         StatusOr<ChartLayout>& layout = *layouts[i];
         const std::size_t num_faces = item.chart.faces.size();
-        const bool screening = !item.screened && num_faces > 1;
+        const bool screening = screens(item);
         if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
         const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
         const Verdict v = judge(layout, screening, merged);
@@ -720,7 +716,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     std::unordered_map<int, ChartLayout> known;
     std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
     internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
-      StatusOr<ChartLayout> layout = flattener.flatten(chart, screen ? screen_options : chart_options);
+      StatusOr<ChartLayout> layout = serial_flattener->flatten(chart, screen ? screen_options : chart_options);
       const Verdict v = judge(layout, screen, true);
       if (v.invalid || v.distorted) return false;
       if (!screen) known.emplace(id, std::move(layout).value());

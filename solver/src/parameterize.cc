@@ -565,7 +565,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     add_barrier_blocks(cs, uv_area(mesh, std::vector<cplx>(zs.begin(), zs.begin() + nv)) / area3d, &safe);
     int iterations = final_run.iterations;
     MinimizeResult last;
-    last.newton_from = final_run.newton_from;
+    int newton_from = final_run.newton_from;  // over all the stages
     MinimizeOptions stage = mo;
     stage.max_iterations = std::min(mo.max_iterations, 60);
     for (double mu : {1.0, 1e-2, 1e-4, 0.0}) {
@@ -573,12 +573,11 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       auto sr = minimize(safe, &xs, stage, progress);
       if (!sr.ok()) return sr.status();
       if (sr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
-      if (sr->newton_from > 0 && last.newton_from == 0) last.newton_from = iterations + sr->newton_from;
+      if (sr->newton_from > 0 && newton_from == 0) newton_from = iterations + sr->newton_from;
       iterations += sr->iterations;
-      const int newton_from = last.newton_from;
       last = *sr;
-      last.newton_from = newton_from;
     }
+    last.newton_from = newton_from;
     safe.to_z(xs, &zs);
     summary.notes.push_back("the minimum from " + summary.initialization + " folded: restarted from " +
                             (from_start ? "that start" : "a Tutte embedding") + " with the injectivity safeguard");
