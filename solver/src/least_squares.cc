@@ -703,6 +703,8 @@ constexpr double kNewtonMinDecrease = 10;
 // minimum is.
 constexpr double kTrustedGain = 0.25;
 constexpr double kNegligibleEnergyPerBlock = 1e-12;
+// CG accuracy (relative residual) of a first step that the flip barrier cuts.
+constexpr double kFirstBlockedForcing = 1e-3;
 
 // Share of trace(J^T J) from the residuals that are not complex-linear (A, C, L, L', the
 // barrier) at z: where it is large the complex preconditioner leaves out much of J^T J.
@@ -784,6 +786,8 @@ class DampedSolver {
   void set_newton(bool n) { newton_ = n; }
   // Inexact Newton forcing term: CG's relative residual target for the next solves (clamped).
   void set_forcing(double eta) { forcing_ = std::clamp(eta, kMinForcing, kMaxForcing); }
+  double forcing() const { return forcing_; }
+  static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
 
  private:
   // Preconditioned conjugate gradients from zero. False when it converges too slowly to beat
@@ -824,8 +828,7 @@ class DampedSolver {
   static constexpr double kComplexMaxRealShare = 0.0125;
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
-  static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
-  double forcing_ = 1e-3;
+  double forcing_ = kMaxForcing;
   bool newton_ = false;
   SpMat& H_;
   const std::vector<int>& diag_pos_;
@@ -873,6 +876,10 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   SpMat& H = ne.jtj();
   DampedSolver solver(p, &H, ne.diagonal(), z);
   int point = 0;  // numbers the accepted iterates
+  // CG accuracy of the solves the flip barrier cuts (the full steps': set_forcing below). The
+  // first solve is loose, and solved again at this accuracy if the barrier cuts it.
+  double tight_forcing = kFirstBlockedForcing;
+  solver.set_forcing(DampedSolver::kMaxForcing);
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
   int blocked = 0;    // consecutive steps cut short by the flip barrier that barely lower E
@@ -901,7 +908,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     bool accepted = false;
     double alpha = 1, e_new = energy, gain = 0;
     while (!accepted) {
-      const bool solved = solver.solve(z, point, D, lambda, g, &dx);
+      bool solved = solver.solve(z, point, D, lambda, g, &dx);
       if (!solved && newton) {
         // The exact Hessian is indefinite here: Gauss-Newton from now on.
         newton = false;
@@ -916,7 +923,19 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         if (barrier) {
           step_to_dz(p, dx, &dz);
           alpha = flip_free_step(p, z, dz);
+          if (alpha < 1 && solver.forcing() > tight_forcing) {
+            // Cut by the flip barrier: the path along the barrier bends with the direction, so
+            // it gets the accurate solve of the blocked steps.
+            solver.set_forcing(tight_forcing);
+            solved = solver.solve(z, point, D, lambda, g, &dx);
+            if (solved) {
+              step_to_dz(p, dx, &dz);
+              alpha = flip_free_step(p, z, dz);
+            }
+          }
         }
+      }
+      if (solved) {
         Eigen::VectorXd x_new = *x + alpha * dx;
         p.to_z(x_new, &z_new);
         // Keep the boundary simple: halve the step while it makes the boundary cross itself.
@@ -990,8 +1009,14 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       if (trace_enabled()) std::fprintf(stderr, "[unfold] newton from iteration %d\n", it + 1);
     }
     previous_full_step_decrease = alpha == 1 ? rel_decrease : 0.0;
-    // The next step needs to be about as accurate as this step's decrease is small.
-    solver.set_forcing(0.1 * rel_decrease);
+    // CG's accuracy for the next step. A step solved to a relative residual eta leaves about
+    // eta^2 of its decrease undone: after a full step, eta = sqrt(tolerance / the next decrease
+    // predicted from q) leaves about the tolerance (the convergence tests above judge the
+    // decrease). Steps the flip barrier cuts keep the accuracy of the earlier rule, about as
+    // accurate as the decrease is small: the barrier's path depends on the directions.
+    tight_forcing = std::clamp(0.1 * rel_decrease, DampedSolver::kMinForcing, DampedSolver::kMaxForcing);
+    const double next_decrease = alpha == 1 && q < 1 ? q * rel_decrease : rel_decrease;
+    solver.set_forcing(alpha < 1 ? tight_forcing : std::sqrt(opt.tolerance / std::max(next_decrease, 1e-300)));
     // Pressing against the flip barrier: the minimum of E lies beyond a fold. Stop once the
     // barrier has cut kBlockedSteps steps in a row that each lowered E by less than 0.1%.
     // Two blocked steps in a row below the tolerance are enough.
