@@ -1,12 +1,13 @@
 // cgal_parameterize: the CGAL baseline for bench/run_bench.sh.
 //
-//   cgal_parameterize MESH [--method lscm|arap] [--reps N] [--arap-iterations N]
+//   cgal_parameterize MESH [--method lscm|arap] [--reps N] [--min-time-ms T] [--arap-iterations N]
 //                          [--arap-lambda X] [--uv-out FILE.obj]
 //
 // Reads an OBJ / OFF / PLY disc with CGAL::IO::read_polygon_mesh into a Surface_mesh, runs
 // CGAL::Surface_mesh_parameterization (LSCM_parameterizer_3 or ARAP_parameterizer_3, both with
 // their default Two_vertices_parameterizer_3 border and default Eigen solvers), times only the
-// parameterize() call with std::chrono::steady_clock (best of N), and prints one JSON line:
+// parameterize() call with std::chrono::steady_clock (best of N calls; with --min-time-ms, more
+// calls until they took T ms together, at most 50), and prints one JSON line:
 //   {"method":"cgal_lscm","mesh":...,"status":"ok","time_ms":...,"time_ms_runs":[...],
 //    "reps":N,"faces":...,"vertices":...,<every unfold::Metrics field>}
 // On failure: {"method":...,"mesh":...,"status":"error","error":"..."} and exit status 1.
@@ -55,10 +56,14 @@ using UvMap = SurfaceMesh::Property_map<VertexDescriptor, Point2>;
 namespace SMP = CGAL::Surface_mesh_parameterization;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
+// --min-time-ms adds calls up to this many in all.
+constexpr int kMaxCalls = 50;
+
 struct Args {
   std::string mesh;
   std::string method = "lscm";
   int reps = 3;
+  double min_time_ms = 0;
   int arap_iterations = 50;
   double arap_lambda = 1000;
   std::string uv_out;
@@ -111,7 +116,7 @@ std::string json_number(double x) {
 void usage() {
   std::fprintf(
       stderr,
-      "usage: cgal_parameterize MESH [--method lscm|arap] [--reps N]\n"
+      "usage: cgal_parameterize MESH [--method lscm|arap] [--reps N] [--min-time-ms T]\n"
       "                         [--arap-iterations N] [--arap-lambda X] [--uv-out F.obj]\n");
 }
 
@@ -133,6 +138,10 @@ bool parse_args(int argc, char** argv, Args* a) {
       const char* v = value("--reps");
       if (!v) return false;
       a->reps = std::atoi(v);
+    } else if (s == "--min-time-ms") {
+      const char* v = value("--min-time-ms");
+      if (!v) return false;
+      a->min_time_ms = std::atof(v);
     } else if (s == "--arap-iterations") {
       const char* v = value("--arap-iterations");
       if (!v) return false;
@@ -208,7 +217,8 @@ int main(int argc, char** argv) {
 
   UvMap uvmap = tri.add_property_map<VertexDescriptor, Point2>("v:uv", Point2(0, 0)).first;
   std::vector<double> runs;
-  for (int r = 0; r < args.reps; ++r) {
+  double spent_ms = 0;
+  for (int r = 0; r < args.reps || (spent_ms < args.min_time_ms && r < kMaxCalls); ++r) {
     SMP::Error_code err = SMP::OK;
     std::chrono::steady_clock::time_point t0, t1;
     if (args.method == "lscm") {
@@ -228,6 +238,7 @@ int main(int argc, char** argv) {
     }
     if (err != SMP::OK) fail(args, std::string("CGAL: ") + SMP::get_error_message(err));
     runs.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    spent_ms += runs.back();
   }
 
   std::vector<unfold::Vec2d> uv(poly.positions.size(), unfold::Vec2d{0, 0});
@@ -260,7 +271,7 @@ int main(int argc, char** argv) {
      << ",\"mesh\":" << json_string(args.mesh) << ",\"status\":\"ok\",\"time_ms\":"
      << json_number(*std::min_element(runs.begin(), runs.end())) << ",\"time_ms_runs\":[";
   for (std::size_t i = 0; i < runs.size(); ++i) js << (i ? "," : "") << json_number(runs[i]);
-  js << "],\"reps\":" << args.reps << ",\"faces\":" << m.faces << ",\"vertices\":" << m.vertices
+  js << "],\"reps\":" << runs.size() << ",\"faces\":" << m.faces << ",\"vertices\":" << m.vertices
      << ",\"angle_error_mean_rad\":" << json_number(m.angle_error_mean_rad)
      << ",\"angle_error_max_rad\":" << json_number(m.angle_error_max_rad)
      << ",\"area_ratio_mean\":" << json_number(m.area_ratio_mean)

@@ -7,9 +7,12 @@
 # <repo>/build-bench), then for every mesh runs
 #   cgal_parameterize MESH --method lscm     (best of --reps)
 #   cgal_parameterize MESH --method arap     (best of --arap-reps; "skipped" above --arap-max-faces)
-#   $BUILD/bin/unfold MESH -o OUT.obj --preset P --stats STATS.json --quiet   for each preset
-# each under a per-run timeout. Unfold is timed by wall clock around the command and by the
-# time_ms.solve / time_ms.total of its stats JSON.
+#   unfold_parameterize MESH --preset P --reps N  (unfold::parameterize N times in one process,
+#                                                  as cgal_parameterize calls CGAL; best call)
+#   $BUILD/bin/unfold MESH -o OUT.obj --preset P --stats STATS.json --quiet   (once: wall time)
+# for each preset, each under a per-run timeout. Both sides are timed the same way: the best of N
+# calls in one process (code, page tables and allocator warm, as in a server), the first call
+# shown beside it.
 #
 # Default meshes: every file in <repo>/../shared/meshes/disk (or $MESH_DIR) except the tiny
 # 2triangles.off and planexy.off.
@@ -18,7 +21,9 @@
 #   --build DIR            build directory [BUILD]
 #   --no-build             use the existing build, do not configure/build
 #   --jobs N               parallel build jobs, default 1 (CGAL is heavy) [JOBS]
-#   --reps N               CGAL LSCM repetitions (best of N), default 3 [REPS]
+#   --reps N               CGAL LSCM and unfold calls (best of N), default 3 [REPS]
+#   --min-time-ms T        ... and more calls, up to 50, until they took T ms together, default
+#                          500: small meshes get enough calls to see through the noise [MIN_TIME_MS]
 #   --arap-reps N          CGAL ARAP repetitions, default 1 [ARAP_REPS]
 #   --arap-max-faces N     skip ARAP on meshes with more faces, default 0 = never skip [ARAP_MAX_FACES]
 #   --no-arap              skip ARAP everywhere
@@ -26,7 +31,8 @@
 #   --presets "A B"        unfold presets, default "lscm abf_like" [PRESETS]
 #   --unfold PATH          unfold CLI, default $BUILD/bin/unfold [UNFOLD]
 #   --results FILE         raw JSON lines, default $BUILD/bench-results.jsonl [RESULTS]
-#   --unfold-args "..."    extra arguments for every unfold run [UNFOLD_ARGS]
+#   --unfold-args "..."    extra arguments for every unfold run; unfold is then timed by its
+#                          CLI's single run (the harness takes no options) [UNFOLD_ARGS]
 #   (UNFOLD_TARGET: CMake target of the CLI, default "unfold")
 set -uo pipefail
 
@@ -34,6 +40,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD="${BUILD:-$ROOT/build-bench}"
 JOBS="${JOBS:-1}"
 REPS="${REPS:-3}"
+MIN_TIME_MS="${MIN_TIME_MS:-500}"
 ARAP_REPS="${ARAP_REPS:-1}"
 ARAP_MAX_FACES="${ARAP_MAX_FACES:-0}"
 TIMEOUT="${TIMEOUT:-300}"
@@ -55,6 +62,7 @@ while [[ $# -gt 0 ]]; do
     --no-build) DO_BUILD=0; shift ;;
     --jobs) JOBS="$2"; shift 2 ;;
     --reps) REPS="$2"; shift 2 ;;
+    --min-time-ms) MIN_TIME_MS="$2"; shift 2 ;;
     --arap-reps) ARAP_REPS="$2"; shift 2 ;;
     --arap-max-faces) ARAP_MAX_FACES="$2"; shift 2 ;;
     --no-arap) NO_ARAP=1; shift ;;
@@ -105,16 +113,17 @@ if [[ $DO_BUILD -eq 1 ]]; then
     || { echo "run_bench.sh: building cgal_parameterize failed" >&2; exit 1; }
   # The CLI target may not exist yet (or be mid-rewrite): failing to build it only drops the
   # unfold rows.
-  log "building $UNFOLD_TARGET (-j$JOBS)"
-  cmake --build "$BUILD" -j"$JOBS" --target "$UNFOLD_TARGET" >"$BUILD/bench-unfold-build.log" 2>&1 \
+  log "building $UNFOLD_TARGET and unfold_parameterize (-j$JOBS)"
+  cmake --build "$BUILD" -j"$JOBS" --target "$UNFOLD_TARGET" unfold_parameterize >"$BUILD/bench-unfold-build.log" 2>&1 \
     || log "building the unfold CLI (target $UNFOLD_TARGET) failed: see $BUILD/bench-unfold-build.log"
 fi
 CGAL_TOOL="$BUILD/bin/cgal_parameterize"
 [[ -x "$CGAL_TOOL" ]] || { echo "run_bench.sh: $CGAL_TOOL missing" >&2; exit 1; }
+HARNESS="$BUILD/bin/unfold_parameterize"
 HAVE_UNFOLD=1
-if [[ ! -x "$UNFOLD" ]]; then
+if [[ ! -x "$UNFOLD" || ! -x "$HARNESS" ]]; then
   HAVE_UNFOLD=0
-  log "unfold CLI not found at $UNFOLD: skipping the unfold rows"
+  log "unfold CLI ($UNFOLD) or $HARNESS not found: skipping the unfold rows"
 fi
 
 # ---------------------------------------------------------------------------------------------
@@ -166,10 +175,11 @@ except Exception:
 EOF
 }
 
-run_cgal() {  # MESH METHOD REPS
-  local mesh="$1" method="$2" reps="$3" out="$WORK/cgal.out" t0 t1 rc status
+run_cgal() {  # MESH METHOD REPS MIN_TIME_MS
+  local mesh="$1" method="$2" reps="$3" min_time="$4" out="$WORK/cgal.out" t0 t1 rc status
   t0=$(now_ns)
-  timeout "$TIMEOUT" "$CGAL_TOOL" "$mesh" --method "$method" --reps "$reps" >"$out" 2>"$WORK/cgal.err"
+  timeout "$TIMEOUT" "$CGAL_TOOL" "$mesh" --method "$method" --reps "$reps" --min-time-ms "$min_time" \
+    >"$out" 2>"$WORK/cgal.err"
   rc=$?
   t1=$(now_ns)
   case $rc in
@@ -182,32 +192,33 @@ run_cgal() {  # MESH METHOD REPS
     "$([[ -s $out ]] && echo "$out")"
 }
 
-run_unfold() {  # MESH PRESET: best of $REPS runs (as for CGAL LSCM), by time_ms.total - time_ms.metrics
-  local mesh="$1" preset="$2" stats="$WORK/stats.json" t0 t1 rc status best="" rep try
-  rm -f "$stats"
-  for ((rep = 1; rep <= REPS; rep++)); do
-    t0=$(now_ns)
-    # shellcheck disable=SC2086
-    timeout "$TIMEOUT" "$UNFOLD" "$mesh" -o "$WORK/uv.obj" --preset "$preset" --stats "$WORK/try.json" \
-      --quiet $UNFOLD_ARGS >"$WORK/unfold.log" 2>&1
+run_unfold() {  # MESH PRESET
+  # Timed as CGAL is: unfold_parameterize calls unfold::parameterize $REPS times in one process
+  # (best call, stats JSON of that call). The CLI runs once too, for the wall time of a whole
+  # fresh process (file IO, start-up and metrics included) and to check that it succeeds.
+  local mesh="$1" preset="$2" out="$WORK/unfold.out" t0 t1 rc status wall
+  rm -f "$out"
+  t0=$(now_ns)
+  # shellcheck disable=SC2086
+  timeout "$TIMEOUT" "$UNFOLD" "$mesh" -o "$WORK/uv.obj" --preset "$preset" --stats "$WORK/try.json" \
+    --quiet $UNFOLD_ARGS >"$WORK/unfold.log" 2>&1
+  rc=$?
+  t1=$(now_ns)
+  wall="$(ms_between "$t0" "$t1")"
+  if [[ $rc -eq 0 && -z "$UNFOLD_ARGS" ]]; then
+    timeout "$TIMEOUT" "$HARNESS" "$mesh" --preset "$preset" --reps "$REPS" --min-time-ms "$MIN_TIME_MS" \
+      >"$out" 2>>"$WORK/unfold.log"
     rc=$?
-    t1=$(now_ns)
-    [[ $rc -eq 0 && -s "$WORK/try.json" ]] || break
-    try="$(jq '.time_ms.total - (.time_ms.metrics // 0)' "$WORK/try.json")"
-    if [[ -z "$best" ]] || awk -v a="$try" -v b="$best" 'BEGIN { exit !(a < b) }'; then
-      best="$try"
-      cp "$WORK/try.json" "$stats"
-      wall="$(ms_between "$t0" "$t1")"
-    fi
-  done
+  elif [[ $rc -eq 0 ]]; then
+    cp "$WORK/try.json" "$out"  # extra CLI arguments: the CLI's own single run
+  fi
   case $rc in
     0) status=ok ;;
     124|137) status=timeout ;;
     *) status="failed (rc $rc)" ;;
   esac
   [[ $rc -eq 0 ]] || log "unfold $preset on $(basename "$mesh"): $status $(tail -c 300 "$WORK/unfold.log" | tr '\n' ' ')"
-  record "$mesh" "unfold_$preset" "$status" "${wall:-$(ms_between "$t0" "$t1")}" "$rc" \
-    "$([[ -s $stats ]] && echo "$stats")"
+  record "$mesh" "unfold_$preset" "$status" "$wall" "$rc" "$([[ -s $out ]] && echo "$out")"
 }
 
 for mesh in "${MESHES[@]}"; do
@@ -217,7 +228,7 @@ for mesh in "${MESHES[@]}"; do
     continue
   fi
   log "$(basename "$mesh"): cgal lscm"
-  run_cgal "$mesh" lscm "$REPS"
+  run_cgal "$mesh" lscm "$REPS" "$MIN_TIME_MS"
   faces="$(json_field "$WORK/cgal.out" faces)"
   if [[ $NO_ARAP -eq 1 ]]; then
     record "$mesh" "cgal_arap" "skipped" "" "" ""
@@ -226,7 +237,7 @@ for mesh in "${MESHES[@]}"; do
     record "$mesh" "cgal_arap" "skipped" "" "" ""
   else
     log "$(basename "$mesh"): cgal arap"
-    run_cgal "$mesh" arap "$ARAP_REPS"
+    run_cgal "$mesh" arap "$ARAP_REPS" 0
   fi
   if [[ $HAVE_UNFOLD -eq 1 ]]; then
     for preset in $PRESETS; do
@@ -238,10 +249,11 @@ done
 
 # ---------------------------------------------------------------------------------------------
 # Table.
-python3 - "$RESULTS" "$HAVE_UNFOLD" "$UNFOLD" <<'EOF'
+python3 - "$RESULTS" "$HAVE_UNFOLD" "$UNFOLD" "$REPS" "$MIN_TIME_MS" <<'EOF'
 import json, os, sys
 
 path, have_unfold, unfold = sys.argv[1], sys.argv[2] == "1", sys.argv[3]
+reps, min_time_ms = sys.argv[4], sys.argv[5]
 rows = [json.loads(l) for l in open(path) if l.strip()]
 
 def metric(res, key):
@@ -286,7 +298,9 @@ def fmt(x, digits=4):
     return str(x)
 
 def fmt_ms(x):
-    return "-" if x is None else (f"{x:.1f}" if x < 1e5 else f"{x:,.0f}")
+    if x is None:
+        return "-"
+    return f"{x:.2f}" if x < 10 else (f"{x:.1f}" if x < 1e5 else f"{x:,.0f}")
 
 base = {}
 for r in rows:
@@ -299,7 +313,11 @@ for r in rows:
     if isinstance(f, int) and r["mesh"] not in faces_by_mesh:
         faces_by_mesh[r["mesh"]] = f
 
-head = ["mesh", "faces", "method", "time ms", "x CGAL LSCM", "solve ms", "wall ms",
+def first_call(row):
+    runs = (row.get("result") or {}).get("time_ms_runs") if isinstance(row.get("result"), dict) else None
+    return runs[0] if isinstance(runs, list) and runs else None
+
+head = ["mesh", "faces", "method", "time ms", "x CGAL LSCM", "1st call ms", "solve ms", "wall ms",
         "angle err", "area ratio", "length ratio", "flips", "overlaps"]
 print("| " + " | ".join(head) + " |")
 print("|" + "|".join(["---"] * 3 + ["---:"] * (len(head) - 3)) + "|")
@@ -318,15 +336,19 @@ for r in rows:
     t, solve = times(r)
     b = base.get(r["mesh"])
     ratio = f"{t / b:.2f}" if (t is not None and b) else "-"
-    cells = [name, fmt(faces), r["method"], fmt_ms(t), ratio, fmt_ms(solve), fmt_ms(r.get("wall_ms")),
+    cells = [name, fmt(faces), r["method"], fmt_ms(t), ratio, fmt_ms(first_call(r)), fmt_ms(solve),
+             fmt_ms(r.get("wall_ms")),
              fmt(metric(res, "angle_error_mean_rad")), fmt(metric(res, "area_ratio_mean")),
              fmt(metric(res, "length_ratio_mean")), fmt(metric(res, "flipped_faces")),
              fmt(metric(res, "overlapping_faces"))]
     print("| " + " | ".join(cells) + " |")
 print()
-print("time ms: CGAL = best parameterize() call (Surface_mesh_parameterization, default solvers);"
-      " unfold = best of the same number of runs of stats time_ms.total less time_ms.metrics (validation, structure, start layout, solve). solve ms: unfold time_ms.solve."
-      " wall ms: the whole process (file IO and metrics included). x CGAL LSCM: time ms /"
+print(f"time ms: best of {reps} or more calls in one process (more, up to 50, until they took {min_time_ms} ms)."
+      " CGAL: parameterize()"
+      " (Surface_mesh_parameterization, default solvers); unfold: unfold::parameterize, its stats"
+      " time_ms.total less time_ms.metrics (validation, structure, start layout, solve)."
+      " 1st call ms: the first of those calls. solve ms: unfold time_ms.solve."
+      " wall ms: one unfold CLI process (file IO, start-up and metrics included). x CGAL LSCM: time ms /"
       " CGAL LSCM time ms on the same mesh. Metrics per method.md section 8 (unfold::compute_metrics).")
 if not have_unfold:
     print()
