@@ -728,10 +728,18 @@ class DampedSolver {
   DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, const std::vector<cplx>& z)
       : H_(*H), diag_pos_(diag_pos) {
     llt_.cholmod().print = 0;  // a matrix that is not positive definite is reported by info()
-    if (p.num_dofs >= kComplexMinDofs) {
+    if (p.num_dofs >= kCompactComplexMinDofs) {
       const double share = real_residual_share(p, z);
-      if (trace_enabled()) std::fprintf(stderr, "[unfold] real residual share %.4f\n", share);
-      if (share < kComplexMaxRealShare) complex_ = std::make_unique<ComplexPreconditioner>(p);
+      // Boundary vertices per sqrt(triangle): about 2.3 for a round disc of regular triangles.
+      const double boundary_ratio =
+          p.boundary_vertices > 0 && !p.flip_triangles.empty()
+              ? p.boundary_vertices / std::sqrt(static_cast<double>(p.flip_triangles.size()))
+              : std::numeric_limits<double>::infinity();
+      if (trace_enabled())
+        std::fprintf(stderr, "[unfold] real residual share %.4f, boundary ratio %.2f\n", share, boundary_ratio);
+      const bool large = p.num_dofs >= kComplexMinDofs && share < kComplexMaxRealShare;
+      const bool compact = boundary_ratio <= kCompactBoundaryRatio && share < kCompactComplexMaxRealShare;
+      if (large || compact) complex_ = std::make_unique<ComplexPreconditioner>(p);
     }
   }
 
@@ -826,6 +834,16 @@ class DampedSolver {
   // stalled and fell back to the real factorisation (charts of a bumpy torus: 0.0156-0.016,
   // 0.3 s lost per chart), below it converged (face.obj 0.0093, camelhead 0.0057).
   static constexpr double kComplexMaxRealShare = 0.0125;
+  // What the complex preconditioner leaves out, the part of the real residuals (A) that is not
+  // rotation invariant, matters where H is soft: its near-null space is the boundary's freedom,
+  // n_b + 2 directions. Where the boundary is short for the area (boundary ratio below), CG
+  // converged in 3-22 steps on every shared curved disc up to a share of 0.02 (ratios 0.4-2.3)
+  // and the complex factorisation, half the real one's flops, won from 5k unknowns (in one
+  // process, best of 5+: snail 31.4 -> 26.4 ms, hemisphere 86 -> 62, lilium 156 -> 112, spothead
+  // 320 -> 228); the bumpy torus' charts (ratios 4.3-14) stalled whatever their share.
+  static constexpr int kCompactComplexMinDofs = 4000;
+  static constexpr double kCompactBoundaryRatio = 3.0;
+  static constexpr double kCompactComplexMaxRealShare = 0.025;
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
   double forcing_ = kMaxForcing;

@@ -65,6 +65,9 @@ struct LeastSquaresProblem {
   // When set, a step may not make this closed polyline (the disc's boundary) self-intersect:
   // with no flipped triangle, that keeps the layout free of overlaps.
   std::vector<int> boundary_loop;
+  // Boundary vertices of the disc (0: unknown). With the number of flip triangles it says how
+  // long the boundary is for the area, which decides for the complex preconditioner.
+  int boundary_vertices = 0;
 
   bool is_linear() const;
   void to_z(const Eigen::VectorXd& x, std::vector<cplx>* z) const;

@@ -493,6 +493,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       }
     }
     add_energy_blocks(cs, w, [&](int u) { return setup.is_fixed(u); }, problem);
+    problem->boundary_vertices = nb;
     for (int f = 0; f < mesh.num_faces(); ++f)
       for (int k = 1; k + 1 < mesh.face_size; ++k)
         problem->flip_triangles.push_back({mesh.corner(f, 0), mesh.corner(f, k), mesh.corner(f, k + 1)});
