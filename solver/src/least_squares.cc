@@ -392,6 +392,23 @@ double seconds_since(Clock::time_point t0) {
 
 using Cholesky = Eigen::CholmodSupernodalLLT<SpMat, Eigen::Upper>;
 
+}  // namespace
+
+// CHOLMOD's settings for every factorisation here: no messages (failures are reported through
+// info()), and the simplicial or supernodal method by the flops per entry of L (CHOLMOD_AUTO,
+// supernodal from 40): the supernodal set-up dominated on small systems (the default preset,
+// in one process, best of 50: cat_head 5.50 -> 4.37 ms; camel_b's safeguard stages, best of 5,
+// 474 -> 344 ms; snail, woody, grid unchanged). The simplicial factor is turned into LL^T
+// (final_ll): CHOLMOD's simplicial LDL^T accepts an indefinite matrix, which the full Newton
+// steps must see as a failed factorisation (EnergyGradient.CholmodReportsIndefinite).
+void configure_cholmod(cholmod_common_struct* common) {
+  common->print = 0;
+  common->supernodal = CHOLMOD_AUTO;
+  common->final_ll = 1;
+}
+
+namespace {
+
 // The complex-linear part of J^T J as a Hermitian matrix over one complex variable per
 // unknown: the preconditioner of the Gauss-Newton solves. H and B are complex-linear in z
 // (method.md §1: |(z3 - z1) - rho (z2 - z0)|^2), so their part of J^T J is exactly the real
@@ -451,7 +468,7 @@ class ComplexPreconditioner {
           exact_ = false;
     }
     build_pattern();
-    llt_.cholmod().print = 0;
+    configure_cholmod(&llt_.cholmod());
     TraceTimer t("complex analyze");
     llt_.analyzePattern(M_);
     if (trace_enabled()) std::fprintf(stderr, "[unfold] complex n %d nnz(L) %.0f flops %.3g\n", m_, llt_.cholmod().lnz, llt_.cholmod().fl);
@@ -680,7 +697,7 @@ StatusOr<MinimizeResult> solve_linear(const LeastSquaresProblem& p, Eigen::Vecto
   Eigen::VectorXd g;
   ne.assemble(z, &g);
   Cholesky llt;
-  llt.cholmod().print = 0;  // singularity is reported below
+  configure_cholmod(&llt.cholmod());  // singularity is reported below
   llt.compute(ne.jtj());
   if (llt.info() != Eigen::Success) return SolverFailed(singular);
   return refine_linear_solution(p, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt.solve(r); }, x);
@@ -727,7 +744,7 @@ class DampedSolver {
   // z: the start, where the share of the real residuals decides for the complex preconditioner.
   DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, const std::vector<cplx>& z)
       : H_(*H), diag_pos_(diag_pos) {
-    llt_.cholmod().print = 0;  // a matrix that is not positive definite is reported by info()
+    configure_cholmod(&llt_.cholmod());  // a matrix that is not positive definite is reported by info()
     if (p.num_dofs >= kCompactComplexMinDofs) {
       const double share = real_residual_share(p, z);
       // Boundary vertices per sqrt(triangle): about 2.3 for a round disc of regular triangles.

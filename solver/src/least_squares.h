@@ -18,6 +18,8 @@
 #include "conformal_structure.h"
 #include "unfold/parameterize.h"
 
+struct cholmod_common_struct;  // CHOLMOD's cholmod_common
+
 namespace unfold::internal {
 
 enum Term {
@@ -121,6 +123,11 @@ double newton_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z
 // quadratic form: (q(dz) + q(i dz)) / 2. For tests, on small problems.
 Eigen::MatrixXcd complex_normal_matrix(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
                                        std::vector<std::array<int, 2>>* real_of);
+
+// CHOLMOD's settings for every factorisation of the solver: no messages, the simplicial or
+// supernodal method chosen by CHOLMOD (CHOLMOD_AUTO), and a simplicial factor turned into LL^T
+// so that an indefinite matrix is reported (info() != Success), as the supernodal one does.
+void configure_cholmod(cholmod_common_struct* common);
 
 // True when the closed polyline z[loop[0]], z[loop[1]], ... crosses itself.
 bool polyline_self_intersects(const std::vector<cplx>& z, const std::vector<int>& loop);

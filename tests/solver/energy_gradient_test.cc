@@ -4,6 +4,8 @@
 
 #include <random>
 
+#include <Eigen/CholmodSupport>
+
 #include "conformal_structure.h"
 #include "disc_mesh.h"
 #include "least_squares.h"
@@ -240,6 +242,38 @@ TEST(EnergyGradient, PlanarIdentityHasZeroConformalEnergy) {
         // A mirror image is not conformal: the residual of conj(z) must not vanish in general.
       }
     }
+  }
+}
+
+// The solver's CHOLMOD settings (simplicial factors on small systems) must still report an
+// indefinite matrix: the full Newton steps fall back to Gauss-Newton on that report. A small
+// Newton-like matrix, J^T J of a path graph plus a negative second-order term on one entry.
+TEST(EnergyGradient, CholmodReportsIndefinite) {
+  const int n = 40;
+  auto matrix = [&](double shift) {
+    std::vector<Eigen::Triplet<double>> t;
+    for (int i = 0; i < n; ++i) {
+      t.emplace_back(i, i, i + 1 < n ? 2.0 : 1.0);
+      if (i + 1 < n) t.emplace_back(i, i + 1, -1.0);
+    }
+    t.emplace_back(n / 2, n / 2, shift);
+    Eigen::SparseMatrix<double> m(n, n);
+    m.setFromTriplets(t.begin(), t.end());
+    return m;
+  };
+  for (double shift : {1.0, -3.0}) {
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Upper> llt;
+    internal::configure_cholmod(&llt.cholmod());
+    const Eigen::SparseMatrix<double> m = matrix(shift);
+    llt.compute(m);
+    if (shift < 0) {
+      EXPECT_NE(llt.info(), Eigen::Success) << "an indefinite matrix was factorised";
+      continue;
+    }
+    ASSERT_EQ(llt.info(), Eigen::Success);
+    const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(n, -1, 2);
+    const Eigen::VectorXd x = llt.solve(b);
+    EXPECT_LT((m.selfadjointView<Eigen::Upper>() * x - b).norm(), 1e-10 * b.norm());
   }
 }
 
