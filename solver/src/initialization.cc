@@ -1,7 +1,10 @@
 #include "initialization.h"
 
+#include <array>
 #include <cmath>
 
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
@@ -36,14 +39,79 @@ std::pair<int, int> far_boundary_pair(const DiscMesh& mesh) {
   return {a, c};
 }
 
+namespace {
+
+// Below this many free vertices Eigen's simplicial LL^H, above CHOLMOD's supernodal one (as the
+// telescoped system, telescoped.cc).
+constexpr int kSimplicialMaxVertices = 8000;
+
+// The LSCM energy is |sum_k c_k z_k|^2 per triangle: z^H M z with M Hermitian. Minimised over the
+// free vertices with the pins fixed: M_ff z_f = -M_fp z_p, one complex Cholesky solve. False when
+// the factorisation fails or the solution does not satisfy the system (then the caller takes the
+// general least-squares solver).
+bool solve_lscm_directly(const std::vector<std::array<int, 3>>& tri, const std::vector<std::array<cplx, 3>>& coef,
+                         int nv, int a, cplx za, int b, cplx zb, std::vector<cplx>* z) {
+  using SpC = Eigen::SparseMatrix<cplx>;
+  std::vector<int> row(nv, -1);
+  int n = 0;
+  for (int v = 0; v < nv; ++v)
+    if (v != a && v != b) row[v] = n++;
+  z->assign(nv, 0.0);
+  (*z)[a] = za;
+  (*z)[b] = zb;
+  std::vector<Eigen::Triplet<cplx>> upper, full;
+  upper.reserve(tri.size() * 6);
+  full.reserve(tri.size() * 9);
+  Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
+  for (std::size_t t = 0; t < tri.size(); ++t)
+    for (int j = 0; j < 3; ++j) {
+      const int rj = row[tri[t][j]];
+      if (rj < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const cplx m = std::conj(coef[t][j]) * coef[t][k];  // M_jk
+        const int rk = row[tri[t][k]];
+        if (rk < 0) {
+          rhs[rj] -= m * (*z)[tri[t][k]];
+          continue;
+        }
+        full.emplace_back(rj, rk, m);
+        if (rj <= rk) upper.emplace_back(rj, rk, m);
+      }
+    }
+  if (n == 0) return true;
+  SpC U(n, n), M(n, n);
+  U.setFromTriplets(upper.begin(), upper.end());
+  M.setFromTriplets(full.begin(), full.end());
+  Eigen::VectorXcd x;
+  auto factor_and_solve = [&](auto& llt) {
+    llt.compute(U);
+    if (llt.info() != Eigen::Success) return false;
+    x = llt.solve(rhs);
+    return true;
+  };
+  bool ok;
+  if (n < kSimplicialMaxVertices) {
+    Eigen::SimplicialLLT<SpC, Eigen::Upper> llt;
+    ok = factor_and_solve(llt);
+  } else {
+    Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt;
+    configure_cholmod(&llt.cholmod());
+    ok = factor_and_solve(llt);
+  }
+  // Accept only a true solution (a numerically singular M fails here).
+  if (!ok || !x.allFinite() || !((M * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300))) return false;
+  for (int v = 0; v < nv; ++v)
+    if (row[v] >= 0) (*z)[v] = x[row[v]];
+  return true;
+}
+
+}  // namespace
+
 StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b) {
   // Per triangle, in its own 2D frame (p0 = 0, p1 on the x axis), the holomorphy residual
   // sum_k W_k z_k / sqrt(2 area) with W_k = p_{k+2} - p_{k+1}: zero exactly for similarities.
-  LeastSquaresProblem p;
-  const int nv = mesh.num_vertices();
-  p.num_unknowns = nv;
-  p.scale.fill(0);
-  p.scale[kTermConformal] = 1;
+  std::vector<std::array<int, 3>> tri;
+  std::vector<std::array<cplx, 3>> coef;
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 1; k + 1 < mesh.face_size; ++k) {
       const int v[3] = {mesh.corner(f, 0), mesh.corner(f, k), mesh.corner(f, k + 1)};
@@ -52,17 +120,29 @@ StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b) {
       const Eigen::Vector3d ex = e1 / l1;
       const cplx q[3] = {0.0, l1, cplx(e2.dot(ex), (e2 - ex * e2.dot(ex)).norm())};
       const double s = 1.0 / std::sqrt(std::max(q[2].imag() * l1, 1e-300));
-      Block blk;
-      blk.type = BlockType::kLinear;
-      blk.term = kTermConformal;
-      blk.nz = 3;
-      for (int c = 0; c < 3; ++c) {
-        blk.var[c] = v[c];
-        blk.coef[c] = (q[(c + 2) % 3] - q[(c + 1) % 3]) * s;
-      }
-      p.blocks.push_back(blk);
+      tri.push_back({v[0], v[1], v[2]});
+      coef.push_back({(q[2] - q[1]) * s, (q[0] - q[2]) * s, (q[1] - q[0]) * s});
     }
+  const int nv = mesh.num_vertices();
   const double d = (mesh.X[a] - mesh.X[b]).norm();
+  std::vector<cplx> z;
+  if (a != b && solve_lscm_directly(tri, coef, nv, a, 0.0, b, d, &z)) return z;
+  // The general least-squares solver (refined, with its diagnostics) otherwise.
+  LeastSquaresProblem p;
+  p.num_unknowns = nv;
+  p.scale.fill(0);
+  p.scale[kTermConformal] = 1;
+  for (std::size_t t = 0; t < tri.size(); ++t) {
+    Block blk;
+    blk.type = BlockType::kLinear;
+    blk.term = kTermConformal;
+    blk.nz = 3;
+    for (int c = 0; c < 3; ++c) {
+      blk.var[c] = tri[t][c];
+      blk.coef[c] = coef[t][c];
+    }
+    p.blocks.push_back(blk);
+  }
   p.coords.resize(2 * nv);
   for (int u = 0; u < nv; ++u)
     for (int c = 0; c < 2; ++c) {
@@ -78,7 +158,6 @@ StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b) {
   Eigen::VectorXd x = Eigen::VectorXd::Zero(p.num_dofs);
   auto r = minimize(p, &x, MinimizeOptions{}, {});
   if (!r.ok()) return r.status();
-  std::vector<cplx> z;
   p.to_z(x, &z);
   return z;
 }
