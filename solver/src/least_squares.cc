@@ -539,6 +539,99 @@ class ComplexPreconditioner {
 
   bool exact() const { return exact_; }
 
+  // The real J^T J (with `newton` also the second-order term, as NormalEquations::assemble) on
+  // this pattern: a 2x2 block (x, y rows and columns) per entry of M. CG multiplies by it
+  // (apply_real), so the real pattern of J^T J is not built (face.obj: its 103k-dof pattern
+  // cost more than all the products). Fills E's gradient and the diagonal; returns E.
+  double assemble_real(const std::vector<cplx>& z, bool newton, Eigen::VectorXd* grad, Eigen::VectorXd* diag) {
+    R_.assign(4 * static_cast<std::size_t>(M_.nonZeros()), 0.0);
+    grad->setZero(p_.num_dofs);
+    double energy = 0, r[2], g[2][8], J[2][8][2];
+    for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
+      const Block& b = p_.blocks[bi];
+      const double s = p_.scale[b.term];
+      if (s == 0) continue;
+      const int rows = eval_block(b, z, r, g);
+      const int d0 = local_begin_[bi], nd = local_begin_[bi + 1] - d0;
+      for (int row = 0; row < rows; ++row) {
+        for (int a = 0; a < nd; ++a) J[row][a][0] = J[row][a][1] = 0;
+        for (int k = 0; k < b.nz; ++k) {
+          const CMap& c = cmap_[b.var[k]];
+          for (int q = 0; q < c.n; ++q) {
+            const int a = local_index_[map_begin_[bi] + 2 * k + q];
+            J[row][a][0] += c.w[q] * g[row][2 * k];
+            J[row][a][1] += c.w[q] * g[row][2 * k + 1];
+          }
+        }
+        energy += s * r[row] * r[row];
+        for (int a = 0; a < nd; ++a)
+          for (int d = 0; d < 2; ++d) {
+            const int dof = real_of_[dofs_[d0 + a]][d];
+            if (dof >= 0) (*grad)[dof] += s * r[row] * J[row][a][d];
+          }
+      }
+      const int* pos = &pos_[pos_begin_[bi]];
+      for (int a = 0; a < nd; ++a)
+        for (int c = a; c < nd; ++c) {
+          double* B = &R_[4 * static_cast<std::size_t>(*pos++)];
+          for (int row = 0; row < rows; ++row)
+            for (int d1 = 0; d1 < 2; ++d1)
+              for (int d2 = 0; d2 < 2; ++d2) B[2 * d1 + d2] += s * J[row][a][d1] * J[row][c][d2];
+        }
+      if (newton && has_second_derivatives(b.type)) {
+        const double sr = s * r[0];
+        const int* bpos = &pos_[pos_begin_[bi]];
+        for_each_second_derivative(b, [&](int c1, int c2, double v) {
+          const int k1 = c1 / 2, k2 = c2 / 2, e1 = c1 & 1, e2 = c2 & 1;
+          const CMap &m1 = cmap_[b.var[k1]], &m2 = cmap_[b.var[k2]];
+          for (int q1 = 0; q1 < m1.n; ++q1)
+            for (int q2 = 0; q2 < m2.n; ++q2) {
+              const int a1 = local_index_[map_begin_[bi] + 2 * k1 + q1];
+              const int a2 = local_index_[map_begin_[bi] + 2 * k2 + q2];
+              if (a1 > a2) continue;  // the mirror entry (c2, c1) fills the upper block
+              const int idx = a1 * nd - a1 * (a1 - 1) / 2 + (a2 - a1);
+              R_[4 * static_cast<std::size_t>(bpos[idx]) + 2 * e1 + e2] += sr * v * m1.w[q1] * m2.w[q2];
+            }
+        });
+      }
+    }
+    diag->setZero(p_.num_dofs);
+    for (int k = 0; k < m_; ++k)
+      for (int d = 0; d < 2; ++d)
+        if (real_of_[k][d] >= 0) (*diag)[real_of_[k][d]] = R_[4 * static_cast<std::size_t>(diag_[k]) + 3 * d];
+    return energy;
+  }
+
+  // (the matrix of assemble_real) v, over the real dofs.
+  Eigen::VectorXd apply_real(const Eigen::VectorXd& v) const {
+    std::vector<double> vin(2 * static_cast<std::size_t>(m_)), vout(2 * static_cast<std::size_t>(m_), 0.0);
+    for (int k = 0; k < m_; ++k)
+      for (int d = 0; d < 2; ++d) vin[2 * k + d] = real_of_[k][d] >= 0 ? v[real_of_[k][d]] : 0.0;
+    const int* outer = M_.outerIndexPtr();
+    const int* inner = M_.innerIndexPtr();
+    for (int j = 0; j < m_; ++j) {
+      const double vj0 = vin[2 * j], vj1 = vin[2 * j + 1];
+      double yj0 = 0, yj1 = 0;
+      for (int idx = outer[j]; idx < outer[j + 1]; ++idx) {
+        const int i = inner[idx];
+        const double* B = &R_[4 * static_cast<std::size_t>(idx)];
+        vout[2 * i] += B[0] * vj0 + B[1] * vj1;
+        vout[2 * i + 1] += B[2] * vj0 + B[3] * vj1;
+        if (i != j) {
+          yj0 += B[0] * vin[2 * i] + B[2] * vin[2 * i + 1];
+          yj1 += B[1] * vin[2 * i] + B[3] * vin[2 * i + 1];
+        }
+      }
+      vout[2 * j] += yj0;
+      vout[2 * j + 1] += yj1;
+    }
+    Eigen::VectorXd out = Eigen::VectorXd::Zero(v.size());
+    for (int k = 0; k < m_; ++k)
+      for (int d = 0; d < 2; ++d)
+        if (real_of_[k][d] >= 0) out[real_of_[k][d]] = vout[2 * k + d];
+    return out;
+  }
+
   // Approximates (J^T J + lambda D)^{-1} r.
   Eigen::VectorXd solve(const Eigen::VectorXd& r) const {
     Eigen::VectorXcd rho(m_);
@@ -637,6 +730,7 @@ class ComplexPreconditioner {
   std::vector<int> local_begin_, dofs_, map_begin_, pos_begin_, pos_, diag_;
   std::vector<std::int8_t> local_index_;
   CSpMat M_;
+  std::vector<double> R_;  // assemble_real: 2x2 real blocks, row-major, one per entry of M_
   Eigen::CholmodSupernodalLLT<CSpMat, Eigen::Upper> llt_;
 };
 
@@ -742,8 +836,7 @@ double real_residual_share(const LeastSquaresProblem& p, const std::vector<cplx>
 class DampedSolver {
  public:
   // z: the start, where the share of the real residuals decides for the complex preconditioner.
-  DampedSolver(const LeastSquaresProblem& p, SpMat* H, const std::vector<int>& diag_pos, const std::vector<cplx>& z)
-      : H_(*H), diag_pos_(diag_pos) {
+  DampedSolver(const LeastSquaresProblem& p, const std::vector<cplx>& z) : p_(p) {
     configure_cholmod(&llt_.cholmod());  // a matrix that is not positive definite is reported by info()
     if (p.num_dofs >= kCompactComplexMinDofs) {
       const double share = real_residual_share(p, z);
@@ -760,11 +853,30 @@ class DampedSolver {
     }
   }
 
-  // z: the current iterate (H and g belong to it); `point` numbers the iterates.
+  // E, its gradient J^T r and the diagonal of the model (J^T J, with `newton` the second-order
+  // term) at z, which apply() and solve() then use: on the complex preconditioner's pattern
+  // while it serves, else the assembled real matrix (NormalEquations, built on first use).
+  double evaluate(const std::vector<cplx>& z, Eigen::VectorXd* grad, bool newton) {
+    z_ = z;
+    eval_newton_ = newton;
+    if (complex_ && complex_ok_) {
+      ne_fresh_ = false;
+      return complex_->assemble_real(z, newton, grad, &diagonal_);
+    }
+    return assemble_real_matrix(grad);
+  }
+  const Eigen::VectorXd& diagonal() const { return diagonal_; }
+  // The model at the last evaluate()'s z times v.
+  Eigen::VectorXd apply(const Eigen::VectorXd& v) const {
+    if (complex_ && complex_ok_) return complex_->apply_real(v);
+    return ne_->jtj().selfadjointView<Eigen::Upper>() * v;
+  }
+
+  // z: the current iterate (the last evaluate()'s, g its gradient); `point` numbers the iterates.
   bool solve(const std::vector<cplx>& z, int point, const Eigen::VectorXd& D, double lambda,
              const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
-    auto apply = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
-      return H_.selfadjointView<Eigen::Upper>() * v + lambda * D.cwiseProduct(v);
+    auto apply_damped = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
+      return apply(v) + lambda * D.cwiseProduct(v);
     };
     if (complex_ && complex_ok_) {
       TraceTimer t("complex cg");
@@ -776,7 +888,7 @@ class DampedSolver {
           complex_point_ = point;
           if (!complex_ok_) break;
         }
-        if (pcg(apply, precondition, g, kMaxComplexCg, dx)) return true;
+        if (pcg(apply_damped, precondition, g, kMaxComplexCg, dx)) return true;
         if (complex_point_ == point) {
           // Fresh and still too slow: the real residuals (C, L, or A at a high weight)
           // dominate J^T J here; the real factorisation from now on.
@@ -785,22 +897,28 @@ class DampedSolver {
         }
       }
     }
+    if (!ne_fresh_) {
+      Eigen::VectorXd grad;  // the same as g
+      assemble_real_matrix(&grad);
+    }
+    SpMat& H = ne_->jtj();
+    const std::vector<int>& diag_pos = ne_->diagonal();
     if (!analyzed_) {
       TraceTimer t("analyze pattern");
-      llt_.analyzePattern(H_);
-      if (trace_enabled()) std::fprintf(stderr, "[unfold] real n %d nnz(L) %.0f flops %.3g ordering %d\n", int(H_.rows()), llt_.cholmod().lnz, llt_.cholmod().fl, llt_.cholmod().method[llt_.cholmod().selected].ordering);
+      llt_.analyzePattern(H);
+      if (trace_enabled()) std::fprintf(stderr, "[unfold] real n %d nnz(L) %.0f flops %.3g ordering %d\n", int(H.rows()), llt_.cholmod().lnz, llt_.cholmod().fl, llt_.cholmod().method[llt_.cholmod().selected].ordering);
       analyzed_ = true;
     }
     if (factored_) {
       TraceTimer t("cg");
-      if (pcg(apply, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g,
+      if (pcg(apply_damped, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g,
               kMaxCg, dx))
         return true;
     }
     TraceTimer t("factorize");
-    for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] += lambda * D[d];
-    llt_.factorize(H_);
-    for (std::size_t d = 0; d < diag_pos_.size(); ++d) H_.valuePtr()[diag_pos_[d]] -= lambda * D[d];
+    for (std::size_t d = 0; d < diag_pos.size(); ++d) H.valuePtr()[diag_pos[d]] += lambda * D[d];
+    llt_.factorize(H);
+    for (std::size_t d = 0; d < diag_pos.size(); ++d) H.valuePtr()[diag_pos[d]] -= lambda * D[d];
     ++factorizations_;
     factored_ = llt_.info() == Eigen::Success;
     if (!factored_) return false;
@@ -815,6 +933,20 @@ class DampedSolver {
   static constexpr double kMinForcing = 1e-4, kMaxForcing = 1e-1;
 
  private:
+  // The real matrix at z_ (its pattern on first use), its diagonal; returns E.
+  double assemble_real_matrix(Eigen::VectorXd* grad) {
+    if (!ne_) {
+      TraceTimer t("normal eq. pattern");
+      ne_ = std::make_unique<NormalEquations>(p_);
+    }
+    const double e = ne_->assemble(z_, grad, eval_newton_);
+    const SpMat& H = ne_->jtj();
+    diagonal_.resize(p_.num_dofs);
+    for (int d = 0; d < p_.num_dofs; ++d) diagonal_[d] = H.valuePtr()[ne_->diagonal()[d]];
+    ne_fresh_ = true;
+    return e;
+  }
+
   // Preconditioned conjugate gradients from zero. False when it converges too slowly to beat
   // a fresh factorisation.
   template <typename Apply, typename Precondition>
@@ -865,8 +997,12 @@ class DampedSolver {
   static constexpr int kMaxComplexCg = 40;
   double forcing_ = kMaxForcing;
   bool newton_ = false;
-  SpMat& H_;
-  const std::vector<int>& diag_pos_;
+  const LeastSquaresProblem& p_;
+  std::vector<cplx> z_;          // the last evaluate()'s iterate
+  bool eval_newton_ = false;     // ... and its model
+  Eigen::VectorXd diagonal_;
+  std::unique_ptr<NormalEquations> ne_;
+  bool ne_fresh_ = false;        // ne_ holds the model at z_
   std::unique_ptr<ComplexPreconditioner> complex_;
   bool complex_ok_ = true;
   int complex_point_ = -1;
@@ -889,12 +1025,6 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       return result;
     }
   }
-  std::unique_ptr<NormalEquations> ne_ptr;
-  {
-    TraceTimer t("normal eq. pattern");
-    ne_ptr = std::make_unique<NormalEquations>(p);
-  }
-  NormalEquations& ne = *ne_ptr;
   std::vector<cplx> z, dz, z_new;
   p.to_z(*x, &z);
   const bool barrier = opt.prevent_flips && !p.flip_triangles.empty() && count_flips(p, z) == 0;
@@ -907,9 +1037,8 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   for (const Block& b : p.blocks)
     if (has_second_derivatives(b.type) && p.scale[b.term] != 0) newton_possible = true;
   bool newton = false, newton_tried = false;
-  double energy = ne.assemble(z, &g);
-  SpMat& H = ne.jtj();
-  DampedSolver solver(p, &H, ne.diagonal(), z);
+  DampedSolver solver(p, z);
+  double energy = solver.evaluate(z, &g, false);
   int point = 0;  // numbers the accepted iterates
   // CG accuracy of the solves the flip barrier cuts (the full steps': set_forcing below). The
   // first solve is loose, and solved again at this accuracy if the barrier cuts it.
@@ -923,7 +1052,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   result.termination = Termination::kMaxIterations;
   for (int it = 1; it <= opt.max_iterations; ++it) {
     if (!fresh) {
-      energy = ne.assemble(z, &g, newton);
+      energy = solver.evaluate(z, &g, newton);
       fresh = true;
     }
     // Converged at once when E is negligible: below kNegligibleEnergyPerBlock per residual
@@ -936,8 +1065,9 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     // Marquardt scaling by the diagonal, floored so that no variable is left undamped.
     auto marquardt_scaling = [&] {
       double max_diag = 0;
-      for (int d = 0; d < p.num_dofs; ++d) max_diag = std::max(max_diag, H.valuePtr()[ne.diagonal()[d]]);
-      for (int d = 0; d < p.num_dofs; ++d) D[d] = std::max(H.valuePtr()[ne.diagonal()[d]], 1e-12 * max_diag);
+      const Eigen::VectorXd& diag = solver.diagonal();
+      for (int d = 0; d < p.num_dofs; ++d) max_diag = std::max(max_diag, diag[d]);
+      for (int d = 0; d < p.num_dofs; ++d) D[d] = std::max(diag[d], 1e-12 * max_diag);
     };
     marquardt_scaling();
     bool accepted = false;
@@ -948,7 +1078,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         // The exact Hessian is indefinite here: Gauss-Newton from now on.
         newton = false;
         solver.set_newton(false);
-        energy = ne.assemble(z, &g);
+        energy = solver.evaluate(z, &g, false);
         marquardt_scaling();
         if (trace_enabled()) std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
         continue;
@@ -981,7 +1111,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
           p.to_z(x_new, &z_new);
         }
         e_new = p.total_energy(z_new);
-        const double hd = dx.dot(H.selfadjointView<Eigen::Upper>() * dx);
+        const double hd = dx.dot(solver.apply(dx));
         const double predicted = -(2 * alpha * g.dot(dx) + alpha * alpha * hd);
         const double rho = predicted > 0 ? (energy - e_new) / predicted : -1;
         if (e_new < energy && rho > 0) {
@@ -1330,6 +1460,15 @@ Eigen::MatrixXcd complex_normal_matrix(const LeastSquaresProblem& p, const std::
   full.diagonal() = upper.diagonal();
   *real_of = cp.real_of();
   return full;
+}
+
+double complex_pattern_model(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
+                             Eigen::VectorXd* grad, Eigen::VectorXd* diag, Eigen::MatrixXd* dense) {
+  ComplexPreconditioner cp(p);
+  const double e = cp.assemble_real(z, newton, grad, diag);
+  dense->resize(p.num_dofs, p.num_dofs);
+  for (int k = 0; k < p.num_dofs; ++k) dense->col(k) = cp.apply_real(Eigen::VectorXd::Unit(p.num_dofs, k));
+  return e;
 }
 
 bool polyline_self_intersects(const std::vector<cplx>& z, const std::vector<int>& loop) {

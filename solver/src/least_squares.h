@@ -124,6 +124,13 @@ double newton_equations(const LeastSquaresProblem& p, const std::vector<cplx>& z
 Eigen::MatrixXcd complex_normal_matrix(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
                                        std::vector<std::array<int, 2>>* real_of);
 
+// The real model (J^T J, with `newton` the second-order term) as the Gauss-Newton solver keeps it
+// while the complex preconditioner serves: 2x2 blocks on the complex pattern. E, its gradient
+// (J^T r), the diagonal and the dense matrix (products with unit vectors). For tests, on small
+// problems: it must equal normal_equations / newton_equations.
+double complex_pattern_model(const LeastSquaresProblem& p, const std::vector<cplx>& z, bool newton,
+                             Eigen::VectorXd* grad, Eigen::VectorXd* diag, Eigen::MatrixXd* dense);
+
 // CHOLMOD's settings for every factorisation of the solver: no messages, the simplicial or
 // supernodal method chosen by CHOLMOD (CHOLMOD_AUTO), and a simplicial factor turned into LL^T
 // so that an indefinite matrix is reported (info() != Success), as the supernodal one does.

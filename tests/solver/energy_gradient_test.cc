@@ -208,6 +208,21 @@ void check_term(const PolygonMesh& mesh, const Case& c, int term) {
       EXPECT_NEAR(hermitian, averaged, 1e-9 * (1 + std::abs(averaged))) << "term " << term << " newton " << newton;
     }
   }
+
+  // The real model on the complex preconditioner's pattern, which CG multiplies by while that
+  // preconditioner serves, is the assembled one: E, gradient, diagonal and every product.
+  for (bool newton : {false, true}) {
+    Eigen::VectorXd gb, db;
+    Eigen::MatrixXd dense;
+    const double eb = internal::complex_pattern_model(p, z, newton, &gb, &db, &dense);
+    const Eigen::MatrixXd R_upper = newton ? hn_upper : upper;
+    const Eigen::MatrixXd R = R_upper + R_upper.transpose() - Eigen::MatrixXd(R_upper.diagonal().asDiagonal());
+    const double scale = 1 + R.lpNorm<Eigen::Infinity>();
+    EXPECT_NEAR(eb, e, 1e-10 * (1 + e)) << "newton " << newton;
+    EXPECT_LT((gb - g).lpNorm<Eigen::Infinity>(), 1e-9 * (1 + g.lpNorm<Eigen::Infinity>())) << "newton " << newton;
+    EXPECT_LT((db - R.diagonal()).lpNorm<Eigen::Infinity>(), 1e-9 * scale) << "newton " << newton;
+    EXPECT_LT((dense - R).lpNorm<Eigen::Infinity>(), 1e-9 * scale) << "newton " << newton;
+  }
 }
 
 TEST(EnergyGradient, EveryTermEveryStructure) {
