@@ -7,7 +7,7 @@
 // CGAL::Surface_mesh_parameterization (LSCM_parameterizer_3 or ARAP_parameterizer_3, both with
 // their default Two_vertices_parameterizer_3 border and default Eigen solvers), times only the
 // parameterize() call with std::chrono::steady_clock (best of N calls; with --min-time-ms, more
-// calls until they took T ms together, at most 50), and prints one JSON line:
+// calls until they took T ms together, at most 200), and prints one JSON line:
 //   {"method":"cgal_lscm","mesh":...,"status":"ok","time_ms":...,"time_ms_runs":[...],
 //    "reps":N,"faces":...,"vertices":...,<every unfold::Metrics field>}
 // On failure: {"method":...,"mesh":...,"status":"error","error":"..."} and exit status 1.
@@ -57,7 +57,7 @@ namespace SMP = CGAL::Surface_mesh_parameterization;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 // --min-time-ms adds calls up to this many in all.
-constexpr int kMaxCalls = 50;
+constexpr int kMaxCalls = 200;
 
 struct Args {
   std::string mesh;

@@ -22,7 +22,7 @@
 #   --no-build             use the existing build, do not configure/build
 #   --jobs N               parallel build jobs, default 1 (CGAL is heavy) [JOBS]
 #   --reps N               CGAL LSCM and unfold calls (best of N), default 3 [REPS]
-#   --min-time-ms T        ... and more calls, up to 50, until they took T ms together, default
+#   --min-time-ms T        ... and more calls, up to 200, until they took T ms together, default
 #                          500: small meshes get enough calls to see through the noise [MIN_TIME_MS]
 #   --arap-reps N          CGAL ARAP repetitions, default 1 [ARAP_REPS]
 #   --arap-max-faces N     skip ARAP on meshes with more faces, default 0 = never skip [ARAP_MAX_FACES]
@@ -343,7 +343,7 @@ for r in rows:
              fmt(metric(res, "overlapping_faces"))]
     print("| " + " | ".join(cells) + " |")
 print()
-print(f"time ms: best of {reps} or more calls in one process (more, up to 50, until they took {min_time_ms} ms)."
+print(f"time ms: best of {reps} or more calls in one process (more, up to 200, until they took {min_time_ms} ms)."
       " CGAL: parameterize()"
       " (Surface_mesh_parameterization, default solvers); unfold: unfold::parameterize, its stats"
       " time_ms.total less time_ms.metrics (validation, structure, start layout, solve)."

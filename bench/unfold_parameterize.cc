@@ -3,7 +3,7 @@
 //   unfold_parameterize MESH [--preset NAME] [--reps N] [--min-time-ms T]
 //
 // Reads an OBJ / OFF / PLY disc with unfold's reader, then calls unfold::parameterize N times in
-// this one process (with --min-time-ms, more calls until they took T ms together, at most 50),
+// this one process (with --min-time-ms, more calls until they took T ms together, at most 200),
 // as cgal_parameterize calls CGAL's parameterize(): the best call is
 // the one a long-running caller (the server, a pipeline linking the library) sees, with code,
 // page tables and allocator warm; the first call of a fresh process pays for those too (the
@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
   std::string mesh_path, preset = "abf_like";
   int reps = 3;
   double min_time_ms = 0;
-  constexpr int kMaxCalls = 50;  // with --min-time-ms
+  constexpr int kMaxCalls = 200;  // with --min-time-ms
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     if ((a == "--preset" || a == "--reps" || a == "--min-time-ms") && k + 1 < argc) {

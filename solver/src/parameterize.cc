@@ -520,7 +520,8 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   const bool safeguard = options.solver.prevent_flips && options.solver.fold_safeguard &&
                          options.boundary == BoundaryMode::kFree && pins.size() < 3 &&
                          !problem.is_linear();
-  const bool start_folded = count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
+  // Folds of the start and of the minimum matter only to the safeguard (not checked without it).
+  const bool start_folded = safeguard && (count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary));
   MinimizeResult final_run;
   if (is_square_conformal_system(mesh, cs, problem)) {
     // H alone on a square system (Proposition 1 (ii), or (iii) with the pins at the ends of one
@@ -547,7 +548,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // error against 0.004 for LSCM, after 2-22 s each), else a Tutte embedding (also for the
   // circle start of digital surfaces, whose barrier descent from the start was 3x slower on
   // the teapot's charts).
-  const bool folded = count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
+  const bool folded = safeguard && (count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary));
   if (folded && safeguard) {
     const bool from_start = !start_folded && summary.initialization == "lscm";
     std::vector<cplx> safe_start = uv;
