@@ -816,6 +816,11 @@ constexpr double kTrustedGain = 0.25;
 constexpr double kNegligibleEnergyPerBlock = 1e-12;
 // CG accuracy (relative residual) of a first step that the flip barrier cuts.
 constexpr double kFirstBlockedForcing = 1e-3;
+// The shrink ratio q assumed after the first full step, before a second one measures it (the
+// shared curved discs measured 0.04-0.21): the second solve's accuracy follows from it. In one
+// process against q = 1: face.obj 743 -> 697 ms, snail 19.8 -> 15.4, hemisphere 44.2 -> 41.6;
+// the energies within 5e-5 of their earlier minima (the tolerance is 1e-4).
+constexpr double kFirstShrink = 0.2;
 
 // Share of trace(J^T J) from the residuals that are not complex-linear (A, C, L, L', the
 // barrier) at z: where it is large the complex preconditioner leaves out much of J^T J.
@@ -1180,7 +1185,8 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     // decrease). Steps the flip barrier cuts keep the accuracy of the earlier rule, about as
     // accurate as the decrease is small: the barrier's path depends on the directions.
     tight_forcing = std::clamp(0.1 * rel_decrease, DampedSolver::kMinForcing, DampedSolver::kMaxForcing);
-    const double next_decrease = alpha == 1 && q < 1 ? q * rel_decrease : rel_decrease;
+    const double next_decrease =
+        alpha == 1 && q < 1 ? q * rel_decrease : (alpha == 1 && it == 1 ? kFirstShrink : 1.0) * rel_decrease;
     solver.set_forcing(alpha < 1 ? tight_forcing : std::sqrt(opt.tolerance / std::max(next_decrease, 1e-300)));
     // Pressing against the flip barrier: the minimum of E lies beyond a fold. Stop once the
     // barrier has cut kBlockedSteps steps in a row that each lowered E by less than 0.1%.
