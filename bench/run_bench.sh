@@ -348,7 +348,7 @@ print(f"time ms: best of {reps} or more calls in one process (more, up to 200, u
       " (Surface_mesh_parameterization, default solvers); unfold: unfold::parameterize, its stats"
       " time_ms.total less time_ms.metrics (validation, structure, start layout, solve)."
       " 1st call ms: the first of those calls. solve ms: unfold time_ms.solve."
-      " wall ms: one unfold CLI process (file IO, start-up and metrics included). x CGAL LSCM: time ms /"
+      " wall ms: the whole process: one unfold CLI run for unfold rows (start-up, file IO and metrics included), the cgal_parameterize run with all its calls for CGAL rows. x CGAL LSCM: time ms /"
       " CGAL LSCM time ms on the same mesh. Metrics per method.md section 8 (unfold::compute_metrics).")
 if not have_unfold:
     print()
