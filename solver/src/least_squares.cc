@@ -491,14 +491,9 @@ class ComplexPreconditioner {
   void assemble(const std::vector<cplx>& z, double lambda, const Eigen::VectorXd& D, bool newton) {
     std::complex<double>* val = M_.valuePtr();
     std::fill(val, val + M_.nonZeros(), std::complex<double>(0));
-    double r[2], g[2][8];
     std::complex<double> w[8], ml[8][8];
-    for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
-      const Block& b = p_.blocks[bi];
-      const double s = p_.scale[b.term];
-      if (s == 0) continue;
-      const int rows = eval_block(b, z, r, g);
-      const int d0 = local_begin_[bi], nd = local_begin_[bi + 1] - d0;
+    for_each_block(z, [&](std::size_t bi, const Block& b, double s, int rows, const double* r,
+                          const double (*J)[8][2], int nd) {
       if (newton && has_second_derivatives(b.type)) {
         for (int a = 0; a < nd; ++a) std::fill(ml[a], ml[a] + nd, std::complex<double>(0));
         const double sr = 2 * s * r[0];  // dx^T (s r nabla^2 r) dx = 2 s r dz^H M dz
@@ -514,17 +509,12 @@ class ComplexPreconditioner {
           for (int c = a; c < nd; ++c) val[*pos++] += ml[a][c];
       }
       for (int row = 0; row < rows; ++row) {
-        std::fill(w, w + nd, std::complex<double>(0));
-        for (int k = 0; k < b.nz; ++k) {
-          const CMap& c = cmap_[b.var[k]];
-          const std::complex<double> gk(g[row][2 * k], g[row][2 * k + 1]);
-          for (int q = 0; q < c.n; ++q) w[local_index_[map_begin_[bi] + 2 * k + q]] += c.w[q] * gk;
-        }
+        for (int a = 0; a < nd; ++a) w[a] = std::complex<double>(J[row][a][0], J[row][a][1]);
         const int* pos = &pos_[pos_begin_[bi]];
         for (int a = 0; a < nd; ++a)
           for (int c = a; c < nd; ++c) val[*pos++] += 0.5 * s * w[a] * std::conj(w[c]);
       }
-    }
+    });
     for (int k = 0; k < m_; ++k) {
       double dsum = 0;
       int count = 0;
@@ -546,23 +536,11 @@ class ComplexPreconditioner {
   double assemble_real(const std::vector<cplx>& z, bool newton, Eigen::VectorXd* grad, Eigen::VectorXd* diag) {
     R_.assign(4 * static_cast<std::size_t>(M_.nonZeros()), 0.0);
     grad->setZero(p_.num_dofs);
-    double energy = 0, r[2], g[2][8], J[2][8][2];
-    for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
-      const Block& b = p_.blocks[bi];
-      const double s = p_.scale[b.term];
-      if (s == 0) continue;
-      const int rows = eval_block(b, z, r, g);
-      const int d0 = local_begin_[bi], nd = local_begin_[bi + 1] - d0;
+    double energy = 0;
+    for_each_block(z, [&](std::size_t bi, const Block& b, double s, int rows, const double* r,
+                          const double (*J)[8][2], int nd) {
+      const int d0 = local_begin_[bi];
       for (int row = 0; row < rows; ++row) {
-        for (int a = 0; a < nd; ++a) J[row][a][0] = J[row][a][1] = 0;
-        for (int k = 0; k < b.nz; ++k) {
-          const CMap& c = cmap_[b.var[k]];
-          for (int q = 0; q < c.n; ++q) {
-            const int a = local_index_[map_begin_[bi] + 2 * k + q];
-            J[row][a][0] += c.w[q] * g[row][2 * k];
-            J[row][a][1] += c.w[q] * g[row][2 * k + 1];
-          }
-        }
         energy += s * r[row] * r[row];
         for (int a = 0; a < nd; ++a)
           for (int d = 0; d < 2; ++d) {
@@ -594,7 +572,7 @@ class ComplexPreconditioner {
             }
         });
       }
-    }
+    });
     diag->setZero(p_.num_dofs);
     for (int k = 0; k < m_; ++k)
       for (int d = 0; d < 2; ++d)
@@ -653,6 +631,33 @@ class ComplexPreconditioner {
     std::array<int, 2> dof{};
     std::array<double, 2> w{};
   };
+
+  // f(bi, block, scale, rows, r, J, nd) for every block with a positive weight, at z: its
+  // residual rows r and J[row][a], the gradient of row `row` w.r.t. (Re, Im) of the block's
+  // a-th local complex variable (of nd), tied unknowns resolved through their weights.
+  template <typename F>
+  void for_each_block(const std::vector<cplx>& z, const F& f) const {
+    double r[2], g[2][8], J[2][8][2];
+    for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
+      const Block& b = p_.blocks[bi];
+      const double s = p_.scale[b.term];
+      if (s == 0) continue;
+      const int rows = eval_block(b, z, r, g);
+      const int nd = local_begin_[bi + 1] - local_begin_[bi];
+      for (int row = 0; row < rows; ++row) {
+        for (int a = 0; a < nd; ++a) J[row][a][0] = J[row][a][1] = 0;
+        for (int k = 0; k < b.nz; ++k) {
+          const CMap& c = cmap_[b.var[k]];
+          for (int q = 0; q < c.n; ++q) {
+            const int a = local_index_[map_begin_[bi] + 2 * k + q];
+            J[row][a][0] += c.w[q] * g[row][2 * k];
+            J[row][a][1] += c.w[q] * g[row][2 * k + 1];
+          }
+        }
+      }
+      f(bi, b, s, rows, r, J, nd);
+    }
+  }
 
   void build_pattern() {
     const auto& blocks = p_.blocks;
