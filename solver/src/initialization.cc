@@ -3,12 +3,11 @@
 #include <array>
 #include <cmath>
 
-#include <Eigen/CholmodSupport>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
 #include "least_squares.h"
+#include "telescoped.h"
 
 namespace unfold::internal {
 
@@ -40,10 +39,6 @@ std::pair<int, int> far_boundary_pair(const DiscMesh& mesh) {
 }
 
 namespace {
-
-// Below this many free vertices Eigen's simplicial LL^H, above CHOLMOD's supernodal one (as the
-// telescoped system, telescoped.cc).
-constexpr int kSimplicialMaxVertices = 8000;
 
 // The LSCM energy is |sum_k c_k z_k|^2 per triangle: z^H M z with M Hermitian. Minimised over the
 // free vertices with the pins fixed: M_ff z_f = -M_fp z_p, one complex Cholesky solve. False when
@@ -83,23 +78,8 @@ bool solve_lscm_directly(const std::vector<std::array<int, 3>>& tri, const std::
   U.setFromTriplets(upper.begin(), upper.end());
   M.setFromTriplets(full.begin(), full.end());
   Eigen::VectorXcd x;
-  auto factor_and_solve = [&](auto& llt) {
-    llt.compute(U);
-    if (llt.info() != Eigen::Success) return false;
-    x = llt.solve(rhs);
-    return true;
-  };
-  bool ok;
-  if (n < kSimplicialMaxVertices) {
-    Eigen::SimplicialLLT<SpC, Eigen::Upper> llt;
-    ok = factor_and_solve(llt);
-  } else {
-    Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt;
-    configure_cholmod(&llt.cholmod());
-    ok = factor_and_solve(llt);
-  }
   // Accept only a true solution (a numerically singular M fails here).
-  if (!ok || !x.allFinite() || !((M * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300))) return false;
+  if (!solve_hermitian_system(U, rhs, &x) || !((M * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300))) return false;
   for (int v = 0; v < nv; ++v)
     if (row[v] >= 0) (*z)[v] = x[row[v]];
   return true;

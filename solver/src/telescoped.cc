@@ -72,6 +72,24 @@ bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& 
   return fixed_boundary == 2 && free_duals <= 1 && fixed_duals == 0;
 }
 
+bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen::VectorXcd& rhs,
+                            Eigen::VectorXcd* x) {
+  auto factor_and_solve = [&](auto& llt) {
+    llt.compute(upper);
+    if (llt.info() != Eigen::Success) return false;
+    *x = llt.solve(rhs);
+    return x->allFinite();
+  };
+  // Small systems: Eigen's simplicial factorisation, without the supernodal set-up.
+  if (upper.rows() < kSimplicialMaxUnknowns) {
+    Eigen::SimplicialLLT<Eigen::SparseMatrix<cplx>, Eigen::Upper> llt;
+    return factor_and_solve(llt);
+  }
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<cplx>, Eigen::Upper> llt;
+  configure_cholmod(&llt.cholmod());
+  return factor_and_solve(llt);
+}
+
 StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
                                                           const LeastSquaresProblem& p) {
   const int nv = cs.num_primal, first = cs.num_primal + cs.num_face_duals;
@@ -137,21 +155,9 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
       // i A: real part symmetric, imaginary part antisymmetric, i.e. Hermitian: a complex
       // Cholesky factorisation of its upper triangle (half the work of the real 2n x 2n form).
       const SpC M = SpC((cplx(0, 1) * A).triangularView<Eigen::Upper>());
-      auto factor_and_solve = [&](auto& llt) {
-        llt.compute(M);
-        if (llt.info() != Eigen::Success) return;
-        x = llt.solve(cplx(0, 1) * rhs);
-        // Guard against a numerically indefinite matrix: accept only a true solution.
-        solved = x.allFinite() && (A * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300);
-      };
-      // Small systems: Eigen's simplicial factorisation, without the supernodal set-up.
-      if (n < kSimplicialMaxUnknowns) {
-        Eigen::SimplicialLLT<SpC, Eigen::Upper> llt;
-        factor_and_solve(llt);
-      } else {
-        Eigen::CholmodSupernodalLLT<SpC, Eigen::Upper> llt;
-        factor_and_solve(llt);
-      }
+      // Guard against a numerically indefinite matrix: accept only a true solution.
+      solved = solve_hermitian_system(M, cplx(0, 1) * rhs, &x) &&
+               (A * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300);
       if (trace_enabled()) std::fprintf(stderr, "[unfold] telescoped: Cholesky %s\n", solved ? "solved" : "failed");
     }
     if (!solved) {

@@ -8,10 +8,18 @@
 
 #include <vector>
 
+#include <Eigen/SparseCore>
+
 #include "conformal_structure.h"
 #include "least_squares.h"
 
 namespace unfold::internal {
+
+// Solves M x = rhs for a Hermitian positive definite M given by its upper triangle (Eigen's
+// simplicial LL^H below 8000 unknowns, CHOLMOD's supernodal one above). False when the
+// factorisation fails or the solution is not finite; callers check the residual they need.
+bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen::VectorXcd& rhs,
+                            Eigen::VectorXcd* x);
 
 // True when `problem` (dual structure, H only) has a square primal telescoped system:
 // (ii) every primal boundary vertex and one boundary-edge dual point fixed, or (iii) two boundary
