@@ -882,9 +882,8 @@ class DampedSolver {
     return ne_->jtj().selfadjointView<Eigen::Upper>() * v;
   }
 
-  // z: the current iterate (the last evaluate()'s, g its gradient); `point` numbers the iterates.
-  bool solve(const std::vector<cplx>& z, int point, const Eigen::VectorXd& D, double lambda,
-             const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
+  // At the last evaluate()'s iterate (g its gradient, with its model); `point` numbers the iterates.
+  bool solve(int point, const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
     auto apply_damped = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
       return apply(v) + lambda * D.cwiseProduct(v);
     };
@@ -894,7 +893,7 @@ class DampedSolver {
       // The kept factorisation first (from an earlier iterate), a fresh one if CG is too slow.
       for (int attempt = 0; attempt < 2; ++attempt) {
         if (complex_point_ < 0 || attempt == 1) {
-          complex_ok_ = complex_->factorize(z, lambda, D, newton_);
+          complex_ok_ = complex_->factorize(z_, lambda, D, eval_newton_);
           complex_point_ = point;
           if (!complex_ok_) break;
         }
@@ -936,7 +935,6 @@ class DampedSolver {
     return dx->allFinite();
   }
   int factorizations() const { return factorizations_; }
-  void set_newton(bool n) { newton_ = n; }
   // Inexact Newton forcing term: CG's relative residual target for the next solves (clamped).
   void set_forcing(double eta) { forcing_ = std::clamp(eta, kMinForcing, kMaxForcing); }
   double forcing() const { return forcing_; }
@@ -1006,7 +1004,6 @@ class DampedSolver {
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
   double forcing_ = kMaxForcing;
-  bool newton_ = false;
   const LeastSquaresProblem& p_;
   std::vector<cplx> z_;          // the last evaluate()'s iterate
   bool eval_newton_ = false;     // ... and its model
@@ -1051,9 +1048,9 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
   double energy = solver.evaluate(z, &g, false);
   int point = 0;  // numbers the accepted iterates
   // CG accuracy of the solves the flip barrier cuts (the full steps': set_forcing below). The
-  // first solve is loose, and solved again at this accuracy if the barrier cuts it.
+  // first solve is loose (the solver's default, kMaxForcing), and solved again at this accuracy
+  // if the barrier cuts it.
   double tight_forcing = kFirstBlockedForcing;
-  solver.set_forcing(DampedSolver::kMaxForcing);
   double lambda = 1e-6, nu = 2;
   bool fresh = true;  // H and g belong to the current x
   int blocked = 0;    // consecutive steps cut short by the flip barrier that barely lower E
@@ -1083,11 +1080,10 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     bool accepted = false;
     double alpha = 1, e_new = energy, gain = 0;
     while (!accepted) {
-      bool solved = solver.solve(z, point, D, lambda, g, &dx);
+      bool solved = solver.solve(point, D, lambda, g, &dx);
       if (!solved && newton) {
         // The exact Hessian is indefinite here: Gauss-Newton from now on.
         newton = false;
-        solver.set_newton(false);
         energy = solver.evaluate(z, &g, false);
         marquardt_scaling();
         if (trace_enabled()) std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
@@ -1102,7 +1098,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
             // Cut by the flip barrier: the path along the barrier bends with the direction, so
             // it gets the accurate solve of the blocked steps.
             solver.set_forcing(tight_forcing);
-            solved = solver.solve(z, point, D, lambda, g, &dx);
+            solved = solver.solve(point, D, lambda, g, &dx);
             if (solved) {
               step_to_dz(p, dx, &dz);
               alpha = flip_free_step(p, z, dz);
@@ -1179,7 +1175,6 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         q > kNewtonSwitchRatio && rel_decrease > kNewtonMinDecrease * opt.tolerance) {
       newton = true;
       newton_tried = true;  // once: an indefinite Hessian turns it off for good
-      solver.set_newton(true);
       result.newton_from = it + 1;
       if (trace_enabled()) std::fprintf(stderr, "[unfold] newton from iteration %d\n", it + 1);
     }

@@ -532,7 +532,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
     final_run.algorithm = "telescoped";
     final_run.termination = Termination::kLinearSolve;
     final_run.iterations = 1;
-  } else if (!(safeguard && start_folded)) {
+  } else if (!start_folded) {
     auto mr = minimize(problem, &x, mo, progress);
     if (!mr.ok()) return mr.status();
     if (mr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
@@ -549,7 +549,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // circle start of digital surfaces, whose barrier descent from the start was 3x slower on
   // the teapot's charts).
   const bool folded = safeguard && (count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary));
-  if (folded && safeguard) {
+  if (folded) {
     const bool from_start = !start_folded && summary.initialization == "lscm";
     std::vector<cplx> safe_start = uv;
     if (!from_start) {
