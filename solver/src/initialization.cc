@@ -54,9 +54,8 @@ bool solve_lscm_directly(const std::vector<std::array<int, 3>>& tri, const std::
   z->assign(nv, 0.0);
   (*z)[a] = za;
   (*z)[b] = zb;
-  std::vector<Eigen::Triplet<cplx>> upper, full;
+  std::vector<Eigen::Triplet<cplx>> upper;
   upper.reserve(tri.size() * 6);
-  full.reserve(tri.size() * 9);
   Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
   for (std::size_t t = 0; t < tri.size(); ++t)
     for (int j = 0; j < 3; ++j) {
@@ -69,17 +68,17 @@ bool solve_lscm_directly(const std::vector<std::array<int, 3>>& tri, const std::
           rhs[rj] -= m * (*z)[tri[t][k]];
           continue;
         }
-        full.emplace_back(rj, rk, m);
         if (rj <= rk) upper.emplace_back(rj, rk, m);
       }
     }
   if (n == 0) return true;
-  SpC U(n, n), M(n, n);
+  SpC U(n, n);
   U.setFromTriplets(upper.begin(), upper.end());
-  M.setFromTriplets(full.begin(), full.end());
   Eigen::VectorXcd x;
   // Accept only a true solution (a numerically singular M fails here).
-  if (!solve_hermitian_system(U, rhs, &x) || !((M * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300))) return false;
+  if (!solve_hermitian_system(U, rhs, &x) ||
+      !((U.selfadjointView<Eigen::Upper>() * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300)))
+    return false;
   for (int v = 0; v < nv; ++v)
     if (row[v] >= 0) (*z)[v] = x[row[v]];
   return true;
