@@ -10,9 +10,9 @@ endif()
 # cgal_parameterize MESH --method lscm|arap [--reps N]: CGAL's LSCM / ARAP, timed, with
 # unfold::compute_metrics on the result, as one JSON line.
 add_executable(cgal_parameterize cgal_parameterize.cc)
-target_link_libraries(cgal_parameterize PRIVATE unfold_solver CGAL::CGAL CGAL::Eigen3_support)
+target_link_libraries(cgal_parameterize PRIVATE unfold_solver unfold_platform CGAL::CGAL CGAL::Eigen3_support)
 
 # unfold_parameterize MESH [--preset NAME] [--reps N]: unfold::parameterize called N times in one
 # process (as cgal_parameterize calls CGAL), the best call's stats JSON as one line.
 add_executable(unfold_parameterize unfold_parameterize.cc)
-target_link_libraries(unfold_parameterize PRIVATE unfold_json unfold_io unfold_solver unfold_warnings)
+target_link_libraries(unfold_parameterize PRIVATE unfold_json unfold_io unfold_solver unfold_platform unfold_warnings)

@@ -1,7 +1,7 @@
 // cgal_parameterize: the CGAL baseline for bench/run_bench.sh.
 //
 //   cgal_parameterize MESH [--method lscm|arap] [--reps N] [--min-time-ms T] [--arap-iterations N]
-//                          [--arap-lambda X] [--uv-out FILE.obj]
+//                          [--arap-lambda X] [--uv-out FILE.obj] [--tune-allocator]
 //
 // Reads an OBJ / OFF / PLY disc with CGAL::IO::read_polygon_mesh into a Surface_mesh, runs
 // CGAL::Surface_mesh_parameterization (LSCM_parameterizer_3 or ARAP_parameterizer_3, both with
@@ -11,6 +11,8 @@
 //   {"method":"cgal_lscm","mesh":...,"status":"ok","time_ms":...,"time_ms_runs":[...],
 //    "reps":N,"faces":...,"vertices":...,<every unfold::Metrics field>}
 // On failure: {"method":...,"mesh":...,"status":"error","error":"..."} and exit status 1.
+// --tune-allocator: glibc malloc as unfold-server sets it (unfold/platform/allocator.h), the
+// flag unfold_parameterize also takes, so both sides can run under the same allocator.
 //
 // The metrics use unfold::compute_metrics on a PolygonMesh taken from the Surface_mesh as read
 // (vertex indices in file order, which Surface_mesh keeps for OBJ / OFF / PLY; faces as in the
@@ -43,6 +45,7 @@
 
 #include "unfold/mesh.h"
 #include "unfold/metrics.h"
+#include "unfold/platform/allocator.h"
 
 namespace {
 
@@ -67,6 +70,7 @@ struct Args {
   int arap_iterations = 50;
   double arap_lambda = 1000;
   std::string uv_out;
+  bool tune_allocator = false;
 };
 
 std::string json_string(const std::string& s) {
@@ -117,7 +121,8 @@ void usage() {
   std::fprintf(
       stderr,
       "usage: cgal_parameterize MESH [--method lscm|arap] [--reps N] [--min-time-ms T]\n"
-      "                         [--arap-iterations N] [--arap-lambda X] [--uv-out F.obj]\n");
+      "                         [--arap-iterations N] [--arap-lambda X] [--uv-out F.obj]\n"
+      "                         [--tune-allocator]\n");
 }
 
 bool parse_args(int argc, char** argv, Args* a) {
@@ -154,6 +159,8 @@ bool parse_args(int argc, char** argv, Args* a) {
       const char* v = value("--uv-out");
       if (!v) return false;
       a->uv_out = v;
+    } else if (s == "--tune-allocator") {
+      a->tune_allocator = true;
     } else if (s == "-h" || s == "--help") {
       return false;
     } else if (!s.empty() && s[0] == '-') {
@@ -183,6 +190,8 @@ int main(int argc, char** argv) {
     usage();
     return 2;
   }
+  if (args.tune_allocator && !unfold::platform::configure_allocator().applied)
+    fail(args, "--tune-allocator: malloc not tunable here");
 
   SurfaceMesh read;
   if (!CGAL::IO::read_polygon_mesh(args.mesh, read) || read.number_of_faces() == 0) {

@@ -31,6 +31,9 @@
 #   --presets "A B"        unfold presets, default "lscm abf_like" [PRESETS]
 #   --unfold PATH          unfold CLI, default $BUILD/bin/unfold [UNFOLD]
 #   --results FILE         raw JSON lines, default $BUILD/bench-results.jsonl [RESULTS]
+#   --tune-allocator       both harnesses (CGAL's and unfold's) run with glibc malloc set as
+#                          unfold-server sets it (solver/platform/include/unfold/platform/
+#                          allocator.h); default: glibc's own settings on both sides [TUNE_ALLOCATOR=1]
 #   --unfold-args "..."    extra arguments for every unfold run; unfold is then timed by its
 #                          CLI's single run (the harness takes no options) [UNFOLD_ARGS]
 #   (UNFOLD_TARGET: CMake target of the CLI, default "unfold")
@@ -50,6 +53,7 @@ UNFOLD="${UNFOLD:-}"
 RESULTS="${RESULTS:-}"
 UNFOLD_ARGS="${UNFOLD_ARGS:-}"
 UNFOLD_TARGET="${UNFOLD_TARGET:-unfold}"
+TUNE_ALLOCATOR="${TUNE_ALLOCATOR:-0}"
 DO_BUILD=1
 NO_ARAP=0
 MESHES=()
@@ -71,6 +75,7 @@ while [[ $# -gt 0 ]]; do
     --unfold) UNFOLD="$2"; shift 2 ;;
     --results) RESULTS="$2"; shift 2 ;;
     --unfold-args) UNFOLD_ARGS="$2"; shift 2 ;;
+    --tune-allocator) TUNE_ALLOCATOR=1; shift ;;
     -h|--help) usage; exit 0 ;;
     --) shift; MESHES+=("$@"); break ;;
     -*) echo "run_bench.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
@@ -126,6 +131,9 @@ if [[ ! -x "$UNFOLD" || ! -x "$HARNESS" ]]; then
   log "unfold CLI ($UNFOLD) or $HARNESS not found: skipping the unfold rows"
 fi
 
+HARNESS_ARGS=()
+[[ "$TUNE_ALLOCATOR" == 1 ]] && HARNESS_ARGS=(--tune-allocator)
+
 # ---------------------------------------------------------------------------------------------
 # Runs. Each run appends one JSON line {mesh, method, status, wall_ms, rc, result} to $RESULTS.
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/unfold-bench.XXXXXX")"
@@ -179,7 +187,7 @@ run_cgal() {  # MESH METHOD REPS MIN_TIME_MS
   local mesh="$1" method="$2" reps="$3" min_time="$4" out="$WORK/cgal.out" t0 t1 rc status
   t0=$(now_ns)
   timeout "$TIMEOUT" "$CGAL_TOOL" "$mesh" --method "$method" --reps "$reps" --min-time-ms "$min_time" \
-    >"$out" 2>"$WORK/cgal.err"
+    "${HARNESS_ARGS[@]}" >"$out" 2>"$WORK/cgal.err"
   rc=$?
   t1=$(now_ns)
   case $rc in
@@ -207,7 +215,7 @@ run_unfold() {  # MESH PRESET
   wall="$(ms_between "$t0" "$t1")"
   if [[ $rc -eq 0 && -z "$UNFOLD_ARGS" ]]; then
     timeout "$TIMEOUT" "$HARNESS" "$mesh" --preset "$preset" --reps "$REPS" --min-time-ms "$MIN_TIME_MS" \
-      >"$out" 2>>"$WORK/unfold.log"
+      "${HARNESS_ARGS[@]}" >"$out" 2>>"$WORK/unfold.log"
     rc=$?
   elif [[ $rc -eq 0 ]]; then
     cp "$WORK/try.json" "$out"  # extra CLI arguments: the CLI's own single run
@@ -249,11 +257,12 @@ done
 
 # ---------------------------------------------------------------------------------------------
 # Table.
-python3 - "$RESULTS" "$HAVE_UNFOLD" "$UNFOLD" "$REPS" "$MIN_TIME_MS" <<'EOF'
+python3 - "$RESULTS" "$HAVE_UNFOLD" "$UNFOLD" "$REPS" "$MIN_TIME_MS" "$TUNE_ALLOCATOR" <<'EOF'
 import json, os, sys
 
 path, have_unfold, unfold = sys.argv[1], sys.argv[2] == "1", sys.argv[3]
 reps, min_time_ms = sys.argv[4], sys.argv[5]
+tuned_allocator = sys.argv[6] == "1"
 rows = [json.loads(l) for l in open(path) if l.strip()]
 
 def metric(res, key):
@@ -350,6 +359,9 @@ print(f"time ms: best of {reps} or more calls in one process (more, up to 200, u
       " 1st call ms: the first of those calls. solve ms: unfold time_ms.solve."
       " wall ms: the whole process: one unfold CLI run for unfold rows (start-up, file IO and metrics included), the cgal_parameterize run with all its calls for CGAL rows. x CGAL LSCM: time ms /"
       " CGAL LSCM time ms on the same mesh. Metrics per method.md section 8 (unfold::compute_metrics).")
+print()
+print("allocator: glibc malloc as unfold-server sets it (--tune-allocator), on both sides." if tuned_allocator else
+      "allocator: glibc malloc's default settings on both sides (unfold-server's: --tune-allocator).")
 if not have_unfold:
     print()
     print(f"unfold rows skipped: no CLI at {unfold} (not built yet?).")

@@ -1,6 +1,6 @@
 // unfold_parameterize: unfold's side of bench/run_bench.sh, timed as cgal_parameterize times CGAL.
 //
-//   unfold_parameterize MESH [--preset NAME] [--reps N] [--min-time-ms T]
+//   unfold_parameterize MESH [--preset NAME] [--reps N] [--min-time-ms T] [--tune-allocator]
 //
 // Reads an OBJ / OFF / PLY disc with unfold's reader, then calls unfold::parameterize N times in
 // this one process (with --min-time-ms, more calls until they took T ms together, at most 200),
@@ -12,6 +12,8 @@
 //   "status":"ok", "reps":N, "time_ms_runs":[total - metrics of each call, ms]
 // On failure: {"status":"error","error":"..."} and exit status 1. Every call must give the same
 // UVs (the library is deterministic): a difference is reported as an error too.
+// --tune-allocator: glibc malloc as unfold-server sets it (unfold/platform/allocator.h);
+// cgal_parameterize takes the same flag, so both sides run under the same allocator.
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -22,6 +24,7 @@
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
+#include "unfold/platform/allocator.h"
 
 namespace {
 
@@ -44,8 +47,11 @@ int main(int argc, char** argv) {
       if (a == "--preset") preset = v;
       else if (a == "--reps") reps = std::atoi(v.c_str());
       else min_time_ms = std::atof(v.c_str());
+    } else if (a == "--tune-allocator") {
+      if (!unfold::platform::configure_allocator().applied) return fail("--tune-allocator: malloc not tunable here");
     } else if (a.rfind("--", 0) == 0 || !mesh_path.empty()) {
-      std::fprintf(stderr, "usage: unfold_parameterize MESH [--preset NAME] [--reps N] [--min-time-ms T]\n");
+      std::fprintf(stderr,
+                   "usage: unfold_parameterize MESH [--preset NAME] [--reps N] [--min-time-ms T] [--tune-allocator]\n");
       return 2;
     } else {
       mesh_path = a;

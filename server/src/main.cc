@@ -12,6 +12,7 @@
 #include <exception>
 #include <thread>
 
+#include "unfold/platform/allocator.h"
 #include "unfold/platform/blas_threads.h"
 #include "config.h"
 #include "http_api.h"
@@ -44,7 +45,9 @@ int run(int argc, char** argv) {
     return 0;
   }
 
-  // Before any solver thread exists: the BLAS decides whether solves may run side by side.
+  // Before any solver thread exists: malloc keeps the memory one job frees for the next
+  // (allocator.h), and the BLAS decides whether solves may run side by side.
+  const unfold::platform::AllocatorInfo allocator = unfold::platform::configure_allocator();
   const unfold::platform::BlasInfo blas = unfold::platform::configure_blas();
   if (config.concurrent_solves < 0) config.concurrent_solves = blas.thread_safe ? 1 : 0;
   if (config.concurrent_solves == 1 && !blas.thread_safe) {
@@ -77,7 +80,8 @@ int run(int argc, char** argv) {
                            {"solver_pool",
                             {{"workers", jobs.workers()},
                              {"concurrent_solves", config.concurrent_solves == 1},
-                             {"blas", blas.ToJson()}}}};
+                             {"blas", blas.ToJson()},
+                             {"allocator", allocator.ToJson()}}}};
   log_line("info", "listening", fields);
 
   std::thread http([&api] { api.serve(); });

@@ -42,6 +42,7 @@
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
+#include "unfold/platform/allocator.h"
 #include "unfold/platform/blas_threads.h"
 #include "unfold/unwrap_mesh.h"
 #include "unfold/voxel/surfel_gltf.h"
@@ -642,6 +643,8 @@ int run_voxel(const Args& args) {
 }
 
 int run(int argc, char** argv) {
+  // One factorisation after another (and chart after chart) reuse freed memory (allocator.h).
+  platform::configure_allocator();
   Args args;
   if (const int code = parse_args(argc, argv, &args); code >= 0) return code;
   if (voxel::is_voxel_path(args.input)) return run_voxel(args);

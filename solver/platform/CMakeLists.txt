@@ -1,7 +1,8 @@
 # unfold_platform: what the executables that own threads (unfold-server's solver pool, the
 # `unfold` CLI's chart tasks) need from the platform: a BLAS that is safe to call from several
-# threads at once (blas_threads.h). Not used by the solver library.
-add_library(unfold_platform STATIC blas_threads.cc)
+# threads at once (blas_threads.h), and malloc settings for one solve after another
+# (allocator.h). Not used by the solver library.
+add_library(unfold_platform STATIC blas_threads.cc allocator.cc)
 target_include_directories(unfold_platform PUBLIC include)
 target_link_libraries(unfold_platform PUBLIC nlohmann_json::nlohmann_json PRIVATE unfold_warnings)
 

@@ -531,6 +531,7 @@ POOL="$(grep -m1 '"msg":"listening"' "$WORK/server.log" | jq -c .solver_pool)"
 echo "# solver pool: $POOL"
 check "solver pool: concurrent solves exactly when the BLAS is thread-safe" \
   "$(jq .blas.thread_safe <<<"$POOL")" "$(jq .concurrent_solves <<<"$POOL")"
+check "solver pool: reports its malloc settings" true "$(jq '.allocator | has("tuned")' <<<"$POOL")"
 if [[ -x "$CLI" ]]; then
   WOODY="$MESHES/disk/woody.obj"
   # One BLAS thread, as in the server (where the system BLAS is a threaded OpenBLAS).

@@ -7,3 +7,5 @@ unfold_add_test(disk_meshes_test SOURCES disk_meshes_test.cc LIBS ${solver_test_
 foreach(t energy_gradient_test proposition1_test known_maps_test disk_meshes_test)
   target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 endforeach()
+# The executables' malloc settings (unfold_platform).
+unfold_add_test(allocator_test SOURCES allocator_test.cc LIBS unfold_platform)

@@ -1,0 +1,32 @@
+// glibc malloc, seen from a process that solves one mesh after another (unfold-server's solver
+// pool, the `unfold` CLI's factorisations and charts). By default glibc hands blocks from
+// 128 KiB up (its dynamic threshold rises to 32 MiB as they are freed) straight to mmap, and
+// gives the top of a heap back to the kernel once 2x that threshold is free. A solve then
+// allocates its sparse factors, CHOLMOD workspaces and Eigen vectors, frees them, and the
+// next solve page-faults on the same amounts again: on the shared VMs here page faults were
+// 16-18% of a warm solve's profile (perf), and in one process the default preset took
+// 71 -> 40 ms on hemisphere.obj, 5.4 -> 3.4 ms on cat_head.obj, 26 -> 18 ms on snail.obj.
+// configure_allocator() keeps blocks below 32 MiB in the heaps and lets a heap keep up to
+// 128 MiB of free top before trimming: a worker's steady memory is then its largest recent
+// solve plus at most that, and blocks of 32 MiB and more (factors of meshes past ~500k faces)
+// still come from mmap and go back at once.
+#pragma once
+
+#include <cstddef>
+
+#include <nlohmann/json.hpp>
+
+namespace unfold::platform {
+
+struct AllocatorInfo {
+  bool applied = false;            // false: not glibc malloc (e.g. a sanitizer's), or left to GLIBC_TUNABLES
+  std::size_t mmap_threshold = 0;  // bytes; 0 when not applied
+  std::size_t trim_threshold = 0;
+  nlohmann::json ToJson() const;
+};
+
+// Sets the thresholds above (mallopt), unless GLIBC_TUNABLES already sets a glibc.malloc
+// threshold, which then wins. Call once at start, before the threads that allocate.
+AllocatorInfo configure_allocator();
+
+}  // namespace unfold::platform
