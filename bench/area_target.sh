@@ -40,10 +40,14 @@ import json, sys
 name, paths = sys.argv[1], sys.argv[2:]
 docs = []
 for p in paths:
+    text = open(p).read().strip()
     try:
-        docs.append(json.loads(open(p).read().strip().splitlines()[-1]))
-    except Exception:
-        docs.append({})
+        docs.append(json.loads(text))  # unfold --stats: one document
+    except ValueError:
+        try:
+            docs.append(json.loads(text.splitlines()[-1]))  # cgal_parameterize: its last line
+        except (ValueError, IndexError):
+            docs.append({})
 def area(d):
     if "area_ratio_mean" not in d:
         return "failed"

@@ -1135,6 +1135,20 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
           break;
         }
       }
+      // A rejected step after an accepted one: the Gauss-Newton model over-predicted the
+      // decrease, the second-order term of the residuals matters here (a large-residual
+      // minimum). Full Newton from here, once, instead of damping Gauss-Newton further (cat_head,
+      // default preset: 6 steps and 12 solves -> 5 steps and 7 solves, E 261.667 -> 261.649, the
+      // minimum to 1e-6 from three starts; the shared discs without a rejection are unchanged).
+      if (newton_possible && !newton && !newton_tried && point > 0) {
+        newton = true;
+        newton_tried = true;
+        result.newton_from = it;
+        energy = solver.evaluate(z, &g, true);
+        marquardt_scaling();
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] step rejected: newton from iteration %d\n", it);
+        continue;
+      }
       lambda *= nu;
       nu *= 2;
       if (lambda > 1e16) break;

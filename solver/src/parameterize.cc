@@ -597,8 +597,8 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
       for (auto& zz : z) zz *= std::sqrt(area3d / a);
   }
   if (final_run.newton_from > 0)
-    summary.notes.push_back("Gauss-Newton converged linearly: full Newton steps from iteration " +
-                            std::to_string(final_run.newton_from));
+    summary.notes.push_back("full Newton steps from iteration " + std::to_string(final_run.newton_from) +
+                            " (Gauss-Newton converged linearly or over-predicted a step)");
   summary.termination = final_run.termination;
   summary.algorithm = final_run.algorithm;
   summary.iterations = final_run.iterations;
