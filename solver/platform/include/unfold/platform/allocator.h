@@ -5,7 +5,8 @@
 // allocates its sparse factors, CHOLMOD workspaces and Eigen vectors, frees them, and the
 // next solve page-faults on the same amounts again: on the shared VMs here page faults were
 // 16-18% of a warm solve's profile (perf), and in one process the default preset took
-// 71 -> 40 ms on hemisphere.obj, 5.4 -> 3.4 ms on cat_head.obj, 26 -> 18 ms on snail.obj.
+// 67-75 -> 42 ms on hemisphere.obj, 5.6 -> 3.5 ms on cat_head.obj, 951 -> 789 ms on face.obj
+// (bench/unfold_parameterize without and with --tune-allocator).
 // configure_allocator() keeps blocks below 32 MiB in the heaps and lets a heap keep up to
 // 128 MiB of free top before trimming: a worker's steady memory is then its largest recent
 // solve plus at most that, and blocks of 32 MiB and more (factors of meshes past ~500k faces)
