@@ -363,6 +363,38 @@ TEST(DiskMeshSet, IsPresent) {
   EXPECT_GE(mesh_files("bad", true).size(), 14u) << "expected the 14 files in " << UNFOLD_MESH_DIR << "/bad";
 }
 
+// The default preset where the area term keeps a large residual (cat_head: A is most of E, and
+// Gauss-Newton's model over-predicts a step): it must end at the minimum of E, not merely where
+// its steps got small. The minimum is taken without the flip safeguards, to 1e-10, from two
+// starts: it is injective here, so the safeguards must not change it either.
+TEST(DefaultPreset, EndsAtTheMinimumOfALargeResidualDisc) {
+  const auto& read = load((fs::path(UNFOLD_MESH_DIR) / "disk" / "cat_head.obj").string());
+  ASSERT_TRUE(read.ok()) << read.status().ToString();
+  const PolygonMesh& mesh = read->mesh;
+  ParameterizeOptions options;  // abf_like
+  const StatusOr<Parameterization> r = parameterize(mesh, options);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  double e_min[2];
+  const Initialization starts[2] = {Initialization::kLscm, Initialization::kCircle};
+  for (int k = 0; k < 2; ++k) {
+    ParameterizeOptions exact;
+    exact.solver.prevent_flips = false;
+    exact.solver.tolerance = 1e-10;
+    exact.solver.max_iterations = 500;
+    exact.solver.initialization = starts[k];
+    const StatusOr<Parameterization> m = parameterize(mesh, exact);
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    EXPECT_EQ(m->metrics.flipped_faces, 0);
+    e_min[k] = m->summary.final_energy.total;
+  }
+  EXPECT_NEAR(e_min[0], e_min[1], 1e-7 * e_min[0]) << "two starts, two minima";
+  const double e = r->summary.final_energy.total;
+  std::cout << "[default] cat_head: E " << std::setprecision(10) << e << ", minimum " << e_min[0] << " ("
+            << r->summary.iterations << " iterations)" << std::endl;
+  EXPECT_GE(e, e_min[0] * (1 - 1e-9));
+  EXPECT_LE(e - e_min[0], 1e-5 * e_min[0]) << "the default preset stopped short of the minimum";
+}
+
 // ---------------------------------------------------------------------------------------------
 // Malformed files: a message or finite UVs, never a crash.
 
