@@ -1138,7 +1138,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
       // A rejected step after an accepted one: the Gauss-Newton model over-predicted the
       // decrease, the second-order term of the residuals matters here (a large-residual
       // minimum). Full Newton from here, once, instead of damping Gauss-Newton further (cat_head,
-      // default preset: 6 steps and 12 solves -> 5 steps and 7 solves, E 261.667 -> 261.649, the
+      // default preset: 6 steps and 11 linear solves -> 5 steps and 6, E 261.667 -> 261.649, its
       // minimum to 1e-6 from three starts; the shared discs without a rejection are unchanged).
       if (newton_possible && !newton && !newton_tried && point > 0) {
         newton = true;

@@ -8,9 +8,9 @@
 // 67-75 -> 42 ms on hemisphere.obj, 5.6 -> 3.5 ms on cat_head.obj, 951 -> 789 ms on face.obj
 // (bench/unfold_parameterize without and with --tune-allocator).
 // configure_allocator() keeps blocks below 32 MiB in the heaps and lets a heap keep up to
-// 128 MiB of free top before trimming: a worker's steady memory is then its largest recent
-// solve plus at most that, and blocks of 32 MiB and more (factors of meshes past ~500k faces)
-// still come from mmap and go back at once.
+// 128 MiB of free memory at its top before trimming: between jobs a worker's arena holds at most
+// that much free memory beyond what fragmentation pins, and blocks of 32 MiB and more (factors
+// of meshes past ~500k faces) still come from mmap and go back at once.
 #pragma once
 
 #include <cstddef>
