@@ -13,7 +13,7 @@ namespace {
 
 // Whether a new block of `bytes` came from mmap: glibc's count of mmapped bytes (hblkhd) grows
 // by at least its size.
-bool allocates_from_mmap(std::size_t bytes) {
+[[maybe_unused]] bool allocates_from_mmap(std::size_t bytes) {
   const std::size_t before = mallinfo2().hblkhd;
   void* block = std::malloc(bytes);
   if (!block) return false;
