@@ -963,6 +963,8 @@ class DampedSolver {
     Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = M(r), p = z;
     double rz = r.dot(z);
     const double r0 = r.norm();
+    double model_decrease = 0;  // of the quadratic model, g^T x + x^T A x / 2, from x = 0
+    double previous_step_decrease = 0;
     for (int k = 0; k < max_it; ++k) {
       const Eigen::VectorXd Ap = A(p);
       const double pAp = p.dot(Ap);
@@ -971,7 +973,19 @@ class DampedSolver {
       x += a * p;
       r -= a * Ap;
       const double rn = r.norm();
-      if (rn <= tol * r0) {
+      // Done at the relative residual tol, or once what is left of the model's decrease looks
+      // below tol^2 of the decrease so far (the share a step solved to tol leaves undone,
+      // set_forcing): each CG step lowers the model by a rz / 2, and the rest is estimated
+      // from the last two as a geometric series. The residual test alone asked for 18 CG steps
+      // on the last Gauss-Newton step of spothead.obj (default preset: 42 -> 17 CG steps in all,
+      // E 2e-5 higher, within the tolerance; lilium 16 -> 10, face.obj 19 -> 16). Steps are
+      // still judged by their actual decrease.
+      const double step_decrease = 0.5 * a * rz;
+      model_decrease += step_decrease;
+      const double ratio = k > 0 ? step_decrease / previous_step_decrease : 1.0;
+      previous_step_decrease = step_decrease;
+      const double left = ratio < 1 ? step_decrease * ratio / (1 - ratio) : std::numeric_limits<double>::infinity();
+      if (rn <= tol * r0 || left <= tol * tol * model_decrease) {
         if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: %d iterations\n", k + 1);
         *dx = x;
         return dx->allFinite();
