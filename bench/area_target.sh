@@ -11,18 +11,15 @@
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=bench/common.sh
+source "$ROOT/bench/common.sh"
 BUILD="${BUILD:-$ROOT/build-bench}"
 MESH_DIR="${MESH_DIR:-$ROOT/../shared/meshes/disk}"
 UNFOLD="$BUILD/bin/unfold"
 CGAL_TOOL="$BUILD/bin/cgal_parameterize"
-for tool in "$UNFOLD" "$CGAL_TOOL"; do
-  [[ -x "$tool" ]] || { echo "area_target.sh: $tool missing (run bench/run_bench.sh once)" >&2; exit 1; }
-done
+bench_require area_target.sh "$UNFOLD" "$CGAL_TOOL"
 MESHES=("$@")
-if [[ ${#MESHES[@]} -eq 0 ]]; then
-  mapfile -t MESHES < <(find "$MESH_DIR" -maxdepth 1 -type f \( -name '*.obj' -o -name '*.off' -o -name '*.ply' \) \
-    ! -name '2triangles.*' ! -name 'planexy.*' | sort)
-fi
+[[ ${#MESHES[@]} -gt 0 ]] || mapfile -t MESHES < <(bench_default_discs "$MESH_DIR")
 WORK="$(mktemp -d "${TMPDIR:-/tmp}/unfold-area.XXXXXX")"
 trap 'rm -rf "$WORK"' EXIT
 UNCONSTRAINED='{"solver":{"prevent_flips":false,"tolerance":1e-8,"max_iterations":500}}'

@@ -12,13 +12,13 @@
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=bench/common.sh
+source "$ROOT/bench/common.sh"
 BUILD="${BUILD:-$ROOT/build-bench}"
 MESH_DIR="${MESH_DIR:-$ROOT/../shared/meshes/disk}"
 HARNESS="$BUILD/bin/unfold_parameterize"
 CGAL_TOOL="$BUILD/bin/cgal_parameterize"
-for tool in "$HARNESS" "$CGAL_TOOL"; do
-  [[ -x "$tool" ]] || { echo "factorization_vs_cgal.sh: $tool missing (run bench/run_bench.sh once)" >&2; exit 1; }
-done
+bench_require factorization_vs_cgal.sh "$HARNESS" "$CGAL_TOOL"
 MESHES=("$@")
 if [[ ${#MESHES[@]} -eq 0 ]]; then
   for m in snail.obj hemisphere.obj lilium.obj spothead.obj face.obj camelhead.off cat_head.obj camel_b.obj; do

@@ -40,6 +40,8 @@
 set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=bench/common.sh
+source "$ROOT/bench/common.sh"
 BUILD="${BUILD:-$ROOT/build-bench}"
 JOBS="${JOBS:-1}"
 REPS="${REPS:-3}"
@@ -92,17 +94,11 @@ done
 log() { echo "[bench] $*" >&2; }
 
 if [[ ${#MESHES[@]} -eq 0 ]]; then
-  for f in "$MESH_DIR"/*.obj "$MESH_DIR"/*.off "$MESH_DIR"/*.ply; do
-    [[ -f "$f" ]] || continue
-    case "$(basename "$f")" in 2triangles.*|planexy.*) continue ;; esac
-    MESHES+=("$f")
-  done
+  mapfile -t MESHES < <(bench_default_discs "$MESH_DIR")
   if [[ ${#MESHES[@]} -eq 0 ]]; then
     echo "run_bench.sh: no meshes found in $MESH_DIR" >&2
     exit 1
   fi
-  # Stable order by name.
-  mapfile -t MESHES < <(printf '%s\n' "${MESHES[@]}" | sort)
 fi
 
 # ---------------------------------------------------------------------------------------------
