@@ -12,6 +12,7 @@ string(REGEX REPLACE "([0-9a-f][0-9a-f])" "0x\\1," UNFOLD_OPENAPI_BYTES "${UNFOL
 configure_file(src/openapi_embed.cc.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc @ONLY)
 
 add_library(unfold_service STATIC
+  src/alloc_counter.cc
   src/config.cc
   src/problem.cc
   src/mesh_codec.cc
@@ -26,11 +27,20 @@ target_link_libraries(unfold_service
   PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver unfold_platform Threads::Threads
   PRIVATE unfold_warnings)
 
-add_executable(unfold-server src/main.cc src/http_api.cc)
-target_link_libraries(unfold-server PRIVATE unfold_service PkgConfig::HTTPLIB unfold_warnings)
+# The HTTP edge (routes, the connection gate), also linked by the request-path fuzzer.
+add_library(unfold_http STATIC src/http_api.cc src/http_server.cc)
+target_link_libraries(unfold_http PUBLIC unfold_service PkgConfig::HTTPLIB PRIVATE unfold_warnings)
+if(UNFOLD_BUILD_FUZZERS)  # coverage for tests/server's libFuzzer target
+  target_compile_options(unfold_service PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(unfold_http PRIVATE -fsanitize=fuzzer-no-link)
+endif()
+
+add_executable(unfold-server src/main.cc)
+target_link_libraries(unfold-server PRIVATE unfold_http unfold_warnings)
 # A thread-safe BLAS for the solver pool (solver/platform/blas_threads.h).
 unfold_link_thread_safe_blas(unfold-server)
 target_compile_definitions(unfold-server PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(unfold_http PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")
 
 # The C++ client example (client_examples/cpp_client.cc), exercised by tests/server.
 add_executable(unfold-client-example ${CMAKE_SOURCE_DIR}/client_examples/cpp_client.cc)

@@ -7,6 +7,8 @@
 #include <map>
 #include <thread>
 
+#include <unistd.h>
+
 namespace unfold::service {
 namespace {
 
@@ -118,6 +120,59 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
          c->cors_origins = split_list(v);
          return Status::Ok();
        }},
+      {"max-job-memory-mb",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->max_job_memory_mb);
+       }},
+      {"decode-slots", [c](const std::string& n,
+                           const std::string& v) { return parse_int(n, v, 0, 1024, &c->decode_slots); }},
+      {"http-threads",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 4096, &c->connections.threads);
+       }},
+      {"max-connections",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 100000, &c->connections.max_connections);
+       }},
+      {"max-connections-per-client",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 100000, &c->connections.max_connections_per_client);
+       }},
+      {"header-timeout-s",
+       [c](const std::string& n, const std::string& v) {
+         Status s = parse_number(n, v, 0, &c->connections.header_timeout_s);
+         if (s.ok() && c->connections.header_timeout_s <= 0) return InvalidArgument(n + ": must be > 0");
+         return s;
+       }},
+      {"keep-alive-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->connections.keep_alive_s);
+       }},
+      {"max-header-kib",
+       [c](const std::string& n, const std::string& v) {
+         int kib = 0;
+         Status s = parse_int(n, v, 1, 1024, &kib);
+         if (s.ok()) c->connections.max_header_bytes = static_cast<std::size_t>(kib) * 1024;
+         return s;
+       }},
+      {"max-header-lines",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 10000, &c->connections.max_header_lines);
+       }},
+      {"body-grace-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->connections.body_grace_s);
+       }},
+      {"min-upload-kib-s",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 0, &c->connections.min_upload_kib_s);
+       }},
+      {"io-timeout-s",
+       [c](const std::string& n, const std::string& v) {
+         Status s = parse_number(n, v, 0, &c->connections.io_timeout_s);
+         if (s.ok() && c->connections.io_timeout_s <= 0) return InvalidArgument(n + ": must be > 0");
+         return s;
+       }},
   };
 }
 
@@ -130,6 +185,30 @@ std::string env_name(const std::string& flag) {
 }
 
 }  // namespace
+
+nlohmann::json ConnectionLimits::ToJson() const {
+  return {{"http_threads", threads},
+          {"max_connections", max_connections},
+          {"max_connections_per_client", max_connections_per_client},
+          {"header_timeout_s", header_timeout_s},
+          {"keep_alive_s", keep_alive_s},
+          {"max_header_bytes", max_header_bytes},
+          {"max_header_lines", max_header_lines},
+          {"body_grace_s", body_grace_s},
+          {"min_upload_kib_s", min_upload_kib_s},
+          {"io_timeout_s", io_timeout_s}};
+}
+
+std::size_t ServerConfig::max_job_memory_bytes() const {
+  if (max_job_memory_mb > 0) return static_cast<std::size_t>(max_job_memory_mb * 1024.0 * 1024.0);
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return std::size_t{4} << 30;
+  return static_cast<std::size_t>(pages) * static_cast<std::size_t>(page) / 2;
+}
+
+int ServerConfig::decode_slot_count() const {
+  return decode_slots > 0 ? decode_slots : worker_count();
+}
 
 int ServerConfig::worker_count() const {
   if (workers > 0) return workers;
@@ -153,7 +232,10 @@ nlohmann::json ServerConfig::ToJson() const {
                                 : nlohmann::json(concurrent_solves == 1)},
           {"data_dir", data_dir},
           {"token", token.empty() ? "" : "set"},
-          {"cors_origins", cors_origins}};
+          {"cors_origins", cors_origins},
+          {"max_job_memory_mb", static_cast<double>(max_job_memory_bytes()) / (1024.0 * 1024.0)},
+          {"decode_slots", decode_slot_count()},
+          {"connections", connections.ToJson()}};
 }
 
 std::string usage() {
@@ -162,6 +244,7 @@ std::string usage() {
          "                     [--result-ttl-s S] [--max-jobs-kept N] [--max-results-mb MB]\n"
          "                     [--shutdown-grace-s S]\n"
          "                     [--concurrent-solves auto|0|1] [--token TOKEN] [--cors-origins LIST]\n"
+         "                     [--max-job-memory-mb MB] [--decode-slots N] [connection flags]\n"
          "\n"
          "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
          "Every flag can also be set by an environment variable: --max-upload-mb is\n"
@@ -185,7 +268,27 @@ std::string usage() {
          "  --data-dir DIR         keep accepted jobs and finished results in DIR; they\n"
          "                         survive a restart (queued and running jobs run again)\n"
          "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
-         "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n";
+         "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n"
+         "\n"
+         "Budgets (a job's estimate is checked before it is accepted):\n"
+         "  --max-job-memory-mb MB estimated memory one job may take, else 413 (default 0 =\n"
+         "                         half the machine's memory)\n"
+         "  --decode-slots N       uploads decoded at once (default 0 = --workers)\n"
+         "\n"
+         "Connections (slow and hostile clients):\n"
+         "  --http-threads N       request threads (default 64); a connection waiting for its\n"
+         "                         request headers holds none\n"
+         "  --max-connections N    open connections in all, more get 503 (default 512)\n"
+         "  --max-connections-per-client N  per client address, more get 429 (default 32)\n"
+         "  --header-timeout-s S   request line + headers must arrive within S, else 408\n"
+         "                         (default 10)\n"
+         "  --keep-alive-s S       idle kept-alive connections are closed after S (default 5)\n"
+         "  --max-header-kib K     request line + headers at most K KiB, else 431 (default 16)\n"
+         "  --max-header-lines N   header fields at most N, else 431 (default 100)\n"
+         "  --body-grace-s S       after S, an upload must average --min-upload-kib-s, else\n"
+         "  --min-upload-kib-s R   the connection is closed (defaults 10 s, 4 KiB/s)\n"
+         "  --io-timeout-s S       a read or write that makes no progress for S ends the\n"
+         "                         connection (default 30)\n";
 }
 
 Status parse_config(int argc, char** argv, ServerConfig* config, bool* help) {

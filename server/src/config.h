@@ -11,6 +11,24 @@
 
 namespace unfold::service {
 
+// What one client connection may cost (http_server.h enforces it). Flags in parentheses.
+struct ConnectionLimits {
+  int threads = 64;                      // request threads (--http-threads)
+  int max_connections = 512;             // open in all; more get 503 (--max-connections)
+  int max_connections_per_client = 32;   // per client address; more get 429
+                                         // (--max-connections-per-client)
+  double header_timeout_s = 10;          // first byte to blank line, else 408 (--header-timeout-s)
+  double keep_alive_s = 5;               // idle kept-alive connections closed (--keep-alive-s)
+  std::size_t max_header_bytes = 16384;  // request line + headers, else 431 (--max-header-kib)
+  int max_header_lines = 100;            // header fields, else 431 (--max-header-lines)
+  double body_grace_s = 10;              // then the upload must average min_upload_kib_s
+                                         // (--body-grace-s)
+  double min_upload_kib_s = 4;           // (--min-upload-kib-s)
+  double io_timeout_s = 30;              // no progress on a read or write: closed (--io-timeout-s)
+  int max_requests_per_connection = 1000;
+  nlohmann::json ToJson() const;
+};
+
 struct ServerConfig {
   std::string bind = "127.0.0.1";  // --bind / UNFOLD_BIND
   int port = 8080;                 // --port / UNFOLD_PORT (0 = any free port)
@@ -29,6 +47,17 @@ struct ServerConfig {
   std::string data_dir;  // --data-dir / UNFOLD_DATA_DIR: jobs and results survive restarts (job_store.h)
   std::string token;                      // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
   std::vector<std::string> cors_origins;  // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
+  // --max-job-memory-mb / UNFOLD_MAX_JOB_MEMORY_MB: the estimated memory of one job (jobs.h,
+  // estimate_job_memory) above which it is refused (413). 0 = half the machine's memory.
+  double max_job_memory_mb = 0;
+  // --decode-slots / UNFOLD_DECODE_SLOTS: uploads decoded at once on the request threads
+  // (0 = the number of workers); the others wait for a slot.
+  int decode_slots = 0;
+  ConnectionLimits connections;
+
+  // Resolved job memory budget in bytes.
+  std::size_t max_job_memory_bytes() const;
+  int decode_slot_count() const;
 
   std::size_t max_upload_bytes() const {
     return static_cast<std::size_t>(max_upload_mb * 1024.0 * 1024.0);

@@ -1,11 +1,13 @@
 #include "http_api.h"
 
-#include <httplib.h>
+#include "http_server.h"
 
 #include <algorithm>
 #include <atomic>
 #include <cctype>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <functional>
 #include <optional>
 #include <string>
@@ -13,8 +15,10 @@
 
 #include "log.h"
 #include "mesh_codec.h"
+#include "alloc_counter.h"
 #include "problem.h"
 #include "unfold/json/atlas_json.h"
+#include "unfold/json/bounded_json.h"
 #include "unfold/json/options_json.h"
 
 namespace unfold::service {
@@ -97,6 +101,8 @@ const char* reason_phrase(int status) {
 struct Route {
   std::vector<std::string> segments;
   std::vector<std::string> methods;
+  // The API proper (/v1/...) takes the bearer token when one is set; the probes do not.
+  bool needs_token() const { return !segments.empty() && segments.front() == "v1"; }
 };
 
 const std::vector<Route>& routes() {
@@ -187,16 +193,71 @@ bool constant_time_equal(const std::string& a, const std::string& b) {
 
 thread_local std::optional<std::chrono::steady_clock::time_point> t_request_start;
 
+std::string render_connection_metrics(const ConnectionStats& c, int threads) {
+  std::string o =
+      "# HELP unfold_http_connections Client connections held.\n"
+      "# TYPE unfold_http_connections gauge\nunfold_http_connections " +
+      std::to_string(c.open) +
+      "\n# HELP unfold_http_connections_waiting Connections waiting for a request's headers "
+      "(no thread held).\n# TYPE unfold_http_connections_waiting gauge\n"
+      "unfold_http_connections_waiting " +
+      std::to_string(c.waiting) +
+      "\n# HELP unfold_http_threads_busy Request threads serving a request.\n"
+      "# TYPE unfold_http_threads_busy gauge\nunfold_http_threads_busy " +
+      std::to_string(c.busy) +
+      "\n# HELP unfold_http_threads Request threads.\n# TYPE unfold_http_threads gauge\n"
+      "unfold_http_threads " +
+      std::to_string(threads) +
+      "\n# HELP unfold_http_connections_refused_total Connections closed by the connection "
+      "limits, by reason.\n# TYPE unfold_http_connections_refused_total counter\n";
+  for (const auto& [reason, n] : c.refused) {
+    o += "unfold_http_connections_refused_total{reason=\"" + reason + "\"} " + std::to_string(n) +
+         "\n";
+  }
+  return o;
+}
+
+// Decoding an upload (Draco, voxel surfels, OBJ parsing) runs on the request thread before the
+// job is accepted, so that every defect of the file is a 4xx; at most `n` run at once, so memory
+// and cores spent on decoding stay bounded however many clients upload.
+class DecodeSlots {
+ public:
+  explicit DecodeSlots(int n) : free_(n) {}
+  void acquire() {
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait(lock, [&] { return free_ > 0; });
+    --free_;
+  }
+  void release() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      ++free_;
+    }
+    cv_.notify_one();
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  int free_;
+};
+
 }  // namespace
 
 struct HttpApi::Impl {
   ServerConfig config;
   JobService* jobs;
   ServiceMetrics* metrics;
-  httplib::Server server;
+  GuardedServer server;
   std::atomic<bool> draining{false};
+  DecodeSlots decode_slots;
 
-  Impl(const ServerConfig& c, JobService* j, ServiceMetrics* m) : config(c), jobs(j), metrics(m) {}
+  Impl(const ServerConfig& c, JobService* j, ServiceMetrics* m)
+      : config(c),
+        jobs(j),
+        metrics(m),
+        server(c.connections),
+        decode_slots(c.decode_slot_count()) {}
 
   void setup();
   HandlerResponse pre_route(const Request& req, Response& res);
@@ -217,6 +278,18 @@ struct HttpApi::Impl {
 
   std::optional<Problem> parse_submission(const Request& req, JobInput* input,
                                           std::string* requested_format, MeshUpload* upload);
+  // A 413 naming the estimate when a job would take more than the memory budget.
+  std::optional<Problem> over_budget(std::size_t estimate) const {
+    const std::size_t budget = config.max_job_memory_bytes();
+    if (estimate <= budget) return std::nullopt;
+    Problem p = MakeProblem(413, "over-memory-budget", "Job over the memory budget",
+                            "the job is estimated to need " + std::to_string(estimate >> 20) +
+                                " MiB; this server gives a job at most " +
+                                std::to_string(budget >> 20) + " MiB (--max-job-memory-mb)");
+    p.extensions["estimate_bytes"] = estimate;
+    p.extensions["limit_bytes"] = budget;
+    return p;
+  }
   void reject(const Request& req, Response& res, const std::string& reason, const Problem& p) {
     metrics->count_rejected(reason);
     send_problem(req, res, p);
@@ -278,7 +351,9 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
                              req.method + " is not allowed on " + req.path));
     return HandlerResponse::Handled;
   }
-  if (!config.token.empty() && req.path.rfind("/v1/", 0) == 0 &&
+  // Authorised on the route that matched, never on the raw path: every spelling that reaches a
+  // /v1 handler (`//v1/jobs`, `/v1//jobs`, percent-encoded slashes) needs the token.
+  if (!config.token.empty() && m.route->needs_token() &&
       !constant_time_equal(req.get_header_value("Authorization"), "Bearer " + config.token)) {
     res.set_header("WWW-Authenticate", "Bearer realm=\"unfold\"");
     reject(req, res, "unauthorized",
@@ -286,7 +361,23 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
                        "this server needs 'Authorization: Bearer <token>'"));
     return HandlerResponse::Handled;
   }
+  // Framing that two parsers could read two ways (request smuggling) is refused outright.
+  if (req.get_header_value_count("Content-Length") > 1 ||
+      (req.has_header("Transfer-Encoding") && req.has_header("Content-Length"))) {
+    res.set_header("Connection", "close");
+    reject(req, res, "ambiguous_length",
+           MakeProblem(400, "bad-request", "Bad request",
+                       "the request has more than one Content-Length, or both Content-Length "
+                       "and Transfer-Encoding"));
+    return HandlerResponse::Handled;
+  }
   if (method != "POST") {
+    // A body on a request that takes none is not read: the connection ends after the answer,
+    // so those bytes are never parsed as a next request.
+    const std::string length = req.get_header_value("Content-Length");
+    if (req.has_header("Transfer-Encoding") || (!length.empty() && length != "0")) {
+      res.set_header("Connection", "close");
+    }
     dispatch(route_key(*m.route), m.id, req, res);
     return HandlerResponse::Handled;
   }
@@ -362,8 +453,10 @@ void HttpApi::Impl::dispatch(const std::string& key, const std::string& id, cons
     }
   } else if (key == "/metrics") {
     res.status = 200;
+    const ConnectionStats c = server.stats();
     res.set_content(metrics->Render(jobs->count_by_status(), jobs->queue_length(),
-                                    jobs->busy_workers(), jobs->workers()),
+                                    jobs->busy_workers(), jobs->workers()) +
+                        render_connection_metrics(c, server.limits().threads),
                     "text/plain; version=0.0.4; charset=utf-8");
   } else if (key == "/v1/openapi.json") {
     res.status = 200;
@@ -477,6 +570,11 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
   // Options first: cheap, and a typo should not cost a decode.
   SolveOptions solve;
   if (has_options && !options_text.empty()) {
+    if (const Status s = check_json_depth(options_text, kMaxOptionsDepth, "options"); !s.ok()) {
+      Problem p = OptionsProblem(s);
+      p.extensions["limit_depth"] = kMaxOptionsDepth;
+      return p;
+    }
     Json doc = Json::parse(options_text, nullptr, /*allow_exceptions=*/false);
     if (doc.is_discarded()) {
       ParameterizeOptions unused;
@@ -491,8 +589,35 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
     return OptionsProblem(s);
   }
   const ParameterizeOptions& options = solve.parameterize;
+  if (const std::size_t texture = estimate_texture_memory(solve);
+      texture > config.max_job_memory_bytes()) {
+    Problem p = OptionsProblem(InvalidArgument(
+        "packing.resolution: a " + std::to_string(solve.atlas.packing.resolution) + "^2 atlas "
+        "needs about " + std::to_string(texture >> 20) + " MiB on its own; this server gives a "
+        "job at most " + std::to_string(config.max_job_memory_bytes() >> 20) + " MiB"));
+    p.extensions["estimate_bytes"] = texture;
+    p.extensions["limit_bytes"] = config.max_job_memory_bytes();
+    return p;
+  }
 
+  // The cheap pass first: what the file's headers and counts say it will cost.
+  StatusOr<MeshCost> cost = probe_request_mesh(upload);
+  if (!cost.ok()) return StatusProblem(cost.status());
+  if (cost->faces > static_cast<std::size_t>(config.max_faces)) {
+    Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
+                            "the mesh has " + std::to_string(cost->faces) +
+                                " faces; this server accepts at most " +
+                                std::to_string(config.max_faces));
+    p.extensions["limit_faces"] = config.max_faces;
+    return p;
+  }
+  if (std::optional<Problem> p = over_budget(estimate_job_memory(*cost, solve))) return p;
+
+  decode_slots.acquire();
+  const MemoryScope decode_memory;
   StatusOr<DecodedMesh> decoded = decode_request_mesh(upload);
+  input->decode_peak_bytes = decode_memory.peak();
+  decode_slots.release();
   if (!decoded.ok()) return StatusProblem(decoded.status());
   const std::size_t faces = decoded->faces;
   if (faces > static_cast<std::size_t>(config.max_faces)) {
@@ -513,6 +638,9 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
           std::to_string(decoded->vertices) + " vertices)"));
       return p;
     }
+  }
+  if (std::optional<Problem> p = over_budget(estimate_job_memory(MeshCost::Of(*decoded, upload), solve))) {
+    return p;
   }
   if (solve.open_floor && !decoded->is_voxel()) {
     return OptionsProblem(InvalidArgument(
@@ -536,6 +664,7 @@ std::optional<Problem> HttpApi::Impl::parse_submission(const Request& req, JobIn
                                                   (solve.atlas_resolution_given ? "r" : "")) *
                          31u);
   input->upload_bytes = upload.bytes.size();
+  input->memory_estimate_bytes = estimate_job_memory(MeshCost::Of(*decoded, upload), solve);
   input->mesh = std::move(decoded).value();
   input->options = std::move(solve);
   input->options_text = has_options ? options_text : "";
@@ -594,7 +723,17 @@ void HttpApi::Impl::submit(const Request& req, Response& res, bool synchronous) 
   }
   // Synchronous: the job runs on the pool like any other; this connection thread waits.
   JobState s = job->state();
-  while (!IsFinal(s.status)) s = job->wait_change(s.version, std::chrono::seconds(1));
+  while (!IsFinal(s.status)) {
+    s = job->wait_change(s.version, std::chrono::milliseconds(200));
+    if (!IsFinal(s.status) && GuardedServer::client_gone()) {
+      // Nobody is left to answer: the job stops and no thread keeps waiting for it.
+      jobs->cancel(job, CancelReason::kClientGone);
+      send_problem(req, res,
+                   MakeProblem(499, "client-closed", "Client closed the request",
+                               "the client disconnected before the result was ready"));
+      return;
+    }
+  }
   res.set_header("Content-Location", location);
   res.set_header("Link", "<" + location + "/stats>; rel=\"stats\"");
   if (s.status != JobStatus::kSucceeded) {
@@ -756,10 +895,7 @@ void HttpApi::Impl::job_events(const Request& req, Response& res, const std::str
 }
 
 void HttpApi::Impl::setup() {
-  server.new_task_queue = [] { return new httplib::ThreadPool(32); };
   server.set_payload_max_length(config.max_upload_bytes());
-  server.set_read_timeout(30);
-  server.set_keep_alive_timeout(3);
   server.set_pre_routing_handler([this](const Request& req, Response& res) {
     try {
       return pre_route(req, res);
@@ -796,7 +932,7 @@ void HttpApi::Impl::setup() {
     }
     send_problem(req, res, MakeProblem(500, "internal", "Internal error", what));
   });
-  server.set_logger([this](const Request& req, const Response& res) {
+  server.set_access_logger([this](const Request& req, const Response& res) {
     metrics->count_request(res.status);
     Json fields = {{"method", req.method},
                    {"path", req.path},
@@ -840,13 +976,17 @@ bool HttpApi::bind(int* port) {
   return true;
 }
 
-bool HttpApi::serve() { return impl_->server.listen_after_bind(); }
+bool HttpApi::serve() { return impl_->server.serve(); }
 
 void HttpApi::drain() { impl_->draining = true; }
 
+std::string HttpApi::serve_bytes(const std::string& request) {
+  return impl_->server.serve_bytes(request);
+}
+
 void HttpApi::stop() {
   impl_->draining = true;
-  impl_->server.stop();
+  impl_->server.shutdown();
 }
 
 }  // namespace unfold::service

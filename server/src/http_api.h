@@ -30,6 +30,9 @@ class HttpApi {
   void drain();
   // Stops the listener and the connection threads.
   void stop();
+  // One connection's bytes through the whole request path (parsing, routing, submission) with
+  // no socket: GuardedServer::serve_bytes. For the fuzzer.
+  std::string serve_bytes(const std::string& request);
 
  private:
   struct Impl;

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "unfold/json/bounded_json.h"
+
 namespace unfold::service {
 namespace {
 
@@ -139,7 +141,8 @@ Status JobStore::save_state(const std::string& id, const StoredState& state) {
   if (!read_all(dir / "input.json", &input_text)) {
     return IoError("job " + id + ": no input record in '" + dir.string() + "'");
   }
-  Json record = Json::parse(input_text, nullptr, false);
+  Status depth;
+  Json record = parse_json_bounded(input_text, kMaxRecordDepth, &depth);
   if (!record.is_object()) return IoError("job " + id + ": unreadable input record");
   record["status"] = state.status;
   record["created_ms"] = to_ms(state.created);
@@ -183,7 +186,8 @@ std::vector<StoredJob> JobStore::load(std::vector<std::string>* skipped) {
     const std::string name = dir.filename().string();
     std::string text;
     Json r;
-    if (read_all(dir / "job.json", &text)) r = Json::parse(text, nullptr, false);
+    Status depth;
+    if (read_all(dir / "job.json", &text)) r = parse_json_bounded(text, kMaxRecordDepth, &depth);
     auto bad = [&](const std::string& why) {
       skipped->push_back(name + ": " + why);
       fs::remove_all(dir, ec);

@@ -3,23 +3,40 @@
 #include <algorithm>
 #include <cstdio>
 #include <exception>
-#include <random>
+#include <stdexcept>
+
+#include <sys/random.h>
 
 #include "unfold/platform/blas_threads.h"
+#include "alloc_counter.h"
 #include "job_store.h"
 #include "log.h"
+#include "unfold/json/bounded_json.h"
 #include "unfold/json/options_json.h"
 
 namespace unfold::service {
 namespace {
 
+// 128 bits from the kernel's CSPRNG: ids are capabilities (whoever knows one can read or
+// delete the job when no token is set), so they must not be predictable.
 std::string new_job_id() {
-  static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}()};
-  std::lock_guard<std::mutex> lock(mu);
-  char buf[24];
-  std::snprintf(buf, sizeof buf, "j%016llx", static_cast<unsigned long long>(rng()));
-  return buf;
+  unsigned char bytes[16];
+  std::size_t got = 0;
+  while (got < sizeof bytes) {
+    const ssize_t n = getrandom(bytes + got, sizeof bytes - got, 0);
+    if (n > 0) {
+      got += static_cast<std::size_t>(n);
+    } else if (errno != EINTR) {
+      throw std::runtime_error("getrandom failed");  // caught by the HTTP edge: a 500
+    }
+  }
+  static const char* hex = "0123456789abcdef";
+  std::string id = "j";
+  for (unsigned char b : bytes) {
+    id += hex[b >> 4];
+    id += hex[b & 15];
+  }
+  return id;
 }
 
 // Rough position of a stage in a job's run, for the progress fraction.
@@ -34,7 +51,15 @@ double stage_fraction(Stage stage) {
     case Stage::kSolving:
       return 0.15;
     case Stage::kMetrics:
-      return 0.92;
+      return 0.88;
+    case Stage::kCharting:
+      return 0.05;
+    case Stage::kPacking:
+      return 0.9;
+    case Stage::kBaking:
+      return 0.93;
+    case Stage::kEncoding:
+      return 0.95;
   }
   return 0;
 }
@@ -138,10 +163,16 @@ void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
     input.payload_hash = sj.payload_hash;
     input.upload_bytes = sj.upload.bytes.size();
     std::optional<Problem> problem;
-    const nlohmann::json doc = nlohmann::json::parse(
-        sj.options_text.empty() ? std::string("{}") : sj.options_text, nullptr, false);
-    Status st = doc.is_discarded() ? InvalidArgument("options: invalid JSON")
-                                   : parse_solve_options(doc, &input.options);
+    Status st = check_json_depth(sj.options_text, kMaxOptionsDepth, "options");
+    const nlohmann::json doc =
+        !st.ok() ? nlohmann::json()
+                 : nlohmann::json::parse(sj.options_text.empty() ? std::string("{}")
+                                                                 : sj.options_text,
+                                         nullptr, false);
+    if (st.ok()) {
+      st = doc.is_discarded() ? InvalidArgument("options: invalid JSON")
+                              : parse_solve_options(doc, &input.options);
+    }
     if (!st.ok()) problem = OptionsProblem(st);
     StatusOr<DecodedMesh> decoded = decode_request_mesh(sj.upload);
     if (!decoded.ok()) {
@@ -310,6 +341,24 @@ bool JobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
   return false;
 }
 
+void JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
+  bool was_queued = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = std::find(queue_.begin(), queue_.end(), job);
+    if (it != queue_.end()) {
+      queue_.erase(it);
+      was_queued = true;
+    }
+  }
+  if (IsFinal(job->state().status)) return;
+  job->request_cancel(reason);  // a running job: the progress callback stops the solver
+  if (was_queued) {
+    finish_job(*job, JobStatus::kCanceled,
+               MakeProblem(409, "canceled", "Job canceled", "canceled while queued"), "canceled");
+  }
+}
+
 void JobService::remove(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = by_id_.find(id);
@@ -387,6 +436,11 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
   doc["finished_at"] = IsFinal(s.status) ? json(format_time(s.finished)) : json(nullptr);
   doc["error"] = s.error ? s.error->ToJson(self) : json(nullptr);
   doc["stats"] = s.status == JobStatus::kSucceeded ? s.stats : json(nullptr);
+  doc["memory"] = {
+      {"estimate_bytes", job.input().memory_estimate_bytes},
+      {"peak_bytes", s.memory_peak_bytes < 0 ? json(nullptr) : json(s.memory_peak_bytes)},
+      {"decode_peak_bytes", job.input().decode_peak_bytes < 0 ? json(nullptr)
+                                                              : json(job.input().decode_peak_bytes)}};
   if (s.result)
     doc["result"] = {{"format", s.result->format},
                      {"content_type", s.result->content_type},
@@ -487,7 +541,7 @@ void JobService::janitor_loop() {
 
 // Finished jobs older than the TTL go, then the oldest finished ones beyond max_jobs_kept or
 // beyond max_results_mb of result bytes in all.
-void JobService::evict_locked(Clock::time_point now) {
+void JobService::evict_locked(Clock::time_point now, std::size_t reserve) {
   std::vector<std::pair<std::uint64_t, std::size_t>> finished;  // seq, result bytes; oldest first
   std::size_t result_bytes = 0;
   for (auto it = jobs_.begin(); it != jobs_.end();) {
@@ -507,7 +561,8 @@ void JobService::evict_locked(Clock::time_point now) {
       ++it;
     }
   }
-  const std::size_t keep = static_cast<std::size_t>(config_.max_jobs_kept);
+  const std::size_t cap = static_cast<std::size_t>(config_.max_jobs_kept);
+  const std::size_t keep = cap > reserve ? cap - reserve : 0;
   const double budget = config_.max_results_mb * 1024.0 * 1024.0;
   std::size_t count = finished.size();
   for (const auto& [seq, bytes] : finished) {
@@ -527,14 +582,22 @@ void JobService::evict_locked(Clock::time_point now) {
 void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> error,
                             const char* why) {
   double seconds = 0;
-  job.update([&](JobState& s) {
-    s.status = status;
-    s.finished = Clock::now();
-    if (s.started == Clock::time_point{}) s.started = s.finished;
-    s.error = std::move(error);
-    seconds = seconds_between(s.started, s.finished);
-    if (status == JobStatus::kSucceeded) s.fraction = 1;
-  });
+  {
+    // The kept-jobs and result-bytes caps hold at every moment: room is made for this job
+    // before it becomes final, under the lock that listing takes, and the bytes are checked
+    // again once its result counts.
+    std::lock_guard<std::mutex> lock(mu_);
+    evict_locked(Clock::now(), /*reserve=*/1);
+    job.update([&](JobState& s) {
+      s.status = status;
+      s.finished = Clock::now();
+      if (s.started == Clock::time_point{}) s.started = s.finished;
+      s.error = std::move(error);
+      seconds = seconds_between(s.started, s.finished);
+      if (status == JobStatus::kSucceeded) s.fraction = 1;
+    });
+    evict_locked(Clock::now());
+  }
   // A job stopped by a shutdown keeps its queued record on disk: it runs again after a restart.
   if (!(status == JobStatus::kCanceled && job.cancel_reason() == CancelReason::kShutdown)) {
     persist_final(job);
@@ -542,6 +605,10 @@ void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> e
   const JobState s = job.state();
   metrics_->observe_job(JobStatusName(status), seconds,
                         static_cast<long>(job.input().mesh.faces));
+  if (s.memory_peak_bytes >= 0) {
+    metrics_->observe_job_memory(s.memory_peak_bytes, job.input().memory_estimate_bytes);
+  }
+
   nlohmann::json fields = {
       {"job", job.id()}, {"status", JobStatusName(status)}, {"seconds", seconds}, {"reason", why}};
   if (s.error) fields["error"] = s.error->detail;
@@ -596,6 +663,16 @@ void JobService::run_job(Job& job) {
                "canceled");
     return;
   }
+  const MemoryScope memory;
+  // Recorded on the job before finish_job publishes its final state.
+  struct RecordPeak {
+    Job& job;
+    const MemoryScope& memory;
+    void operator()() const {
+      const std::int64_t peak = memory.peak();
+      job.update([&](JobState& s) { s.memory_peak_bytes = peak; });
+    }
+  } record_peak{job, memory};
   const auto started = Clock::now();
   job.update([&](JobState& s) {
     s.status = JobStatus::kRunning;
@@ -611,8 +688,13 @@ void JobService::run_job(Job& job) {
     auto progress = [&](const Progress& p) {
       job.update([&](JobState& s) {
         s.stage = StageName(p.stage);
-        s.iteration = p.iteration;
-        s.energy = p.energy;
+        // Charting, packing, baking and encoding report items done, not minimiser iterations.
+        const bool ticked = p.stage == Stage::kCharting || p.stage == Stage::kPacking ||
+                            p.stage == Stage::kBaking || p.stage == Stage::kEncoding;
+        if (!ticked) {
+          s.iteration = p.iteration;
+          s.energy = p.energy;
+        }
         double f = stage_fraction(p.stage);
         if (p.stage == Stage::kSolving) {
           f += 0.75 * std::min(1.0, static_cast<double>(p.iteration) / max_iterations);
@@ -634,13 +716,22 @@ void JobService::run_job(Job& job) {
       Problem p = MakeProblem(504, "job-timeout", "Job timed out",
                               "the solve took longer than the server's job timeout of " +
                                   std::to_string(config_.job_timeout_s) + " s");
+      record_peak();
       finish_job(job, JobStatus::kFailed, p, "timeout");
+      return;
+    }
+    if (reason == CancelReason::kClientGone) {
+      record_peak();
+      finish_job(job, JobStatus::kCanceled,
+                 MakeProblem(499, "client-closed", "Client closed the request",
+                             "the synchronous request's client disconnected"),
+                 "client_gone");
       return;
     }
     if (reason == CancelReason::kUser || reason == CancelReason::kShutdown) {
       const bool user = reason == CancelReason::kUser;
-      finish_job(
-          job, JobStatus::kCanceled,
+      record_peak();
+      finish_job(job, JobStatus::kCanceled,
           user ? MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while running")
                : MakeProblem(503, "shutting-down", "Service shutting down",
                              "the server stopped while the job was running"),
@@ -648,6 +739,7 @@ void JobService::run_job(Job& job) {
       return;
     }
     if (!solved.ok()) {
+      record_peak();
       finish_job(job, JobStatus::kFailed, StatusProblem(solved.status()),
                  StatusCodeName(solved.status().code()));
       return;
@@ -664,6 +756,7 @@ void JobService::run_job(Job& job) {
     if (!encoded.ok()) {
       Problem p = StatusProblem(encoded.status());
       p.status = 500;
+      record_peak();
       finish_job(job, JobStatus::kFailed, p, "encode_failed");
       return;
     }
@@ -673,13 +766,15 @@ void JobService::run_job(Job& job) {
       s.result = asset;
       s.solved = result;
     });
+    record_peak();
     finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
   } catch (const std::exception& e) {
-    finish_job(
-        job, JobStatus::kFailed,
+    record_peak();
+    finish_job(job, JobStatus::kFailed,
         MakeProblem(500, "internal", "Internal error", std::string("internal error: ") + e.what()),
         "exception");
   } catch (...) {
+    record_peak();
     finish_job(job, JobStatus::kFailed,
                MakeProblem(500, "internal", "Internal error", "internal error (unknown exception)"),
                "exception");

@@ -34,7 +34,7 @@ bool IsFinal(JobStatus status);
 // nullopt for a name that is none of queued, running, succeeded, failed, canceled.
 std::optional<JobStatus> JobStatusFromName(const std::string& name);
 
-enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown };
+enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown, kClientGone };
 
 // What a job was asked to do; fixed once the job exists.
 struct JobInput {
@@ -45,6 +45,8 @@ struct JobInput {
   std::string idempotency_key;   // "" when none
   std::size_t payload_hash = 0;  // of the mesh bytes and options, for the idempotency key
   bool synchronous = false;      // POST /v1/parameterize: removed once answered
+  std::size_t memory_estimate_bytes = 0;  // estimate_job_memory of the decoded mesh
+  std::int64_t decode_peak_bytes = -1;    // counted during the decode (-1: not counted)
 };
 
 using Clock = std::chrono::system_clock;
@@ -61,6 +63,7 @@ struct JobState {
   nlohmann::json stats;                        // succeeded: stats_to_json / unwrap stats
   std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
   std::shared_ptr<const SolvedMesh> solved;    // succeeded: for results in other formats
+  std::int64_t memory_peak_bytes = -1;  // finished: counted on the worker (alloc_counter.h)
   std::uint64_t version = 0;  // bumped on every change
 };
 
@@ -126,6 +129,8 @@ class JobService {
   // Cancels a queued or running job; true when it was not final (the caller answers 202).
   // A final job is removed instead (false).
   bool cancel_or_delete(const std::shared_ptr<Job>& job);
+  // Cancels a queued or running job for `reason` (no-op on a final one).
+  void cancel(const std::shared_ptr<Job>& job, CancelReason reason);
   void remove(const std::string& id);
 
   // Jobs in creation order, after the job `after` ("" = from the first), at most `limit`.
@@ -158,7 +163,8 @@ class JobService {
   void run_job(Job& job);
   void finish_job(Job& job, JobStatus status, std::optional<Problem> error, const char* why);
   int queue_position(const Job& job) const;
-  void evict_locked(Clock::time_point now);
+  // Evicts expired and excess finished jobs; `reserve` slots of max_jobs_kept are kept free.
+  void evict_locked(Clock::time_point now, std::size_t reserve = 0);
 
   const ServerConfig config_;
   ServiceMetrics* const metrics_;

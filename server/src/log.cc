@@ -1,5 +1,6 @@
 #include "log.h"
 
+#include <atomic>
 #include <cstdio>
 #include <ctime>
 #include <mutex>
@@ -19,7 +20,14 @@ std::string format_time(std::chrono::system_clock::time_point t) {
   return buf;
 }
 
+namespace {
+std::atomic<bool> g_logging{true};
+}  // namespace
+
+void set_logging(bool on) { g_logging = on; }
+
 void log_line(const std::string& level, const std::string& msg, nlohmann::json fields) {
+  if (!g_logging) return;
   nlohmann::json line = nlohmann::json::object();
   line["ts"] = format_time(std::chrono::system_clock::now());
   line["level"] = level;

@@ -14,4 +14,7 @@ std::string format_time(std::chrono::system_clock::time_point t);
 void log_line(const std::string& level, const std::string& msg,
               nlohmann::json fields = nlohmann::json::object());
 
+// Off: log_line writes nothing (the request fuzzer, which would otherwise flood its output).
+void set_logging(bool on);
+
 }  // namespace unfold::service

@@ -274,9 +274,10 @@ Status encode_atlas(const io::MeshFile& file, const Atlas& atlas,
 }
 
 // A voxel model's unwrap as the CLI writes it: GLB (voxel_glb), OBJ / PLY of the surfel mesh.
+// `progress` reaches the texture bake and its PNG encoding (both can be canceled).
 Status encode_voxels(const voxel::VoxelModel& model, const voxel::VoxelUnwrap& unwrap,
-                     std::map<std::string, EncodedAsset>* out) {
-  if (Status s = put(out, "glb", voxel::voxel_glb(model, unwrap)); !s.ok()) return s;
+                     std::map<std::string, EncodedAsset>* out, const ProgressCallback& progress) {
+  if (Status s = put(out, "glb", voxel::voxel_glb(model, unwrap, progress)); !s.ok()) return s;
   for (const io::MeshFormat format : {io::MeshFormat::kObj, io::MeshFormat::kPly}) {
     io::MeshFile file;
     file.format = format;
@@ -305,6 +306,80 @@ const std::vector<FormatInfo>& known_formats() {
       {"vol", {".vol"}, {"model/x-vol"}, true, false},
   };
   return formats;
+}
+
+MeshCost MeshCost::Of(const DecodedMesh& mesh, const MeshUpload& upload) {
+  MeshCost cost;
+  cost.format = mesh.format;
+  cost.faces = mesh.faces;
+  cost.voxel = mesh.is_voxel();
+  cost.bytes = upload.bytes.size();
+  for (const auto& [name, data] : upload.resources) cost.bytes += data.size();
+  return cost;
+}
+
+StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload) {
+  StatusOr<const FormatInfo*> format = detect(upload);
+  if (!format.ok()) return format.status();
+  const FormatInfo& info = **format;
+  if (!info.input) {
+    return Unsupported("format '" + info.name +
+                       "' is not supported yet (supported: " + supported_input_names() + ")");
+  }
+  if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
+  MeshCost cost;
+  cost.format = info.name;
+  cost.bytes = upload.bytes.size();
+  for (const auto& [name, data] : upload.resources) cost.bytes += data.size();
+  if (info.name == "glb" || info.name == "gltf") {
+    cost.format = upload.bytes.compare(0, 4, "glTF") == 0 ? "glb" : "gltf";
+    StatusOr<gltf::DeclaredCounts> counts = gltf::probe_asset(upload.bytes);
+    if (!counts.ok()) {
+      const Status& s = counts.status();
+      if (s.message().rfind(cost.format, 0) == 0 || s.message().rfind("GLB", 0) == 0) return s;
+      return Status(s.code(), cost.format + ": " + s.message());
+    }
+    cost.faces = counts->triangles;
+  } else if (info.name == "vox" || info.name == "vol") {
+    cost.format = upload.bytes.compare(0, 4, "VOX ") == 0 ? "vox" : info.name;
+    cost.voxel = true;
+    StatusOr<voxel::VoxelModel> model = cost.format == "vox" ? voxel::read_vox(upload.bytes)
+                                                             : voxel::read_vol(upload.bytes);
+    if (!model.ok()) {
+      const Status& s = model.status();
+      if (s.message().rfind(cost.format + ":", 0) == 0) return s;
+      return Status(s.code(), cost.format + ": " + s.message());
+    }
+    cost.faces = digital::count_surfels(model->volume);
+  }
+  return cost;
+}
+
+// The packer's occupancy grid (1/8 byte) and the bake's RGBA image with its painted mask and
+// next-pass copy (about 6 bytes), per texel of packing.resolution squared: peak RSS of chr_cat.vox
+// at 4096^2 and 8192^2 rose by 6.3 bytes per texel. 8 leaves room for the PNG.
+constexpr double kPerTexel = 8;
+
+std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options) {
+  // Measured peak RSS of unfold (server/README-service.md, "Budgets"): the default preset on a
+  // 1M-face disc 4.1 GB, the atlas path 0.72 GB at 1M faces, voxel surfels about as much per
+  // face as the default preset; the process itself ~40 MB. The fit takes the largest.
+  constexpr double kBase = 48.0 * 1024 * 1024;
+  constexpr double kPerFace = 4400;
+  constexpr double kPerUploadByte = 4;  // the upload, its decoded copy, the encoded result
+  double bytes = kBase + kPerFace * static_cast<double>(cost.faces) +
+                 kPerUploadByte * static_cast<double>(cost.bytes);
+  if (options.atlas_resolution_given || cost.voxel) {
+    const double r = options.atlas.packing.resolution;
+    bytes += kPerTexel * r * r;
+  }
+  return static_cast<std::size_t>(std::min(bytes, 1e18));
+}
+
+std::size_t estimate_texture_memory(const SolveOptions& options) {
+  if (!options.atlas_resolution_given) return 0;
+  const double r = options.atlas.packing.resolution;
+  return static_cast<std::size_t>(kPerTexel * r * r);
 }
 
 StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
@@ -432,7 +507,9 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
         (!unwrap->atlas && uv.size() != unwrap->surfels.mesh.num_vertices())) {
       return SolverFailed("the solver returned invalid texture coordinates");
     }
-    if (Status s = encode_voxels(*input.voxel, *unwrap, &solved.encoded); !s.ok()) return s;
+    if (Status s = encode_voxels(*input.voxel, *unwrap, &solved.encoded, progress); !s.ok()) {
+      return s;
+    }
     solved.stats =
         unwrap->atlas ? atlas_stats_to_json(*unwrap->atlas) : stats_to_json(*unwrap->disc);
     return solved;

@@ -70,6 +70,32 @@ struct SolveOptions {
 // `doc` an object (or null: defaults). kInvalidArgument naming the key on error.
 Status parse_solve_options(const nlohmann::json& doc, SolveOptions* out);
 
+// What a job will cost, from the cheap pass over an upload (probe_request_mesh) or from the
+// decoded mesh (Of): the limits and the memory budget are checked on it before a job exists.
+struct MeshCost {
+  std::string format;
+  std::size_t faces = 0;  // declared or counted faces (glTF: triangles; voxels: surfels)
+  std::size_t bytes = 0;  // the upload and its resource parts
+  bool voxel = false;
+  static MeshCost Of(const DecodedMesh& mesh, const MeshUpload& upload);
+};
+
+// The cheap pass, in time linear in the upload and memory at most a few times it (voxels: the
+// dense grid the reader's limits bound): the format, the container checks, and the face count
+// that the file's headers and accessors declare (glTF and GLB, Draco and meshopt included) or
+// that the voxel occupancy gives (surfels, without extracting them). OBJ / OFF / PLY are counted
+// by the decode itself, whose memory is linear in the upload: faces 0 here. The same errors as
+// decode_request_mesh for what it finds.
+StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload);
+
+// The peak memory a job is expected to take, in bytes. A model fitted to peak RSS measured on
+// this service (server/README-service.md, "Budgets"): per face of the solve, per upload byte,
+// and per texel of a requested packing resolution (the atlas' raster and voxel textures).
+std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options);
+// The part of it that the packing resolution alone takes (its raster and texture), for a
+// requested resolution; 0 when none was requested.
+std::size_t estimate_texture_memory(const SolveOptions& options);
+
 // kUnsupported (-> 415) when the format is not recognised or not supported, kInvalidMesh
 // (-> 422) when the bytes are not a valid file of the recognised format (naming the defect).
 StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload);

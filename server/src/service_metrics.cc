@@ -1,5 +1,6 @@
 #include "service_metrics.h"
 
+#include <algorithm>
 #include <sstream>
 
 namespace unfold::service {
@@ -27,6 +28,17 @@ void ServiceMetrics::observe_job(const std::string& outcome, double solve_second
     ++solve_count_;
     solve_sum_ += solve_seconds;
     faces_processed_ += static_cast<std::uint64_t>(faces);
+  }
+}
+
+void ServiceMetrics::observe_job_memory(std::int64_t peak_bytes, std::size_t estimate_bytes) {
+  std::lock_guard<std::mutex> lock(mu_);
+  ++memory_count_;
+  memory_sum_ += static_cast<double>(peak_bytes);
+  memory_max_ = std::max(memory_max_, peak_bytes);
+  if (estimate_bytes > 0) {
+    memory_over_estimate_ = std::max(
+        memory_over_estimate_, static_cast<double>(peak_bytes) / static_cast<double>(estimate_bytes));
   }
 }
 
@@ -62,6 +74,17 @@ std::string ServiceMetrics::Render(const std::map<std::string, long>& jobs_by_st
   o << "# HELP unfold_faces_processed_total Faces of succeeded jobs.\n"
        "# TYPE unfold_faces_processed_total counter\nunfold_faces_processed_total "
     << faces_processed_ << "\n";
+  o << "# HELP unfold_job_memory_peak_bytes Peak memory of finished jobs, counted by the "
+       "allocator on their worker.\n# TYPE unfold_job_memory_peak_bytes summary\n"
+    << "unfold_job_memory_peak_bytes_sum " << memory_sum_ << "\n"
+    << "unfold_job_memory_peak_bytes_count " << memory_count_ << "\n";
+  o << "# HELP unfold_job_memory_peak_bytes_max The largest of them.\n"
+       "# TYPE unfold_job_memory_peak_bytes_max gauge\nunfold_job_memory_peak_bytes_max "
+    << memory_max_ << "\n";
+  o << "# HELP unfold_job_memory_peak_over_estimate_max The largest peak / estimate ratio (above "
+       "1: the estimate was low).\n# TYPE unfold_job_memory_peak_over_estimate_max gauge\n"
+       "unfold_job_memory_peak_over_estimate_max "
+    << memory_over_estimate_ << "\n";
   o << "# HELP unfold_requests_rejected_total Requests refused before any work, by reason.\n"
        "# TYPE unfold_requests_rejected_total counter\n";
   for (const auto& [reason, n] : rejected_by_reason_) {

@@ -40,6 +40,7 @@
 #include "unfold/io/atlas_io.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/json/atlas_json.h"
+#include "unfold/json/bounded_json.h"
 #include "unfold/json/options_json.h"
 #include "unfold/parameterize.h"
 #include "unfold/platform/allocator.h"
@@ -347,6 +348,10 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
         return usage_error("--options: cannot read '" + path + "': " + error);
       }
     }
+    if (const Status s = check_json_depth(text, kMaxOptionsDepth, "options"); !s.ok()) {
+      complain(s.message());
+      return kExitUsage;
+    }
     doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
     if (doc.is_discarded()) {
       // Not JSON: let the library produce its message (line, column, key path).
@@ -610,7 +615,13 @@ int run_voxel(const Args& args) {
 
   Status written;
   if (out_ext == ".glb") {
-    StatusOr<std::string> glb = voxel::voxel_glb(*model, *unwrap);
+    StatusOr<std::string> glb =
+        voxel::voxel_glb(*model, *unwrap, [&progress](const Progress& p) { return progress.update(p); });
+    progress.clear();
+    if (!glb.ok() && glb.status().code() == StatusCode::kCancelled) {
+      complain(describe(glb.status(), args.input));
+      return kExitSolverFailed;
+    }
     if (!glb.ok()) {
       written = glb.status();
     } else {

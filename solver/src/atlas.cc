@@ -442,6 +442,11 @@ std::tuple<double, double, double, double, double, double, int, int, int, int> o
           static_cast<int>(o.boundary_dual)};
 }
 
+// A trial packing that failed is dropped, one that was cancelled ends the atlas.
+bool is_cancelled(const StatusOr<internal::PackResult>& packed) {
+  return !packed.ok() && packed.status().code() == StatusCode::kCancelled;
+}
+
 std::string join_counts(const std::map<std::string, int>& counts) {
   std::string s;
   for (const auto& [name, n] : counts) s += (s.empty() ? "" : ", ") + name + " " + std::to_string(n);
@@ -462,8 +467,12 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   Atlas atlas;
   Summary& summary = atlas.summary;
   auto t = Clock::now();
-  StatusOr<RepairedMesh> repaired = internal::repair_mesh(mesh);
+  // Repair and charting report Stage::kCharting (the per-chart loops below tick it too).
+  ProgressTicker charting_ticker(progress, Stage::kCharting);
+  if (!charting_ticker.begin()) return Cancelled("cancelled while charting");
+  StatusOr<RepairedMesh> repaired = internal::repair_mesh(mesh, &charting_ticker);
   if (!repaired.ok()) return repaired.status();
+  if (!charting_ticker.begin()) return Cancelled("cancelled while charting");
   const RepairedMesh& r = *repaired;
   atlas.repairs = r.repairs;
   summary.time_ms["repair"] = ms_since(t);
@@ -516,14 +525,16 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 16, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
     merging.max_faces = charting.max_chart_faces;
   }
-  for (auto& faces : grower.segment(charting)) initial.push_back({std::move(faces), {}});
+  for (auto& faces : grower.segment(charting, &charting_ticker)) initial.push_back({std::move(faces), {}});
+  if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
   const int grown = static_cast<int>(initial.size());
   // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
   // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
   // two charts it was made of.
   internal::ChartMerges merges;
   if (!digital) {
-    merges = grower.merge(std::move(initial), merging);
+    merges = grower.merge(std::move(initial), merging, {}, &charting_ticker);
+    if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
   } else {
     merges.children.assign(initial.size(), {-1, -1});
     merges.own_cuts.assign(initial.size(), {});
@@ -548,6 +559,13 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     return std::make_unique<Flattener>(r, grower, digital, chart_options.digital.min_tangent_cos, serial_progress);
   };
   FlattenerPool flatteners(make_flattener);  // the charts laid out as tasks
+  // Single faces and planar charts are laid out without a solve (and without a report): the
+  // tasks tick this, under progress_mutex, so that 18k voxel charts still report every ~50 ms.
+  ProgressTicker chart_ticker(progress, Stage::kCharting);
+  auto chart_tick = [&] {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    return chart_ticker.tick();
+  };
   const std::unique_ptr<Flattener> serial_flattener = make_flattener();  // the second round's merges
   auto run_tasks = [&](const std::vector<std::function<void()>>& tasks) {
     if (atlas_options.run_tasks && tasks.size() > 1) {
@@ -626,6 +644,10 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       for (std::size_t i : order) {
         const bool screening = screens(wave[i]);
         tasks.push_back([&, i, screening] {
+          if (!chart_tick()) {
+            layouts[i] = StatusOr<ChartLayout>(Cancelled("cancelled while charting"));
+            return;
+          }
           FlattenerPool::Lease f = flatteners.lease();
           layouts[i] = f->flatten(wave[i].chart, screening ? screen_options : chart_options);
         });
@@ -723,7 +745,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       else if (layout->projected) known.emplace(id, std::move(layout).value());
       else screen_of.emplace(id, std::make_shared<ChartLayout>(std::move(layout).value()));
       return true;
-    });
+    }, &charting_ticker);
+    if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
     second_merges = again.merges;
     second_cut_merges = again.cut_merges;
     total -= again.merges;
@@ -752,7 +775,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
         corner += n;
       }
     }
-    return internal::pack_charts(pack_in, atlas_options.packing, search);
+    return internal::pack_charts(pack_in, atlas_options.packing, search, progress);
   };
   StatusOr<internal::PackResult> packed = pack_layouts(done, {});
   if (!packed.ok()) return packed.status();
@@ -783,6 +806,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     total += static_cast<int>(todo.size()) - 1;
     if (Status s = flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
     StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
+    if (is_cancelled(repacked)) return repacked.status();
     if (!repacked.ok() || !(repacked->efficiency > packed->efficiency * kPackingSplitGain)) {
       total = total_before;
       break;
@@ -838,6 +862,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     }
     if (added > 0 && (co.max_charts == 0 || total + added <= co.max_charts)) {
       StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
+      if (is_cancelled(repacked)) return repacked.status();
       if (internal::trace_enabled())
         std::fprintf(stderr, "[unfold] strips: %d more charts, efficiency %.3f -> %.3f\n", added, packed->efficiency,
                      repacked.ok() ? repacked->efficiency : 0.0);
@@ -854,6 +879,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   {
     internal::TraceTimer dense_timer("dense packing");
     StatusOr<internal::PackResult> dense = pack_layouts(done, {packed->texels_per_unit, kDenseRetries, kDenseColumns});
+    if (is_cancelled(dense)) return dense.status();
     if (dense.ok() && dense->efficiency > packed->efficiency) packed = std::move(dense);
   }
   summary.time_ms["pack"] = ms_since(t);

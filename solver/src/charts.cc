@@ -216,7 +216,8 @@ ChartGrower::Plane ChartGrower::plane(const std::vector<int>& faces) const {
   return pl;
 }
 
-std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params) {
+std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params, ProgressTicker* ticker) {
+  auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
   const PolygonMesh& m = r_.mesh;
   const int nf = static_cast<int>(m.num_faces());
   const double cos_cone = std::cos(params.cone_deg * M_PI / 180);
@@ -228,6 +229,7 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
   std::vector<int> comp;
   for (int seed = 0; seed < nf; ++seed) {
     if (component[seed] >= 0) continue;
+    if (stop()) break;
     comp.clear();
     comp.push_back(seed);
     component[seed] = seed;
@@ -253,6 +255,7 @@ std::vector<std::vector<int>> ChartGrower::segment(const ChartingParams& params)
     std::sort(comp.begin(), comp.end());
     for (int f : comp) {
       if (chart_[f] != -1) continue;
+      if (stop()) break;
       const int id = static_cast<int>(charts.size());
       charts.push_back({f});
       grow(id, &charts.back(), cos_cone, params.curvature_budget);
@@ -307,7 +310,8 @@ Chart ChartMerges::chart(int node) const {
 }
 
 ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& params,
-                               const std::function<bool(int, const Chart&)>& verify) const {
+                               const std::function<bool(int, const Chart&)>& verify,
+                               ProgressTicker* ticker) const {
   const PolygonMesh& m = r_.mesh;
   const int nf = static_cast<int>(m.num_faces()), nv = static_cast<int>(m.num_vertices());
   const int nc = static_cast<int>(m.face_indices.size());
@@ -498,6 +502,7 @@ ChartMerges ChartGrower::merge(std::vector<Chart> charts, const MergeParams& par
   std::vector<int> shared_edges, glue_set, run_of;
   std::unordered_map<long long, int> run_at;
   while (!queue.empty()) {
+    if (ticker != nullptr && !ticker->tick()) break;
     const Candidate cand = queue.top();
     queue.pop();
     if (!node[cand.a].alive || !node[cand.b].alive) continue;

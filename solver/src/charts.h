@@ -106,7 +106,8 @@ class ChartGrower {
   explicit ChartGrower(const RepairedMesh& mesh);
 
   // Segments the whole mesh; returns charts as lists of repaired faces.
-  std::vector<std::vector<int>> segment(const ChartingParams& params);
+  // Cut short (the charts so far) once `ticker`, ticked per chart grown, says stop.
+  std::vector<std::vector<int>> segment(const ChartingParams& params, ProgressTicker* ticker = nullptr);
 
   // Merges adjacent disc charts greedily (the longest shared seam relative to the smaller
   // chart's perimeter first) while each union stays a disc within params.curvature_budget. Two
@@ -114,8 +115,10 @@ class ChartGrower {
   // shared run alone, the other shared edges becoming cuts (two halves of a ring, of a plate
   // with a hole, of a tube). With `verify`, a union that passes those tests merges only when
   // verify(id, chart) accepts it (id: the node it would become).
+  // Stops merging once `ticker`, ticked per candidate pair, says stop.
   ChartMerges merge(std::vector<Chart> charts, const MergeParams& params,
-                    const std::function<bool(int, const Chart&)>& verify = {}) const;
+                    const std::function<bool(int, const Chart&)>& verify = {},
+                    ProgressTicker* ticker = nullptr) const;
 
   // Splits one chart (a disc or not) into at least two disc charts, grown together from two
   // faces far apart. A single face is returned as is.

@@ -65,6 +65,19 @@ Vec3d direction_vector(int direction) {
   return v;
 }
 
+std::size_t count_surfels(const VoxelVolume& volume) {
+  if (!volume.Validate().ok()) return 0;
+  std::size_t n = 0;
+  for (int z = 0; z < volume.size[2]; ++z)
+    for (int y = 0; y < volume.size[1]; ++y)
+      for (int x = 0; x < volume.size[0]; ++x) {
+        if (!volume.filled(x, y, z)) continue;
+        n += !volume.filled(x + 1, y, z) + !volume.filled(x - 1, y, z) + !volume.filled(x, y + 1, z) +
+             !volume.filled(x, y - 1, z) + !volume.filled(x, y, z + 1) + !volume.filled(x, y, z - 1);
+      }
+  return n;
+}
+
 StatusOr<SurfelMesh> extract_surfels(const VoxelVolume& volume, const ExtractOptions& options) {
   if (Status st = volume.Validate(); !st.ok()) return st;
 

@@ -199,9 +199,17 @@ void set_envelopes(Footprint* fp) {
 }
 
 // A footprint wider or taller than max_width texels (it cannot be placed) comes back empty with
-// width max_width + 1: a needle chart turned the wrong way can be millions of texels long.
-Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot, int pad, int max_width) {
+// width max_width + 1: a needle chart turned the wrong way can be millions of texels long. So
+// does one cancelled through `ticker` (ticked per triangle and texel column: at 16384 texels a
+// large chart's dilation alone is half a billion word operations).
+Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot, int pad, int max_width,
+                    ProgressTicker* ticker) {
   Footprint fp;
+  auto cancelled = [&] {
+    fp = Footprint();
+    fp.width = max_width + 1;
+    return fp;
+  };
   const double w = (rot % 2 ? c.h : c.w) * s, h = (rot % 2 ? c.w : c.h) * s;
   if (!(std::floor(w) + 1 + 2 * pad <= max_width) || !(std::floor(h) + 1 + 2 * pad <= max_width)) {
     fp.width = max_width + 1;
@@ -218,6 +226,7 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
   std::vector<Vec2d> placed(c.p.size());
   for (std::size_t v = 0; v < c.p.size(); ++v) placed[v] = place_point(c, c.p[v], s, rot, pad);
   for (const auto& t : chart.triangles) {
+    if (!ticker->tick()) return cancelled();
     const Vec2d q[3] = {placed[t[0]], placed[t[1]], placed[t[2]]};
     const double x0 = std::min({q[0][0], q[1][0], q[2][0]}), x1 = std::max({q[0][0], q[1][0], q[2][0]});
     const int c0 = std::max(0, static_cast<int>(std::floor(x0)));
@@ -242,6 +251,7 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
   }
   fp.raw_begin.assign(fp.width + 1, 0);
   for (int col = 0; col < fp.width; ++col) {
+    if (!ticker->tick()) return cancelled();
     append_runs(&bits[static_cast<std::size_t>(col) * nw], nw, 0, &fp.raw, fp.raw.size());
     fp.raw_begin[col + 1] = static_cast<int>(fp.raw.size());
   }
@@ -249,6 +259,7 @@ Footprint rasterise(const PackChart& chart, const Prepared& c, double s, int rot
   fp.dilated_begin.assign(fp.width + 1, 0);
   std::vector<std::uint64_t> wide(nw);
   for (int col = 0; col < fp.width; ++col) {
+    if (!ticker->tick()) return cancelled();
     std::fill(wide.begin(), wide.end(), 0);
     for (int j = std::max(0, col - pad); j <= std::min(fp.width - 1, col + pad); ++j)
       for (int i = 0; i < nw; ++i) wide[i] |= bits[static_cast<std::size_t>(j) * nw + i];
@@ -371,8 +382,9 @@ struct Placement {
 // asked for (a packing that fails stops early; its retries at the same scale reuse them).
 class FootprintCache {
  public:
-  FootprintCache(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep, int res)
-      : charts_(charts), prep_(prep), res_(res) {}
+  FootprintCache(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep, int res,
+                 ProgressTicker* ticker)
+      : charts_(charts), prep_(prep), res_(res), ticker_(ticker) {}
   void set_scale(double s, int pad) {
     if (s == s_ && pad == pad_) return;
     s_ = s, pad_ = pad;
@@ -384,11 +396,12 @@ class FootprintCache {
     std::array<Footprint, 4>& fps = fps_[i];
     for (int rot = 0; rot < 4; ++rot) {
       if (rot < 2 || fps[rot - 2].width > res_)
-        fps[rot] = rot < 2 ? rasterise(charts_[i], prep_[i], s_, rot, pad_, res_) : fps[rot - 2];
+        fps[rot] = rot < 2 ? rasterise(charts_[i], prep_[i], s_, rot, pad_, res_, ticker_) : fps[rot - 2];
       else
         fps[rot] = half_turn(fps[rot - 2], texel_span(rot == 2 ? prep_[i].h : prep_[i].w, s_, pad_));
     }
-    made_[i] = 1;
+    // (A footprint cut short by a cancel is not kept: the packing stops anyway.)
+    made_[i] = ticker_->cancelled() ? 0 : 1;
     return fps;
   }
 
@@ -396,14 +409,16 @@ class FootprintCache {
   const std::vector<PackChart>& charts_;
   const std::vector<Prepared>& prep_;
   const int res_;
+  ProgressTicker* ticker_;
   double s_ = -1;
   int pad_ = -1;
   std::vector<char> made_;
   std::vector<std::array<Footprint, 4>> fps_;
 };
 
+// False (failed -1) when cancelled through `ticker`, ticked per candidate column.
 bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, double s, int res, int pad,
-                     int columns, std::vector<Placement>* out, int* failed) {
+                     int columns, std::vector<Placement>* out, int* failed, ProgressTicker* ticker) {
   TraceTimer trace("pack bitmap");
   Occupancy occ(res);
   out->assign(order.size(), Placement{});
@@ -422,8 +437,12 @@ bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, doubl
     for (int rot = 0; rot < 4; ++rot) {
       if (fps[rot].width > res) continue;
       const int stride = std::max(1, fps[rot].width / columns);
-      for (int x = 0; x + fps[rot].width <= res; x += stride) consider(rot, x);
+      for (int x = 0; x + fps[rot].width <= res; x += stride) {
+        if (!ticker->tick()) return false;
+        consider(rot, x);
+      }
     }
+    if (ticker->cancelled()) return false;
     const Footprint& best_fp = fps[best_rot];
     if (best_top == kEmpty || best_top >= res) {
       *failed = i;
@@ -441,7 +460,8 @@ bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, doubl
 // under overhangs are given up); false when something does not fit in res x res. Fast: it
 // finds the scale.
 bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
-              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out, int* failed) {
+              const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out, int* failed,
+              ProgressTicker* ticker) {
   TraceTimer trace("pack skyline");
   std::vector<int> sky(res, 0);
   out->assign(charts.size(), Placement{});
@@ -449,10 +469,12 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
     int best_top = kEmpty, best_y = 0, best_x = 0;
     int best_rot = 0;
     for (int rot : {0, 1}) {
-      const Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res);
+      const Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res, ticker);
+      if (ticker->cancelled()) return false;
       if (fp.width > res) continue;
       const int max_dtop = fp.max_dilated_top;
       for (int x = 0; x + fp.width <= res; ++x) {
+        if (!ticker->tick()) return false;
         int y = 0;
         for (int col = 0; col < fp.width; ++col) {
           if (fp.raw_bottom[col] == kEmpty) continue;
@@ -468,7 +490,8 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
       *failed = i;
       return false;
     }
-    const Footprint fp = rasterise(charts[i], prep[i], s, best_rot, pad, res);
+    const Footprint fp = rasterise(charts[i], prep[i], s, best_rot, pad, res, ticker);
+    if (ticker->cancelled()) return false;
     for (int col = 0; col < fp.width; ++col)
       if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
     (*out)[i] = {best_rot, best_x, best_y};
@@ -493,7 +516,9 @@ ChartAxis chart_axis(const std::vector<Vec2d>& uv) {
 double packed_extent(const std::vector<Vec2d>& uv) { return chart_axis(uv).length; }
 
 StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options,
-                                 const PackSearch& search) {
+                                 const PackSearch& search, const ProgressCallback& progress) {
+  ProgressTicker ticker(progress, Stage::kPacking);
+  if (!ticker.begin()) return Cancelled("cancelled while packing");
   const double scale_hint = search.scale_hint;
   const int retries = search.retries;
   PackResult result;
@@ -521,13 +546,14 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   // (up to `retries` times per scale, above the scale first found to fit; the order is kept for
   // the later scales): a greedy packer fails on the charts it places last, when only scattered
   // room is left.
-  FootprintCache cache(charts, prep, res);
+  FootprintCache cache(charts, prep, res, &ticker);
   auto try_pack = [&](double s, int pad, std::vector<Placement>* out, int tries_left) {
     for (int attempt = 0;; ++attempt) {
       int failed = -1;
-      if (bitmap ? try_pack_bitmap(&cache, order, s, res, pad, search.columns, out, &failed)
-                 : try_pack_skyline(charts, prep, order, s, res, pad, out, &failed))
+      if (bitmap ? try_pack_bitmap(&cache, order, s, res, pad, search.columns, out, &failed, &ticker)
+                 : try_pack_skyline(charts, prep, order, s, res, pad, out, &failed, &ticker))
         return true;
+      if (ticker.cancelled()) return false;
       // (A chart that fails first in the order fails whatever comes after it.)
       if (attempt >= tries_left || failed < 0 || failed == order.front()) return false;
       auto it = std::find(order.begin(), order.end(), failed);
@@ -565,7 +591,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
       hi = s;
       s *= shrink;
     }
-    for (int k = 0; k < 40 && !fits; ++k, s *= shrink) {
+    for (int k = 0; k < 40 && !fits && !ticker.cancelled(); ++k, s *= shrink) {
       fits = try_pack(s, pad, &placement, 0);
       if (fits) {
         lo = s;
@@ -574,6 +600,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
         hi = s;
       }
     }
+    if (ticker.cancelled()) return Cancelled("cancelled while packing");
     if (fits) break;
     if (pad == 0) return SolverFailed("pack: " + std::to_string(charts.size()) + " charts do not fit in " +
                                       std::to_string(res) + "x" + std::to_string(res) + " texels");
@@ -584,6 +611,7 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   // Bisection to search.precision (greedy packing is not monotone in the scale: lo is a scale
   // that fitted).
   for (int it = 0; it < 10 && hi / lo > search.precision; ++it) {
+    if (ticker.cancelled()) break;
     const double s = std::sqrt(lo * hi);
     if (try_pack(s, pad, &placement, retries)) {
       lo = s;
@@ -593,10 +621,11 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
     }
   }
 
+  if (ticker.cancelled()) return Cancelled("cancelled while packing");
   if (trace_enabled()) {
     double raw = 0, dil = 0;
     for (std::size_t i = 0; i < charts.size(); ++i) {
-      const Footprint fp = rasterise(charts[i], prep[i], lo, 0, pad, res);
+      const Footprint fp = rasterise(charts[i], prep[i], lo, 0, pad, res, &ticker);
       for (const auto& iv : fp.raw) raw += iv.hi - iv.lo + 1;
       for (const auto& iv : fp.dilated) dil += iv.hi - iv.lo + 1;
     }

@@ -16,6 +16,7 @@
 
 #include "unfold/atlas.h"
 #include "unfold/mesh.h"
+#include "unfold/parameterize.h"
 #include "unfold/status.h"
 
 namespace unfold::internal {
@@ -59,7 +60,8 @@ struct PackSearch {
   double precision = 1.01;
 };
 
+// kCancelled when `progress` says stop (reported as Stage::kPacking every ~50 ms).
 StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const PackingOptions& options,
-                                 const PackSearch& search = {});
+                                 const PackSearch& search = {}, const ProgressCallback& progress = {});
 
 }  // namespace unfold::internal

@@ -3,9 +3,11 @@
 // Each stage takes the previous stage's value; see the header for the paper sections.
 #include "unfold/parameterize.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -29,8 +31,25 @@ const char* StageName(Stage stage) {
     case Stage::kInitializing: return "initializing";
     case Stage::kSolving: return "solving";
     case Stage::kMetrics: return "metrics";
+    case Stage::kCharting: return "charting";
+    case Stage::kPacking: return "packing";
+    case Stage::kBaking: return "baking";
+    case Stage::kEncoding: return "encoding";
   }
   return "unknown";
+}
+
+bool ProgressTicker::begin() { return cancelled_ ? false : report(true); }
+
+bool ProgressTicker::report(bool now) {
+  if (!progress_) return true;
+  const double t =
+      std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  if (!now && last_ >= 0 && t - last_ < kIntervalSeconds) return true;
+  last_ = t;
+  const int items = static_cast<int>(std::min<long long>(ticks_, std::numeric_limits<int>::max()));
+  if (!progress_({stage_, items, 0})) cancelled_ = true;
+  return !cancelled_;
 }
 
 const char* TerminationName(Termination t) {

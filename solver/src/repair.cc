@@ -68,7 +68,8 @@ std::string plural(int n, const char* what) {
 
 }  // namespace
 
-StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in) {
+StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker) {
+  auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
   const int nv_in = static_cast<int>(in.num_vertices());
   const int nf_in = static_cast<int>(in.num_faces());
   if (nf_in == 0) return InvalidMesh("the mesh has no faces");
@@ -80,6 +81,7 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in) {
   // Scale for "zero area", relative to the bounding box of the used vertices.
   Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (int f = 0; f < nf_in; ++f) {
+    if (stop()) return Cancelled("cancelled while repairing");
     for (int c = in.face_offsets[f]; c < in.face_offsets[f + 1]; ++c) {
       const int v = in.face_indices[c];
       if (v < 0 || v >= nv_in)
@@ -105,6 +107,7 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in) {
   std::map<std::vector<int>, int> seen;
   std::vector<int> corners, sources;
   for (int f = 0; f < nf_in; ++f) {
+    if (stop()) return Cancelled("cancelled while repairing");
     corners.clear();
     sources.clear();
     const int n = in.face_size(f);
@@ -189,6 +192,7 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in) {
       while (!queue.empty()) {
         const int f = queue.front();
         queue.pop();
+        if (stop()) return Cancelled("cancelled while repairing");
         members.push_back(f);
         for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
           const auto& pr = pair_of_edge[group_of[c]];

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "unfold/mesh.h"
+#include "unfold/parameterize.h"
 #include "unfold/status.h"
 
 namespace unfold::internal {
@@ -27,7 +28,8 @@ struct RepairedMesh {
 
 // Errors: kInvalidMesh for out-of-range indices, non-finite coordinates used by a face, or when
 // no face survives.
-StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& mesh);
+// kCancelled when `ticker` (ticked per face) says stop.
+StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& mesh, ProgressTicker* ticker = nullptr);
 
 // Next corner of the same face (the end of half-edge c).
 inline int next_corner(const PolygonMesh& m, const std::vector<int>& corner_face, int c) {

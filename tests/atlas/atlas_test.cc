@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -421,6 +423,55 @@ TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
       unwrap_mesh(closed->mesh, default_options(), AtlasOptions{}, [](const Progress&) { return false; });
   ASSERT_FALSE(cancelled.ok());
   EXPECT_EQ(cancelled.status().code(), StatusCode::kCancelled);
+}
+
+// A cancel at any one of the progress reports of an atlas (repair, charting, the charts' solves,
+// packing) ends it with kCancelled: no stage carries on past a "stop".
+TEST(AtlasCancel, StopAtAnyReportGivesCancelled) {
+  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/bob_small.ply");
+  ASSERT_TRUE(closed.ok());
+  int total = 0;
+  std::set<Stage> stages;
+  ASSERT_TRUE(parameterize_atlas(closed->mesh, default_options(), AtlasOptions{}, [&](const Progress& p) {
+                ++total;
+                stages.insert(p.stage);
+                return true;
+              }).ok());
+  EXPECT_TRUE(stages.count(Stage::kCharting));
+  EXPECT_TRUE(stages.count(Stage::kPacking));
+  ASSERT_GT(total, 3);
+  for (int k = 0; k < 24; ++k) {
+    // The stop: report n, up to 90% of them (the ~50 ms ones of the long loops vary from run to run).
+    const int n = 1 + static_cast<int>(static_cast<long>(total * 9 / 10) * k / 23);
+    int calls = 0;
+    StatusOr<Atlas> a = parameterize_atlas(closed->mesh, default_options(), AtlasOptions{},
+                                           [&](const Progress&) { return ++calls < n; });
+    ASSERT_FALSE(a.ok()) << "stop at report " << n << " of " << total;
+    EXPECT_EQ(a.status().code(), StatusCode::kCancelled) << n << ": " << a.status().ToString();
+  }
+}
+
+// Packing at 16384 texels with a 64-texel gutter (what a request may ask for) takes tens of
+// seconds on any mesh; a cancel must stop it within about a second (2 s here, for a loaded machine), not at its end.
+TEST(AtlasCancel, LargePackingStopsWithinASecond) {
+  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/bob_small.ply");
+  ASSERT_TRUE(closed.ok());
+  AtlasOptions options;
+  options.packing.resolution = 16384;
+  options.packing.padding = 64;
+  using Clock = std::chrono::steady_clock;
+  const auto start = Clock::now();
+  const auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  Stage last = Stage::kValidating;
+  StatusOr<Atlas> a = parameterize_atlas(closed->mesh, default_options(), options, [&](const Progress& p) {
+    last = p.stage;
+    return seconds() < 0.5;
+  });
+  const double took = seconds();
+  ASSERT_FALSE(a.ok()) << "finished in " << took << " s: make the case larger";
+  EXPECT_EQ(a.status().code(), StatusCode::kCancelled);
+  EXPECT_EQ(last, Stage::kPacking);
+  EXPECT_LT(took, 2.0);
 }
 
 

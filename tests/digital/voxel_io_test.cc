@@ -3,9 +3,11 @@
 // texture read back).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <random>
+#include <set>
 
 #include "digital_test_util.h"
 #include "vox_test_files.h"
@@ -14,6 +16,7 @@
 #include "unfold/parameterize.h"
 #include "unfold/voxel/surfel_gltf.h"
 #include "unfold/voxel/voxel_io.h"
+#include "unfold/voxel/voxel_unwrap.h"
 
 namespace unfold::voxel {
 namespace {
@@ -321,6 +324,79 @@ TEST(SurfelGlb, BakeCentreTexelAndGutter) {
   EXPECT_EQ(at(14, 8)[3], 0);           // step 3: background
   EXPECT_EQ(at(8, 2), colours[0]);
   EXPECT_EQ(at(8, 1)[3], 0);
+}
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+StatusOr<VoxelModel> read_cat() {
+  return read_voxel_file((fs::path(UNFOLD_MESH_DIR) / "voxel" / "chr_cat.vox").string());
+}
+
+// The voxel path stops at any of its progress reports (surfels through the atlas, the bake and
+// the PNG) with kCancelled.
+TEST(VoxelCancel, StopAtAnyReportGivesCancelled) {
+  StatusOr<VoxelModel> model = read_cat();
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  auto run = [&](const ProgressCallback& progress) -> Status {
+    StatusOr<VoxelUnwrap> unwrap = unwrap_voxels(*model, {}, progress);
+    if (!unwrap.ok()) return unwrap.status();
+    return voxel_glb(*model, *unwrap, progress).status();
+  };
+  int total = 0;
+  std::set<Stage> stages;
+  ASSERT_TRUE(run([&](const Progress& p) {
+                ++total;
+                stages.insert(p.stage);
+                return true;
+              }).ok());
+  for (Stage s : {Stage::kCharting, Stage::kPacking, Stage::kBaking, Stage::kEncoding})
+    EXPECT_TRUE(stages.count(s)) << StageName(s);
+  for (int k = 0; k < 8; ++k) {
+    // (Up to 90% of the reports: the ~50 ms ones of the long loops vary from run to run.)
+    const int n = 1 + static_cast<int>(static_cast<long>(total * 9 / 10) * k / 7);
+    int calls = 0;
+    const Status s = run([&](const Progress&) { return ++calls < n; });
+    EXPECT_EQ(s.code(), StatusCode::kCancelled) << "stop at report " << n << " of " << total << ": " << s.ToString();
+  }
+}
+
+// The measured case: a 2 KB .vox at packing 16384 x 16384, padding 64 ran 50 s of packing and
+// 100 s of baking without a report. A cancel 0.5 s in stops each within a second.
+TEST(VoxelCancel, LargeAtlasAndTextureStopWithinASecond) {
+  StatusOr<VoxelModel> model = read_cat();
+  ASSERT_TRUE(model.ok()) << model.status().ToString();
+  VoxelUnwrapOptions options;
+  options.atlas_resolution_given = true;
+  options.atlas.packing.resolution = 16384;
+  options.atlas.packing.padding = 64;
+  Clock::time_point start = Clock::now();
+  Stage last = Stage::kValidating;
+  auto cancel_after_half_a_second = [&](const Progress& p) {
+    last = p.stage;
+    return seconds_since(start) < 0.5;
+  };
+  StatusOr<VoxelUnwrap> packing = unwrap_voxels(*model, options, cancel_after_half_a_second);
+  double took = seconds_since(start);
+  ASSERT_FALSE(packing.ok()) << "finished in " << took << " s";
+  EXPECT_EQ(packing.status().code(), StatusCode::kCancelled);
+  EXPECT_TRUE(last == Stage::kPacking || last == Stage::kCharting) << StageName(last);
+  EXPECT_LT(took, 2.0);
+
+  // The texture: unwrapped at the default size, baked at 8192 texels with a 64-texel gutter
+  // (64 passes over 67M texels; 16384 would take 1.6 GB here).
+  StatusOr<VoxelUnwrap> unwrap = unwrap_voxels(*model, {});
+  ASSERT_TRUE(unwrap.ok()) << unwrap.status().ToString();
+  ASSERT_TRUE(unwrap->atlas.has_value());
+  unwrap->atlas_resolution = 8192;
+  unwrap->atlas_padding = 64;
+  start = Clock::now();
+  StatusOr<std::string> glb = voxel_glb(*model, *unwrap, cancel_after_half_a_second);
+  took = seconds_since(start);
+  ASSERT_FALSE(glb.ok()) << "finished in " << took << " s";
+  EXPECT_EQ(glb.status().code(), StatusCode::kCancelled);
+  EXPECT_EQ(last, Stage::kBaking);
+  EXPECT_LT(took, 2.0);
 }
 
 }  // namespace

@@ -508,6 +508,56 @@ StatusOr<Asset> read_asset(const std::string& path, const ReadLimits& limits) {
   return load(bytes, dir, nullptr, limits);
 }
 
+StatusOr<DeclaredCounts> probe_asset(const std::string& bytes, const ReadLimits& limits) {
+  // The same checks, in the same order and words, as load().
+  if (bytes.size() > limits.max_file_bytes) {
+    return InvalidMesh("file is larger than " + std::to_string(limits.max_file_bytes) + " bytes");
+  }
+  std::string text;
+  const bool glb = bytes.size() >= 4 && read_u32(bytes, 0) == kGlbMagic;
+  if (glb) {
+    bool has_bin = false;
+    if (Status s = check_glb(bytes, &text, &has_bin); !s.ok()) return s;
+  }
+  Json doc;
+  if (Status s = check_json(glb ? text : bytes, limits, &doc); !s.ok()) return s;
+  auto count_of = [&](const Json& index) -> std::uint64_t {
+    const Json& accessors = doc.contains("accessors") ? doc["accessors"] : Json();
+    if (!index.is_number_unsigned() || !accessors.is_array() ||
+        index.get<std::uint64_t>() >= accessors.size()) {
+      return 0;
+    }
+    const Json& a = accessors[index.get<std::size_t>()];
+    return a.is_object() && a.contains("count") && a["count"].is_number_unsigned()
+               ? a["count"].get<std::uint64_t>()
+               : 0;
+  };
+  DeclaredCounts counts;
+  const Json meshes = doc.contains("meshes") ? doc["meshes"] : Json();
+  if (!meshes.is_array()) return counts;
+  for (const Json& mesh : meshes) {
+    if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+    for (const Json& p : mesh["primitives"]) {
+      if (!p.is_object() || !p.contains("attributes") || !p["attributes"].is_object()) continue;
+      const std::uint64_t mode = p.contains("mode") && p["mode"].is_number_unsigned()
+                                     ? p["mode"].get<std::uint64_t>()
+                                     : 4;
+      if (mode < 4 || mode > 6) continue;  // points and lines get no UVs
+      const Json& attributes = p["attributes"];
+      const std::uint64_t vertices =
+          attributes.contains("POSITION") ? count_of(attributes["POSITION"]) : 0;
+      const std::uint64_t corners = p.contains("indices") ? count_of(p["indices"]) : vertices;
+      const std::uint64_t triangles = mode == 4 ? corners / 3 : (corners >= 2 ? corners - 2 : 0);
+      // Saturating sums: a declared count is a claim, not a size.
+      counts.triangles = static_cast<std::size_t>(
+          std::min<std::uint64_t>(counts.triangles + triangles, std::uint64_t{1} << 62));
+      counts.vertices = static_cast<std::size_t>(
+          std::min<std::uint64_t>(counts.vertices + vertices, std::uint64_t{1} << 62));
+    }
+  }
+  return counts;
+}
+
 StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const std::string& base_dir,
                                        const ReadLimits& limits) {
   return load(bytes, base_dir, nullptr, limits);

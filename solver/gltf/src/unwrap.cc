@@ -104,6 +104,9 @@ struct Surface {
 Status solve_surface(const std::vector<const TrianglePrim*>& members,
                      const UnwrapOptions& options, Surface* out) {
   std::map<std::array<double, 3>, int> by_position;
+  // Welding (a map over every corner) reports validating; cancellable per corner.
+  ProgressTicker welding(options.progress, Stage::kValidating);
+  if (!welding.begin()) return Cancelled("cancelled while welding");
   out->weld.resize(members.size());
   out->faces.resize(members.size());
   out->first_face.resize(members.size());
@@ -112,6 +115,7 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
     std::vector<int>& weld = out->weld[k];
     weld.assign(tp.positions.count, -1);
     for (uint32_t v : tp.corners) {
+      if (!welding.tick()) return Cancelled("cancelled while welding");
       if (weld[v] >= 0) continue;
       const std::array<double, 3> key = {tp.positions.get(v, 0), tp.positions.get(v, 1),
                                          tp.positions.get(v, 2)};
@@ -229,7 +233,7 @@ int first_free_texcoord(const std::map<std::string, int>& attributes, int skip) 
 // *moved_from0 gets the slot the old TEXCOORD_0 moved to (overwrite), else -1.
 StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
                          const Surface& surface, std::size_t member, bool overwrite,
-                         int* moved_from0) {
+                         int* moved_from0, ProgressTicker* ticker) {
   *moved_from0 = -1;
   const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(tp.index);
   // Output vertices, keyed by (input vertex, UV) so that a seam splits them.
@@ -238,6 +242,7 @@ StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
   std::vector<int> solver_vertex;  // the UV of each output vertex
   std::vector<uint32_t> indices(tp.corners.size());
   for (std::size_t c = 0; c < tp.corners.size(); ++c) {
+    if (!ticker->tick()) return Cancelled("cancelled while encoding");
     const uint32_t v = tp.corners[c];
     const int s = surface.corner_uv[member][c];
     auto [it, inserted] = out_of.emplace(std::make_pair(v, s), static_cast<uint32_t>(xref.size()));
@@ -575,7 +580,9 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
       for (std::size_t k = 0; k < groups[g].size(); ++k) {
         const TrianglePrim& tp = *groups[g][k];
         int from0 = -1;
-        StatusOr<int> slot = write_back(&model, m, tp, surface, k, options.overwrite, &from0);
+        ProgressTicker encoding(options.progress, Stage::kEncoding);
+        if (!encoding.begin()) return Cancelled("cancelled while encoding");
+        StatusOr<int> slot = write_back(&model, m, tp, surface, k, options.overwrite, &from0, &encoding);
         if (!slot.ok()) return slot.status();
         if (from0 >= 0) moved[{m, tp.index}] = from0;
         PolygonMesh sub;

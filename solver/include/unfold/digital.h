@@ -83,6 +83,10 @@ struct ExtractOptions {
 // Every surfel between an object voxel and an empty one (or the outside of the grid).
 StatusOr<SurfelMesh> extract_surfels(const VoxelVolume& volume, const ExtractOptions& options = {});
 
+// The number of faces extract_surfels(volume) gives (default options), counted in one pass over
+// the grid with no allocation: what a service checks against its limits before it extracts.
+std::size_t count_surfels(const VoxelVolume& volume);
+
 // Number of neighbour-averaging steps used when DigitalOptions::normal_steps is automatic:
 // about r^2 / 4 for an object of the area of a ball of radius r (surfels / 76, at least 2, at
 // most 1000): a kernel about r / 3 surfels wide.

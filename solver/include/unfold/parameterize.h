@@ -122,7 +122,11 @@ const std::vector<std::string>& preset_names();
 // Resets `options` to the preset's defaults. kInvalidArgument for an unknown name.
 Status apply_preset(const std::string& name, ParameterizeOptions* options);
 
-enum class Stage { kValidating, kStructure, kInitializing, kSolving, kMetrics };
+// The stages a progress report names. A parameterization runs validating .. metrics; an atlas
+// also charting (repair, segmentation, the per-chart loops) and packing; the voxel and mesh
+// outputs baking (the texture) and encoding (seam splitting, writing). (Appended after kMetrics
+// so that the first five keep their values.)
+enum class Stage { kValidating, kStructure, kInitializing, kSolving, kMetrics, kCharting, kPacking, kBaking, kEncoding };
 const char* StageName(Stage stage);
 
 struct Progress {
@@ -130,8 +134,40 @@ struct Progress {
   int iteration = 0;
   double energy = 0;
 };
-// Called at every stage change and minimiser iteration; return false to cancel.
+// Called at every stage change and minimiser iteration, and every ~50 ms inside the long loops
+// of the other stages (ProgressTicker); return false to cancel.
 using ProgressCallback = std::function<bool(const Progress&)>;
+
+// For a loop over many items outside the minimiser (charts, texel columns, texture rows, faces):
+// tick() per item is cheap (a clock read every kTicksPerClockRead ticks) and calls the callback
+// at most every kInterval, with `iteration` = the items ticked so far, so that a cancel takes
+// effect within a fraction of a second whatever the loop (the 16384-texel packing and baking of
+// a 2 KB .vox ran 50 s and 100 s without one report). Once the callback has said stop, every
+// later call returns false at once. Not thread-safe: one ticker per thread.
+class ProgressTicker {
+ public:
+  static constexpr int kTicksPerClockRead = 64;
+  static constexpr double kIntervalSeconds = 0.05;
+  ProgressTicker(const ProgressCallback& progress, Stage stage) : progress_(progress), stage_(stage) {}
+  // Reports the stage now (a stage change). False: cancelled.
+  bool begin();
+  // False: cancelled.
+  bool tick() {
+    if (cancelled_) return false;
+    if (!progress_ || ++ticks_ % kTicksPerClockRead != 0) return true;
+    return report(false);
+  }
+  bool cancelled() const { return cancelled_; }
+  Stage stage() const { return stage_; }
+
+ private:
+  bool report(bool now);
+  const ProgressCallback& progress_;
+  Stage stage_;
+  long long ticks_ = 0;
+  double last_ = -1;  // seconds on the steady clock of the last report
+  bool cancelled_ = false;
+};
 
 enum class Termination {
   kConverged,        // relative decrease below tolerance

@@ -1,5 +1,7 @@
 #include "unfold/json/options_json.h"
 
+#include "unfold/json/bounded_json.h"
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -492,6 +494,7 @@ Status parse_options(const nlohmann::json& doc, ParameterizeOptions* out) {
 }
 
 Status parse_options(std::string_view text, ParameterizeOptions* out) {
+  if (Status s = check_json_depth(text, kMaxOptionsDepth, "options"); !s.ok()) return s;
   Json doc;
   try {
     doc = Json::parse(text.begin(), text.end());

@@ -60,12 +60,15 @@ std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double mar
 }
 
 Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
-                       const std::vector<std::array<std::uint8_t, 4>>& colors, int size, int gutter) {
+                       const std::vector<std::array<std::uint8_t, 4>>& colors, int size, int gutter,
+                       ProgressTicker* ticker) {
+  auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
   Image img;
   img.width = img.height = size;
   img.rgba.assign(static_cast<std::size_t>(size) * size * 4, 0);
   std::vector<char> painted(static_cast<std::size_t>(size) * size, 0);
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (stop()) return img;
     const int* c = mesh.face_begin(f);
     for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
       const Vec2d p[3] = {{tc[c[0]][0] * size, tc[c[0]][1] * size},
@@ -111,7 +114,8 @@ Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
   // bleeding).
   for (int pass = 0; pass < gutter; ++pass) {
     std::vector<char> next = painted;
-    for (int y = 0; y < size; ++y)
+    for (int y = 0; y < size; ++y) {
+      if (stop()) return img;
       for (int x = 0; x < size; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * size + x;
         if (painted[i]) continue;
@@ -125,24 +129,39 @@ Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
           break;
         }
       }
+    }
     painted.swap(next);
   }
   return img;
 }
 
-std::string encode_png(const Image& image) {
-  std::string raw;
-  raw.reserve(static_cast<std::size_t>(image.height) * (1 + 4 * image.width));
+std::string encode_png(const Image& image, ProgressTicker* ticker) {
+  // Streamed row by row (the same bytes as one compress2 call at level 6): no copy of the
+  // filtered image and no compressBound-sized buffer, each as large as the image itself, and a
+  // tick per row.
+  std::string z;
+  z_stream zs{};
+  deflateInit(&zs, 6);
+  unsigned char chunk[1 << 16];
+  auto pump = [&](const unsigned char* data, std::size_t n, int flush) {
+    zs.next_in = const_cast<Bytef*>(data);
+    zs.avail_in = static_cast<uInt>(n);
+    do {
+      zs.next_out = chunk;
+      zs.avail_out = sizeof chunk;
+      deflate(&zs, flush);
+      z.append(reinterpret_cast<const char*>(chunk), sizeof chunk - zs.avail_out);
+    } while (zs.avail_out == 0);
+  };
+  const unsigned char filter_none = 0;
   for (int y = 0; y < image.height; ++y) {
-    raw.push_back(0);  // filter: none
-    raw.append(reinterpret_cast<const char*>(&image.rgba[static_cast<std::size_t>(y) * image.width * 4]),
-               static_cast<std::size_t>(image.width) * 4);
+    if (ticker != nullptr && !ticker->tick()) break;
+    pump(&filter_none, 1, Z_NO_FLUSH);
+    pump(&image.rgba[static_cast<std::size_t>(y) * image.width * 4], static_cast<std::size_t>(image.width) * 4,
+         Z_NO_FLUSH);
   }
-  uLongf zlen = compressBound(static_cast<uLong>(raw.size()));
-  std::string z(zlen, '\0');
-  compress2(reinterpret_cast<Bytef*>(&z[0]), &zlen, reinterpret_cast<const Bytef*>(raw.data()),
-            static_cast<uLong>(raw.size()), 6);
-  z.resize(zlen);
+  pump(nullptr, 0, Z_FINISH);
+  deflateEnd(&zs);
   std::string out("\x89PNG\r\n\x1a\n", 8);
   std::string ihdr;
   put_u32_be(&ihdr, static_cast<std::uint32_t>(image.width));
@@ -285,7 +304,14 @@ StatusOr<std::string> encode_surfel_glb(const PolygonMesh& mesh, const std::vect
       size = 64;
       while (size < want && size < 4096) size *= 2;
     }
-    const std::string png = encode_png(bake_face_colors(mesh, tc, colors, size, options.gutter_texels));
+    ProgressTicker baking(options.progress, Stage::kBaking);
+    if (!baking.begin()) return Cancelled("cancelled while baking the texture");
+    const Image image = bake_face_colors(mesh, tc, colors, size, options.gutter_texels, &baking);
+    if (baking.cancelled()) return Cancelled("cancelled while baking the texture");
+    ProgressTicker encoding(options.progress, Stage::kEncoding);
+    if (!encoding.begin()) return Cancelled("cancelled while encoding the texture");
+    const std::string png = encode_png(image, &encoding);
+    if (encoding.cancelled()) return Cancelled("cancelled while encoding the texture");
     pad4(&bin, '\0');
     const std::size_t img_at = bin.size();
     bin += png;

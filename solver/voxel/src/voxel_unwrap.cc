@@ -60,7 +60,8 @@ StatusOr<VoxelUnwrap> unwrap_voxels(const VoxelModel& model, const VoxelUnwrapOp
   return out;
 }
 
-StatusOr<std::string> voxel_glb(const VoxelModel& model, const VoxelUnwrap& unwrap) {
+StatusOr<std::string> voxel_glb(const VoxelModel& model, const VoxelUnwrap& unwrap,
+                                const ProgressCallback& progress) {
   const PolygonMesh& mesh = unwrap.surfels.mesh;
   const Atlas* atlas = unwrap.atlas ? &*unwrap.atlas : nullptr;
   if (!atlas && !unwrap.disc) return InvalidArgument("glb: nothing unwrapped");
@@ -77,6 +78,7 @@ StatusOr<std::string> voxel_glb(const VoxelModel& model, const VoxelUnwrap& unwr
     }
   }
   SurfelGlbOptions glb_options;
+  glb_options.progress = progress;
   if (atlas) {
     glb_options.normalize_uv = false;
     glb_options.texture_size = unwrap.atlas_resolution;

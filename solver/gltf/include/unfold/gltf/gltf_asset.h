@@ -64,6 +64,16 @@ using FileMap = std::map<std::string, std::string>;
 StatusOr<Asset> read_asset_from_memory(const std::string& bytes, const FileMap& files,
                                        const ReadLimits& limits = {});
 
+// The cheap pass a server makes before it decodes anything: the container and JSON checks of
+// read_asset_from_memory, then the triangle and vertex counts that the accessors of the triangle
+// primitives declare (Draco and meshopt primitives too: their accessors keep their counts),
+// without reading a buffer. A count the full read would refuse is reported as declared.
+struct DeclaredCounts {
+  std::size_t triangles = 0;  // of every mesh's triangle primitives (lists, strips, fans)
+  std::size_t vertices = 0;   // POSITION counts of those primitives
+};
+StatusOr<DeclaredCounts> probe_asset(const std::string& bytes, const ReadLimits& limits = {});
+
 struct UnwrapOptions {
   ParameterizeOptions parameterize;
   AtlasOptions atlas;  // charts and packing, for surfaces that are not discs

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "unfold/mesh.h"
+#include "unfold/parameterize.h"
 #include "unfold/status.h"
 
 namespace unfold::voxel {
@@ -26,6 +27,9 @@ struct SurfelGlbOptions {
   // (only flipped to glTF's t = 1 - v); texture_size should then be the packing resolution.
   bool normalize_uv = true;
   int gutter_texels = 4;     // colour dilation into the empty texels around each chart, >= 0
+  // Reported as Stage::kBaking (the texture) and kEncoding (the PNG) every ~50 ms; false stops
+  // the encoding with kCancelled (a 16384-texel texture takes minutes).
+  ProgressCallback progress;
 };
 
 // UVs of the layout scaled into [margin, 1 - margin]^2 (aspect kept) and flipped to glTF's
@@ -40,11 +44,13 @@ std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double mar
 // edge does not pick up the background. Unpainted texels are transparent.
 Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& texcoords,
                        const std::vector<std::array<std::uint8_t, 4>>& face_colors, int size,
-                       int gutter = 4);
+                       int gutter = 4, ProgressTicker* ticker = nullptr);
 
 // 8-bit RGBA PNG (zlib-compressed, filter 0 on every row), and its decoder for exactly that
 // kind of file (used by the tests to read a baked texture back).
-std::string encode_png(const Image& image);
+// Both are cut short (the result then means nothing) once `ticker`, ticked per face and per
+// texel row, says stop: the caller checks ticker->cancelled().
+std::string encode_png(const Image& image, ProgressTicker* ticker = nullptr);
 StatusOr<Image> decode_png(const std::string& bytes);
 
 // The GLB bytes. `uv` has one entry per vertex (any scale: it is normalised); `face_colors`

@@ -42,7 +42,9 @@ StatusOr<VoxelUnwrap> unwrap_voxels(const VoxelModel& model, const VoxelUnwrapOp
 
 // The GLB of an unwrapped model: the surfel mesh (split along the seams for an atlas) in glTF's
 // y-up frame for .vox (MagicaVoxel is z-up), TEXCOORD_0, and for models with colours the PNG
-// texture (the atlas's own UVs at its packing resolution, gutter = packing padding).
-StatusOr<std::string> voxel_glb(const VoxelModel& model, const VoxelUnwrap& unwrap);
+// texture (the atlas's own UVs at its packing resolution, gutter = packing padding). kCancelled
+// when `progress` (Stage::kBaking, kEncoding: SurfelGlbOptions::progress) says stop.
+StatusOr<std::string> voxel_glb(const VoxelModel& model, const VoxelUnwrap& unwrap,
+                                const ProgressCallback& progress = {});
 
 }  // namespace unfold::voxel

@@ -1,0 +1,92 @@
+// Fuzz target for the service's request path with no socket: the bytes of one client
+// connection go through GuardedServer::serve_bytes, i.e. httplib's request-line and header
+// parsing, multipart parsing, the router and its authorisation, the upload checks, format
+// sniffing, options parsing (JSON depth), the cheap cost pass, the bounded decode and the
+// submission. Jobs that get through run on one small worker (tiny face limit, 1 s timeout).
+//
+// With clang and -DUNFOLD_BUILD_FUZZERS=ON this is a libFuzzer binary (scripts/fuzz.sh runs it
+// for a fixed time under ASan/UBSan); otherwise main() replays the files given on the command
+// line (the seeds in tests/server/fuzz_seeds, in every build, sanitizers included).
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "http_api.h"
+#include "job_store.h"
+#include "jobs.h"
+#include "log.h"
+#include "service_metrics.h"
+
+namespace {
+
+struct Service {
+  unfold::service::ServerConfig config;
+  unfold::service::ServiceMetrics metrics;
+  std::unique_ptr<unfold::service::JobService> jobs;
+  std::unique_ptr<unfold::service::HttpApi> api;
+  Service() {
+    unfold::service::set_logging(false);
+    config.workers = 1;
+    config.queue = 2;
+    config.max_faces = 2000;
+    config.max_upload_mb = 1;
+    config.job_timeout_s = 1;
+    config.max_jobs_kept = 8;
+    config.max_job_memory_mb = 512;
+    config.token = "fuzz-token";  // requests must find the authorised routes too
+    jobs = std::make_unique<unfold::service::JobService>(config, &metrics);
+    api = std::make_unique<unfold::service::HttpApi>(config, jobs.get(), &metrics);
+  }
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+  static Service* service = new Service();  // one server for the whole run, as in production
+  const std::string request(reinterpret_cast<const char*>(data), size);
+  const std::string response = service->api->serve_bytes(request);
+  // Every answer is an HTTP response; never a 5xx other than 503 (queue) / 504 (job timeout).
+  if (!response.empty() && response.rfind("HTTP/1.1 ", 0) != 0) __builtin_trap();
+  for (std::size_t at = response.find("HTTP/1.1 5"); at != std::string::npos;
+       at = response.find("HTTP/1.1 5", at + 1)) {
+    const std::string code = response.substr(at + 9, 3);
+    if (code != "503" && code != "504") __builtin_trap();
+  }
+  return 0;
+}
+
+#ifndef UNFOLD_LIBFUZZER
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+int main(int argc, char** argv) {
+  namespace fs = std::filesystem;
+  int files = 0;
+  auto run = [&files](const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    const std::string bytes = s.str();
+    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+    for (std::size_t cut : {bytes.size() / 3, bytes.size() / 2, bytes.size() - bytes.size() / 10}) {
+      LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), cut);
+    }
+    ++files;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const fs::path p = argv[i];
+    if (fs::is_directory(p)) {
+      for (const auto& e : fs::recursive_directory_iterator(p)) {
+        if (e.is_regular_file()) run(e.path());
+      }
+    } else {
+      run(p);
+    }
+  }
+  std::printf("request_fuzzer: replayed %d files\n", files);
+  return files > 0 ? 0 : 1;
+}
+#endif
