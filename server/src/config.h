@@ -14,9 +14,11 @@ namespace unfold::service {
 // What one client connection may cost (http_server.h enforces it). Flags in parentheses.
 struct ConnectionLimits {
   int threads = 64;                      // request threads (--http-threads)
-  int max_connections = 512;             // open in all; more get 503 (--max-connections)
-  int max_connections_per_client = 32;   // per client address; more get 429
-                                         // (--max-connections-per-client)
+  int max_connections = 1024;            // open in all; more get 503 (--max-connections)
+  // Per client address; more get 429 (--max-connections-per-client). Generous: behind a
+  // reverse proxy or a NAT every client shares one address, and a waiting connection holds no
+  // thread, only a descriptor.
+  int max_connections_per_client = 256;
   double header_timeout_s = 10;          // first byte to blank line, else 408 (--header-timeout-s)
   double keep_alive_s = 5;               // idle kept-alive connections closed (--keep-alive-s)
   std::size_t max_header_bytes = 16384;  // request line + headers, else 431 (--max-header-kib)

@@ -108,6 +108,16 @@ JobState Job::state() const {
   return state_;
 }
 
+Job::Brief Job::brief() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  Brief b;
+  b.status = state_.status;
+  b.finished = state_.finished;
+  b.result_bytes = (state_.result ? state_.result->bytes.size() : 0) +
+                   (state_.solved ? state_.solved->encoded_bytes() : 0);
+  return b;
+}
+
 JobState Job::wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) const {
   std::unique_lock<std::mutex> lock(mu_);
   cv_.wait_for(lock, timeout, [&] { return state_.version != seen || IsFinal(state_.status); });
@@ -386,7 +396,7 @@ std::vector<std::shared_ptr<Job>> JobService::list(std::optional<JobStatus> stat
   std::vector<std::shared_ptr<Job>> out;
   *more = false;
   for (const auto& job : candidates) {
-    if (status && job->state().status != *status) continue;
+    if (status && job->brief().status != *status) continue;
     if (out.size() == limit) {
       *more = true;
       break;
@@ -469,7 +479,7 @@ std::map<std::string, long> JobService::count_by_status() const {
                       JobStatus::kFailed, JobStatus::kCanceled}) {
     counts[JobStatusName(s)] = 0;
   }
-  for (const auto& job : all) ++counts[JobStatusName(job->state().status)];
+  for (const auto& job : all) ++counts[JobStatusName(job->brief().status)];
   return counts;
 }
 
@@ -545,7 +555,7 @@ void JobService::evict_locked(Clock::time_point now, std::size_t reserve) {
   std::vector<std::pair<std::uint64_t, std::size_t>> finished;  // seq, result bytes; oldest first
   std::size_t result_bytes = 0;
   for (auto it = jobs_.begin(); it != jobs_.end();) {
-    const JobState s = it->second->state();
+    const Job::Brief s = it->second->brief();
     if (!IsFinal(s.status)) {
       ++it;
     } else if (seconds_between(s.finished, now) > config_.result_ttl_s) {
@@ -554,10 +564,8 @@ void JobService::evict_locked(Clock::time_point now, std::size_t reserve) {
       it = jobs_.erase(it);
     } else {
       // An atlas's or voxel model's other formats are held encoded beside the default one.
-      const std::size_t bytes = (s.result ? s.result->bytes.size() : 0) +
-                                (s.solved ? s.solved->encoded_bytes() : 0);
-      finished.emplace_back(it->first, bytes);
-      result_bytes += bytes;
+      finished.emplace_back(it->first, s.result_bytes);
+      result_bytes += s.result_bytes;
       ++it;
     }
   }

@@ -74,6 +74,13 @@ class Job {
   const JobInput& input() const { return input_; }
 
   JobState state() const;
+  // What eviction and listing read, without copying the stats and results (state() does).
+  struct Brief {
+    JobStatus status = JobStatus::kQueued;
+    Clock::time_point finished;
+    std::size_t result_bytes = 0;  // the default result and the other formats held encoded
+  };
+  Brief brief() const;
   // Blocks until the state's version differs from `seen`, the job is final, or `timeout`.
   JobState wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) const;
   // Records the first cancel reason; later ones are ignored. True if this call set it.

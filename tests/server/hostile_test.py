@@ -444,7 +444,7 @@ class SlowClients:
 
 
 def test_slow_clients():
-    srv = Server("--workers", "2")
+    srv = Server("--workers", "2", "--max-connections-per-client", "32")
     headers, bodies, run_for = (200, 40, 24.0) if not QUICK else (20, 4, 4.0)
     attack = SlowClients(srv.port, headers, bodies).start()
     time.sleep(1.5)
