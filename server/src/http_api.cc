@@ -510,7 +510,9 @@ void HttpApi::Impl::capabilities(const Request&, Response& res) {
          {"max_jobs_kept", config.max_jobs_kept},
          {"max_results_bytes", static_cast<std::uint64_t>(config.max_results_mb * 1024 * 1024)},
          {"queue", config.queue},
-         {"workers", jobs->workers()}}},
+         {"workers", jobs->workers()},
+         {"max_job_memory_bytes", config.max_job_memory_bytes()},
+         {"connections", config.connections.ToJson()}}},
        {"auth", config.token.empty() ? "none" : "bearer"}});
 }
 

@@ -308,6 +308,47 @@ const std::vector<FormatInfo>& known_formats() {
   return formats;
 }
 
+namespace {
+
+// The input format of an upload, as both passes see it: recognised and readable, the bytes not
+// empty, and the name its magic gives (GLB by "glTF", MagicaVoxel by "VOX ", whatever the file
+// name says).
+StatusOr<std::string> input_format(const MeshUpload& upload) {
+  StatusOr<const FormatInfo*> format = detect(upload);
+  if (!format.ok()) return format.status();
+  const FormatInfo& info = **format;
+  if (!info.input) {
+    return Unsupported("format '" + info.name +
+                       "' is not supported yet (supported: " + supported_input_names() + ")");
+  }
+  if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
+  if (info.name == "glb" || info.name == "gltf") {
+    return std::string(upload.bytes.compare(0, 4, "glTF") == 0 ? "glb" : "gltf");
+  }
+  if (info.name == "vox" || info.name == "vol") {
+    return std::string(upload.bytes.compare(0, 4, "VOX ") == 0 ? "vox" : info.name);
+  }
+  return info.name;
+}
+
+bool is_gltf_format(const std::string& format) { return format == "glb" || format == "gltf"; }
+bool is_voxel_format(const std::string& format) { return format == "vox" || format == "vol"; }
+
+// A reader's error, its message prefixed with the format unless it names it already.
+Status prefixed(const std::string& format, const Status& s) {
+  if (s.message().rfind(format, 0) == 0 || s.message().rfind("GLB", 0) == 0) return s;
+  return Status(s.code(), format + ": " + s.message());
+}
+
+StatusOr<voxel::VoxelModel> read_voxel_upload(const std::string& format, const std::string& bytes) {
+  StatusOr<voxel::VoxelModel> model =
+      format == "vox" ? voxel::read_vox(bytes) : voxel::read_vol(bytes);
+  if (!model.ok()) return prefixed(format, model.status());
+  return model;
+}
+
+}  // namespace
+
 MeshCost MeshCost::Of(const DecodedMesh& mesh, const MeshUpload& upload) {
   MeshCost cost;
   cost.format = mesh.format;
@@ -319,37 +360,20 @@ MeshCost MeshCost::Of(const DecodedMesh& mesh, const MeshUpload& upload) {
 }
 
 StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload) {
-  StatusOr<const FormatInfo*> format = detect(upload);
+  StatusOr<std::string> format = input_format(upload);
   if (!format.ok()) return format.status();
-  const FormatInfo& info = **format;
-  if (!info.input) {
-    return Unsupported("format '" + info.name +
-                       "' is not supported yet (supported: " + supported_input_names() + ")");
-  }
-  if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
   MeshCost cost;
-  cost.format = info.name;
+  cost.format = *format;
   cost.bytes = upload.bytes.size();
   for (const auto& [name, data] : upload.resources) cost.bytes += data.size();
-  if (info.name == "glb" || info.name == "gltf") {
-    cost.format = upload.bytes.compare(0, 4, "glTF") == 0 ? "glb" : "gltf";
+  if (is_gltf_format(cost.format)) {
     StatusOr<gltf::DeclaredCounts> counts = gltf::probe_asset(upload.bytes);
-    if (!counts.ok()) {
-      const Status& s = counts.status();
-      if (s.message().rfind(cost.format, 0) == 0 || s.message().rfind("GLB", 0) == 0) return s;
-      return Status(s.code(), cost.format + ": " + s.message());
-    }
+    if (!counts.ok()) return prefixed(cost.format, counts.status());
     cost.faces = counts->triangles;
-  } else if (info.name == "vox" || info.name == "vol") {
-    cost.format = upload.bytes.compare(0, 4, "VOX ") == 0 ? "vox" : info.name;
+  } else if (is_voxel_format(cost.format)) {
     cost.voxel = true;
-    StatusOr<voxel::VoxelModel> model = cost.format == "vox" ? voxel::read_vox(upload.bytes)
-                                                             : voxel::read_vol(upload.bytes);
-    if (!model.ok()) {
-      const Status& s = model.status();
-      if (s.message().rfind(cost.format + ":", 0) == 0) return s;
-      return Status(s.code(), cost.format + ": " + s.message());
-    }
+    StatusOr<voxel::VoxelModel> model = read_voxel_upload(cost.format, upload.bytes);
+    if (!model.ok()) return model.status();
     cost.faces = digital::count_surfels(model->volume);
   }
   return cost;
@@ -383,19 +407,12 @@ std::size_t estimate_texture_memory(const SolveOptions& options) {
 }
 
 StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
-  StatusOr<const FormatInfo*> format = detect(upload);
+  StatusOr<std::string> format = input_format(upload);
   if (!format.ok()) return format.status();
-  const FormatInfo& info = **format;
-  if (!info.input) {
-    return Unsupported("format '" + info.name +
-                       "' is not supported yet (supported: " + supported_input_names() + ")");
-  }
-  if (upload.bytes.empty()) return InvalidMesh("the mesh is empty");
   DecodedMesh decoded;
-  decoded.format = info.name;
-  if (info.name == "glb" || info.name == "gltf") {
-    // GLB by its magic, whatever the name says; a .gltf's external files come as further parts.
-    decoded.format = upload.bytes.compare(0, 4, "glTF") == 0 ? "glb" : "gltf";
+  decoded.format = *format;
+  if (is_gltf_format(decoded.format)) {
+    // A .gltf's external files come as further parts.
     auto files = std::make_shared<const gltf::FileMap>(upload.resources.begin(),
                                                        upload.resources.end());
     StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(upload.bytes, *files);
@@ -403,8 +420,7 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
       const Status& s = asset.status();
       // External files that were not sent are the request's defect, not the server's.
       if (s.code() == StatusCode::kIoError) return InvalidMesh(decoded.format + ": " + s.message());
-      if (s.message().rfind(decoded.format, 0) == 0 || s.message().rfind("GLB", 0) == 0) return s;
-      return Status(s.code(), decoded.format + ": " + s.message());
+      return prefixed(decoded.format, s);
     }
     decoded.faces = asset->num_triangles();
     decoded.vertices = asset->num_vertices();
@@ -413,16 +429,9 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     decoded.gltf_files = std::move(files);
     return decoded;
   }
-  if (info.name == "vox" || info.name == "vol") {
-    // MagicaVoxel by its magic, whatever the name says.
-    decoded.format = upload.bytes.compare(0, 4, "VOX ") == 0 ? "vox" : info.name;
-    StatusOr<voxel::VoxelModel> model = decoded.format == "vox" ? voxel::read_vox(upload.bytes)
-                                                                : voxel::read_vol(upload.bytes);
-    if (!model.ok()) {
-      const Status& s = model.status();
-      if (s.message().rfind(decoded.format + ":", 0) == 0) return s;
-      return Status(s.code(), decoded.format + ": " + s.message());
-    }
+  if (is_voxel_format(decoded.format)) {
+    StatusOr<voxel::VoxelModel> model = read_voxel_upload(decoded.format, upload.bytes);
+    if (!model.ok()) return model.status();
     // The surfels are the mesh the solver sees: their count is the face count the limits apply to.
     StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume);
     if (!surfels.ok()) {
@@ -436,7 +445,7 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     decoded.voxel = std::make_shared<const voxel::VoxelModel>(std::move(model).value());
     return decoded;
   }
-  StatusOr<io::MeshFile> file = io::read_mesh_bytes(upload.bytes, info.name);
+  StatusOr<io::MeshFile> file = io::read_mesh_bytes(upload.bytes, decoded.format);
   if (!file.ok()) return file.status();
   if (file->mesh.num_faces() == 0) return InvalidMesh("the mesh has no faces");
   decoded.faces = file->mesh.num_faces();

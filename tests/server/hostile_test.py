@@ -508,6 +508,40 @@ def test_slow_clients():
     srv.stop()
 
 
+def test_deadlines():
+    """The header deadline and the minimum upload rate, on short settings (quick too)."""
+    srv = Server("--workers", "1", "--header-timeout-s", "1", "--body-grace-s", "1")
+    def trickle(first, byte, seconds):
+        s = socket.socket()
+        s.settimeout(0.5)
+        s.bind(("127.0.0.3", 0))
+        s.connect(("127.0.0.1", srv.port))
+        s.sendall(first)
+        got, t0 = b"", time.time()
+        while time.time() < t0 + seconds:
+            try:
+                s.sendall(byte)
+                data = s.recv(4096)
+                if not data:
+                    break
+                got += data
+            except socket.timeout:
+                continue
+            except OSError:
+                break
+        s.close()
+        return got, time.time() - t0
+    got, took = trickle(b"GET /healthz HTTP/1.1\r\nHost: x\r\n", b"X", 6)
+    check("header deadline 1 s: a trickled header block gets 408 (after %.1f s)" % took,
+          got.startswith(b"HTTP/1.1 408") and took < 4, repr(got[:40]))
+    got, took = trickle(b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: model/obj\r\n"
+                        b"Content-Length: 1000000\r\n\r\n", b"v", 8)
+    check("body grace 1 s: a trickled body is cut (after %.1f s)" % took, took < 5)
+    status, _ = request(srv.port, "GET", "/healthz")
+    check("deadlines: server serves others", status == 200)
+    srv.stop()
+
+
 # ------------------------------------------------------------------------- framing
 def test_framing(srv):
     status, _ = raw(srv.port, b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Big: " + b"a" * 20000 + b"\r\n\r\n")
@@ -701,6 +735,7 @@ def main():
         test_json_depth(shared)
         test_framing(shared)
         shared.stop()
+        test_deadlines()
         test_voxel_bomb()
         test_eviction_and_ids()
         test_memory_budget()

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "draco_codec.h"
+#include "unfold/json/bounded_json.h"
 #include "meshopt_codec.h"
 #include "model.h"
 
@@ -67,43 +68,18 @@ Status check_glb(const std::string& bytes, std::string* json, bool* has_bin) {
   return Status::Ok();
 }
 
-// SAX pass that only measures nesting depth, so a deeply nested "JSON bomb" is refused before
-// any tree is built.
-struct DepthLimit : nlohmann::json_sax<Json> {
-  int depth = 0, max_depth;
-  bool too_deep = false;
-  std::string error;
-  explicit DepthLimit(int limit) : max_depth(limit) {}
-  bool null() override { return true; }
-  bool boolean(bool) override { return true; }
-  bool number_integer(number_integer_t) override { return true; }
-  bool number_unsigned(number_unsigned_t) override { return true; }
-  bool number_float(number_float_t, const string_t&) override { return true; }
-  bool string(string_t&) override { return true; }
-  bool binary(binary_t&) override { return true; }
-  bool start_object(std::size_t) override { return push(); }
-  bool key(string_t&) override { return true; }
-  bool end_object() override { return --depth, true; }
-  bool start_array(std::size_t) override { return push(); }
-  bool end_array() override { return --depth, true; }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) override {
-    error = e.what();
-    return false;
-  }
-  bool push() {
-    if (++depth > max_depth) too_deep = true;
-    return !too_deep;
-  }
-};
-
 Status check_json(const std::string& text, const ReadLimits& limits, Json* out) {
-  DepthLimit sax(limits.max_json_depth);
-  Json::sax_parse(text, &sax);
-  if (sax.too_deep) {
-    return InvalidMesh("JSON nests deeper than " + std::to_string(limits.max_json_depth) + " levels");
+  // Nesting bounded before any tree is built (bounded_json.h): a deeply nested "JSON bomb"
+  // costs a linear scan, never a recursion per level.
+  if (Status s = check_json_depth(text, limits.max_json_depth, "JSON"); !s.ok()) {
+    return InvalidMesh(s.message());
   }
-  if (!sax.error.empty()) return InvalidMesh("invalid JSON: " + sax.error);
-  Json doc = Json::parse(text, nullptr, false);
+  Json doc;
+  try {
+    doc = Json::parse(text);
+  } catch (const Json::exception& e) {
+    return InvalidMesh(std::string("invalid JSON: ") + e.what());
+  }
   if (!doc.is_object()) return InvalidMesh("the JSON document is not an object");
   auto asset = doc.find("asset");
   if (asset == doc.end() || !asset->is_object() || !asset->contains("version") ||

@@ -1,0 +1,92 @@
+#!/usr/bin/env bash
+# Mutation smoke test: deliberate one-line bugs in the solver, metrics, digital normals, atlas
+# packing, boundary placement and the server's validation, each applied in a scratch worktree
+# of HEAD; the test that guards that code is rebuilt and run there, and must FAIL. Prints which
+# mutations survived (their test still passed) and exits 1 if any did. Not part of CI's time
+# budget (each mutation rebuilds one library file and one test target): run it before resolving
+# an issue that touches an algorithm, and name the mutations you ran in the note.
+#
+#   scripts/mutation_smoke.sh            every mutation
+#   scripts/mutation_smoke.sh NAME...    only these (see --list)
+#   scripts/mutation_smoke.sh --list     the table
+# MUTATION_WORKTREE (default /tmp/unfold-mutants) holds the worktree and its build; JOBS (2).
+set -uo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+WT="${MUTATION_WORKTREE:-/tmp/unfold-mutants}"
+JOBS="${JOBS:-2}"
+MESHES="$(cd "$ROOT/.." && pwd)/shared/meshes"
+
+# name | file | sed expression (must change the file) | build targets | test command (run in the
+# worktree's build dir; must fail). ${MESHES} and ${BIN} are expanded when the test runs.
+MUTATIONS=(
+  # The solver stops after 2 iterations: results far from the minimum.
+  "solver-two-iterations|solver/include/unfold/parameterize.h|s/int max_iterations = 200;/int max_iterations = 2;/|disk_meshes_test|bin/disk_meshes_test --gtest_filter=DiskMeshes.*"
+  # The server authorises on the raw path again (the //v1 bypass).
+  "server-auth-raw-path|server/src/http_api.cc|s/m.route->needs_token()/req.path.rfind(\"\\/v1\\/\", 0) == 0/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
+  # Options JSON depth unbounded again (the stack-overflow crash).
+  "server-json-depth|solver/json/include/unfold/json/bounded_json.h|s/constexpr int kMaxOptionsDepth = 64;/constexpr int kMaxOptionsDepth = 100000000;/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
+  # The face limit is checked against the cheap pass no more (the voxel bomb is decoded).
+  "server-no-cost-pass|server/src/mesh_codec.cc|s/    cost.faces = digital::count_surfels(model->volume);/    cost.faces = 0;/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
+  # Slow header blocks are never timed out.
+  "server-no-header-deadline|server/src/http_server.cc|s/if (c->has_first_byte \&\& seconds_since(c->first_byte, now) > limits.header_timeout_s) {/if (false) {/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
+  # A duplicate Content-Length is accepted.
+  "server-duplicate-length|server/src/http_api.cc|s/req.get_header_value_count(\"Content-Length\") > 1 /false /|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
+  # The long stages (charting, packing, baking) stop listening to the cancel.
+  "ticker-ignores-cancel|solver/src/parameterize.cc|s/  if (!progress_({stage_, items, 0})) cancelled_ = true;/  progress_({stage_, items, 0});/|atlas_test|bin/atlas_test --gtest_filter=AtlasCancel.*"
+)
+
+if [[ "${1:-}" == "--list" ]]; then
+  printf '%s\n' "${MUTATIONS[@]}" | awk -F'|' '{ printf "%-28s %-52s %s\n", $1, $2, $4 }'
+  exit 0
+fi
+
+selected=("$@")
+wanted() {
+  [[ ${#selected[@]} -eq 0 ]] && return 0
+  local n
+  for n in "${selected[@]}"; do [[ "$n" == "$1" ]] && return 0; done
+  return 1
+}
+
+if [[ ! -d "$WT/.git" && ! -f "$WT/.git" ]]; then
+  git -C "$ROOT" worktree add --detach "$WT" HEAD >/dev/null || exit 2
+fi
+git -C "$WT" checkout -q --detach "$(git -C "$ROOT" rev-parse HEAD)" || exit 2
+git -C "$WT" checkout -q -- . || exit 2
+cmake -S "$WT" -B "$WT/build" -DCMAKE_BUILD_TYPE=Release -DUNFOLD_MESH_DIR="$MESHES" >/dev/null || exit 2
+
+survivors=()
+caught=()
+for row in "${MUTATIONS[@]}"; do
+  IFS='|' read -r name file expr targets command <<<"$row"
+  wanted "$name" || continue
+  echo "== $name: $file"
+  before="$(sha1sum "$WT/$file" | cut -d' ' -f1)"
+  sed -i "$expr" "$WT/$file"
+  if [[ "$(sha1sum "$WT/$file" | cut -d' ' -f1)" == "$before" ]]; then
+    echo "   the mutation did not apply (the code moved?): counted as a survivor"
+    survivors+=("$name (did not apply)")
+    continue
+  fi
+  # shellcheck disable=SC2086
+  if ! cmake --build "$WT/build" -j"$JOBS" --target $targets >"$WT/build/mutation-$name.log" 2>&1; then
+    echo "   caught: the mutant does not build"
+    caught+=("$name")
+  else
+    cmd="$(eval echo "\"$command\"")"
+    if (cd "$WT/build" && timeout 900 bash -c "$cmd" >>"$WT/build/mutation-$name.log" 2>&1); then
+      echo "   SURVIVED: its test passed (log: $WT/build/mutation-$name.log)"
+      survivors+=("$name")
+    else
+      echo "   caught"
+      caught+=("$name")
+    fi
+  fi
+  git -C "$WT" checkout -q -- "$file"
+done
+
+echo
+echo "mutation smoke: ${#caught[@]} caught, ${#survivors[@]} survived"
+for s in "${survivors[@]}"; do echo "  survivor: $s"; done
+[[ ${#survivors[@]} -eq 0 ]]
