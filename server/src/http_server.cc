@@ -260,6 +260,11 @@ struct GuardedServer::Impl {
   std::thread gate;
   std::vector<std::thread> threads;
   bool started = false;
+  // serve() and shutdown() can race (a SIGTERM right after start): serve() says it is entering
+  // httplib's loop before it looks at `stopping`, shutdown() sets `stopping` before it looks at
+  // `serving`, so one of them always sees the other.
+  std::atomic<bool> serving{false};
+  std::atomic<bool> served{false};
 
   Impl(GuardedServer* s, ConnectionLimits l) : server(s), limits(l) {
     wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
@@ -591,14 +596,26 @@ bool GuardedServer::serve() {
       }
     }
   }
-  return listen_after_bind();
+  impl_->serving = true;
+  bool ok = false;
+  if (!impl_->stopping) ok = listen_after_bind();
+  impl_->served = true;
+  return ok;
 }
 
 void GuardedServer::shutdown() {
-  if (is_running()) stop();
   {
     std::lock_guard<std::mutex> lock(impl_->mu);
     impl_->stopping = true;
+  }
+  // httplib's stop() only acts once its loop runs: wait for serve() to get there or give up.
+  bool stopped = false;
+  while (impl_->serving && !impl_->served) {
+    if (!stopped && is_running()) {
+      stop();
+      stopped = true;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   impl_->ready_cv.notify_all();
   impl_->wake();

@@ -454,6 +454,9 @@ TEST(AtlasCancel, StopAtAnyReportGivesCancelled) {
 // Packing at 16384 texels with a 64-texel gutter (what a request may ask for) takes tens of
 // seconds on any mesh; a cancel must stop it within about a second (2 s here, for a loaded machine), not at its end.
 TEST(AtlasCancel, LargePackingStopsWithinASecond) {
+  // A timing threshold on a 16384^2 packing: Release only (the sanitizer phase sets
+  // UNFOLD_SMALL_TESTS; StopAtAnyReportGivesCancelled covers the logic there).
+  if (std::getenv("UNFOLD_SMALL_TESTS") != nullptr) GTEST_SKIP() << "timing test (UNFOLD_SMALL_TESTS=1)";
   StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/bob_small.ply");
   ASSERT_TRUE(closed.ok());
   AtlasOptions options;

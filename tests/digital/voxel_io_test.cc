@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -364,6 +365,9 @@ TEST(VoxelCancel, StopAtAnyReportGivesCancelled) {
 // The measured case: a 2 KB .vox at packing 16384 x 16384, padding 64 ran 50 s of packing and
 // 100 s of baking without a report. A cancel 0.5 s in stops each within a second.
 TEST(VoxelCancel, LargeAtlasAndTextureStopWithinASecond) {
+  // A timing threshold on a 16384^2 packing: Release only (the sanitizer phase sets
+  // UNFOLD_SMALL_TESTS; StopAtAnyReportGivesCancelled covers the logic there).
+  if (std::getenv("UNFOLD_SMALL_TESTS") != nullptr) GTEST_SKIP() << "timing test (UNFOLD_SMALL_TESTS=1)";
   StatusOr<VoxelModel> model = read_cat();
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   VoxelUnwrapOptions options;
