@@ -17,27 +17,57 @@ WT="${MUTATION_WORKTREE:-/tmp/unfold-mutants}"
 JOBS="${JOBS:-2}"
 MESHES="$(cd "$ROOT/.." && pwd)/shared/meshes"
 
-# name | file | sed expression (must change the file) | build targets | test command (run in the
-# worktree's build dir; must fail). ${MESHES} and ${BIN} are expanded when the test runs.
-MUTATIONS=(
-  # The solver stops after 2 iterations: results far from the minimum.
-  "solver-two-iterations|solver/include/unfold/parameterize.h|s/int max_iterations = 200;/int max_iterations = 2;/|disk_meshes_test|bin/disk_meshes_test --gtest_filter=DiskMeshes.*"
-  # The server authorises on the raw path again (the //v1 bypass).
-  "server-auth-raw-path|server/src/http_api.cc|s/m.route->needs_token()/req.path.rfind(\"\\/v1\\/\", 0) == 0/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
-  # Options JSON depth unbounded again (the stack-overflow crash).
-  "server-json-depth|solver/json/include/unfold/json/bounded_json.h|s/constexpr int kMaxOptionsDepth = 64;/constexpr int kMaxOptionsDepth = 100000000;/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
-  # The face limit is checked against the cheap pass no more (the voxel bomb is decoded).
-  "server-no-cost-pass|server/src/mesh_codec.cc|s/    cost.faces = digital::count_surfels(model->volume);/    cost.faces = 0;/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
-  # Slow header blocks are never timed out.
-  "server-no-header-deadline|server/src/http_server.cc|s/if (c->has_first_byte \&\& seconds_since(c->first_byte, now) > limits.header_timeout_s) {/if (false) {/|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
-  # A duplicate Content-Length is accepted.
-  "server-duplicate-length|server/src/http_api.cc|s/req.get_header_value_count(\"Content-Length\") > 1 /false /|unfold-server|python3 \${WT}/tests/server/hostile_test.py bin/unfold-server \${MESHES} --quick"
-  # The long stages (charting, packing, baking) stop listening to the cancel.
-  "ticker-ignores-cancel|solver/src/parameterize.cc|s/  if (!progress_({stage_, items, 0})) cancelled_ = true;/  progress_({stage_, items, 0});/|atlas_test|bin/atlas_test --gtest_filter=AtlasCancel.*"
-)
+# m NAME FILE SED-EXPRESSION TARGETS TEST: the expression must change the file; TEST runs in the
+# worktree's build dir and must fail; ${WT} and ${MESHES} are expanded when it runs.
+NAMES=() FILES=() EXPRS=() TARGETS=() TESTS=()
+m() { NAMES+=("$1"); FILES+=("$2"); EXPRS+=("$3"); TARGETS+=("$4"); TESTS+=("$5"); }
+HOSTILE='python3 ${WT}/tests/server/hostile_test.py bin/unfold-server ${MESHES} --quick'
+
+# Solver: the default preset stops after 2 iterations (results far from the minimum).
+m solver-two-iterations solver/src/parameterize.cc \
+  's|^  ParameterizeOptions d;  // library defaults = abf_like$|&\n  d.solver.max_iterations = 2;|' \
+  disk_meshes_test 'bin/disk_meshes_test --gtest_filter=*DiskMeshes.*'
+# Boundary placement: the harmonic circle spaced uniformly instead of by arc length.
+m boundary-uniform-spacing solver/src/initialization.cc \
+  's|std::polar(radius, 2 \* M_PI \* s\[k\] / s\[n\])|std::polar(radius, 2 * M_PI * k / n)|' \
+  proposition1_test 'bin/proposition1_test'
+# Energies: the mirror-image residual of the triangle structure collapses.
+m energy-mirror solver/src/conformal_structure.cc \
+  's/r.var = {v2, v1, v0, 0};/r.var = {v0, v0, v0, 0};/' \
+  energy_gradient_test 'bin/energy_gradient_test'
+# glTF: no primitive gets new UVs.
+m gltf-no-primitive solver/gltf/src/unwrap.cc \
+  's/        if (tp.corners.empty()) {/        if (true) {/' \
+  gltf_test 'bin/gltf_test --gtest_filter=Samples/GltfSample.*'
+# Atlas repair: small meshes refused instead of repaired.
+m repair-refuses-small solver/src/repair.cc \
+  's/  if (m.num_faces() == 0) return InvalidMesh("no face with a positive area");/  if (m.num_faces() <= 2) return InvalidMesh("no face with a positive area");/' \
+  atlas_test 'bin/atlas_test --gtest_filter=Bad/AtlasBadMeshes.*'
+# The long stages (charting, packing, baking) stop listening to the cancel.
+m ticker-ignores-cancel solver/src/parameterize.cc \
+  's/  if (!progress_({stage_, items, 0})) cancelled_ = true;/  progress_({stage_, items, 0});/' \
+  atlas_test 'bin/atlas_test --gtest_filter=AtlasCancel.*'
+# Server: authorisation on the raw path again (the //v1 bypass).
+m server-auth-raw-path server/src/http_api.cc \
+  's/m.route->needs_token()/req.path.rfind("\/v1\/", 0) == 0/' unfold-server "$HOSTILE"
+# Server: options JSON depth unbounded again (the stack-overflow crash).
+m server-json-depth solver/json/include/unfold/json/bounded_json.h \
+  's/constexpr int kMaxOptionsDepth = 64;/constexpr int kMaxOptionsDepth = 100000000;/' \
+  unfold-server "$HOSTILE"
+# Server: the voxel surfel count is not checked before the decode (the voxel bomb).
+m server-no-cost-pass server/src/mesh_codec.cc \
+  's/    cost.faces = digital::count_surfels(model->volume);/    cost.faces = 0;/' \
+  unfold-server "$HOSTILE"
+# Server: slow header blocks are never timed out.
+m server-no-header-deadline server/src/http_server.cc \
+  's/if (c->has_first_byte \&\& seconds_since(c->first_byte, now) > limits.header_timeout_s) {/if (false) {/' \
+  unfold-server "$HOSTILE"
+# Server: a duplicate Content-Length is accepted.
+m server-duplicate-length server/src/http_api.cc \
+  's/req.get_header_value_count("Content-Length") > 1 /false /' unfold-server "$HOSTILE"
 
 if [[ "${1:-}" == "--list" ]]; then
-  printf '%s\n' "${MUTATIONS[@]}" | awk -F'|' '{ printf "%-28s %-52s %s\n", $1, $2, $4 }'
+  for i in "${!NAMES[@]}"; do printf "%-28s %-46s %s\n" "${NAMES[$i]}" "${FILES[$i]}" "${TARGETS[$i]}"; done
   exit 0
 fi
 
@@ -54,12 +84,14 @@ if [[ ! -d "$WT/.git" && ! -f "$WT/.git" ]]; then
 fi
 git -C "$WT" checkout -q --detach "$(git -C "$ROOT" rev-parse HEAD)" || exit 2
 git -C "$WT" checkout -q -- . || exit 2
-cmake -S "$WT" -B "$WT/build" -DCMAKE_BUILD_TYPE=Release -DUNFOLD_MESH_DIR="$MESHES" >/dev/null || exit 2
+cmake -S "$WT" -B "$WT/build" -DCMAKE_BUILD_TYPE=Release -DUNFOLD_MESH_DIR="$MESHES" \
+  -DUNFOLD_NODE_MODULES="$ROOT/tools/node/node_modules" >/dev/null || exit 2
 
 survivors=()
 caught=()
-for row in "${MUTATIONS[@]}"; do
-  IFS='|' read -r name file expr targets command <<<"$row"
+for i in "${!NAMES[@]}"; do
+  name="${NAMES[$i]}" file="${FILES[$i]}" expr="${EXPRS[$i]}" targets="${TARGETS[$i]}"
+  command="${TESTS[$i]}"
   wanted "$name" || continue
   echo "== $name: $file"
   before="$(sha1sum "$WT/$file" | cut -d' ' -f1)"

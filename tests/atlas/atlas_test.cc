@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <optional>
 #include <set>
@@ -133,21 +134,57 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 INSTANTIATE_TEST_SUITE_P(Shared, AtlasMeshes,
                          ::testing::ValuesIn(files_in({"closed", "boundary_multi", "multi_component"})), test_name);
 
-// Bad input: repaired into a valid atlas, or a clear kInvalidMesh; never a crash.
+// Bad input: repaired into a valid atlas, or a clear kInvalidMesh; never a crash. Which one is
+// pinned per file: an empty string is a valid atlas, anything else a kInvalidMesh refusal whose
+// message contains it. Today 2 of the 14 are refused, both a single zero-area triangle (nothing
+// is left once it is dropped); the other 12 are repaired (split vertices and non-manifold edges,
+// dropped degenerate or duplicate faces, reoriented faces) into a valid atlas.
+const std::map<std::string, std::string>& bad_mesh_outcomes() {
+  static const std::map<std::string, std::string> outcomes = {
+      {"bad/cow.obj", ""},
+      {"bad/deg_faces.obj", ""},
+      {"bad/degenerate_edge.obj", ""},
+      {"bad/degenerate_mesh.obj", "no face with a positive area"},
+      {"bad/double_sided.obj", ""},
+      {"bad/duplicate_edge.obj", ""},
+      {"bad/fan3.obj", ""},
+      {"bad/hourglass_ico.obj", ""},
+      {"bad/inverted_triangles.obj", ""},
+      {"bad/moebius.obj", ""},
+      {"bad/non_manifold_wrap.obj", ""},
+      {"bad/triple_vierbein.obj", ""},
+      {"bad/zero_area_face.obj", "no face with a positive area"},
+      {"bad/zero_length_edge.obj", ""},
+  };
+  return outcomes;
+}
+
 class AtlasBadMeshes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AtlasBadMeshes, RepairedOrRefused) {
+  const auto expected = bad_mesh_outcomes().find(GetParam());
+  ASSERT_NE(expected, bad_mesh_outcomes().end()) << GetParam() << ": no expected outcome (bad_mesh_outcomes)";
   StatusOr<io::MeshFile> file = io::read_mesh_file(kMeshDir + "/" + GetParam());
-  if (!file.ok()) GTEST_SKIP() << "unreadable: " << file.status().ToString();
+  ASSERT_TRUE(file.ok()) << "unreadable: " << file.status().ToString();
   if (small_tests() && file->mesh.num_faces() > kSmallTestMaxFaces) GTEST_SKIP() << "large";
   AtlasOptions options;
   StatusOr<Atlas> a = parameterize_atlas(file->mesh, default_options(), options);
-  if (!a.ok()) {
+  std::cout << "[bad atlas] " << GetParam() << ": " << (a.ok() ? "atlas, " + std::to_string(a->charts) + " charts"
+                                                               : a.status().ToString())
+            << std::endl;
+  if (!expected->second.empty()) {
+    ASSERT_FALSE(a.ok()) << GetParam() << " should be refused (" << expected->second << "), got an atlas";
     EXPECT_EQ(a.status().code(), StatusCode::kInvalidMesh) << a.status().ToString();
-    EXPECT_FALSE(a.status().message().empty());
+    EXPECT_NE(a.status().message().find(expected->second), std::string::npos) << a.status().ToString();
     return;
   }
+  ASSERT_TRUE(a.ok()) << GetParam() << " should be repaired into an atlas: " << a.status().ToString();
   expect_valid_atlas(file->mesh, *a, options, GetParam());
+}
+
+TEST(AtlasBadMeshSet, EveryFileHasAnExpectedOutcome) {
+  EXPECT_EQ(files_in({"bad"}).size(), bad_mesh_outcomes().size());
+  for (const auto& [file, outcome] : bad_mesh_outcomes()) EXPECT_TRUE(fs::exists(kMeshDir + "/" + file)) << file;
 }
 
 INSTANTIATE_TEST_SUITE_P(Bad, AtlasBadMeshes, ::testing::ValuesIn(files_in({"bad"})), test_name);

@@ -46,7 +46,7 @@ TEST(GltfCli, GlbInGlbOutWithStats) {
 TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
   const fs::path dir = temp_dir("cli_duck");
   const fs::path src = kGltf / "Duck/glTF-Binary/Duck.glb";
-  if (!fs::exists(src)) GTEST_SKIP();
+  ASSERT_TRUE(fs::exists(src)) << src << " missing (the shared mesh fixture)";
   const CliRun r = run_unfold(src.string() + " -o " + (dir / "duck.glb").string(), dir);
   ASSERT_EQ(r.rc, 0) << r.err;
   const Json stats = Json::parse(r.out);
@@ -60,9 +60,9 @@ TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
 TEST(GltfCli, SameInputSameBytes) {
   const fs::path dir = temp_dir("cli_same_bytes");
   write_file(dir / "disc.glb", make_disc_glb());
-  std::vector<fs::path> inputs{dir / "disc.glb"};
   const fs::path duck = kGltf / "Duck/glTF-Binary/Duck.glb";
-  if (fs::exists(duck)) inputs.push_back(duck);
+  ASSERT_TRUE(fs::exists(duck)) << duck << " missing (the shared mesh fixture)";
+  const std::vector<fs::path> inputs{dir / "disc.glb", duck};
   // The Duck's atlas lays out its charts on 3 threads, then on one: the same bytes.
   const char* threads[3] = {"", " --threads 3", " --threads 1"};
   for (const fs::path& in : inputs) {
@@ -94,7 +94,7 @@ TEST(GltfCli, ThreadsOptionIsChecked) {
 TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {
   const fs::path dir = temp_dir("cli_gltf");
   const fs::path src = kGltf / "CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf";
-  if (!fs::exists(src)) GTEST_SKIP();
+  ASSERT_TRUE(fs::exists(src)) << src << " missing (the shared mesh fixture)";
   const CliRun r = run_unfold(src.string() + " -o " + (dir / "truck.gltf").string(), dir);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "truck.bin"));

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <iostream>
 #include <map>
 #include <set>
 
@@ -250,6 +251,10 @@ TEST_P(GltfSample, RoundTripsValidAndIntact) {
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   const int parameterized = check_round_trip(original->impl().model, back->impl().model, *stats);
   EXPECT_EQ(parameterized, (*stats)["asset"]["parameterized_primitives"].get<int>());
+  // Every sample has triangles (discs, or surfaces the atlas cuts into discs): a round trip
+  // that parameterizes nothing checks nothing above but pass-through bytes.
+  std::cout << "[gltf] " << sample_name(src) << ": " << parameterized << " parameterized primitive(s)" << std::endl;
+  EXPECT_GT(parameterized, 0) << src << ": no primitive parameterized";
   // The stats are in the asset too.
   const std::string text = read_file(plain);
   if (parameterized > 0) {

@@ -4,6 +4,9 @@
 //    every UV must be finite, and the reported metrics must agree with an independent
 //    recomputation written here (Eigen, law of cosines; compute_metrics is never called).
 //    The default preset (abf_like) must also be injective: no flipped and no overlapping faces.
+//    Each case must also stop the way its row of kExpectedOutcomes says (converged, flip
+//    barrier, linear solve, max_iterations), within a slack of the minimum a tight-tolerance
+//    solve reaches, and stay injective where it is injective today.
 //  * BadMeshFiles/*: every file in ${UNFOLD_MESH_DIR}/bad fails cleanly (a message) or maps to
 //    finite UVs; never a crash.
 //  * BadMeshes.*: hand-built defects with the exact status the API promises.
@@ -51,6 +54,10 @@ constexpr std::size_t kSmallTestMaxFaces = 2000;     // UNFOLD_SMALL_TESTS=1: sk
 constexpr std::size_t kOverlapCheckMaxFaces = 4000;  // own overlap count only up to this size
 constexpr double kRelTol = 0.01;                     // metrics: 1% relative ...
 constexpr double kAbsTol = 1e-6;                     // ... or 1e-6 absolute near 0
+// The tight-tolerance solve behind the recorded minima (UNFOLD_DISK_RECORD=1 reruns it).
+constexpr double kTightTolerance = 1e-12;
+constexpr int kTightMaxIterations = 3000;
+constexpr double kTightTimeLimit = 120;  // s
 
 bool small_tests() {
   const char* env = std::getenv("UNFOLD_SMALL_TESTS");
@@ -308,6 +315,152 @@ const StatusOr<io::MeshFile>& load(const std::string& path) {
   return *slot;
 }
 
+// ---------------------------------------------------------------------------------------------
+// The expected outcome of every disc x preset: how the minimiser stops, a bound on the energy it
+// reaches, and whether the layout is injective.
+//
+// e_min: the same preset's final E (summary.final_energy.total) from a tight-tolerance solve:
+// solver.tolerance 1e-12, max_iterations 3000, time_limit_s 120 (kTight* above), at commit
+// 26f244a, Release, GCC 12.2, x86-64. UNFOLD_DISK_RECORD=1 reruns it beside each case and prints
+// "[record] file preset termination iterations E tight termination iterations E ...".
+// The solve must reach E <= e_min * (1 + slack) + kAbsSlack, slack kRelSlack where the row says
+// "-". The measured E / e_min - 1 of the default solves at that commit: at most 6.3e-4 (snail
+// abf_like) for every row with "-" (0 for the linear solves, which are exact minima), and in the
+// rows with their own slack:
+//   camel_b, cat_head, face / conformal_natural: 0.049, 0.039, 0.0060 (flip barriers: the
+//     tight solve slides further along the barrier);
+//   snail / riemann 0.0018, woody / riemann 0.17, alligator / riemann 20 ("converged" at 138
+//     of the tight solve's 2201 iterations), spothead / riemann 646 ("converged" after 6
+//     iterations at E 8.5e-6, the tight solve reaches 1.3e-8 in 126: E = H + C is near 0
+//     there and the relative-decrease test stops early);
+//   maze / riemann: slack 0, the tight solve ends higher (max_iterations, E 6.95e-3 against
+//     the default's 9.0e-4), so it only bounds the default from above.
+// riemann on camel_b (decided here): the minimum of E = H + C with two boundary points fixed
+// folds on this long, thin disc: the tight solve converges in 417 iterations to E 1.673e-5
+// with 1031 flipped faces. riemann makes no injectivity promise (only abf_like does), so on
+// camel_b it is expected to stop at max_iterations (200) folded, at E 3.72e-5 (2.2x the
+// minimum; slack 1.5); maze / riemann and alligator / riemann fold too. A solver change that
+// makes it converge or stay injective there must update its row, which is the point.
+// layout: injective (no flipped, no overlapping face: asserted), overlaps (no flipped face,
+// but the boundary overlaps itself: flipped == 0 asserted), folds (nothing asserted).
+constexpr double kRelSlack = 1e-3;  // measured at most 6.3e-4 (above)
+constexpr double kAbsSlack = 1e-8;  // planar discs end at E ~ 0: at most 2.4e-9 (maze abf_like)
+
+// file preset termination e_min slack layout
+const char* const kExpectedOutcomes = R"(
+2triangles.off  abf_like           converged       5.927024775e-29     -       injective
+2triangles.off  authalic           converged       6.376971407e-30     -       injective
+2triangles.off  conformal_natural  converged       3.002007975e-30     -       injective
+2triangles.off  harmonic           linear_solve    1.117963482e-31     -       injective
+2triangles.off  lscm               linear_solve    3.420306417e-31     -       injective
+2triangles.off  riemann            converged       0.01274501154       -       injective
+alligator.obj   abf_like           converged       9.851251885e-15     -       injective
+alligator.obj   authalic           converged       9.844369174e-14     -       injective
+alligator.obj   conformal_natural  converged       9.423822706e-16     -       injective
+alligator.obj   harmonic           linear_solve    1.746192306e-25     -       injective
+alligator.obj   lscm               linear_solve    2.191080299e-22     -       injective
+alligator.obj   riemann            converged       3.047058454e-07     25      folds
+camel_b.obj     abf_like           flip_barrier    95093.90217         -       injective
+camel_b.obj     authalic           flip_barrier    11789.09363         -       injective
+camel_b.obj     conformal_natural  flip_barrier    3162.285929         0.06    injective
+camel_b.obj     harmonic           linear_solve    1.719529675e-26     -       injective
+camel_b.obj     lscm               linear_solve    0.3675603714        -       folds
+camel_b.obj     riemann            max_iterations  1.67290392e-05      1.5     folds
+camelhead.off   abf_like           flip_barrier    669621.7918         -       injective
+camelhead.off   authalic           flip_barrier    8865330.226         -       injective
+camelhead.off   conformal_natural  flip_barrier    6242.007865         -       injective
+camelhead.off   harmonic           linear_solve    1.502320828e-21     -       injective
+camelhead.off   lscm               linear_solve    2.950577972         -       injective
+camelhead.off   riemann            converged       0.00316728413       -       injective
+cat_head.obj    abf_like           converged       261.6487951         -       injective
+cat_head.obj    authalic           flip_barrier    5144.00252          -       injective
+cat_head.obj    conformal_natural  flip_barrier    10.41126065         0.05    injective
+cat_head.obj    harmonic           linear_solve    6.660533242e-28     -       injective
+cat_head.obj    lscm               linear_solve    2.584997697         -       injective
+cat_head.obj    riemann            converged       3.541662243e-11     -       injective
+face.obj        abf_like           converged       11110.49333         -       injective
+face.obj        authalic           flip_barrier    392126.9922         -       injective
+face.obj        conformal_natural  flip_barrier    0.4807372413        0.008   injective
+face.obj        harmonic           linear_solve    2.078876204e-20     -       injective
+face.obj        lscm               linear_solve    0.009855830091      -       injective
+face.obj        riemann            converged       9.209309388e-05     -       injective
+grid.off        abf_like           converged       2.016777642e-22     -       injective
+grid.off        authalic           converged       1.862751148e-21     -       injective
+grid.off        conformal_natural  converged       4.291344488e-23     -       injective
+grid.off        harmonic           linear_solve    1.18973688e-26      -       injective
+grid.off        lscm               linear_solve    8.534896771e-27     -       injective
+grid.off        riemann            converged       4.544905378e-05     -       injective
+hemisphere.obj  abf_like           converged       762.3385324         -       injective
+hemisphere.obj  authalic           converged       581.292092          -       injective
+hemisphere.obj  conformal_natural  converged       0.9174136598        -       injective
+hemisphere.obj  harmonic           linear_solve    1.221494333e-23     -       injective
+hemisphere.obj  lscm               linear_solve    0.002059844604      -       injective
+hemisphere.obj  riemann            converged       4.01942537e-06      -       injective
+lego.ply        abf_like           converged       3.692294221e-19     -       injective
+lego.ply        authalic           converged       3.68748952e-18      -       injective
+lego.ply        conformal_natural  converged       3.13561186e-20      -       injective
+lego.ply        harmonic           linear_solve    5.133723409e-22     -       injective
+lego.ply        lscm               linear_solve    5.96038132e-24      -       injective
+lego.ply        riemann            flip_barrier    24937.33364         -       injective
+lilium.obj      abf_like           converged       195.9240053         -       injective
+lilium.obj      authalic           converged       156.4969034         -       injective
+lilium.obj      conformal_natural  converged       0.1386626288        -       injective
+lilium.obj      harmonic           linear_solve    5.62649918e-24      -       injective
+lilium.obj      lscm               linear_solve    0.0002099401571     -       injective
+lilium.obj      riemann            flip_barrier    7.64042407          -       injective
+maze.obj        abf_like           converged       2.361928383e-09     -       injective
+maze.obj        authalic           converged       1.198768074e-09     -       injective
+maze.obj        conformal_natural  converged       5.145351488e-11     -       injective
+maze.obj        harmonic           linear_solve    1.134783625e-17     -       injective
+maze.obj        lscm               linear_solve    9.558066598e-22     -       injective
+maze.obj        riemann            max_iterations  0.006953795653      -       folds
+planexy.off     abf_like           converged       1.42476579e-26      -       injective
+planexy.off     authalic           converged       4.265822455e-26     -       injective
+planexy.off     conformal_natural  converged       4.086171056e-27     -       injective
+planexy.off     harmonic           linear_solve    9.296225235e-30     -       injective
+planexy.off     lscm               linear_solve    8.023555246e-29     -       injective
+planexy.off     riemann            converged       0.0001510542317     -       injective
+snail.obj       abf_like           converged       66.45203981         -       injective
+snail.obj       authalic           converged       50.01081741         -       injective
+snail.obj       conformal_natural  converged       0.4161571958        -       injective
+snail.obj       harmonic           linear_solve    1.594781133e-25     -       injective
+snail.obj       lscm               linear_solve    0.0003176619367     -       injective
+snail.obj       riemann            flip_barrier    13.0121647          0.0025  overlaps
+spothead.obj    abf_like           converged       17095.62974         -       injective
+spothead.obj    authalic           flip_barrier    400858.9252         -       injective
+spothead.obj    conformal_natural  converged       1.542529219         -       injective
+spothead.obj    harmonic           linear_solve    4.070622194e-24     -       injective
+spothead.obj    lscm               linear_solve    0.6228857717        -       injective
+spothead.obj    riemann            converged       1.307376078e-08     800     injective
+woody.obj       abf_like           converged       1.287167891e-19     -       injective
+woody.obj       authalic           converged       1.272072327e-18     -       injective
+woody.obj       conformal_natural  converged       1.230593919e-20     -       injective
+woody.obj       harmonic           linear_solve    4.031915336e-29     -       injective
+woody.obj       lscm               linear_solve    3.931843678e-25     -       injective
+woody.obj       riemann            converged       1.519830426e-05     0.2     injective
+)";
+
+struct Expected {
+  std::string termination;
+  double e_min = 0, slack = kRelSlack;
+  std::string layout;
+};
+
+const std::map<std::pair<std::string, std::string>, Expected>& expected_outcomes() {
+  static const auto* table = [] {
+    auto* t = new std::map<std::pair<std::string, std::string>, Expected>;
+    std::istringstream in(kExpectedOutcomes);
+    std::string file, preset, slack;
+    Expected e;
+    while (in >> file >> preset >> e.termination >> e.e_min >> slack >> e.layout) {
+      e.slack = slack == "-" ? kRelSlack : std::stod(slack);
+      (*t)[{file, preset}] = e;
+    }
+    return t;
+  }();
+  return *table;
+}
+
 using DiskParam = std::tuple<std::string, std::string>;  // file in disk/, preset
 
 class DiskMeshes : public ::testing::TestWithParam<DiskParam> {};
@@ -341,6 +494,40 @@ TEST_P(DiskMeshes, SolvesAndReportsTrueMetrics) {
     EXPECT_EQ(r->metrics.overlapping_faces, 0);
   }
 
+  // How it stopped and how low it got (the table above).
+  const auto it = expected_outcomes().find({file, preset});
+  ASSERT_NE(it, expected_outcomes().end()) << file << " / " << preset << ": no expected outcome recorded";
+  const Expected& want = it->second;
+  EXPECT_EQ(std::string(TerminationName(r->summary.termination)), want.termination)
+      << file << " / " << preset << " after " << r->summary.iterations << " iterations";
+  const double e = r->summary.final_energy.total;
+  const double bound = want.e_min * (1 + want.slack) + kAbsSlack;
+  EXPECT_LE(e, bound) << std::setprecision(10) << file << " / " << preset << ": E " << e << ", minimum " << want.e_min
+                      << " (E / minimum - 1 = " << (want.e_min > 0 ? e / want.e_min - 1 : 0) << ", slack "
+                      << want.slack << ")";
+  if (want.layout == "injective" || want.layout == "overlaps") {
+    EXPECT_EQ(r->metrics.flipped_faces, 0) << file << " / " << preset;
+  }
+  if (want.layout == "injective") {
+    EXPECT_EQ(r->metrics.overlapping_faces, 0) << file << " / " << preset;
+  }
+
+  if (const char* rec = std::getenv("UNFOLD_DISK_RECORD"); rec != nullptr && std::string(rec) == "1") {
+    ParameterizeOptions tight = options;
+    tight.solver.tolerance = kTightTolerance;
+    tight.solver.max_iterations = kTightMaxIterations;
+    tight.solver.time_limit_s = kTightTimeLimit;
+    const auto t2 = Clock::now();
+    const StatusOr<Parameterization> m = parameterize(mesh, tight);
+    ASSERT_TRUE(m.ok()) << m.status().ToString();
+    std::cout << std::setprecision(12) << "[record] " << file << " " << preset << " "
+              << TerminationName(r->summary.termination) << " " << r->summary.iterations << " "
+              << r->summary.final_energy.total << " tight " << TerminationName(m->summary.termination) << " "
+              << m->summary.iterations << " " << m->summary.final_energy.total << " flipped "
+              << m->metrics.flipped_faces << " angle " << m->metrics.angle_error_mean_rad << " ms "
+              << ms_since(t2) << std::endl;
+  }
+
   std::cout << "[disk] " << file << " / " << preset << ": " << mesh.num_faces() << " faces, parameterize "
             << std::fixed << std::setprecision(1) << solve_ms << " ms (check " << check_ms << " ms)"
             << std::defaultfloat << "; " << r->summary.initialization << " start, " << r->summary.algorithm << " "
@@ -360,6 +547,12 @@ GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(DiskMeshes);
 
 TEST(DiskMeshSet, IsPresent) {
   EXPECT_GE(DiskFiles().size(), 15u) << "expected the 15 discs in " << UNFOLD_MESH_DIR << "/disk";
+  EXPECT_EQ(expected_outcomes().size(), DiskFiles().size() * preset_names().size())
+      << "one expected outcome per disc and preset";
+  for (const auto& [key, want] : expected_outcomes()) {
+    EXPECT_TRUE(fs::exists(fs::path(UNFOLD_MESH_DIR) / "disk" / key.first)) << key.first;
+    EXPECT_TRUE(want.layout == "injective" || want.layout == "overlaps" || want.layout == "folds") << want.layout;
+  }
   EXPECT_GE(mesh_files("bad", true).size(), 14u) << "expected the 14 files in " << UNFOLD_MESH_DIR << "/bad";
 }
 

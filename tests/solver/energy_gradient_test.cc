@@ -2,6 +2,8 @@
 // normal equations the Gauss-Newton solver assembles, on small random meshes of every structure.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iostream>
 #include <random>
 
 #include <Eigen/CholmodSupport>
@@ -250,12 +252,28 @@ TEST(EnergyGradient, PlanarIdentityHasZeroConformalEnergy) {
       ASSERT_TRUE(dm.ok());
       auto cs = internal::build_conformal_structure(*dm, kind, dual);
       ASSERT_TRUE(cs.ok());
+      // A mirror image is not conformal: the residual of conj(z) does not vanish. For a quad
+      // (c_f - c_g) - rho (v_j - v_i) it is 2 Im(rho) |v_j - v_i| = twice the quad's width
+      // across its edge (for a triangle, twice its height), so it is bounded away from 0 on this
+      // well-shaped disc; a residual that vanishes identically (all coefficients 0, or its
+      // variables collapsed onto one) would pass the identity check above but not this.
+      double mirror_min = 1e300;
       for (const auto& r : cs->conformal) {
-        cplx s = 0;
-        for (int k = 0; k < r.n; ++k) s += r.coef[k] * cplx(cs->position3d[r.var[k]][0], cs->position3d[r.var[k]][1]);
+        cplx s = 0, mirror = 0;
+        for (int k = 0; k < r.n; ++k) {
+          const cplx z(cs->position3d[r.var[k]][0], cs->position3d[r.var[k]][1]);
+          s += r.coef[k] * z;
+          mirror += r.coef[k] * std::conj(z);
+        }
         ASSERT_LT(std::abs(s), 1e-12);
-        // A mirror image is not conformal: the residual of conj(z) must not vanish in general.
+        mirror_min = std::min(mirror_min, std::abs(mirror));
       }
+      ASSERT_FALSE(cs->conformal.empty());
+      // Measured on polar_disc(4): 0.38 (triangle), 0.10-0.16 (dual, by dual point).
+      EXPECT_GT(mirror_min, 0.05) << "the conformal residual does not see a reflection (kind "
+                                  << static_cast<int>(kind) << ", dual point " << static_cast<int>(dual) << ")";
+      std::cout << "planar identity, kind " << static_cast<int>(kind) << " dual " << static_cast<int>(dual)
+                << ": smallest mirror-image residual " << mirror_min << "\n";
     }
   }
 }

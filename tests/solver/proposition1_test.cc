@@ -4,6 +4,9 @@
 // corner angles, a sparse LU solve, and LSCM as E_D(u) + E_D(v) - A(u, v) (Desbrun et al.).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <iostream>
 #include <map>
 
 #include <Eigen/Geometry>
@@ -51,6 +54,23 @@ std::vector<std::pair<int, int>> boundary_edges(const PolygonMesh& m) {
     if (!count.count({e.second, e.first})) out.push_back(e);
   return out;
 }
+
+// The boundary loop in order, surface on the left, from its smallest vertex index.
+std::vector<int> boundary_loop(const PolygonMesh& m) {
+  std::map<int, int> next;
+  for (const auto& [i, j] : boundary_edges(m)) next[i] = j;
+  std::vector<int> loop;
+  if (next.empty()) return loop;
+  int v = next.begin()->first;
+  do {
+    loop.push_back(v);
+    v = next.at(v);
+  } while (v != loop.front() && loop.size() <= next.size());
+  return loop;
+}
+
+// |a - b| on the circle, in [0, pi].
+double angle_gap(double a, double b) { return std::fabs(std::remainder(a - b, 2 * M_PI)); }
 
 // Cotangent Laplacian weights w_ij = (cot a + cot b) / 2, from the corner angles.
 std::map<std::pair<int, int>, double> cot_weights(const PolygonMesh& m) {
@@ -110,11 +130,30 @@ TEST(Proposition1, HarmonicPresetIsTheCotanHarmonicMap) {
     std::vector<Vec2d> ref(n);
     for (int k = 0; k < n; ++k) ref[k] = {u[k], v[k]};
     EXPECT_LT(rel_diff(r->uv, ref), 1e-8) << "radius " << radius;
-    // The boundary is the unit circle by arc length.
-    for (int k = 0; k < n; ++k)
-      if (boundary[k]) {
-        EXPECT_NEAR(std::hypot(r->uv[k][0], r->uv[k][1]), 1.0, 1e-12);
-      }
+    // The boundary is the unit circle by arc length: walking the loop with the surface on the
+    // left from any vertex b_0, b_k sits at angle arg(b_0) + 2 pi s_k / length (counter-clockwise, so
+    // no reflection), s_k the 3D arc length from b_0. The interior oracle above takes its
+    // boundary from the solver, so only this pins the boundary down.
+    const std::vector<int> loop = boundary_loop(m);
+    ASSERT_EQ(static_cast<int>(loop.size()), static_cast<int>(std::count(boundary.begin(), boundary.end(), 1)));
+    std::vector<double> s(loop.size() + 1, 0.0);
+    for (std::size_t k = 0; k < loop.size(); ++k)
+      s[k + 1] = s[k] + (pos(m, loop[(k + 1) % loop.size()]) - pos(m, loop[k])).norm();
+    const double length = s.back();
+    const double theta0 = std::atan2(r->uv[loop[0]][1], r->uv[loop[0]][0]);
+    double worst = 0, spread = 0;  // spread: how far uniform spacing would be from arc length
+    for (std::size_t k = 0; k < loop.size(); ++k) {
+      const int b = loop[k];
+      EXPECT_NEAR(std::hypot(r->uv[b][0], r->uv[b][1]), 1.0, 1e-12) << "boundary vertex " << b;
+      const double got = std::atan2(r->uv[b][1], r->uv[b][0]) - theta0;
+      worst = std::max(worst, angle_gap(got, 2 * M_PI * s[k] / length));
+      spread = std::max(spread, angle_gap(2 * M_PI * k / loop.size(), 2 * M_PI * s[k] / length));
+    }
+    std::cout << "harmonic boundary, radius " << radius << ": " << loop.size() << " vertices, worst angle gap "
+              << worst << " rad (uniform spacing would be off by " << spread << ")\n";
+    // Measured: 8.9e-16 at both radii; uniform spacing is off by 9.5e-3 (radius 4), 9.4e-3 (6).
+    EXPECT_LT(worst, 1e-12) << "radius " << radius << ": boundary not placed by arc length";
+    EXPECT_GT(spread, 1e-3) << "the patch's boundary edges must differ in length for this check to bite";
   }
 }
 
