@@ -18,7 +18,7 @@ PACKAGES=(
   libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  curl jq python3
+  curl jq python3 python3-jsonschema
   clang libclang-rt-14-dev
 )
 

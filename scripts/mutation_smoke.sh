@@ -47,6 +47,22 @@ m repair-refuses-small solver/src/repair.cc \
 m ticker-ignores-cancel solver/src/parameterize.cc \
   's/  if (!progress_({stage_, items, 0})) cancelled_ = true;/  progress_({stage_, items, 0});/' \
   atlas_test 'bin/atlas_test --gtest_filter=AtlasCancel.*'
+# Digital normals: the convolution cut to a tenth of its steps.
+m normals-tenth-steps solver/src/digital_normals.cc \
+  's|num_surfels) / 76.0;|num_surfels) / 760.0;|' \
+  digital_surface_test 'bin/digital_surface_test'
+# Quad structure: every rho 1% off.
+m quad-rho-scaled solver/src/conformal_structure.cc \
+  's|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / la;|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / (1.01 * la);|' \
+  quad_meshes_test 'bin/quad_meshes_test'
+# Packing: a needle chart's width is not checked (the fuzzer's out-of-memory regression).
+m pack-needle-oom solver/src/pack.cc \
+  's/  if (!(std::floor(w) + 1 + 2 \* pad <= max_width) || !(std::floor(h) + 1 + 2 \* pad <= max_width)) {/  if (w < 0 \&\& h < 0) {/' \
+  gltf_fuzz_replay 'ctest -R ^gltf_fuzz_replay$'
+# Service tests: the JSON schema checks silently skipped (jsonschema "missing") under CI.
+m schema-checks-skipped tests/server/validate_json.py \
+  's/^    import jsonschema$/    import jsonschema_is_missing/' \
+  unfold-server 'CI=true ctest -R ^server_test$'
 # Server: authorisation on the raw path again (the //v1 bypass).
 m server-auth-raw-path server/src/http_api.cc \
   's/m.route->needs_token()/req.path.rfind("\/v1\/", 0) == 0/' unfold-server "$HOSTILE"

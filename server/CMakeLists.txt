@@ -35,7 +35,12 @@ if(UNFOLD_BUILD_FUZZERS)  # coverage for tests/server's libFuzzer target
   target_compile_options(unfold_http PRIVATE -fsanitize=fuzzer-no-link)
 endif()
 
-add_executable(unfold-server src/main.cc)
+# The counting malloc (alloc_counter.h) in the executable only; sanitizer builds keep theirs.
+if(UNFOLD_SANITIZE)
+  add_executable(unfold-server src/main.cc)
+else()
+  add_executable(unfold-server src/main.cc src/alloc_counter_malloc.cc)
+endif()
 target_link_libraries(unfold-server PRIVATE unfold_http unfold_warnings)
 # A thread-safe BLAS for the solver pool (solver/platform/blas_threads.h).
 unfold_link_thread_safe_blas(unfold-server)

@@ -6,11 +6,20 @@
 // the job began; memory freed on another thread than it was allocated on (a result handed to a
 // request thread) drifts the per-thread baselines but not a job's rise. Sanitizer builds keep
 // the sanitizer's malloc: counting is unavailable there (peak() returns -1).
+//
+// The wrappers live in alloc_counter_malloc.cc, linked into the unfold-server executable only
+// (never into a library, a test or a fuzzer: a sanitizer runtime brings its own malloc).
 #pragma once
 
 #include <cstdint>
 
 namespace unfold::service {
+
+namespace alloc_detail {
+extern __thread std::int64_t live;  // this thread's allocated bytes (malloc_usable_size)
+extern __thread std::int64_t peak;  // their high-water mark since the last MemoryScope
+extern bool wrappers_linked;        // set by alloc_counter_malloc.cc at start
+}  // namespace alloc_detail
 
 bool memory_counting_available();
 

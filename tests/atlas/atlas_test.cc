@@ -499,19 +499,24 @@ TEST(AtlasCancel, LargePackingStopsWithinASecond) {
   AtlasOptions options;
   options.packing.resolution = 16384;
   options.packing.padding = 64;
+  // The stop comes half a second into packing (whatever the machine's load made of the stages
+  // before it); the time measured is from that stop to the return.
   using Clock = std::chrono::steady_clock;
-  const auto start = Clock::now();
-  const auto seconds = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  std::optional<Clock::time_point> packing_since, stopped_at;
   Stage last = Stage::kValidating;
   StatusOr<Atlas> a = parameterize_atlas(closed->mesh, default_options(), options, [&](const Progress& p) {
     last = p.stage;
-    return seconds() < 0.5;
+    if (p.stage == Stage::kPacking && !packing_since) packing_since = Clock::now();
+    if (!packing_since || Clock::now() - *packing_since < std::chrono::milliseconds(500)) return true;
+    if (!stopped_at) stopped_at = Clock::now();
+    return false;
   });
-  const double took = seconds();
-  ASSERT_FALSE(a.ok()) << "finished in " << took << " s: make the case larger";
+  ASSERT_FALSE(a.ok()) << "finished before half a second of packing: make the case larger";
+  ASSERT_TRUE(stopped_at.has_value());
+  const double took = std::chrono::duration<double>(Clock::now() - *stopped_at).count();
   EXPECT_EQ(a.status().code(), StatusCode::kCancelled);
   EXPECT_EQ(last, Stage::kPacking);
-  EXPECT_LT(took, 2.0);
+  EXPECT_LT(took, 1.0) << "after the stop";
 }
 
 

@@ -111,7 +111,10 @@ TEST(Surfels, DiagonalPairClosedAtBothEndsHasNoMultiEdge) {
       {2, 2, 3}, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 0, 1}, {1, 1, 1}, {0, 0, 2}, {1, 0, 2}, {1, 1, 2}}));
   EXPECT_EQ(s.multi_edges, 0);
   EXPECT_EQ(manifold_defect(s.mesh), "");
-  EXPECT_EQ(euler_characteristic(s.mesh) % 2, 0);
+  // 8 voxels x 6 faces - 2 x 8 face contacts; one sphere (the split edge closes the ring of
+  // eight voxels off: under the 6 rule alone it would be a torus held by a double edge).
+  EXPECT_EQ(s.mesh.num_faces(), 32u);
+  EXPECT_EQ(euler_characteristic(s.mesh), 2);
 }
 
 TEST(Surfels, HollowCubeGivesTwoSurfaces) {
@@ -127,10 +130,12 @@ TEST(Surfels, HollowCubeGivesTwoSurfaces) {
 }
 
 // Random volumes: every surfel edge paired once with an opposite one, every vertex fan one cycle,
-// and the surfel count equal to the number of object / empty face contacts counted directly.
+// no multi-edge, and the surfel count equal to the number of object / empty face contacts
+// counted directly. The volumes must exercise what the (6, 18) rule is for: two voxels touching
+// along an edge only (the other two quadrants empty), and surfaces other than one sphere.
 TEST(Surfels, RandomVolumesAreClosedManifolds) {
   std::mt19937 rng(7);
-  int checked = 0, with_multi_edges = 0;
+  int with_edge_contacts = 0, not_one_sphere = 0;
   for (int trial = 0; trial < 200; ++trial) {
     VoxelVolume v;
     v.size = {5, 4, 4};
@@ -147,13 +152,25 @@ TEST(Surfels, RandomVolumesAreClosedManifolds) {
             contacts += !v.filled(x + 1, y, z) + !v.filled(x - 1, y, z) + !v.filled(x, y + 1, z) +
                         !v.filled(x, y - 1, z) + !v.filled(x, y, z + 1) + !v.filled(x, y, z - 1);
     ASSERT_EQ(s.mesh.num_faces(), contacts) << "trial " << trial;
-    with_multi_edges += s.multi_edges > 0;
     ASSERT_EQ(s.multi_edges, 0) << "trial " << trial;
     ASSERT_EQ(manifold_defect(s.mesh), "") << "trial " << trial;
-    ++checked;
+    // Lattice edges along z (x, y from 0 to 5 and 4) with exactly one diagonal pair filled.
+    bool edge_contact = false;
+    for (int z = 0; z < 4 && !edge_contact; ++z)
+      for (int y = 0; y <= 4 && !edge_contact; ++y)
+        for (int x = 0; x <= 5 && !edge_contact; ++x) {
+          const bool a = v.filled(x - 1, y - 1, z), b = v.filled(x, y - 1, z), c = v.filled(x - 1, y, z),
+                     d = v.filled(x, y, z);
+          edge_contact = (a && d && !b && !c) || (b && c && !a && !d);
+        }
+    with_edge_contacts += edge_contact;
+    not_one_sphere += euler_characteristic(s.mesh) != 2;
   }
-  EXPECT_EQ(checked, 200);
-  std::printf("random volumes: %d manifold meshes checked, %d with multi-edges\n", checked, with_multi_edges);
+  std::printf("random volumes: %d of 200 with an edge-only contact along z, %d not one sphere\n",
+              with_edge_contacts, not_one_sphere);
+  // Measured (libstdc++: mt19937 seed 7, bernoulli_distribution): 186 and 174 of 200.
+  EXPECT_GE(with_edge_contacts, 150);
+  EXPECT_GE(not_one_sphere, 150);
 }
 
 TEST(Surfels, DigitisedBallIsOneSphereAndCapIsADisc) {
@@ -215,6 +232,17 @@ double mean_normal_error(const SurfelMesh& s, const Vec3d& centre, int steps) {
   return sum / s.mesh.num_faces();
 }
 
+// Bounds on the mean normal error per radius, about 15% above the errors measured with the
+// default steps (balls: 0.0705, 0.0215, 0.0093, 0.0075, 0.0069 rad at r = 4, 8, 16, 24, 32;
+// hemispheres: 0.1430, 0.0565, 0.0368, 0.0324, 0.0317). The trivial normals' error is about
+// 0.785 rad (pi / 4) at every radius; a tenth of the steps gives 0.047 on the ball at r = 16.
+double max_ball_normal_error(double r) {
+  return r <= 4 ? 0.081 : r <= 8 ? 0.025 : r <= 16 ? 0.0107 : r <= 24 ? 0.0086 : 0.0080;
+}
+double max_hemisphere_normal_error(double r) {
+  return r <= 4 ? 0.165 : r <= 8 ? 0.065 : r <= 16 ? 0.0425 : r <= 24 ? 0.0373 : 0.0365;
+}
+
 TEST(Normals, ConvolutionErrorOnBallsDecreasesWithRadius) {
   double previous = M_PI;
   for (double r : radii()) {
@@ -226,7 +254,8 @@ TEST(Normals, ConvolutionErrorOnBallsDecreasesWithRadius) {
     std::printf("ball r=%g: %zu surfels, %d steps, normal error trivial %.4f rad, convolution %.4f rad\n", r,
                 ball.mesh.num_faces(), steps, trivial, smooth);
     EXPECT_LT(smooth, previous) << "r = " << r;
-    EXPECT_LT(smooth, 0.5 * trivial) << "r = " << r;
+    EXPECT_NEAR(trivial, M_PI / 4, 0.01) << "r = " << r;
+    EXPECT_LE(smooth, max_ball_normal_error(r)) << "r = " << r;
     previous = smooth;
   }
 }
@@ -243,7 +272,8 @@ TEST(Normals, ConvolutionErrorOnHemispheresDecreasesWithRadius) {
     std::printf("hemisphere r=%g: %zu surfels, %d steps, normal error trivial %.4f rad, convolution %.4f rad\n", r,
                 cap.mesh.num_faces(), steps, trivial, smooth);
     EXPECT_LT(smooth, previous) << "r = " << r;
-    EXPECT_LT(smooth, 0.5 * trivial) << "r = " << r;
+    EXPECT_NEAR(trivial, M_PI / 4, 0.01) << "r = " << r;
+    EXPECT_LE(smooth, max_hemisphere_normal_error(r)) << "r = " << r;
     previous = smooth;
   }
 }
@@ -290,6 +320,23 @@ std::vector<Vec2d> stereographic(const PolygonMesh& on_sphere_mesh, const Vec3d&
   return uv;
 }
 
+// Per radius, bounds about 15% above what the cap layouts measure (abf_like, default normal
+// steps), r = 4, 8, 16, 24, 32: the digital layout's angle error against the sphere (0.1051,
+// 0.0430, 0.0254, 0.0209, 0.0194 rad), its ratio to the plain surfels' (0.388, 0.156, 0.101,
+// 0.082, 0.100) and to the exact conformal map's own error at the same sampling (0.0420, 0.0209,
+// 0.0103, 0.0068, 0.0051 rad: 2.50, 2.06, 2.47, 3.07, 3.80 times). A tenth of the normal steps
+// doubles the error at r = 8.
+struct CapBound {
+  double max_error, max_ratio_to_plain, max_ratio_to_exact;
+};
+CapBound cap_bound(double r) {
+  if (r <= 4) return {0.121, 0.45, 2.9};
+  if (r <= 8) return {0.050, 0.18, 2.4};
+  if (r <= 16) return {0.029, 0.117, 2.85};
+  if (r <= 24) return {0.024, 0.095, 3.55};
+  return {0.0223, 0.115, 4.4};
+}
+
 TEST(Layout, DigitalStructureBeatsPlainSurfelsOnCaps) {
   double previous = M_PI;
   for (double r : radii()) {
@@ -306,9 +353,13 @@ TEST(Layout, DigitalStructureBeatsPlainSurfelsOnCaps) {
                 digital.staircase.flipped_faces, plain.staircase.flipped_faces);
     EXPECT_EQ(digital.staircase.flipped_faces, 0);
     EXPECT_EQ(digital.staircase.overlapping_faces, 0);
-    if (r >= 16) {
-      EXPECT_LE(digital.sphere.angle_error_mean_rad, 0.7 * plain.sphere.angle_error_mean_rad) << r;
-    }
+    const CapBound bound = cap_bound(r);
+    EXPECT_LE(digital.sphere.angle_error_mean_rad, bound.max_error) << "r = " << r;
+    EXPECT_LE(digital.sphere.angle_error_mean_rad, bound.max_ratio_to_plain * plain.sphere.angle_error_mean_rad)
+        << "r = " << r;
+    EXPECT_LE(digital.sphere.angle_error_mean_rad, bound.max_ratio_to_exact * exact) << "r = " << r;
+    // The reference itself: the chords' error falls as 1/r (r x error 0.168 ... 0.163 measured).
+    EXPECT_NEAR(exact * r, 0.166, 0.006) << "r = " << r;
     EXPECT_LT(digital.sphere.angle_error_mean_rad, previous) << "r = " << r;
     previous = digital.sphere.angle_error_mean_rad;
   }

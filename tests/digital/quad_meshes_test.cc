@@ -158,10 +158,20 @@ TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
 }
 
 // The same surface as quads (native structure) and as triangles (each quad split along
-// (0, 2); dual structure): comparable distortion, measured on the same triangles.
+// (0, 2); dual structure): comparable distortion, measured on the same triangles. Per mesh, the
+// quad / triangulation angle-error ratio measured (0.889, 1.111, 1.109) within 0.1 either way,
+// and the area ratios' difference within about 20% above the measured one (0.00026, 0.00231,
+// 0.00425).
 TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
   const fs::path dir = fs::path(UNFOLD_MESH_DIR) / "quad";
-  for (const char* name : {"inspired_mesh_quads_Conjugate.off", "spot_quadrangulated.obj", "fandisk_quads.off"}) {
+  struct Expected {
+    const char* name;
+    double angle_ratio, max_area_difference;
+  };
+  for (const Expected& e : {Expected{"inspired_mesh_quads_Conjugate.off", 0.889, 0.0003},
+                            Expected{"spot_quadrangulated.obj", 1.111, 0.0028},
+                            Expected{"fandisk_quads.off", 1.109, 0.0051}}) {
+    const char* name = e.name;
     auto file = io::read_mesh_file((dir / name).string());
     ASSERT_TRUE(file.ok());
     // The disc itself, or the curved patch of QuadMeshes.DiscsParameterize... for closed meshes.
@@ -180,11 +190,11 @@ TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
     EXPECT_EQ(q->summary.structure, "quad");
     EXPECT_EQ(t->summary.structure, "dual");
     const double aq = q->metrics.angle_error_mean_rad, at = t->metrics.angle_error_mean_rad;
-    std::printf("%s: %zu quads; angle error quad structure %.4f, triangulation (dual) %.4f; area ratio %.4f vs %.4f\n",
-                name, quads.num_faces(), aq, at, q->metrics.area_ratio_mean, t->metrics.area_ratio_mean);
-    EXPECT_LT(aq, 2.0 * at + 0.01) << name;
-    EXPECT_LT(at, 2.0 * aq + 0.01) << name;
-    EXPECT_NEAR(q->metrics.area_ratio_mean, t->metrics.area_ratio_mean, 0.1) << name;
+    std::printf("%s: %zu quads; angle error quad structure %.5f, triangulation (dual) %.5f (ratio %.3f); "
+                "area ratio %.5f vs %.5f\n",
+                name, quads.num_faces(), aq, at, aq / at, q->metrics.area_ratio_mean, t->metrics.area_ratio_mean);
+    EXPECT_NEAR(aq / at, e.angle_ratio, 0.1) << name;
+    EXPECT_NEAR(q->metrics.area_ratio_mean, t->metrics.area_ratio_mean, e.max_area_difference) << name;
     EXPECT_EQ(q->metrics.flipped_faces, 0);
     EXPECT_EQ(t->metrics.flipped_faces, 0);
   }

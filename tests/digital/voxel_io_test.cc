@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <optional>
 #include <cstring>
 #include <filesystem>
 #include <random>
@@ -328,7 +329,6 @@ TEST(SurfelGlb, BakeCentreTexelAndGutter) {
 }
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 StatusOr<VoxelModel> read_cat() {
   return read_voxel_file((fs::path(UNFOLD_MESH_DIR) / "voxel" / "chr_cat.vox").string());
@@ -374,18 +374,26 @@ TEST(VoxelCancel, LargeAtlasAndTextureStopWithinASecond) {
   options.atlas_resolution_given = true;
   options.atlas.packing.resolution = 16384;
   options.atlas.packing.padding = 64;
-  Clock::time_point start = Clock::now();
+  // Each stop comes half a second into the long stage (whatever the machine's load made of the
+  // stages before it); the time measured is from that stop to the return.
+  std::optional<Clock::time_point> stage_since, stopped_at;
   Stage last = Stage::kValidating;
-  auto cancel_after_half_a_second = [&](const Progress& p) {
+  Stage long_stage = Stage::kPacking;
+  auto cancel_half_a_second_in = [&](const Progress& p) {
     last = p.stage;
-    return seconds_since(start) < 0.5;
+    if (p.stage == long_stage && !stage_since) stage_since = Clock::now();
+    if (!stage_since || Clock::now() - *stage_since < std::chrono::milliseconds(500)) return true;
+    if (!stopped_at) stopped_at = Clock::now();
+    return false;
   };
-  StatusOr<VoxelUnwrap> packing = unwrap_voxels(*model, options, cancel_after_half_a_second);
-  double took = seconds_since(start);
-  ASSERT_FALSE(packing.ok()) << "finished in " << took << " s";
+  auto since_stop = [&] { return std::chrono::duration<double>(Clock::now() - *stopped_at).count(); };
+  StatusOr<VoxelUnwrap> packing = unwrap_voxels(*model, options, cancel_half_a_second_in);
+  ASSERT_FALSE(packing.ok()) << "finished before half a second of packing";
+  ASSERT_TRUE(stopped_at.has_value());
+  double took = since_stop();
   EXPECT_EQ(packing.status().code(), StatusCode::kCancelled);
-  EXPECT_TRUE(last == Stage::kPacking || last == Stage::kCharting) << StageName(last);
-  EXPECT_LT(took, 2.0);
+  EXPECT_EQ(last, Stage::kPacking) << StageName(last);
+  EXPECT_LT(took, 1.0) << "after the stop";
 
   // The texture: unwrapped at the default size, baked at 8192 texels with a 64-texel gutter
   // (64 passes over 67M texels; 16384 would take 1.6 GB here).
@@ -394,13 +402,16 @@ TEST(VoxelCancel, LargeAtlasAndTextureStopWithinASecond) {
   ASSERT_TRUE(unwrap->atlas.has_value());
   unwrap->atlas_resolution = 8192;
   unwrap->atlas_padding = 64;
-  start = Clock::now();
-  StatusOr<std::string> glb = voxel_glb(*model, *unwrap, cancel_after_half_a_second);
-  took = seconds_since(start);
-  ASSERT_FALSE(glb.ok()) << "finished in " << took << " s";
+  stage_since.reset();
+  stopped_at.reset();
+  long_stage = Stage::kBaking;
+  StatusOr<std::string> glb = voxel_glb(*model, *unwrap, cancel_half_a_second_in);
+  ASSERT_FALSE(glb.ok()) << "finished before half a second of baking";
+  ASSERT_TRUE(stopped_at.has_value());
+  took = since_stop();
   EXPECT_EQ(glb.status().code(), StatusCode::kCancelled);
   EXPECT_EQ(last, Stage::kBaking);
-  EXPECT_LT(took, 2.0);
+  EXPECT_LT(took, 1.5) << "after the stop (freeing the 8192^2 buffers takes part of it)";
 }
 
 }  // namespace

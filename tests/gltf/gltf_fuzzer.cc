@@ -35,39 +35,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
 }
 
 #ifndef UNFOLD_LIBFUZZER
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
+#include "../fuzz_replay.h"
 
+// gltf_fuzz_replay [-rss_limit_mb=N] [-timeout=S] PATH...: every file whole, cut at three
+// lengths, and as raw Draco.
 int main(int argc, char** argv) {
-  namespace fs = std::filesystem;
-  int files = 0;
-  auto run = [&files](const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    const std::string bytes = s.str();
-    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
-    // Also every prefix length class (truncations) and the raw-Draco path on the same bytes.
-    for (std::size_t cut : {bytes.size() / 3, bytes.size() / 2, bytes.size() - bytes.size() / 10}) {
-      LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), cut);
-    }
-    const std::string draco = "D" + bytes;
-    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(draco.data()), draco.size());
-    ++files;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const fs::path p = argv[i];
-    if (fs::is_directory(p)) {
-      for (const auto& e : fs::recursive_directory_iterator(p)) {
-        if (e.is_regular_file()) run(e.path());
-      }
-    } else {
-      run(p);
-    }
-  }
-  std::printf("gltf_fuzzer: replayed %d files\n", files);
-  return 0;
+  return unfold::fuzz::replay_main(argc, argv, "gltf_fuzzer", [](const std::string& bytes) {
+    std::vector<std::string> inputs = unfold::fuzz::whole_and_cuts(bytes);
+    inputs.push_back("D" + bytes);
+    return inputs;
+  });
 }
 #endif

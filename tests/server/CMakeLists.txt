@@ -52,7 +52,7 @@ if(TARGET unfold_http)
   target_link_libraries(request_fuzz_replay PRIVATE unfold_http unfold_warnings)
   unfold_link_thread_safe_blas(request_fuzz_replay)
   add_test(NAME request_fuzz_replay
-           COMMAND request_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds)
+           COMMAND request_fuzz_replay ${UNFOLD_FUZZ_LIMITS} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds)
   set_tests_properties(request_fuzz_replay PROPERTIES TIMEOUT 300)
   if(UNFOLD_BUILD_FUZZERS)
     add_executable(request_fuzzer request_fuzzer.cc)
@@ -61,9 +61,12 @@ if(TARGET unfold_http)
     target_link_options(request_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
     target_link_libraries(request_fuzzer PRIVATE unfold_http)
     unfold_link_thread_safe_blas(request_fuzzer)
+    # New inputs go to a scratch corpus in the build tree (libFuzzer writes to its first folder).
+    file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus)
     add_test(NAME request_fuzzer
              COMMAND request_fuzzer -max_total_time=${UNFOLD_FUZZ_SECONDS} -seed=1 -max_len=65536
-                     -rss_limit_mb=2048 -timeout=20 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds)
+                     ${UNFOLD_FUZZ_LIMITS} ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus
+                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds)
     set_tests_properties(request_fuzzer PROPERTIES TIMEOUT 300)
   endif()
 endif()

@@ -57,36 +57,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
 }
 
 #ifndef UNFOLD_LIBFUZZER
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
+#include "../fuzz_replay.h"
 
+// request_fuzz_replay [-rss_limit_mb=N] [-timeout=S] PATH...: every file whole and cut at three
+// lengths.
 int main(int argc, char** argv) {
-  namespace fs = std::filesystem;
-  int files = 0;
-  auto run = [&files](const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::ostringstream s;
-    s << in.rdbuf();
-    const std::string bytes = s.str();
-    LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
-    for (std::size_t cut : {bytes.size() / 3, bytes.size() / 2, bytes.size() - bytes.size() / 10}) {
-      LLVMFuzzerTestOneInput(reinterpret_cast<const uint8_t*>(bytes.data()), cut);
-    }
-    ++files;
-  };
-  for (int i = 1; i < argc; ++i) {
-    const fs::path p = argv[i];
-    if (fs::is_directory(p)) {
-      for (const auto& e : fs::recursive_directory_iterator(p)) {
-        if (e.is_regular_file()) run(e.path());
-      }
-    } else {
-      run(p);
-    }
-  }
-  std::printf("request_fuzzer: replayed %d files\n", files);
-  return files > 0 ? 0 : 1;
+  return unfold::fuzz::replay_main(argc, argv, "request_fuzzer", unfold::fuzz::whole_and_cuts);
 }
 #endif

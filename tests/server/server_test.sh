@@ -51,11 +51,34 @@ request() {
   BODY="$(tr -d '\0' <"$WORK/body")"
 }
 
-# validate NAME SCHEMA: the last body against proto/schemas/SCHEMA.schema.json (when the
-# Python jsonschema package is there; skipped otherwise).
+# validate NAME SCHEMA: the last body against proto/schemas/SCHEMA.schema.json with Python's
+# jsonschema, run by the first of python3 (PATH) and /usr/bin/python3 that has it (a pyenv
+# python3 first on PATH may lack it; scripts/install-deps.sh installs Debian's
+# python3-jsonschema for /usr/bin/python3). Without it (validate_json.py exits 77) every check
+# fails under CI=true, as a missing glTF-Validator does; otherwise they are skipped, with a note.
+SCHEMA_PYTHON=""
+for py in python3 /usr/bin/python3; do
+  if command -v "$py" >/dev/null && "$py" -c 'import jsonschema' 2>/dev/null; then SCHEMA_PYTHON="$py"; break; fi
+done
+SCHEMA_SKIPPED=0
 validate() {
-  python3 "$SRC/tests/server/validate_json.py" "$SRC/proto/schemas" "$2" "$WORK/body"
-  case $? in 0) pass "$1: matches $2.schema.json" ;; 77) ;; *) fail "$1: does not match $2.schema.json" ;; esac
+  local rc=77
+  if [[ -n "$SCHEMA_PYTHON" ]]; then
+    "$SCHEMA_PYTHON" "$SRC/tests/server/validate_json.py" "$SRC/proto/schemas" "$2" "$WORK/body"
+    rc=$?
+  fi
+  case $rc in
+    0) pass "$1: matches $2.schema.json" ;;
+    77)
+      if [[ "${CI:-}" == true ]]; then
+        fail "$1: not checked against $2.schema.json: Python's jsonschema is missing (scripts/install-deps.sh)"
+      else
+        [[ $SCHEMA_SKIPPED -eq 0 ]] && echo "# Python's jsonschema not installed (scripts/install-deps.sh): JSON bodies not checked against proto/schemas"
+        SCHEMA_SKIPPED=$((SCHEMA_SKIPPED + 1))
+      fi
+      ;;
+    *) fail "$1: does not match $2.schema.json" ;;
+  esac
 }
 
 expect_problem() {  # expect_problem NAME STATUS  (after request)
