@@ -9,6 +9,7 @@
 #   scripts/mutation_smoke.sh            every mutation
 #   scripts/mutation_smoke.sh NAME...    only these (see --list)
 #   scripts/mutation_smoke.sh --list     the table
+#   BASELINE=1 scripts/mutation_smoke.sh first checks that each test passes unmutated
 # MUTATION_WORKTREE (default /tmp/unfold-mutants) holds the worktree and its build; JOBS (2).
 set -uo pipefail
 
@@ -51,6 +52,10 @@ m ticker-ignores-cancel solver/src/parameterize.cc \
 m normals-tenth-steps solver/src/digital_normals.cc \
   's|num_surfels) / 76.0;|num_surfels) / 760.0;|' \
   digital_surface_test 'bin/digital_surface_test'
+# Digital surfaces: one direction's surfels dropped (the surface is no longer closed, chi != 2).
+m surfels-drop-direction solver/include/unfold/digital.h \
+  's/unsigned direction_mask = 0x3f;/unsigned direction_mask = 0x1f;/' \
+  digital_surface_test 'bin/digital_surface_test --gtest_filter=Surfels.*'
 # Quad structure: every rho 1% off.
 m quad-rho-scaled solver/src/conformal_structure.cc \
   's|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / la;|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / (1.01 * la);|' \
@@ -73,11 +78,11 @@ m server-json-depth solver/json/include/unfold/json/bounded_json.h \
 # Server: the voxel surfel count is not checked before the decode (the voxel bomb).
 m server-no-cost-pass server/src/mesh_codec.cc \
   's/    cost.faces = digital::count_surfels(model->volume);/    cost.faces = 0;/' \
-  unfold-server "$HOSTILE"
+  unfold-server "${HOSTILE% --quick} --only=voxel_bomb"
 # Server: slow header blocks are never timed out.
 m server-no-header-deadline server/src/http_server.cc \
   's/if (c->has_first_byte \&\& seconds_since(c->first_byte, now) > limits.header_timeout_s) {/if (false) {/' \
-  unfold-server "$HOSTILE"
+  unfold-server "${HOSTILE% --quick} --only=deadlines"
 # Server: a duplicate Content-Length is accepted.
 m server-duplicate-length server/src/http_api.cc \
   's/req.get_header_value_count("Content-Length") > 1 /false /' unfold-server "$HOSTILE"
@@ -100,11 +105,29 @@ if [[ ! -d "$WT/.git" && ! -f "$WT/.git" ]]; then
 fi
 git -C "$WT" checkout -q --detach "$(git -C "$ROOT" rev-parse HEAD)" || exit 2
 git -C "$WT" checkout -q -- . || exit 2
+# The Node tools (glTF-Validator, gltf-transform) are not tracked: the worktree borrows them.
+if [[ -d "$ROOT/tools" && ! -e "$WT/tools" ]]; then ln -s "$ROOT/tools" "$WT/tools"; fi
 cmake -S "$WT" -B "$WT/build" -DCMAKE_BUILD_TYPE=Release -DUNFOLD_MESH_DIR="$MESHES" \
   -DUNFOLD_NODE_MODULES="$ROOT/tools/node/node_modules" >/dev/null || exit 2
 
 survivors=()
 caught=()
+# BASELINE=1: first run every selected test unmutated; each must pass, or a "caught" below
+# would mean nothing.
+if [[ "${BASELINE:-0}" == 1 ]]; then
+  for i in "${!NAMES[@]}"; do
+    wanted "${NAMES[$i]}" || continue
+    # shellcheck disable=SC2086
+    cmake --build "$WT/build" -j"$JOBS" --target ${TARGETS[$i]} >"$WT/build/baseline.log" 2>&1 || {
+      echo "baseline: ${TARGETS[$i]} does not build"; exit 2; }
+    cmd="$(eval echo "\"${TESTS[$i]}\"")"
+    if ! (cd "$WT/build" && timeout 900 bash -c "$cmd" >>"$WT/build/baseline.log" 2>&1); then
+      echo "baseline: '${TESTS[$i]}' fails without any mutation (log: $WT/build/baseline.log)"
+      exit 2
+    fi
+    echo "baseline ok: ${NAMES[$i]}"
+  done
+fi
 for i in "${!NAMES[@]}"; do
   name="${NAMES[$i]}" file="${FILES[$i]}" expr="${EXPRS[$i]}" targets="${TARGETS[$i]}"
   command="${TESTS[$i]}"

@@ -596,6 +596,10 @@ bool GuardedServer::serve() {
       }
     }
   }
+  // httplib 0.11.4 listens with a backlog of 5: past 5 handshakes waiting for accept(), Linux
+  // drops the client's final ACK and the connection completes only on a retransmission (1 s and
+  // more). Listening again on the bound socket raises the backlog to the system's maximum.
+  if (svr_sock_ != INVALID_SOCKET) ::listen(svr_sock_, SOMAXCONN);
   impl_->serving = true;
   bool ok = false;
   if (!impl_->stopping) ok = listen_after_bind();

@@ -490,15 +490,28 @@ def test_slow_clients():
         s.bind(("127.0.0.200", 0))
         s.connect(("127.0.0.1", srv.port))
         held.append(s)
-    time.sleep(0.5)
+    # The refusals arrive as the accept loop gets to each connection: wait for them (5 s at
+    # most, a loaded machine), then a little longer to see that no more than 8 come.
     for s in held:
         s.setblocking(False)
-        try:
-            data = s.recv(4096)
-            if data.startswith(b"HTTP/1.1 429"):
-                refused += 1
-        except (BlockingIOError, OSError):
-            pass
+    answered = set()
+    deadline, settle = time.time() + 5, None
+    while time.time() < deadline and (settle is None or time.time() < settle):
+        for k, s in enumerate(held):
+            if k in answered:
+                continue
+            try:
+                data = s.recv(4096)
+                answered.add(k)
+                if data.startswith(b"HTTP/1.1 429"):
+                    refused += 1
+            except BlockingIOError:
+                pass
+            except OSError:
+                answered.add(k)
+        if refused >= 8 and settle is None:
+            settle = time.time() + 0.5
+        time.sleep(0.02)
     status, _ = request(srv.port, "GET", "/healthz", timeout=5)
     for s in held:
         s.close()
@@ -727,22 +740,34 @@ def test_memory_budget():
     srv.stop()
 
 
+def test_shared_server():
+    shared = Server("--workers", "2", "--max-upload-mb", "64")
+    test_json_depth(shared)
+    test_framing(shared)
+    shared.stop()
+
+
+CASES = {
+    "token": test_token_spellings, "json_and_framing": test_shared_server,
+    "deadlines": test_deadlines, "voxel_bomb": test_voxel_bomb,
+    "eviction_and_ids": test_eviction_and_ids, "memory_budget": test_memory_budget,
+    "sync_disconnect": test_sync_disconnect, "packing_resolution": test_packing_resolution,
+    "slow_clients": test_slow_clients, "bodies": test_bodies,
+}
+
+
 def main():
     started = time.time()
+    # --only=a,b runs those cases (scripts/mutation_smoke.sh), with the full thresholds.
+    only = [a.split("=", 1)[1].split(",") for a in sys.argv if a.startswith("--only=")]
+    names = only[0] if only else list(CASES)
+    unknown = [n for n in names if n not in CASES]
+    if unknown:
+        print("unknown case(s): %s (expected some of %s)" % (", ".join(unknown), ", ".join(CASES)))
+        return 2
     try:
-        test_token_spellings()
-        shared = Server("--workers", "2", "--max-upload-mb", "64")
-        test_json_depth(shared)
-        test_framing(shared)
-        shared.stop()
-        test_deadlines()
-        test_voxel_bomb()
-        test_eviction_and_ids()
-        test_memory_budget()
-        test_sync_disconnect()
-        test_packing_resolution()
-        test_slow_clients()
-        test_bodies()
+        for name in names:
+            CASES[name]()
     finally:
         for s in SERVERS:
             if s.proc.poll() is None:
