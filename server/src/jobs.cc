@@ -327,31 +327,12 @@ std::shared_ptr<Job> JobService::find(const std::string& id) const {
 }
 
 bool JobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
-  bool was_queued = false;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    auto it = std::find(queue_.begin(), queue_.end(), job);
-    if (it != queue_.end()) {
-      queue_.erase(it);
-      was_queued = true;
-    }
-  }
-  if (was_queued) {
-    job->request_cancel(CancelReason::kUser);
-    finish_job(*job, JobStatus::kCanceled,
-               MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while queued"),
-               "canceled");
-    return true;
-  }
-  if (!IsFinal(job->state().status)) {
-    job->request_cancel(CancelReason::kUser);  // the progress callback stops the solver
-    return true;
-  }
+  if (cancel(job, CancelReason::kUser)) return true;
   remove(job->id());
   return false;
 }
 
-void JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
+bool JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
   bool was_queued = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -361,12 +342,19 @@ void JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
       was_queued = true;
     }
   }
-  if (IsFinal(job->state().status)) return;
-  job->request_cancel(reason);  // a running job: the progress callback stops the solver
   if (was_queued) {
+    job->request_cancel(reason);
     finish_job(*job, JobStatus::kCanceled,
-               MakeProblem(409, "canceled", "Job canceled", "canceled while queued"), "canceled");
+               MakeProblem(409, "canceled", "Job canceled",
+                           reason == CancelReason::kUser
+                               ? "canceled by DELETE while queued"
+                               : "canceled while queued: the synchronous request's client left"),
+               "canceled");
+    return true;
   }
+  if (IsFinal(job->state().status)) return false;
+  job->request_cancel(reason);  // a running job: the progress callback stops the solver
+  return true;
 }
 
 void JobService::remove(const std::string& id) {

@@ -136,8 +136,8 @@ class JobService {
   // Cancels a queued or running job; true when it was not final (the caller answers 202).
   // A final job is removed instead (false).
   bool cancel_or_delete(const std::shared_ptr<Job>& job);
-  // Cancels a queued or running job for `reason` (no-op on a final one).
-  void cancel(const std::shared_ptr<Job>& job, CancelReason reason);
+  // Cancels a queued or running job for `reason`; false (and nothing done) for a final one.
+  bool cancel(const std::shared_ptr<Job>& job, CancelReason reason);
   void remove(const std::string& id);
 
   // Jobs in creation order, after the job `after` ("" = from the first), at most `limit`.
