@@ -815,8 +815,8 @@ void HttpApi::Impl::list_jobs(const Request& req, Response& res) {
   const std::string after = req.has_param("after") ? req.get_param_value("after") : "";
   bool more = false;
   Json items = Json::array();
-  for (const auto& job : jobs->list(status, after, limit, &more))
-    items.push_back(jobs->job_json(*job));
+  for (const auto& listed : jobs->list(status, after, limit, &more))
+    items.push_back(jobs->job_json(*listed.job, listed.state));
   Json doc = {{"jobs", items}};
   doc["next_after"] = more && !items.empty() ? Json(items.back()["id"]) : Json(nullptr);
   send_json(res, 200, doc);

@@ -366,30 +366,30 @@ void JobService::remove(const std::string& id) {
   if (store_) store_->remove(id);
 }
 
-std::vector<std::shared_ptr<Job>> JobService::list(std::optional<JobStatus> status,
-                                                   const std::string& after, std::size_t limit,
-                                                   bool* more) const {
-  std::vector<std::shared_ptr<Job>> candidates;
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    auto begin = jobs_.begin();
-    if (!after.empty()) {
-      auto it = by_id_.find(after);
-      begin = it == by_id_.end() ? jobs_.end() : jobs_.upper_bound(it->second);
-    }
-    for (auto it = begin; it != jobs_.end(); ++it) {
-      if (!it->second->input().synchronous) candidates.push_back(it->second);
-    }
-  }
-  std::vector<std::shared_ptr<Job>> out;
+std::vector<JobService::Listed> JobService::list(std::optional<JobStatus> status,
+                                                 const std::string& after, std::size_t limit,
+                                                 bool* more) const {
+  std::vector<Listed> out;
   *more = false;
-  for (const auto& job : candidates) {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto begin = jobs_.begin();
+  if (!after.empty()) {
+    auto it = by_id_.find(after);
+    begin = it == by_id_.end() ? jobs_.end() : jobs_.upper_bound(it->second);
+  }
+  for (auto it = begin; it != jobs_.end(); ++it) {
+    const std::shared_ptr<Job>& job = it->second;
+    if (job->input().synchronous) continue;
     if (status && job->brief().status != *status) continue;
     if (out.size() == limit) {
       *more = true;
       break;
     }
-    out.push_back(job);
+    JobState state = job->state();
+    // A job that left the status between the two reads (queued to running happens outside
+    // this lock) is not listed under it.
+    if (status && state.status != *status) continue;
+    out.push_back({job, std::move(state)});
   }
   return out;
 }

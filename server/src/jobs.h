@@ -140,9 +140,15 @@ class JobService {
   bool cancel(const std::shared_ptr<Job>& job, CancelReason reason);
   void remove(const std::string& id);
 
-  // Jobs in creation order, after the job `after` ("" = from the first), at most `limit`.
-  std::vector<std::shared_ptr<Job>> list(std::optional<JobStatus> status, const std::string& after,
-                                         std::size_t limit, bool* more) const;
+  // Jobs in creation order, after the job `after` ("" = from the first), at most `limit`, each
+  // with its state as it was at one moment for all of them (taken under the lock that eviction
+  // holds, so that a listing never shows more finished jobs than --max-jobs-kept).
+  struct Listed {
+    std::shared_ptr<Job> job;
+    JobState state;
+  };
+  std::vector<Listed> list(std::optional<JobStatus> status, const std::string& after,
+                           std::size_t limit, bool* more) const;
 
   // The job document (GET /v1/jobs/{id}).
   nlohmann::json job_json(const Job& job) const;
