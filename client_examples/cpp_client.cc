@@ -4,6 +4,8 @@
 //
 // Submits MESH (multipart parts `mesh`, `options`), polls the job until it is final, writes
 // the result to OUTPUT. UNFOLD_URL (default http://127.0.0.1:8080) and UNFOLD_TOKEN configure it.
+// Example, from the repository root:
+//   build/bin/unfold-client-example tests/data/disk/cat_head.obj cat_head_uv.obj
 #include <httplib.h>
 
 #include <chrono>

@@ -7,12 +7,12 @@
 #   UNFOLD_TOKEN  bearer token, when the server was started with --token
 #
 # Example:
-#   client_examples/curl.sh cat_head.obj cat_head_uv.obj '{"preset": "conformal_natural"}'
+#   client_examples/curl.sh tests/data/disk/cat_head.obj cat_head_uv.obj '{"preset": "conformal_natural"}'
 # Prints the job's stats JSON on stdout; exits non-zero when the job does not succeed.
 set -euo pipefail
 
 if [[ $# -lt 1 ]]; then
-  sed -n '2,12p' "$0" >&2
+  sed -n '2,11p' "$0" >&2
   exit 2
 fi
 MESH="$1"

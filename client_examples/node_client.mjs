@@ -5,6 +5,8 @@
 //
 // Submits MESH, polls the job until it is final, writes the result to OUTPUT and prints the
 // stats JSON. UNFOLD_URL (default http://127.0.0.1:8080) and UNFOLD_TOKEN configure it.
+// Example, from the repository root:
+//   node client_examples/node_client.mjs tests/data/gltf/Box/glTF-Binary/Box.glb box_uv.glb
 import { readFile, writeFile } from "node:fs/promises";
 import { basename } from "node:path";
 

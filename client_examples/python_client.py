@@ -5,7 +5,10 @@
 
 Submits MESH (multipart parts `mesh` and `options`), polls the job until it is final,
 writes the result to OUTPUT and prints the stats JSON. Exit status 1 when the job fails.
-UNFOLD_URL / UNFOLD_TOKEN are the defaults of --url / --token.
+UNFOLD_URL / UNFOLD_TOKEN are the defaults of --url / --token. Example, from the
+repository root:
+
+    python3 client_examples/python_client.py tests/data/disk/cat_head.obj cat_head_uv.obj
 """
 import argparse
 import json
