@@ -17,8 +17,13 @@ option(UNFOLD_BUILD_BENCH "Build benchmarks (needs CGAL)" OFF)
 option(UNFOLD_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(UNFOLD_WERROR "Treat warnings as errors on project code" ON)
 
-# Shared meshes live beside the checkout (../shared/meshes); tests read them in place.
-set(UNFOLD_MESH_DIR "${CMAKE_SOURCE_DIR}/../shared/meshes" CACHE PATH "Test mesh directory")
+# The tests run over tests/data (in the repository) and, when this folder exists, over the larger
+# optional corpus it names (by default ../shared/meshes beside the checkout), read in place.
+set(UNFOLD_TEST_DATA "${CMAKE_SOURCE_DIR}/tests/data")
+set(UNFOLD_MESH_DIR "${CMAKE_SOURCE_DIR}/../shared/meshes" CACHE PATH "Optional larger test corpus")
+if(UNFOLD_BUILD_TESTS AND NOT IS_DIRECTORY "${UNFOLD_MESH_DIR}")
+  message(STATUS "Optional test corpus UNFOLD_MESH_DIR=${UNFOLD_MESH_DIR} is absent: tests run on tests/data only")
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMesh REQUIRED)

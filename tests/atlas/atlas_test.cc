@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "../corpus.h"
 #include "atlas_check.h"
 #include "charts.h"
 #include "repair.h"
@@ -38,7 +39,6 @@ namespace fs = std::filesystem;
 using atlas_test::Tri;
 using atlas_test::UV;
 
-const std::string kMeshDir = UNFOLD_MESH_DIR;
 constexpr std::size_t kSmallTestMaxFaces = 3000;  // UNFOLD_SMALL_TESTS=1 (sanitizers): skip larger
 
 bool small_tests() {
@@ -46,16 +46,16 @@ bool small_tests() {
   return v != nullptr && std::string(v) != "" && std::string(v) != "0";
 }
 
+// Files of the corpus's `folders` (tests/corpus.h), as "folder/name".
 std::vector<std::string> files_in(const std::vector<std::string>& folders) {
   std::vector<std::string> out;
-  for (const auto& folder : folders) {
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(kMeshDir + "/" + folder, ec))
-      if (e.is_regular_file()) out.push_back(folder + "/" + e.path().filename().string());
-  }
-  std::sort(out.begin(), out.end());
+  for (const auto& folder : folders)
+    for (const std::string& name : corpus::files(folder)) out.push_back(folder + "/" + name);
   return out;
 }
+
+// A corpus file ("closed/torus.obj"), read.
+StatusOr<io::MeshFile> read_corpus(const std::string& rel) { return io::read_mesh_file(corpus::path(rel).string()); }
 
 ParameterizeOptions default_options() {
   ParameterizeOptions o;
@@ -110,7 +110,7 @@ void expect_valid_atlas(const PolygonMesh& mesh, const Atlas& a, const AtlasOpti
 class AtlasMeshes : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(AtlasMeshes, OneValidAtlas) {
-  StatusOr<io::MeshFile> file = io::read_mesh_file(kMeshDir + "/" + GetParam());
+  StatusOr<io::MeshFile> file = read_corpus(GetParam());
   ASSERT_TRUE(file.ok()) << file.status().ToString();
   if (small_tests() && file->mesh.num_faces() > kSmallTestMaxFaces)
     GTEST_SKIP() << GetParam() << ": " << file->mesh.num_faces() << " faces (UNFOLD_SMALL_TESTS=1)";
@@ -164,7 +164,7 @@ class AtlasBadMeshes : public ::testing::TestWithParam<std::string> {};
 TEST_P(AtlasBadMeshes, RepairedOrRefused) {
   const auto expected = bad_mesh_outcomes().find(GetParam());
   ASSERT_NE(expected, bad_mesh_outcomes().end()) << GetParam() << ": no expected outcome (bad_mesh_outcomes)";
-  StatusOr<io::MeshFile> file = io::read_mesh_file(kMeshDir + "/" + GetParam());
+  StatusOr<io::MeshFile> file = read_corpus(GetParam());
   ASSERT_TRUE(file.ok()) << "unreadable: " << file.status().ToString();
   if (small_tests() && file->mesh.num_faces() > kSmallTestMaxFaces) GTEST_SKIP() << "large";
   AtlasOptions options;
@@ -183,14 +183,19 @@ TEST_P(AtlasBadMeshes, RepairedOrRefused) {
 }
 
 TEST(AtlasBadMeshSet, EveryFileHasAnExpectedOutcome) {
-  EXPECT_EQ(files_in({"bad"}).size(), bad_mesh_outcomes().size());
-  for (const auto& [file, outcome] : bad_mesh_outcomes()) EXPECT_TRUE(fs::exists(kMeshDir + "/" + file)) << file;
+  for (const std::string& file : files_in({"bad"}))
+    EXPECT_TRUE(bad_mesh_outcomes().count(file)) << file << ": no expected outcome";
+  for (const auto& [file, outcome] : bad_mesh_outcomes()) {
+    if (corpus::optional_present() || corpus::in_repo(file)) {
+      EXPECT_TRUE(fs::exists(corpus::path(file))) << file;
+    }
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Bad, AtlasBadMeshes, ::testing::ValuesIn(files_in({"bad"})), test_name);
 
 StatusOr<Atlas> atlas_of(const std::string& file) {
-  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/" + file);
+  StatusOr<io::MeshFile> f = read_corpus(file);
   if (!f.ok()) return f.status();
   return parameterize_atlas(f->mesh, default_options(), AtlasOptions{});
 }
@@ -218,7 +223,7 @@ TEST(AtlasRepair, ReportsWhatItChanged) {
   EXPECT_EQ(a->face_chart[2], -1);
   EXPECT_EQ(a->face_reversed[2], 1);  // it runs the other way round: written reversed
   for (int k = 0; k < 3; ++k) EXPECT_EQ(a->uv_vertex[a->corner_uv[6 + k]], sq.face_indices[6 + k]);
-  a = atlas_of("closed/sphere.obj");  // nothing to repair
+  a = atlas_of("closed/icosphere.obj");  // nothing to repair
   ASSERT_TRUE(a.ok()) << a.status().ToString();
   EXPECT_TRUE(a->repairs.empty()) << ::testing::PrintToString(a->repairs);
 }
@@ -242,7 +247,7 @@ TEST(AtlasRepair, FlippedFacesAreReoriented) {
 }
 
 TEST(AtlasCharts, DiscStaysOneChartUnlessItsDistortionDemandsMore) {
-  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/disk/cat_head.obj");
+  StatusOr<io::MeshFile> f = read_corpus("disk/cat_head.obj");
   ASSERT_TRUE(f.ok());
   AtlasOptions lenient;
   lenient.charts.max_angle_error = 1;
@@ -260,14 +265,23 @@ TEST(AtlasCharts, DiscStaysOneChartUnlessItsDistortionDemandsMore) {
   EXPECT_GT(split->charts, 1);
   EXPECT_GT(split->metrics.area_ratio_mean, one->metrics.area_ratio_mean);
   expect_valid_atlas(f->mesh, *split, strict, "cat_head strict");
-  // A flat disc under the default limits: one chart.
-  StatusOr<Atlas> grid = atlas_of("disk/grid.off");
+  // A flat disc under the default limits: one chart (a 12 x 12 grid of squares, each split in two).
+  PolygonMesh flat;
+  for (int j = 0; j <= 12; ++j)
+    for (int i = 0; i <= 12; ++i) flat.positions.push_back({i / 12.0, j / 12.0, 0});
+  for (int j = 0; j < 12; ++j)
+    for (int i = 0; i < 12; ++i) {
+      const int a = j * 13 + i;
+      flat.add_face({a, a + 1, a + 14});
+      flat.add_face({a, a + 14, a + 13});
+    }
+  StatusOr<Atlas> grid = parameterize_atlas(flat, default_options(), AtlasOptions{});
   ASSERT_TRUE(grid.ok()) << grid.status().ToString();
   EXPECT_EQ(grid->charts, 1);
 }
 
 TEST(AtlasCharts, MaxChartsStopsDistortionSplits) {
-  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/torus.obj");
+  StatusOr<io::MeshFile> f = read_corpus("closed/torus.obj");
   ASSERT_TRUE(f.ok());
   AtlasOptions strict;
   strict.charts.max_angle_error = 0.001;  // demands splits everywhere
@@ -354,7 +368,7 @@ TEST(AtlasStatsJson, TopLevelKeysDescribeTheWhole) {
 }
 
 TEST(AtlasIo, ObjWritesOneVtPerChartCorner) {
-  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/sphere.obj");
+  StatusOr<io::MeshFile> f = read_corpus("closed/icosphere.obj");
   ASSERT_TRUE(f.ok());
   StatusOr<Atlas> a = parameterize_atlas(f->mesh, default_options(), AtlasOptions{});
   ASSERT_TRUE(a.ok());
@@ -430,7 +444,7 @@ TEST(AtlasIo, AtlasWriterWritesTheRepairedOrientation) {
 }
 
 TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
-  StatusOr<io::MeshFile> disc = io::read_mesh_file(kMeshDir + "/disk/cat_head.obj");
+  StatusOr<io::MeshFile> disc = read_corpus("disk/cat_head.obj");
   ASSERT_TRUE(disc.ok());
   StatusOr<MeshUnwrap> d = unwrap_mesh(disc->mesh, default_options(), AtlasOptions{});
   ASSERT_TRUE(d.ok()) << d.status().ToString();
@@ -438,7 +452,7 @@ TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
   EXPECT_FALSE(d->atlas.has_value());
   EXPECT_EQ(d->disc->uv.size(), disc->mesh.num_vertices());
 
-  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/sphere.obj");
+  StatusOr<io::MeshFile> closed = read_corpus("closed/icosphere.obj");
   ASSERT_TRUE(closed.ok());
   StatusOr<MeshUnwrap> c = unwrap_mesh(closed->mesh, default_options(), AtlasOptions{});
   ASSERT_TRUE(c.ok()) << c.status().ToString();
@@ -465,7 +479,7 @@ TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
 // A cancel at any one of the progress reports of an atlas (repair, charting, the charts' solves,
 // packing) ends it with kCancelled: no stage carries on past a "stop".
 TEST(AtlasCancel, StopAtAnyReportGivesCancelled) {
-  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/bob_small.ply");
+  StatusOr<io::MeshFile> closed = read_corpus("closed/bob_small.ply");
   ASSERT_TRUE(closed.ok());
   int total = 0;
   std::set<Stage> stages;
@@ -494,7 +508,7 @@ TEST(AtlasCancel, LargePackingStopsWithinASecond) {
   // A timing threshold on a 16384^2 packing: Release only (the sanitizer phase sets
   // UNFOLD_SMALL_TESTS; StopAtAnyReportGivesCancelled covers the logic there).
   if (std::getenv("UNFOLD_SMALL_TESTS") != nullptr) GTEST_SKIP() << "timing test (UNFOLD_SMALL_TESTS=1)";
-  StatusOr<io::MeshFile> closed = io::read_mesh_file(kMeshDir + "/closed/bob_small.ply");
+  StatusOr<io::MeshFile> closed = read_corpus("closed/bob_small.ply");
   ASSERT_TRUE(closed.ok());
   AtlasOptions options;
   options.packing.resolution = 16384;
@@ -738,7 +752,7 @@ TEST(AtlasCharts, GrowthStopsAtMaxChartFaces) {
 // Charts laid out through AtlasOptions::run_tasks: in reverse order, or on two threads, the
 // atlas is the one laid out one chart after the other, to the bit.
 TEST(AtlasTasks, SameAtlasWhateverOrderOrThreads) {
-  StatusOr<io::MeshFile> f = io::read_mesh_file(kMeshDir + "/closed/3holes.off");
+  StatusOr<io::MeshFile> f = read_corpus("closed/double-torus.obj");
   ASSERT_TRUE(f.ok()) << f.status().ToString();
   std::vector<TaskRunner> runners;
   int reversed_tasks = 0;

@@ -30,6 +30,10 @@
 #include <thread>
 #include <vector>
 
+#include "../corpus.h"
+
+namespace corpus = unfold::corpus;
+
 extern char** environ;
 
 namespace {
@@ -38,8 +42,8 @@ namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
 const std::string kUnfold = UNFOLD_BIN_DIR "/unfold";
-const std::string kMeshDir = UNFOLD_MESH_DIR;
-const std::string kCatHead = kMeshDir + "/disk/cat_head.obj";
+const std::string kCatHead = corpus::path("disk/cat_head.obj").string();
+const std::string kClosed = corpus::path("closed/icosphere.obj").string();
 constexpr int kRunTimeoutS = 540;  // below ctest's 600 s per test
 constexpr long kSmallTestMaxFaces = 20000;
 
@@ -585,14 +589,14 @@ TEST_F(CliSolve, UnwritableStats) {
 }
 
 TEST_F(CliSolve, ClosedMeshBecomesAnAtlas) {
-  const RunResult r = run({kMeshDir + "/closed/sphere.obj", "-o", path("out.obj")});
+  const RunResult r = run({kClosed, "-o", path("out.obj")});
   ASSERT_EQ(r.code(), 0) << r.describe();
   EXPECT_EQ(check_stats(r.out), "");
   const Json stats = Json::parse(r.out);
   EXPECT_GE(stats["charts"].get<int>(), 2);
   EXPECT_EQ(stats["chart_stats"].size(), stats["charts"].get<std::size_t>());
   // One vt per chart corner: more vt than v (seams), every face f v/vt with vt in range.
-  const std::string input = read_file(kMeshDir + "/closed/sphere.obj");
+  const std::string input = read_file(kClosed);
   const std::string obj = read_file(path("out.obj"));
   const auto vts = obj_statements(obj, "vt");
   EXPECT_EQ(obj_statements(obj, "v").size(), obj_statements(input, "v").size());
@@ -613,7 +617,7 @@ TEST_F(CliSolve, ClosedMeshBecomesAnAtlas) {
     }
   }
   // The atlas options are read (and checked) from --options.
-  const RunResult bad = run({kMeshDir + "/closed/sphere.obj", "-o", path("out2.obj"), "--options",
+  const RunResult bad = run({kClosed, "-o", path("out2.obj"), "--options",
                              R"({"packing": {"resolution": 5}})"});
   EXPECT_EQ(bad.code(), 2) << bad.describe();
   EXPECT_TRUE(contains(bad.err, "options.packing.resolution")) << bad.err;
@@ -670,21 +674,15 @@ TEST_F(CliSolve, ProgressOnlyOnATerminal) {
 // ---------------------------------------------------------------- every file in bad/
 
 std::vector<std::string> bad_meshes() {
-  std::vector<std::string> files;
-  std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(kMeshDir + "/bad", ec)) {
-    if (entry.is_regular_file()) files.push_back(entry.path().filename().string());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
+  return corpus::files("bad");
 }
 
 class CliBadMeshes : public CliTest, public ::testing::WithParamInterface<std::string> {};
 
-TEST_F(CliTest, BadMeshDirectoryIsThere) { EXPECT_FALSE(bad_meshes().empty()) << kMeshDir; }
+TEST_F(CliTest, BadMeshDirectoryIsThere) { EXPECT_GE(bad_meshes().size(), 13u); }
 
 TEST_P(CliBadMeshes, ExitsZeroOrThreeWithoutCrashing) {
-  const fs::path mesh = fs::path(kMeshDir) / "bad" / GetParam();
+  const fs::path mesh = corpus::path("bad/" + GetParam());
   if (small_tests()) {
     const long faces = count_faces(mesh);
     if (faces > kSmallTestMaxFaces) {

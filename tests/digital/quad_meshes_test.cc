@@ -1,4 +1,4 @@
-// Quad meshes of ../shared/meshes/quad through the native quad structure (method.md §1): the
+// Quad meshes of the corpus's quad/ (tests/corpus.h) through the native quad structure (method.md §1): the
 // discs parameterize with zero flips and stats matching an independent recomputation; the
 // closed / multi-boundary ones are refused cleanly until the atlas path exists (issue 5); a quad
 // mesh and its triangulation give comparable distortion.
@@ -11,6 +11,7 @@
 #include <map>
 #include <set>
 
+#include "../corpus.h"
 #include "digital_test_util.h"
 #include "unfold/io/mesh_io.h"
 #include "unfold/parameterize.h"
@@ -128,14 +129,13 @@ void expect_clean_disc_layout(const std::string& name, const PolygonMesh& m) {
 
 TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
   int discs = 0, files = 0;
-  for (const auto& e : fs::directory_iterator(fs::path(UNFOLD_MESH_DIR) / "quad")) {
-    auto file = io::read_mesh_file(e.path().string());
+  for (const std::string& name : corpus::files("quad")) {
+    auto file = io::read_mesh_file(corpus::path("quad/" + name).string());
     ASSERT_TRUE(file.ok()) << file.status().ToString();
     ++files;
     const PolygonMesh& m = file->mesh;
     int chi = 0;
     const int loops = boundary_loops_and_chi(m, &chi);
-    const std::string name = e.path().filename().string();
     if (loops == 1 && chi == 1) {
       ++discs;
       expect_clean_disc_layout(name, m);
@@ -153,7 +153,8 @@ TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
       }
     }
   }
-  EXPECT_EQ(files, 10);
+  // tests/data's 7, and the 4 of the optional corpus's 10 that tests/data does not hold.
+  EXPECT_EQ(files, corpus::optional_present() ? 11 : 7);
   EXPECT_GE(discs, 4);
 }
 
@@ -161,22 +162,27 @@ TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
 // (0, 2); dual structure): comparable distortion, measured on the same triangles. Per mesh, the
 // quad / triangulation angle-error ratio measured (0.889, 1.111, 1.109) within 0.1 either way,
 // and the area ratios' difference within about 20% above the measured one (0.00026, 0.00231,
-// 0.00425).
+// 0.00425). inspired_mesh_quads_Conjugate.off is in the optional corpus only; the in-repository
+// quad disc, Enneper's, has its own test below.
 TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
-  const fs::path dir = fs::path(UNFOLD_MESH_DIR) / "quad";
   struct Expected {
     const char* name;
     double angle_ratio, max_area_difference;
   };
+  int compared = 0;
   for (const Expected& e : {Expected{"inspired_mesh_quads_Conjugate.off", 0.889, 0.0003},
                             Expected{"spot_quadrangulated.obj", 1.111, 0.0028},
                             Expected{"fandisk_quads.off", 1.109, 0.0051}}) {
     const char* name = e.name;
-    auto file = io::read_mesh_file((dir / name).string());
-    ASSERT_TRUE(file.ok());
+    const std::string rel = std::string("quad/") + name;
+    if (!corpus::optional_present() && !corpus::in_repo(rel)) continue;
+    ++compared;
+    auto file = io::read_mesh_file(corpus::path(rel).string());
+    ASSERT_TRUE(file.ok()) << rel;
     // The disc itself, or the curved patch of QuadMeshes.DiscsParameterize... for closed meshes.
-    const PolygonMesh quads = std::string(name).find("inspired") == 0 ? file->mesh
-                                                                      : bfs_patch(file->mesh, file->mesh.num_faces() / 3);
+    int chi = 0;
+    const bool disc = boundary_loops_and_chi(file->mesh, &chi) == 1 && chi == 1;
+    const PolygonMesh quads = disc ? file->mesh : bfs_patch(file->mesh, file->mesh.num_faces() / 3);
     PolygonMesh tris;
     tris.positions = quads.positions;
     for (std::size_t f = 0; f < quads.num_faces(); ++f) {
@@ -198,6 +204,36 @@ TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
     EXPECT_EQ(q->metrics.flipped_faces, 0);
     EXPECT_EQ(t->metrics.flipped_faces, 0);
   }
+  EXPECT_EQ(compared, corpus::optional_present() ? 3 : 2);
+}
+
+// Enneper's surface over a square (tests/data/quad/enneper_quads.obj): (u, v) is isothermal, so a
+// conformal map exists and the conformal preset must come near it, through the quad structure
+// better than through the triangulation (measured: 0.0214 and 0.0406 rad mean angle error).
+// (The default preset, abf_like, stops at the flip barrier here with 0.228 rad: a defect of the
+// default layout on strongly curved quad discs, left to the default-layout work, not pinned.)
+TEST(QuadMeshes, EnneperQuadDiscIsNearlyConformal) {
+  auto file = io::read_mesh_file(corpus::path("quad/enneper_quads.obj").string());
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  const PolygonMesh& quads = file->mesh;
+  PolygonMesh tris;
+  tris.positions = quads.positions;
+  for (std::size_t f = 0; f < quads.num_faces(); ++f) {
+    const int* c = quads.face_begin(f);
+    tris.add_face({c[0], c[1], c[2]});
+    tris.add_face({c[0], c[2], c[3]});
+  }
+  ParameterizeOptions options;
+  ASSERT_TRUE(apply_preset("conformal_natural", &options).ok());
+  auto q = parameterize(quads, options);
+  auto t = parameterize(tris, options);
+  ASSERT_TRUE(q.ok() && t.ok());
+  EXPECT_EQ(q->summary.structure, "quad");
+  std::printf("enneper_quads.obj, conformal_natural: angle error quad %.5f, triangulation %.5f\n",
+              q->metrics.angle_error_mean_rad, t->metrics.angle_error_mean_rad);
+  EXPECT_LT(q->metrics.angle_error_mean_rad, 0.025);
+  EXPECT_LT(q->metrics.angle_error_mean_rad, t->metrics.angle_error_mean_rad);
+  EXPECT_EQ(q->metrics.flipped_faces, 0);
 }
 
 }  // namespace

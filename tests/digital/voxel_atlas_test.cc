@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "../corpus.h"
 #include "gltf_test_util.h"
 #include "unfold/digital.h"
 #include "unfold/voxel/voxel_io.h"
@@ -35,8 +36,8 @@ constexpr std::size_t kSmallTestMaxSurfels = 3000;
 
 std::vector<std::string> vox_models() {
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(fs::path(UNFOLD_MESH_DIR) / "voxel"))
-    if (e.path().extension() == ".vox") names.push_back(e.path().stem().string());
+  for (const std::string& file : corpus::files("voxel", {".vox"}))
+    names.push_back(fs::path(file).stem().string());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -140,7 +141,7 @@ class VoxAtlas : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(VoxAtlas, TexturedGlbWithoutFoldsShowsTheVoxelColours) {
   const std::string name = GetParam();
-  const fs::path input = fs::path(UNFOLD_MESH_DIR) / "voxel" / (name + ".vox");
+  const fs::path input = corpus::path("voxel/" + name + ".vox");
   StatusOr<VoxelModel> model = read_voxel_file(input.string());
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   StatusOr<digital::SurfelMesh> surfels = digital::extract_surfels(model->volume);

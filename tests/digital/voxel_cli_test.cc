@@ -7,6 +7,7 @@
 #include <set>
 #include <sys/wait.h>
 
+#include "../corpus.h"
 #include "digital_test_util.h"
 #include "gltf_test_util.h"
 #include "unfold/voxel/surfel_gltf.h"
@@ -128,9 +129,9 @@ TEST(VoxelCli, BadFilesExit3) {
   gltf::test::write_file(dir / "cut.vol", "X: 4\nY: 4\n");
   const CliRun vol = unfold_cli((dir / "cut.vol").string() + " -o " + (dir / "c.glb").string());
   EXPECT_EQ(vol.rc, 3) << vol.out;
-  const CliRun ext = unfold_cli(std::string(UNFOLD_MESH_DIR) + "/voxel/chr_knight.vox -o " + (dir / "k.off").string());
+  const CliRun ext = unfold_cli(corpus::path("voxel/gate.vox").string() + " -o " + (dir / "k.off").string());
   EXPECT_EQ(ext.rc, 2) << ext.out;
-  const CliRun flag = unfold_cli(std::string(UNFOLD_MESH_DIR) + "/quad/cube.off -o " + (dir / "c.obj").string() + " --open-floor");
+  const CliRun flag = unfold_cli(corpus::path("quad/cube.off").string() + " -o " + (dir / "c.obj").string() + " --open-floor");
   EXPECT_EQ(flag.rc, 2) << flag.out;
 }
 

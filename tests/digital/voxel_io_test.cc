@@ -11,6 +11,7 @@
 #include <random>
 #include <set>
 
+#include "../corpus.h"
 #include "digital_test_util.h"
 #include "vox_test_files.h"
 #include "gltf_test_util.h"
@@ -105,24 +106,39 @@ TEST(Vox, DefaultPaletteWithoutRgba) {
   EXPECT_EQ(p[255], (Rgba{0x11, 0x11, 0x11, 0xff}));
 }
 
-TEST(Vox, SharedModelsReadAsClosedSurfels) {
-  const fs::path dir = fs::path(UNFOLD_MESH_DIR) / "voxel";
+TEST(Vox, CorpusModelsReadAsClosedSurfels) {
   int files = 0;
-  for (const auto& e : fs::directory_iterator(dir)) {
-    if (e.path().extension() != ".vox") continue;
+  for (const std::string& name : corpus::files("voxel", {".vox"})) {
+    const fs::path path = corpus::path("voxel/" + name);
     ++files;
-    auto m = read_voxel_file(e.path().string());
+    auto m = read_voxel_file(path.string());
     ASSERT_TRUE(m.ok()) << m.status().ToString();
     auto s = digital::extract_surfels(m->volume);
     ASSERT_TRUE(s.ok());
-    EXPECT_GT(s->mesh.num_faces(), 100u) << e.path();
+    EXPECT_GT(s->mesh.num_faces(), 100u) << path;
     EXPECT_TRUE(digital::is_digital_surface(s->mesh));
-    EXPECT_EQ(s->multi_edges, 0) << e.path();
-    EXPECT_EQ(digital::testing::manifold_defect(s->mesh), "") << e.path();
-    std::printf("%s: %d model(s), grid %dx%dx%d, %zu surfels, %d multi-edges\n", e.path().filename().c_str(), m->models,
+    EXPECT_EQ(s->multi_edges, 0) << path;
+    EXPECT_EQ(digital::testing::manifold_defect(s->mesh), "") << path;
+    std::printf("%s: %d model(s), grid %dx%dx%d, %zu surfels, %d multi-edges\n", name.c_str(), m->models,
                 m->volume.size[0], m->volume.size[1], m->volume.size[2], s->mesh.num_faces(), s->multi_edges);
   }
-  EXPECT_EQ(files, 4);
+  // tests/data's five, and the four of the optional corpus when it is there.
+  EXPECT_EQ(files, corpus::optional_present() ? 9 : 5);
+}
+
+// The scene graph of tests/data/voxel/scene.vox: a 30 x 10 x 2 plate (600 voxels), the same tree
+// (104 voxels) twice, once turned a quarter about z, and a rock (39), placed by their nTRN frames
+// apart from one another: the merged grid holds all 847, the plate at z -1..0 and the trees up to
+// z 11 (tests/data/make_standins.py works the placement out).
+TEST(Vox, SceneGraphPlacesEveryModel) {
+  auto m = read_voxel_file(corpus::path("voxel/scene.vox").string());
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  EXPECT_EQ(m->models, 4);  // the tree is instanced twice
+  EXPECT_EQ(m->volume.size[0], 30);
+  EXPECT_EQ(m->volume.size[1], 10);
+  EXPECT_EQ(m->volume.size[2], 13);
+  EXPECT_EQ(std::count_if(m->volume.values.begin(), m->volume.values.end(), [](std::uint8_t v) { return v != 0; }),
+            847);
 }
 
 // Every prefix and many random corruptions of a valid file: an error or a valid model, never a
@@ -330,14 +346,14 @@ TEST(SurfelGlb, BakeCentreTexelAndGutter) {
 
 using Clock = std::chrono::steady_clock;
 
-StatusOr<VoxelModel> read_cat() {
-  return read_voxel_file((fs::path(UNFOLD_MESH_DIR) / "voxel" / "chr_cat.vox").string());
+StatusOr<VoxelModel> read_robot() {
+  return read_voxel_file(corpus::path("voxel/robot.vox").string());
 }
 
 // The voxel path stops at any of its progress reports (surfels through the atlas, the bake and
 // the PNG) with kCancelled.
 TEST(VoxelCancel, StopAtAnyReportGivesCancelled) {
-  StatusOr<VoxelModel> model = read_cat();
+  StatusOr<VoxelModel> model = read_robot();
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   auto run = [&](const ProgressCallback& progress) -> Status {
     StatusOr<VoxelUnwrap> unwrap = unwrap_voxels(*model, {}, progress);
@@ -368,7 +384,7 @@ TEST(VoxelCancel, LargeAtlasAndTextureStopWithinASecond) {
   // A timing threshold on a 16384^2 packing: Release only (the sanitizer phase sets
   // UNFOLD_SMALL_TESTS; StopAtAnyReportGivesCancelled covers the logic there).
   if (std::getenv("UNFOLD_SMALL_TESTS") != nullptr) GTEST_SKIP() << "timing test (UNFOLD_SMALL_TESTS=1)";
-  StatusOr<VoxelModel> model = read_cat();
+  StatusOr<VoxelModel> model = read_robot();
   ASSERT_TRUE(model.ok()) << model.status().ToString();
   VoxelUnwrapOptions options;
   options.atlas_resolution_given = true;

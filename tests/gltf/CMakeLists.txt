@@ -28,7 +28,12 @@ target_link_libraries(gltf_fuzz_replay PRIVATE unfold_gltf unfold_warnings)
 # under the fuzzer's limits (UNFOLD_FUZZ_LIMITS: memory and per-input time; the slowest input
 # takes 0.3 s in Release, peak RSS 23 MB) and fails on a missing path or no file.
 set(UNFOLD_FUZZ_LIMITS -rss_limit_mb=2048 -timeout=20)
-add_test(NAME gltf_fuzz_replay COMMAND gltf_fuzz_replay ${UNFOLD_FUZZ_LIMITS} ${UNFOLD_MESH_DIR}/gltf
+# The samples of tests/data, and of the optional corpus when it is there.
+set(UNFOLD_GLTF_SAMPLE_DIRS ${UNFOLD_TEST_DATA}/gltf)
+if(EXISTS ${UNFOLD_MESH_DIR}/gltf)
+  list(APPEND UNFOLD_GLTF_SAMPLE_DIRS ${UNFOLD_MESH_DIR}/gltf)
+endif()
+add_test(NAME gltf_fuzz_replay COMMAND gltf_fuzz_replay ${UNFOLD_FUZZ_LIMITS} ${UNFOLD_GLTF_SAMPLE_DIRS}
                                        ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions)
 set_tests_properties(gltf_fuzz_replay PROPERTIES TIMEOUT 600)
 
@@ -50,6 +55,6 @@ if(UNFOLD_BUILD_FUZZERS)
   add_test(NAME gltf_fuzzer
            COMMAND gltf_fuzzer -max_total_time=${UNFOLD_FUZZ_SECONDS} -seed=1 -max_len=262144
                    ${UNFOLD_FUZZ_LIMITS} ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus
-                   ${UNFOLD_MESH_DIR}/gltf/special ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions)
+                   ${UNFOLD_TEST_DATA}/gltf/special ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions)
   set_tests_properties(gltf_fuzzer PROPERTIES TIMEOUT 300)
 endif()

@@ -13,7 +13,15 @@ namespace unfold::gltf::test {
 namespace {
 
 const std::string kUnfold = UNFOLD_BIN_DIR "/unfold";
-const fs::path kGltf = fs::path(UNFOLD_MESH_DIR) / "gltf";
+// A corpus sample ("Duck/glTF-Binary/Duck.glb"; tests/corpus.h).
+fs::path sample(const std::string& rel) { return corpus::path("gltf/" + rel); }
+
+// Closed samples, each an atlas: the sphere of tests/data, and the Duck of the optional corpus.
+std::vector<fs::path> closed_samples() {
+  std::vector<fs::path> out = {sample("AnimatedMorphSphere/glTF-Binary/AnimatedMorphSphere.glb")};
+  if (corpus::optional_present()) out.push_back(sample("Duck/glTF-Binary/Duck.glb"));
+  return out;
+}
 
 struct CliRun {
   int rc;
@@ -44,15 +52,16 @@ TEST(GltfCli, GlbInGlbOutWithStats) {
 }
 
 TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
-  const fs::path dir = temp_dir("cli_duck");
-  const fs::path src = kGltf / "Duck/glTF-Binary/Duck.glb";
-  ASSERT_TRUE(fs::exists(src)) << src << " missing (the shared mesh fixture)";
-  const CliRun r = run_unfold(src.string() + " -o " + (dir / "duck.glb").string(), dir);
-  ASSERT_EQ(r.rc, 0) << r.err;
-  const Json stats = Json::parse(r.out);
-  EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "parameterized");
-  EXPECT_GE(stats["charts"].get<int>(), 2);
-  EXPECT_EQ(stats["flipped_faces"], 0);  // overlaps: rasterised in tests/atlas/atlas_gltf_test.cc
+  const fs::path dir = temp_dir("cli_closed");
+  for (const fs::path& src : closed_samples()) {
+    ASSERT_TRUE(fs::exists(src)) << src << " missing (the test corpus)";
+    const CliRun r = run_unfold(src.string() + " -o " + (dir / "closed.glb").string(), dir);
+    ASSERT_EQ(r.rc, 0) << src << ": " << r.err;
+    const Json stats = Json::parse(r.out);
+    EXPECT_EQ(stats["meshes"][0]["primitives"][0]["status"], "parameterized") << src;
+    EXPECT_GE(stats["charts"].get<int>(), 2) << src;
+    EXPECT_EQ(stats["flipped_faces"], 0) << src;  // overlaps: rasterised in tests/atlas/atlas_gltf_test.cc
+  }
 }
 
 // The same input and options give the same bytes (the stats embedded in the mesh extras carry
@@ -60,10 +69,10 @@ TEST(GltfCli, NonDiscSamplesBecomeAnAtlasAndExitZero) {
 TEST(GltfCli, SameInputSameBytes) {
   const fs::path dir = temp_dir("cli_same_bytes");
   write_file(dir / "disc.glb", make_disc_glb());
-  const fs::path duck = kGltf / "Duck/glTF-Binary/Duck.glb";
-  ASSERT_TRUE(fs::exists(duck)) << duck << " missing (the shared mesh fixture)";
-  const std::vector<fs::path> inputs{dir / "disc.glb", duck};
-  // The Duck's atlas lays out its charts on 3 threads, then on one: the same bytes.
+  std::vector<fs::path> inputs{dir / "disc.glb", sample("CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb")};
+  for (const fs::path& closed : closed_samples()) inputs.push_back(closed);
+  for (const fs::path& in : inputs) ASSERT_TRUE(fs::exists(in)) << in << " missing (the test corpus)";
+  // The atlases lay out their charts on 3 threads, then on one: the same bytes.
   const char* threads[3] = {"", " --threads 3", " --threads 1"};
   for (const fs::path& in : inputs) {
     std::string bytes[3];
@@ -93,8 +102,8 @@ TEST(GltfCli, ThreadsOptionIsChecked) {
 
 TEST(GltfCli, GltfOutWritesBinAndCopiesImages) {
   const fs::path dir = temp_dir("cli_gltf");
-  const fs::path src = kGltf / "CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf";
-  ASSERT_TRUE(fs::exists(src)) << src << " missing (the shared mesh fixture)";
+  const fs::path src = sample("CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf");
+  ASSERT_TRUE(fs::exists(src)) << src << " missing (the test corpus)";
   const CliRun r = run_unfold(src.string() + " -o " + (dir / "truck.gltf").string(), dir);
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "truck.bin"));
@@ -154,7 +163,7 @@ TEST(GltfCli, UsageAndBadFiles) {
                      " --draco --no-draco",
                  dir);
   EXPECT_EQ(r.rc, 2) << r.err;
-  const std::string obj = std::string(UNFOLD_MESH_DIR) + "/disk/cat_head.obj";
+  const std::string obj = corpus::path("disk/cat_head.obj").string();
   r = run_unfold(obj + " -o " + (dir / "out.obj").string() + " --draco", dir);
   EXPECT_EQ(r.rc, 2) << r.err;
   r = run_unfold(obj + " -o " + (dir / "out.glb").string(), dir);

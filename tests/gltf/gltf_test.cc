@@ -527,8 +527,8 @@ TEST(GltfBadFiles, ClearErrorsNamingTheDefect) {
 }
 
 TEST(GltfBadFiles, CorruptDracoIsAnErrorNotAnEmptyMesh) {
-  const fs::path src = fs::path(UNFOLD_MESH_DIR) / "gltf/Box/glTF-Draco-Binary/Box_Draco.glb";
-  if (!fs::exists(src)) GTEST_SKIP() << src << " missing";
+  const fs::path src = corpus::path("gltf/Box/glTF-Draco-Binary/Box_Draco.glb");
+  ASSERT_TRUE(fs::exists(src)) << src << " missing (the test corpus)";
   std::string bytes = read_file(src);
   ASSERT_TRUE(read_bytes(bytes).ok());
   // Zero the BIN chunk (the Draco data) after its header.

@@ -27,19 +27,20 @@ std::string quote(const std::string& s) {
 
 std::vector<fs::path> sample_files() {
   std::vector<fs::path> out;
-  const fs::path root = fs::path(UNFOLD_MESH_DIR) / "gltf";
-  if (!fs::exists(root)) return out;
-  for (const auto& e : fs::recursive_directory_iterator(root)) {
-    const std::string ext = e.path().extension().string();
-    if (e.is_regular_file() && (ext == ".gltf" || ext == ".glb")) out.push_back(e.path());
-  }
-  std::sort(out.begin(), out.end());
+  for (const std::string& rel : corpus::files("gltf", {".gltf", ".glb"}, /*recursive=*/true))
+    out.push_back(corpus::path("gltf/" + rel));
   return out;
 }
 
 std::string sample_name(const fs::path& path) {
-  const fs::path rel = fs::relative(path, fs::path(UNFOLD_MESH_DIR) / "gltf");
-  std::string s = rel.string();
+  std::string s = path.string();
+  for (const fs::path& root : corpus::roots()) {
+    const std::string prefix = (root / "gltf").string() + "/";
+    if (s.rfind(prefix, 0) == 0) {
+      s = s.substr(prefix.size());
+      break;
+    }
+  }
   for (char& c : s) {
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   }

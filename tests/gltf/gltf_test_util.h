@@ -10,12 +10,14 @@
 
 #include "model.h"
 
+#include "../corpus.h"
+
 namespace unfold::gltf::test {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-// Every .gltf / .glb under UNFOLD_MESH_DIR/gltf (special/ included), sorted.
+// Every .gltf / .glb under the corpus's gltf/ (tests/corpus.h; special/ included), sorted.
 std::vector<fs::path> sample_files();
 // A readable test name for a sample path ("Duck_glTF_Draco_Duck_gltf").
 std::string sample_name(const fs::path& path);

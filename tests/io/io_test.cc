@@ -18,14 +18,18 @@
 
 #include "unfold/io/mesh_io.h"
 
+#include "../corpus.h"
+
 namespace unfold::io {
 namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kMeshDir = UNFOLD_MESH_DIR;
+// A corpus file ("disk/face.obj"; tests/corpus.h): tests/data's, or the optional corpus's.
+std::string MeshPath(const std::string& rel) { return corpus::path(rel).string(); }
 
-std::string MeshPath(const std::string& rel) { return kMeshDir + "/" + rel; }
+// False for a file of the optional corpus when that corpus is absent (the case is skipped).
+bool Have(const std::string& rel) { return corpus::in_repo(rel) || corpus::optional_present(); }
 
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -138,13 +142,10 @@ TEST(IoMeshSet, EveryPolygonFileReads) {
   int files = 0;
   for (const char* folder :
        {"disk", "closed", "boundary_multi", "multi_component", "quad", "bad"}) {
-    const fs::path dir = fs::path(kMeshDir) / folder;
-    ASSERT_TRUE(fs::is_directory(dir)) << dir;
-    for (const auto& entry : fs::directory_iterator(dir)) {
-      const std::string ext = entry.path().extension().string();
-      if (ext != ".obj" && ext != ".off" && ext != ".ply") continue;
+    ASSERT_TRUE(fs::is_directory(corpus::in_repo_root() / folder)) << folder;
+    for (const std::string& name : corpus::files(folder, corpus::mesh_extensions())) {
       ++files;
-      const std::string path = entry.path().string();
+      const std::string path = MeshPath(std::string(folder) + "/" + name);
       StatusOr<MeshFile> file = read_mesh_file(path);
       if (std::string(folder) == "bad") {
         if (!file.ok()) {
@@ -159,13 +160,14 @@ TEST(IoMeshSet, EveryPolygonFileReads) {
       ExpectWellFormed(file->mesh, path);
     }
   }
-  EXPECT_GE(files, 50);
+  EXPECT_GE(files, corpus::optional_present() ? 60 : 35);
 }
 
-// Every OBJ / OFF / PLY row of MANIFEST.md: V, F and the face-size histogram match.
-TEST(IoMeshSet, CountsMatchManifest) {
-  std::ifstream manifest(MeshPath("MANIFEST.md"));
-  ASSERT_TRUE(manifest) << "MANIFEST.md missing";
+// Every OBJ / OFF / PLY row of tests/data/README.md (and of the optional corpus's MANIFEST.md):
+// V, F and the face-size histogram match.
+int CheckManifest(const fs::path& manifest_path, const fs::path& root, int v_column) {
+  std::ifstream manifest(manifest_path);
+  EXPECT_TRUE(manifest) << manifest_path << " missing";
   std::string line;
   int checked = 0;
   while (std::getline(manifest, line)) {
@@ -174,7 +176,7 @@ TEST(IoMeshSet, CountsMatchManifest) {
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, '|')) cells.push_back(cell);
-    if (cells.size() < 8) continue;
+    if (static_cast<int>(cells.size()) < v_column + 3) continue;
     auto trim = [](std::string s) {
       s.erase(0, s.find_first_not_of(" `"));
       s.erase(s.find_last_not_of(" `") + 1);
@@ -183,25 +185,36 @@ TEST(IoMeshSet, CountsMatchManifest) {
     const std::string name = trim(cells[1]);
     const std::string ext = fs::path(name).extension().string();
     if (ext != ".obj" && ext != ".off" && ext != ".ply") continue;
-    const long expected_v = std::strtol(trim(cells[5]).c_str(), nullptr, 10);
-    const long expected_f = std::strtol(trim(cells[6]).c_str(), nullptr, 10);
+    const long expected_v = std::strtol(trim(cells[v_column]).c_str(), nullptr, 10);
+    const long expected_f = std::strtol(trim(cells[v_column + 1]).c_str(), nullptr, 10);
     std::map<int, int> expected_hist;
-    std::stringstream hs(trim(cells[7]));
+    std::stringstream hs(trim(cells[v_column + 2]));
     std::string item;
     while (std::getline(hs, item, ',')) {
       const std::size_t colon = item.find(':');
-      ASSERT_NE(colon, std::string::npos) << line;
+      EXPECT_NE(colon, std::string::npos) << line;
+      if (colon == std::string::npos) return checked;
       expected_hist[std::atoi(item.substr(0, colon).c_str())] =
           std::atoi(item.substr(colon + 1).c_str());
     }
-    StatusOr<MeshFile> file = read_mesh_file(MeshPath(name));
-    ASSERT_TRUE(file.ok()) << name << ": " << file.status().ToString();
+    StatusOr<MeshFile> file = read_mesh_file((root / name).string());
+    EXPECT_TRUE(file.ok()) << name << ": " << file.status().ToString();
+    if (!file.ok()) continue;
     EXPECT_EQ(static_cast<long>(file->mesh.num_vertices()), expected_v) << name;
     EXPECT_EQ(static_cast<long>(file->mesh.num_faces()), expected_f) << name;
     EXPECT_EQ(FaceHistogram(file->mesh), expected_hist) << name;
     ++checked;
   }
-  EXPECT_GE(checked, 55);
+  return checked;
+}
+
+TEST(IoMeshSet, CountsMatchManifest) {
+  // tests/data/README.md: | file | source | licence | V | F | faces | ...
+  EXPECT_GE(CheckManifest(corpus::in_repo_root() / "README.md", corpus::in_repo_root(), 4), 35);
+  // MANIFEST.md: | file | source | path | licence | V (used) | F | faces | ...
+  if (corpus::optional_present()) {
+    EXPECT_GE(CheckManifest(fs::path(UNFOLD_MESH_DIR) / "MANIFEST.md", UNFOLD_MESH_DIR, 5), 55);
+  }
 }
 
 TEST(IoMeshSet, ExplicitCounts) {
@@ -221,6 +234,7 @@ TEST(IoMeshSet, ExplicitCounts) {
       {"quad/cube.off", 8, 6, MeshFormat::kOff},
   };
   for (const Case& c : cases) {
+    if (!Have(c.path)) continue;
     StatusOr<MeshFile> file = read_mesh_file(MeshPath(c.path));
     ASSERT_TRUE(file.ok()) << c.path << ": " << file.status().ToString();
     EXPECT_EQ(file->format, c.format) << c.path;
@@ -243,6 +257,7 @@ TEST(IoMeshSet, ExplicitCounts) {
 }
 
 TEST(IoMeshSet, LargeObjReadsFast) {
+  if (!Have("closed/kitten_hires.obj")) GTEST_SKIP() << "kitten_hires.obj is in the optional corpus only";
   const auto start = std::chrono::steady_clock::now();
   StatusOr<MeshFile> file = read_mesh_file(MeshPath("closed/kitten_hires.obj"));
   const double seconds =
@@ -578,7 +593,8 @@ TEST(ObjWrite, InterleavedObjectsGetTexcoordsBeforeTheirFaces) {
 }
 
 TEST(ObjWrite, RoundTripRealFiles) {
-  for (const char* name : {"disk/face.obj", "closed/spot.obj", "quad/suzanne.obj"}) {
+  for (const char* name : {"disk/face.obj", "closed/spot.obj", "quad/suzanne.obj", "quad/box.obj"}) {
+    if (!Have(name)) continue;
     StatusOr<MeshFile> file = read_mesh_file(MeshPath(name));
     ASSERT_TRUE(file.ok()) << name;
     const std::vector<Vec2d> uv = SomeUv(file->mesh);
@@ -840,7 +856,9 @@ TEST(IoFuzz, TruncatedAndFlippedFilesNeverCrash) {
   std::vector<std::pair<std::string, std::string>> inputs;  // bytes, hint
   for (const char* name :
        {"closed/bob_small.ply", "quad/cube.off", "disk/2triangles.off",
-        "multi_component/platonic_shelf.obj", "quad/dodecahedron_poly.obj", "disk/planexy.off"}) {
+        "multi_component/platonic_shelf.obj", "quad/dodecahedron_poly.obj", "disk/planexy.off",
+        "quad/hole_capsule.off", "disk/cat_head.obj"}) {
+    if (!Have(name)) continue;
     inputs.emplace_back(ReadBytes(MeshPath(name)), name);
   }
   {

@@ -6,7 +6,7 @@ find_program(UNFOLD_JQ jq)
 if(TARGET unfold-server AND UNFOLD_CURL AND UNFOLD_JQ)
   add_test(NAME server_test
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server_test.sh $<TARGET_FILE:unfold-server>
-                   ${CMAKE_SOURCE_DIR} ${UNFOLD_MESH_DIR} $<TARGET_FILE:unfold-client-example>)
+                   ${CMAKE_SOURCE_DIR} ${UNFOLD_TEST_DATA} $<TARGET_FILE:unfold-client-example>)
   set_tests_properties(server_test PROPERTIES TIMEOUT 300)
 else()
   message(STATUS "server_test skipped (needs the unfold-server target, curl and jq)")
@@ -24,7 +24,7 @@ if(TARGET unfold-server AND Python3_Interpreter_FOUND)
   endif()
   add_test(NAME hostile_test
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.py
-                   $<TARGET_FILE:unfold-server> ${UNFOLD_MESH_DIR} ${UNFOLD_HOSTILE_ARGS})
+                   $<TARGET_FILE:unfold-server> ${UNFOLD_TEST_DATA} ${UNFOLD_HOSTILE_ARGS})
   set_tests_properties(hostile_test PROPERTIES TIMEOUT 600)
 endif()
 

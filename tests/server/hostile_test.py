@@ -319,10 +319,10 @@ def test_voxel_bomb():
 
 # ------------------------------------------------------------------------- 5. timeouts, cancel
 def test_packing_resolution():
-    cat_vox = os.path.join(MESHES, "voxel", "chr_cat.vox")
+    cat_vox = os.path.join(MESHES, "voxel", "robot.vox")
     options = '{"packing":{"resolution":16384,"padding":64}}'
     srv = Server("--workers", "1", "--job-timeout-s", "2")
-    status, resp = submit(srv.port, read(cat_vox), "chr_cat.vox", options=options)
+    status, resp = submit(srv.port, read(cat_vox), "robot.vox", options=options)
     check("packing 16384: accepted under the default budget", status == 202, str(status))
     if status == 202:
         job_id = json.loads(body_of(resp))["id"]
@@ -337,7 +337,7 @@ def test_packing_resolution():
     srv.stop()
     # DELETE while it runs frees the worker within a second.
     srv = Server("--workers", "1")
-    status, resp = submit(srv.port, read(cat_vox), "chr_cat.vox", options=options)
+    status, resp = submit(srv.port, read(cat_vox), "robot.vox", options=options)
     if status == 202:
         job_id = json.loads(body_of(resp))["id"]
         deadline = time.time() + 20
@@ -355,7 +355,7 @@ def test_packing_resolution():
     srv.stop()
     # A texture alone over the budget is refused before any work.
     srv = Server("--workers", "1", "--max-job-memory-mb", "1024")
-    status, resp = submit(srv.port, read(cat_vox), "chr_cat.vox", options=options)
+    status, resp = submit(srv.port, read(cat_vox), "robot.vox", options=options)
     doc = json.loads(body_of(resp) or b"{}")
     check("packing 16384 over a 1 GiB budget: 422 naming packing.resolution",
           status == 422 and doc.get("key") == "packing.resolution", "%s %s" % (status, doc))
@@ -643,13 +643,13 @@ def test_bodies():
     rng = random.Random(16)
     seeds = {
         "obj": ("cat_head.obj", read(CAT), None),
-        "off": ("grid.off", read(os.path.join(MESHES, "disk", "grid.off")), None),
+        "off": ("cube.off", read(os.path.join(MESHES, "quad", "cube.off")), None),
         "ply": ("lego.ply", read(os.path.join(MESHES, "disk", "lego.ply")), None),
         "glb": ("Box.glb", read(os.path.join(MESHES, "gltf", "Box", "glTF-Binary", "Box.glb")), None),
         "gltf": ("Box.gltf", gltf_embedded(os.path.join(MESHES, "gltf", "Box", "glTF-Binary", "Box.glb")), None),
         "draco": ("Box_Draco.glb", read(os.path.join(MESHES, "gltf", "Box", "glTF-Draco-Binary",
                                                      "Box_Draco.glb")), "draco"),
-        "vox": ("chr_knight.vox", read(os.path.join(MESHES, "voxel", "chr_knight.vox")), None),
+        "vox": ("gate.vox", read(os.path.join(MESHES, "voxel", "gate.vox")), None),
     }
     per_format = 1000 if not QUICK else 40
     worst = (0.0, "")

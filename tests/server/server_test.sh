@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Integration test of unfold-server: starts the real binary on a free loopback port (--port 0,
 # the port read back from the "listening" log line) and talks to it with real curl.
-#   server_test.sh SERVER_BIN SOURCE_DIR MESH_DIR [CPP_CLIENT_BIN]
+#   server_test.sh SERVER_BIN SOURCE_DIR MESH_DIR [CPP_CLIENT_BIN]   (MESH_DIR: tests/data)
 # Self-terminating: every curl has a timeout, every poll a deadline, and the servers are killed
 # (by their pid) on exit.
 set -uo pipefail
@@ -25,6 +25,12 @@ check() {  # check NAME EXPECTED ACTUAL
 CURL=(curl -sS --max-time 20)
 CAT="$MESHES/disk/cat_head.obj"
 BIG="$MESHES/disk/maze.obj"
+# A flat OFF disc: a 12 x 12 grid of squares, each split in two (169 vertices).
+GRID="$WORK/grid.off"
+awk 'BEGIN { n = 12; print "OFF"; print (n + 1) * (n + 1), 2 * n * n, 0
+  for (j = 0; j <= n; j++) for (i = 0; i <= n; i++) print i / n, j / n, 0
+  for (j = 0; j < n; j++) for (i = 0; i < n; i++) { a = j * (n + 1) + i
+    print 3, a, a + 1, a + n + 2; print 3, a, a + n + 2, a + n + 1 } }' >"$GRID"
 # A slow job (for cancel / queue / shutdown tests): many L-BFGS iterations on the largest disc.
 SLOW_OPTIONS='{"solver": {"algorithm": "lbfgs", "max_iterations": 100000, "tolerance": 1e-15}}'
 
@@ -156,13 +162,13 @@ check "events: final job event" "true" "$(grep '^data: ' "$WORK/body" | tail -1 
 
 # Raw body with a Content-Type and options in the query; OFF input gives an OBJ result.
 request POST "$BASE/v1/jobs?options=%7B%22preset%22%3A%22lscm%22%7D" \
-  -H "Content-Type: model/x-off" --data-binary "@$MESHES/disk/grid.off"
+  -H "Content-Type: model/x-off" --data-binary "@$GRID"
 check "raw submit: 202" 202 "$STATUS"
 RAW_ID="$(jq -r .id <<<"$BODY")"
 wait_final "$BASE" "$RAW_ID" 20
 check "raw job succeeded" succeeded "$JOB_STATUS"
 request GET "$BASE/v1/jobs/$RAW_ID/result"
-check "raw result: obj with vt" 145 "$(grep -c '^vt ' "$WORK/body")"
+check "raw result: obj with vt" 169 "$(grep -c '^vt ' "$WORK/body")"
 
 # Synchronous.
 request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary "@$CAT"
@@ -263,9 +269,10 @@ request POST "$BASE/v1/parameterize" -H "Content-Type: model/gltf+json" --data-b
 check "raw gltf (sync): model/gltf+json" "model/gltf+json" "$CTYPE"
 cp "$WORK/body" "$WORK/raw_out.gltf"; gltf_valid "raw gltf (sync)" "$WORK/raw_out.gltf"
 
-# Samples: Box and Duck (closed: each becomes an atlas, as in the CLI), Draco inside a GLB, a
-# Draco .gltf with its .bin and texture as further parts.
-for sample in Box/glTF-Binary/Box.glb Duck/glTF-Binary/Duck.glb Box/glTF-Draco-Binary/Box_Draco.glb; do
+# Samples: Box and a morphing sphere (closed: each becomes an atlas, as in the CLI), Draco inside
+# a GLB, a Draco .gltf with its .bin and texture as further parts.
+for sample in Box/glTF-Binary/Box.glb AnimatedMorphSphere/glTF-Binary/AnimatedMorphSphere.glb \
+              Box/glTF-Draco-Binary/Box_Draco.glb; do
   name="$(basename "$sample")"
   request POST "$BASE/v1/parameterize" -F "mesh=@$GLTF/$sample"
   check "$name (sync): 200" 200 "$STATUS"
@@ -298,8 +305,9 @@ PY
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/points.gltf"
 expect_problem "points-only glTF" 422
 check "points-only glTF: says why" "gltf: the asset has no triangles" "$(jq -r .detail <<<"$BODY")"
-DUCK="$GLTF/Duck/glTF-Draco"
-request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+TRUCK="$GLTF/CesiumMilkTruck/glTF-Draco"
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
+  -F "texture=@$TRUCK/CesiumMilkTruck.png"
 check "Draco .gltf + parts: 202" 202 "$STATUS"
 sid="$(jq -r .id <<<"$BODY")"
 wait_final "$BASE" "$sid" 20
@@ -310,12 +318,13 @@ check "Draco .gltf + parts: result is one file" true "$(jq '[.buffers[].uri, .im
 cp "$WORK/body" "$WORK/duck_out.gltf"; gltf_valid "Draco .gltf + parts (async)" "$WORK/duck_out.gltf"
 request GET "$BASE/v1/jobs/$sid/result?format=glb"
 cp "$WORK/body" "$WORK/duck_out.glb"; gltf_valid "Draco .gltf + parts -> glb" "$WORK/duck_out.glb"
-request POST "$BASE/v1/parameterize" -F "mesh=@$DUCK/Duck.gltf" -F "buffer=@$DUCK/Duck.bin" -F "texture=@$DUCK/DuckCM.png"
+request POST "$BASE/v1/parameterize" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
+  -F "texture=@$TRUCK/CesiumMilkTruck.png"
 check "Draco .gltf + parts (sync): 200" 200 "$STATUS"
 cp "$WORK/body" "$WORK/duck_sync.gltf"; gltf_valid "Draco .gltf + parts (sync)" "$WORK/duck_sync.gltf"
-request POST "$BASE/v1/jobs" -F "mesh=@$DUCK/Duck.gltf" -F "texture=@$DUCK/DuckCM.png"
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "texture=@$TRUCK/CesiumMilkTruck.png"
 expect_problem ".gltf without its .bin part" 422
-check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("Duck.bin")' <<<"$BODY")"
+check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("0.bin")' <<<"$BODY")"
 
 # Disc assets through the Draco and external-file paths, parameterized.
 if [[ -x "$CLI" ]]; then
@@ -370,7 +379,7 @@ expect_problem "broken glTF JSON" 422
 
 # ---------------------------------------------------------------- atlas (OBJ / OFF / PLY not a disc)
 # A closed OBJ gets the CLI's atlas: charts packed into [0,1]^2, one vt per chart corner.
-SPHERE="$MESHES/closed/sphere.obj"  # 760 faces, genus 0
+SPHERE="$MESHES/closed/icosphere.obj"  # 1,280 faces, genus 0
 uv_in_unit() {  # uv_in_unit FILE: every vt of an OBJ in [0,1]^2 (and at least one)
   awk '$1 == "vt" { n++; if ($2 < 0 || $2 > 1 || $3 < 0 || $3 > 1) bad++ } END { print (n > 0 && bad == 0) ? "true" : "false" }' "$1"
 }
@@ -467,7 +476,7 @@ check "open_floor on a mesh: key" "options.open_floor" "$(jq -r .key <<<"$BODY")
 # ---------------------------------------------------------------- voxels (.vox / .vol)
 # A small MagicaVoxel model written here (a 4x3x2 block with a 2x1x1 bump, three palette
 # colours): the shared models' atlases take tens of seconds in the sanitizer build.
-# Without UNFOLD_SMALL_TESTS the shared chr_cat.vox is used.
+# Without UNFOLD_SMALL_TESTS tests/data's robot.vox is used.
 VOX="$WORK/block.vox"
 python3 - "$VOX" <<'PY'
 import struct, sys
@@ -481,7 +490,7 @@ palette = [(200, 40, 40, 255), (40, 200, 40, 255), (40, 40, 200, 255)] + [(128, 
 rgba = chunk(b"RGBA", b"".join(struct.pack("<BBBB", *c) for c in palette))
 open(sys.argv[1], "wb").write(b"VOX " + struct.pack("<i", 150) + chunk(b"MAIN", b"", size + xyzi + rgba))
 PY
-if [[ -z "${UNFOLD_SMALL_TESTS:-}" ]]; then VOX="$MESHES/voxel/chr_cat.vox"; fi
+if [[ -z "${UNFOLD_SMALL_TESTS:-}" ]]; then VOX="$MESHES/voxel/robot.vox"; fi
 glb_has_texture() {
   python3 -c '
 import json, struct, sys
@@ -534,12 +543,12 @@ request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/truncated.vol"
 expect_problem "truncated vol" 422
 check "truncated vol: says so" true "$(jq '.detail | startswith("vol: ") and contains("truncated")' <<<"$BODY")"
 # Truncated and empty .vox: 422 naming the defect; the server keeps serving.
-head -c 300 "$MESHES/voxel/chr_cat.vox" >"$WORK/truncated.vox"
+head -c 300 "$MESHES/voxel/robot.vox" >"$WORK/truncated.vox"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.vox"
 expect_problem "truncated vox" 422
 check "truncated vox: invalid-mesh naming the defect" true \
   "$(jq '.type == "urn:unfold:problem:invalid-mesh" and (.detail | startswith("vox: ") and contains("exceed"))' <<<"$BODY")"
-head -c 10 "$MESHES/voxel/chr_cat.vox" >"$WORK/stub.vox"
+head -c 10 "$MESHES/voxel/robot.vox" >"$WORK/stub.vox"
 request POST "$BASE/v1/parameterize" -H "Content-Type: application/octet-stream" --data-binary "@$WORK/stub.vox"
 expect_problem "10-byte vox (raw)" 422
 check "10-byte vox: truncated" true "$(jq '.detail | contains("truncated")' <<<"$BODY")"
@@ -547,7 +556,7 @@ request GET "$BASE/healthz"; check "healthz after the bad uploads" 200 "$STATUS"
 request POST "$BASE/v1/parameterize" -H "Content-Type: model/obj" --data-binary "@$CAT"
 check "a good request after the bad uploads: 200" 200 "$STATUS"
 
-# 20 concurrent jobs (cat_head and woody, alternating): all succeed, each result byte-identical
+# 20 concurrent jobs (cat_head and hemisphere, alternating): all succeed, each result byte-identical
 # to the CLI's. With a thread-safe BLAS (openblas-pthread, linked when installed) the two workers
 # solve side by side by default (--concurrent-solves auto): the jobs must overlap in time.
 POOL="$(grep -m1 '"msg":"listening"' "$WORK/server.log" | jq -c .solver_pool)"
@@ -556,13 +565,13 @@ check "solver pool: concurrent solves exactly when the BLAS is thread-safe" \
   "$(jq .blas.thread_safe <<<"$POOL")" "$(jq .concurrent_solves <<<"$POOL")"
 check "solver pool: reports its malloc settings" true "$(jq '.allocator | has("tuned")' <<<"$POOL")"
 if [[ -x "$CLI" ]]; then
-  WOODY="$MESHES/disk/woody.obj"
+  SECOND="$MESHES/disk/hemisphere.obj"
   # One BLAS thread, as in the server (where the system BLAS is a threaded OpenBLAS).
   OPENBLAS_NUM_THREADS=1 "$CLI" "$CAT" -o "$WORK/cli_0.obj" --quiet >/dev/null
-  OPENBLAS_NUM_THREADS=1 "$CLI" "$WOODY" -o "$WORK/cli_1.obj" --quiet >/dev/null
+  OPENBLAS_NUM_THREADS=1 "$CLI" "$SECOND" -o "$WORK/cli_1.obj" --quiet >/dev/null
   SUBMITS=()
   for i in $(seq 20); do
-    mesh="$CAT"; ((i % 2)) && mesh="$WOODY"
+    mesh="$CAT"; ((i % 2)) && mesh="$SECOND"
     "${CURL[@]}" -o "$WORK/sub$i.json" -F "mesh=@$mesh" "$BASE/v1/jobs" &
     SUBMITS+=($!)
   done
@@ -643,7 +652,7 @@ request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$CAT"
 IDEM_ID="$(jq -r .id <<<"$BODY")"
 request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$CAT"
 check "idempotency: same job" "$IDEM_ID" "$(jq -r .id <<<"$BODY")"
-request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$MESHES/disk/grid.off"
+request POST "$BASE/v1/jobs" -H "Idempotency-Key: k1" -F "mesh=@$GRID"
 expect_problem "idempotency: other payload" 422
 
 # Errors, all problem+json.
@@ -784,7 +793,7 @@ wait_final "$BASE" "$D_ATLAS" 30; wait_final "$BASE" "$D_VOX" 30
 request POST "$BASE/v1/jobs" -F "mesh=@$BIG" -F "options=$SLOW_OPTIONS"
 D_SLOW="$(jq -r .id <<<"$BODY")"
 wait_status "$BASE" "$D_SLOW" running 10 || fail "data-dir: slow job never ran"
-request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/hemisphere.obj" -H "Idempotency-Key: dd1"
 D_QUEUED="$(jq -r .id <<<"$BODY")"
 check "data-dir: job queued behind the slow one" queued "$(jq -r .status <<<"$BODY")"
 kill -KILL "$SERVER_PID"; wait "$SERVER_PID" 2>/dev/null
@@ -813,7 +822,7 @@ check "data-dir: restored atlas job -> obj" true "$(uv_in_unit "$WORK/body")"
 cmp -s "$WORK/d_vox.ply" "$WORK/d_vox2.ply" && pass "data-dir: restored vox job -> ply unchanged" || fail "data-dir: restored vox job -> ply changed"
 request GET "$BASE/v1/jobs/$D_VOX/result"
 check "data-dir: restored vox job: glb result" "model/gltf-binary" "$CTYPE"
-request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/woody.obj" -H "Idempotency-Key: dd1"
+request POST "$BASE/v1/jobs" -F "mesh=@$MESHES/disk/hemisphere.obj" -H "Idempotency-Key: dd1"
 check "data-dir: idempotency key survives" "$D_QUEUED" "$(jq -r .id <<<"$BODY")"
 request GET "$BASE/v1/jobs/$D_QUEUED"
 check "data-dir: queued job queued again" queued "$(jq -r .status <<<"$BODY")"

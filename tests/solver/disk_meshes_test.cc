@@ -1,13 +1,14 @@
-// End-to-end checks of unfold::parameterize on the shared mesh set.
+// End-to-end checks of unfold::parameterize on the test corpus (tests/corpus.h: tests/data, and
+// ${UNFOLD_MESH_DIR} when it exists).
 //
-//  * DiskMeshes/*: every disc in ${UNFOLD_MESH_DIR}/disk x every preset. The solve must finish,
+//  * DiskMeshes/*: every disc in disk/ x every preset. The solve must finish,
 //    every UV must be finite, and the reported metrics must agree with an independent
 //    recomputation written here (Eigen, law of cosines; compute_metrics is never called).
 //    The default preset (abf_like) must also be injective: no flipped and no overlapping faces.
 //    Each case must also stop the way its row of kExpectedOutcomes says (converged, flip
 //    barrier, linear solve, max_iterations), within a slack of the minimum a tight-tolerance
 //    solve reaches, and stay injective where it is injective today.
-//  * BadMeshFiles/*: every file in ${UNFOLD_MESH_DIR}/bad fails cleanly (a message) or maps to
+//  * BadMeshFiles/*: every file in bad/ fails cleanly (a message) or maps to
 //    finite UVs; never a crash.
 //  * BadMeshes.*: hand-built defects with the exact status the API promises.
 //
@@ -44,6 +45,8 @@
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
 
+#include "../corpus.h"
+
 namespace unfold {
 namespace {
 
@@ -68,21 +71,9 @@ double ms_since(Clock::time_point t) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
 
-// Files of `folder` with a mesh extension, sorted (empty when the folder is missing).
+// Files of `folder` in the corpus: meshes, or every file (bad/ holds odd extensions too).
 std::vector<std::string> mesh_files(const std::string& folder, bool any_extension) {
-  std::vector<std::string> out;
-  const fs::path dir = fs::path(UNFOLD_MESH_DIR) / folder;
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return out;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    if (!entry.is_regular_file()) continue;
-    std::string ext = entry.path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-    if (any_extension || ext == ".obj" || ext == ".off" || ext == ".ply")
-      out.push_back(entry.path().filename().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
+  return corpus::files(folder, any_extension ? std::vector<std::string>{} : corpus::mesh_extensions());
 }
 
 // gtest parameter names: alphanumerics and '_' only.
@@ -467,7 +458,7 @@ class DiskMeshes : public ::testing::TestWithParam<DiskParam> {};
 
 TEST_P(DiskMeshes, SolvesAndReportsTrueMetrics) {
   const auto& [file, preset] = GetParam();
-  const std::string path = (fs::path(UNFOLD_MESH_DIR) / "disk" / file).string();
+  const std::string path = corpus::path("disk/" + file).string();
   const auto& read = load(path);
   ASSERT_TRUE(read.ok()) << read.status().ToString();
   const PolygonMesh& mesh = read->mesh;
@@ -545,15 +536,22 @@ INSTANTIATE_TEST_SUITE_P(Shared, DiskMeshes,
                          });
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(DiskMeshes);
 
+// The corpus holds what the suites need: the in-repository discs and bad files always, the 15
+// discs and 14 bad files of the optional corpus when it is there; one expected outcome per disc
+// and preset, and none for a disc that is in neither.
 TEST(DiskMeshSet, IsPresent) {
-  EXPECT_GE(DiskFiles().size(), 15u) << "expected the 15 discs in " << UNFOLD_MESH_DIR << "/disk";
-  EXPECT_EQ(expected_outcomes().size(), DiskFiles().size() * preset_names().size())
-      << "one expected outcome per disc and preset";
+  const bool optional = corpus::optional_present();
+  EXPECT_GE(DiskFiles().size(), optional ? 15u : 6u) << "discs in tests/data/disk (+ UNFOLD_MESH_DIR/disk)";
+  EXPECT_GE(mesh_files("bad", true).size(), optional ? 14u : 13u) << "files in tests/data/bad (+ UNFOLD_MESH_DIR/bad)";
+  for (const std::string& file : DiskFiles())
+    for (const std::string& preset : preset_names())
+      EXPECT_TRUE(expected_outcomes().count({file, preset})) << "no expected outcome for " << file << " x " << preset;
   for (const auto& [key, want] : expected_outcomes()) {
-    EXPECT_TRUE(fs::exists(fs::path(UNFOLD_MESH_DIR) / "disk" / key.first)) << key.first;
+    if (optional || corpus::in_repo("disk/" + key.first)) {
+      EXPECT_TRUE(fs::exists(corpus::path("disk/" + key.first))) << key.first;
+    }
     EXPECT_TRUE(want.layout == "injective" || want.layout == "overlaps" || want.layout == "folds") << want.layout;
   }
-  EXPECT_GE(mesh_files("bad", true).size(), 14u) << "expected the 14 files in " << UNFOLD_MESH_DIR << "/bad";
 }
 
 // The default preset where the area term keeps a large residual (cat_head: A is most of E, and
@@ -561,7 +559,7 @@ TEST(DiskMeshSet, IsPresent) {
 // its steps got small. The minimum is taken without the flip safeguards, to 1e-10, from two
 // starts: it is injective here, so the safeguards must not change it either.
 TEST(DefaultPreset, EndsAtTheMinimumOfALargeResidualDisc) {
-  const auto& read = load((fs::path(UNFOLD_MESH_DIR) / "disk" / "cat_head.obj").string());
+  const auto& read = load(corpus::path("disk/cat_head.obj").string());
   ASSERT_TRUE(read.ok()) << read.status().ToString();
   const PolygonMesh& mesh = read->mesh;
   ParameterizeOptions options;  // abf_like
@@ -595,7 +593,7 @@ class BadMeshFiles : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(BadMeshFiles, FailsCleanlyOrMapsFinite) {
   const std::string file = GetParam();
-  const std::string path = (fs::path(UNFOLD_MESH_DIR) / "bad" / file).string();
+  const std::string path = corpus::path("bad/" + file).string();
   const auto read = io::read_mesh_file(path);
   if (!read.ok()) {
     std::cout << "[bad] " << file << ": read failed: " << read.status().ToString() << std::endl;
