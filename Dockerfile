@@ -1,6 +1,6 @@
 # syntax=docker/dockerfile:1
 # Unfold service image: build with the same install script and CMake commands as the README
-# and CI, run unfold-server as a numeric non-root user on 0.0.0.0:8080.
+# (docs/deployment.md, "Containers") and CI, run unfold-server as a numeric non-root user on 0.0.0.0:8080.
 #   docker build -t unfold . && docker run --rm -p 8080:8080 unfold
 
 FROM debian:bookworm-slim AS build

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Debug build with AddressSanitizer + UndefinedBehaviorSanitizer in build-asan/, and the test
 # suite with the large meshes skipped (UNFOLD_SMALL_TESTS=1).
-#   BUILD_DIR (default build-asan) and JOBS (default 2) can be overridden from the environment.
+#   BUILD_DIR (default build-asan) and JOBS (default 2) can be overridden from the environment, and
+#   UNFOLD_MESH_DIR names the optional larger test corpus (default ../shared/meshes; the suites
+#   run on tests/data alone when that folder does not exist).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -10,7 +12,8 @@ JOBS="${JOBS:-2}"
 cd "$ROOT"
 
 "$ROOT/scripts/install-deps.sh"
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Debug -DUNFOLD_SANITIZE=ON
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Debug \
+  -DUNFOLD_MESH_DIR="${UNFOLD_MESH_DIR:-$ROOT/../shared/meshes}" -DUNFOLD_SANITIZE=ON
 cmake --build "$BUILD_DIR" -j"$JOBS"
 
 export UNFOLD_SMALL_TESTS=1

@@ -39,7 +39,7 @@ TEST_P(AtlasGltf, ValidAtlasPerMesh) {
   const fs::path dir = temp_dir("atlas_" + sample_name(GetParam()));
   const fs::path out = dir / "out.glb";
   // Plain accessors: Draco's 14-bit texcoord quantization (the default for Draco input) moves
-  // UVs by up to 1/16 texel, which can fold needle triangles (a known limit, see the README).
+  // UVs by up to 1/16 texel, which can fold needle triangles (a known limit, see docs/method.md).
   WriteOptions plain;
   plain.draco = DracoOutput::kOff;
   ASSERT_TRUE(write_asset(*asset, out.string(), plain).ok());

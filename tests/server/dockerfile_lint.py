@@ -79,7 +79,8 @@ runtime = stages[-1][2] if stages else []
 
 def cmake_commands(text):
     cmds = []
-    for m in re.finditer(r"cmake\s[^&|;\n]*", text):
+    # A command runs to the end of its line, backslash-newline continuations included.
+    for m in re.finditer(r"cmake\s(?:[^&|;\n\\]|\\\n|\\.)*", text):
         words = shlex.split(m.group(0).replace("\\\n", " "))
         cmds.append(words)
     return cmds

@@ -649,7 +649,7 @@ def test_bodies():
         "gltf": ("Box.gltf", gltf_embedded(os.path.join(MESHES, "gltf", "Box", "glTF-Binary", "Box.glb")), None),
         "draco": ("Box_Draco.glb", read(os.path.join(MESHES, "gltf", "Box", "glTF-Draco-Binary",
                                                      "Box_Draco.glb")), "draco"),
-        "vox": ("gate.vox", read(os.path.join(MESHES, "voxel", "gate.vox")), None),
+        "vox": ("robot.vox", read(os.path.join(MESHES, "voxel", "robot.vox")), None),
     }
     per_format = 1000 if not QUICK else 40
     worst = (0.0, "")

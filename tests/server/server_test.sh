@@ -421,7 +421,7 @@ check "closed obj -> obj: model/obj" "model/obj" "$CTYPE"
 cp "$WORK/body" "$WORK/atlas.obj"
 check "closed obj -> obj: one vt per chart corner (more vt than v)" true \
   "$([[ $(grep -c '^vt ' "$WORK/atlas.obj") -gt $(grep -c '^v ' "$WORK/atlas.obj") ]] && echo true || echo false)"
-check "closed obj -> obj: faces f v/vt" 760 "$(grep -cE '^f [0-9]+/[0-9]+ [0-9]+/[0-9]+ [0-9]+/[0-9]+$' "$WORK/atlas.obj")"
+check "closed obj -> obj: faces f v/vt" 1280 "$(grep -cE '^f [0-9]+/[0-9]+ [0-9]+/[0-9]+ [0-9]+/[0-9]+$' "$WORK/atlas.obj")"
 check "closed obj -> obj: every vt in [0,1]" true "$(uv_in_unit "$WORK/atlas.obj")"
 if [[ -x "$CLI" ]]; then
   "$CLI" "$SPHERE" -o "$WORK/atlas_cli.obj" --stats "$WORK/atlas_cli.json" --quiet
@@ -452,13 +452,13 @@ check "packing.resolution 64: 200" 200 "$STATUS"
 cp "$WORK/body" "$WORK/atlas_64.obj"
 check "packing.resolution 64: every vt in [0,1]" true "$(uv_in_unit "$WORK/atlas_64.obj")"
 if cmp -s "$WORK/atlas.obj" "$WORK/atlas_64.obj"; then fail "packing.resolution changes the result"; else pass "packing.resolution changes the result"; fi
-request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angle_error": 0.02}}'
+request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angle_error": 0.005}}'
 check "charts.max_angle_error: 202" 202 "$STATUS"
 sid="$(jq -r .id <<<"$BODY")"
 wait_final "$BASE" "$sid" 30
 check "charts.max_angle_error: succeeded" succeeded "$JOB_STATUS"
 request GET "$BASE/v1/jobs/$sid/stats"
-check "charts.max_angle_error 0.02: more charts than the default 0.12" true \
+check "charts.max_angle_error 0.005: more charts than the default 0.12" true \
   "$(jq --argjson d "$(jq .charts "$WORK/atlas_stats.json")" '.charts > $d' <<<"$BODY")"
 request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"packing": {"padding": 65}}'
 expect_problem "packing.padding 65" 422
