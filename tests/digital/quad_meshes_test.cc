@@ -158,6 +158,18 @@ TEST(QuadMeshes, DiscsParameterizeAndOthersAreRefusedCleanly) {
   EXPECT_GE(discs, 4);
 }
 
+// Each quad split in two along its diagonal (0, 2).
+PolygonMesh triangulated(const PolygonMesh& quads) {
+  PolygonMesh tris;
+  tris.positions = quads.positions;
+  for (std::size_t f = 0; f < quads.num_faces(); ++f) {
+    const int* c = quads.face_begin(f);
+    tris.add_face({c[0], c[1], c[2]});
+    tris.add_face({c[0], c[2], c[3]});
+  }
+  return tris;
+}
+
 // The same surface as quads (native structure) and as triangles (each quad split along
 // (0, 2); dual structure): comparable distortion, measured on the same triangles. Per mesh, the
 // quad / triangulation angle-error ratio measured (0.889, 1.111, 1.109) within 0.1 either way,
@@ -183,13 +195,7 @@ TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
     int chi = 0;
     const bool disc = boundary_loops_and_chi(file->mesh, &chi) == 1 && chi == 1;
     const PolygonMesh quads = disc ? file->mesh : bfs_patch(file->mesh, file->mesh.num_faces() / 3);
-    PolygonMesh tris;
-    tris.positions = quads.positions;
-    for (std::size_t f = 0; f < quads.num_faces(); ++f) {
-      const int* c = quads.face_begin(f);
-      tris.add_face({c[0], c[1], c[2]});
-      tris.add_face({c[0], c[2], c[3]});
-    }
+    const PolygonMesh tris = triangulated(quads);
     auto q = parameterize(quads, ParameterizeOptions{});
     auto t = parameterize(tris, ParameterizeOptions{});
     ASSERT_TRUE(q.ok() && t.ok()) << name;
@@ -216,13 +222,7 @@ TEST(QuadMeshes, EnneperQuadDiscIsNearlyConformal) {
   auto file = io::read_mesh_file(corpus::path("quad/enneper_quads.obj").string());
   ASSERT_TRUE(file.ok()) << file.status().ToString();
   const PolygonMesh& quads = file->mesh;
-  PolygonMesh tris;
-  tris.positions = quads.positions;
-  for (std::size_t f = 0; f < quads.num_faces(); ++f) {
-    const int* c = quads.face_begin(f);
-    tris.add_face({c[0], c[1], c[2]});
-    tris.add_face({c[0], c[2], c[3]});
-  }
+  const PolygonMesh tris = triangulated(quads);
   ParameterizeOptions options;
   ASSERT_TRUE(apply_preset("conformal_natural", &options).ok());
   auto q = parameterize(quads, options);
