@@ -323,6 +323,50 @@ TEST(GltfDisc, WeldsPrimitivesAndCarriesEveryAttribute) {
   EXPECT_EQ(validate(dir / "embedded.gltf")["errors"], 0);
 }
 
+// A skinned disc (JOINTS_0 / WEIGHTS_0, a skin with inverse bind matrices, morph target too):
+// parameterized, every skinning attribute carried corner by corner through the vertex map, the
+// skin and its matrices unchanged, validator clean.
+TEST(GltfDisc, SkinnedMeshKeepsItsSkin) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("disc_skinned");
+  DiscOptions skinned;
+  skinned.skinned = true;
+  write_file(dir / "skinned.glb", make_disc_glb(skinned));
+  const Json input_report = validate(dir / "skinned.glb");
+  ASSERT_EQ(input_report["errors"], 0) << input_report.dump();
+  // The fixture's only warning is its data-URI texture inside a GLB (the output embeds it).
+  for (const Json& m : input_report["messages"])
+    EXPECT_TRUE(m["severity"] != 1 || m["code"] == "DATA_URI_GLB") << m.dump();
+  StatusOr<Asset> original = read_asset((dir / "skinned.glb").string());
+  ASSERT_TRUE(original.ok()) << original.status().ToString();
+  StatusOr<Asset> asset = read_asset((dir / "skinned.glb").string());
+  StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
+  ASSERT_TRUE(stats.ok()) << stats.status().ToString();
+  for (const char* ext : {".glb", ".gltf"}) {
+    const fs::path out = dir / (std::string("out") + ext);
+    ASSERT_TRUE(write_asset(*asset, out.string()).ok());
+    const Json report = validate(out);
+    EXPECT_EQ(report["errors"], 0) << report.dump();
+    EXPECT_EQ(report["warnings"], 0) << report.dump();
+    StatusOr<Asset> back = read_asset(out.string());
+    ASSERT_TRUE(back.ok()) << back.status().ToString();
+    const tinygltf::Model& in = original->impl().model;
+    const tinygltf::Model& got = back->impl().model;
+    EXPECT_EQ(check_round_trip(in, got, *stats), 2);
+    ASSERT_EQ(got.skins.size(), 1u);
+    EXPECT_EQ(got.skins[0].joints, in.skins[0].joints);
+    EXPECT_EQ(got.skins[0].skeleton, in.skins[0].skeleton);
+    EXPECT_EQ(got.nodes[0].skin, 0);
+    AccessorData x, y;
+    ASSERT_TRUE(read_accessor(in, in.skins[0].inverseBindMatrices, "inverse bind matrices", &x).ok());
+    ASSERT_TRUE(read_accessor(got, got.skins[0].inverseBindMatrices, "inverse bind matrices", &y).ok());
+    EXPECT_EQ(x.bytes, y.bytes);
+    for (const auto& p : got.meshes[0].primitives) {
+      EXPECT_TRUE(p.attributes.count("JOINTS_0") && p.attributes.count("WEIGHTS_0"));
+    }
+  }
+}
+
 TEST(GltfDisc, OverwriteMovesTheOldSetAndUpdatesTheMaterial) {
   UNFOLD_REQUIRE_NODE_TOOLS();
   const fs::path dir = temp_dir("disc_overwrite");

@@ -236,6 +236,25 @@ std::string make_disc_glb(const DiscOptions& o) {
     accessors.push_back({{"bufferView", add_view(start, 4, 34962)}, {"componentType", 5121},
                          {"normalized", true}, {"count", count}, {"type", "VEC3"}});
     attrs["COLOR_0"] = accessors.size() - 1;
+    if (o.skinned) {
+      // JOINTS_0: joints 0 and 1 (ubyte VEC4); WEIGHTS_0: 1 - x and x (float VEC4).
+      start = bin.size();
+      for (int k = 0; k < count; ++k) {
+        const uint8_t second = verts[k][0] == 0 ? 0 : 1;  // weight 0 there: joint 0 (validator)
+        for (uint8_t j : {uint8_t(0), second, uint8_t(0), uint8_t(0)}) put(&bin, j);
+      }
+      accessors.push_back({{"bufferView", add_view(start, 0, 34962)}, {"componentType", 5121},
+                           {"count", count}, {"type", "VEC4"}});
+      attrs["JOINTS_0"] = accessors.size() - 1;
+      start = bin.size();
+      for (int k = 0; k < count; ++k) {
+        const float x = float(verts[k][0]) / (n - 1);
+        for (float weight : {1 - x, x, 0.f, 0.f}) put(&bin, weight);
+      }
+      accessors.push_back({{"bufferView", add_view(start, 0, 34962)}, {"componentType", 5126},
+                           {"count", count}, {"type", "VEC4"}});
+      attrs["WEIGHTS_0"] = accessors.size() - 1;
+    }
     Json prim = {{"attributes", attrs}, {"material", 0}};
     if (!tris.empty()) {
       if (o.index_past_end >= 0 && part == 0) tris[o.index_past_end] = count + 5;
@@ -267,13 +286,26 @@ std::string make_disc_glb(const DiscOptions& o) {
   align(&bin);
   Json mesh = {{"name", "disc"}, {"primitives", prims}};
   if (o.morph_target) mesh["weights"] = {0.5};
+  Json nodes = {{{"mesh", 0}, {"name", "a"}}, {{"mesh", 0}, {"name", "b"}, {"translation", {2, 0, 0}}}};
+  Json skins = Json::array();
+  if (o.skinned) {
+    // Joint 0 at the origin, joint 1 (its child) at x = 1; inverse bind matrices (column-major).
+    const std::size_t start = bin.size();
+    for (float tx : {0.f, -1.f})
+      for (float v : {1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 0.f, 1.f, 0.f, tx, 0.f, 0.f, 1.f}) put(&bin, v);
+    accessors.push_back({{"bufferView", add_view(start, 0, 0)}, {"componentType", 5126}, {"count", 2}, {"type", "MAT4"}});
+    nodes = {{{"mesh", 0}, {"name", "a"}, {"skin", 0}},
+             {{"name", "root joint"}, {"children", {2}}},
+             {{"name", "tip joint"}, {"translation", {1, 0, 0}}}};
+    skins.push_back({{"joints", {1, 2}}, {"skeleton", 1}, {"inverseBindMatrices", accessors.size() - 1}});
+  }
   const std::string png =
       "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8BQDwAEhQGAhKmMIQAAAABJRU5ErkJggg==";
   Json doc = {
       {"asset", {{"version", "2.0"}, {"generator", "unfold gltf_test"}}},
       {"scene", 0},
       {"scenes", {{{"nodes", {0, 1}}}}},
-      {"nodes", {{{"mesh", 0}, {"name", "a"}}, {{"mesh", 0}, {"name", "b"}, {"translation", {2, 0, 0}}}}},
+      {"nodes", nodes},
       {"meshes", {mesh}},
       {"materials", {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}}},
       {"textures", {{{"source", 0}, {"sampler", 0}}}},
@@ -283,6 +315,7 @@ std::string make_disc_glb(const DiscOptions& o) {
       {"bufferViews", views},
       {"buffers", {{{"byteLength", bin.size()}}}},
   };
+  if (!skins.empty()) doc["skins"] = skins;
   std::string json = doc.dump();
   while (json.size() % 4) json += ' ';
   std::string out;

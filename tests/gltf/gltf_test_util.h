@@ -50,11 +50,14 @@ struct DiscOptions {
   bool morph_target = true;   // a sparse POSITION morph target
   bool nan_position = false;  // corrupt one position (for error tests)
   int index_past_end = -1;    // >= 0: this index is set past the vertex count
+  bool skinned = false;       // JOINTS_0 / WEIGHTS_0 on two joints, a skin on the one mesh node
 };
 // A GLB: one mesh (instanced by two nodes) made of two primitives that cover a curved grid
 // (a disc) and duplicate the vertices where they meet; attributes NORMAL, TEXCOORD_0,
 // TEXCOORD_1 (normalized ushort), COLOR_0 (normalized ubyte VEC3: padded stride); primitive 1
-// is not indexed; a textured material (data-URI PNG) on TEXCOORD_0.
+// is not indexed; a textured material (data-URI PNG) on TEXCOORD_0. `skinned`: JOINTS_0 (ubyte,
+// 4-byte stride) and WEIGHTS_0 (float) blending two joints along x, a skin with inverse bind
+// matrices, and one mesh node instead of two (a skinned mesh ignores its node's transform).
 std::string make_disc_glb(const DiscOptions& options = {});
 
 std::string read_file(const fs::path& path);
