@@ -8,8 +8,8 @@
 # sample under gltf/ (-> .glb); every voxel/*.vox (-> .glb).
 # OUTDIR/SHA256SUMS holds, sorted, one line per output file: the mesh written, the exit code
 # (NAME.rc), stderr (NAME.err) and the statistics with every timing key dropped (NAME.stats).
-# Environment: JOBS (default 2) runs side by side; SKIP (default kitten_hires: about 5 minutes
-# alone) is an extended regex of input names left out, '' for none.
+# Environment: JOBS (default 2) runs side by side; SKIP (default none; kitten_hires, the largest,
+# takes about 30 s) is an extended regex of input names to leave out.
 set -euo pipefail
 
 if [[ "${1:-}" == "--one" ]]; then
@@ -48,7 +48,7 @@ BIN="$(realpath "$1")"
 OUT="$2"
 MESHES="$(realpath "${3:-$ROOT/../shared/meshes}")"
 JOBS="${JOBS:-2}"
-SKIP="${SKIP-kitten_hires}"
+SKIP="${SKIP:-}"
 [[ -x "$BIN" ]] || { echo "$BIN: not an executable" >&2; exit 2; }
 [[ -d "$MESHES/disk" ]] || { echo "$MESHES: no disk/ folder" >&2; exit 2; }
 mkdir -p "$OUT"
