@@ -1,20 +1,20 @@
 # unfold_solver: the numerical core. No HTTP, JSON or threads in here.
 add_library(unfold_solver
   src/status.cc
-  src/metrics.cc
-  src/disc_mesh.cc
-  src/conformal_structure.cc
-  src/digital_surface.cc
-  src/digital_normals.cc
-  src/digital_structure.cc
-  src/least_squares.cc
-  src/initialization.cc
-  src/telescoped.cc
+  src/metrics/metrics.cc
+  src/mesh/disc_mesh.cc
+  src/structure/conformal_structure.cc
+  src/digital/digital_surface.cc
+  src/digital/digital_normals.cc
+  src/structure/digital_structure.cc
+  src/minimize/least_squares.cc
+  src/start/initialization.cc
+  src/minimize/telescoped.cc
   src/parameterize.cc
-  src/repair.cc
-  src/charts.cc
-  src/pack.cc
-  src/atlas.cc
+  src/mesh/repair.cc
+  src/atlas/charts.cc
+  src/atlas/pack.cc
+  src/atlas/atlas.cc
   src/unwrap_mesh.cc
 )
 target_include_directories(unfold_solver PUBLIC include PRIVATE src)
@@ -23,4 +23,4 @@ target_link_libraries(unfold_solver
   PRIVATE Eigen3::Eigen OpenMeshCore CHOLMOD::CHOLMOD)
 target_compile_definitions(unfold_solver PRIVATE _USE_MATH_DEFINES)
 # GCC 12 reports a false maybe-uninitialized inside OpenMesh's property containers.
-set_source_files_properties(src/disc_mesh.cc PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
+set_source_files_properties(src/mesh/disc_mesh.cc PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")

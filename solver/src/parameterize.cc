@@ -11,13 +11,13 @@
 #include <set>
 #include <sstream>
 
-#include "conformal_structure.h"
-#include "digital_structure.h"
-#include "disc_mesh.h"
-#include "initialization.h"
-#include "least_squares.h"
-#include "surfel_normals.h"
-#include "telescoped.h"
+#include "structure/conformal_structure.h"
+#include "structure/digital_structure.h"
+#include "mesh/disc_mesh.h"
+#include "start/initialization.h"
+#include "minimize/least_squares.h"
+#include "digital/surfel_normals.h"
+#include "minimize/telescoped.h"
 #include "unfold/digital.h"
 
 namespace unfold {

@@ -5,8 +5,8 @@
 
 #include <vector>
 
-#include "conformal_structure.h"
-#include "disc_mesh.h"
+#include "structure/conformal_structure.h"
+#include "mesh/disc_mesh.h"
 
 namespace unfold::internal {
 

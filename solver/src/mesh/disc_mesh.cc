@@ -1,6 +1,6 @@
 // Validation and the halfedge model (OpenMesh). The paper maps topological discs (§3):
 // here we check that, and say precisely what is wrong otherwise.
-#include "disc_mesh.h"
+#include "mesh/disc_mesh.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "telescoped.h"
+#include "minimize/telescoped.h"
 #include "trace.h"
 
 

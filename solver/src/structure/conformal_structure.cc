@@ -1,7 +1,7 @@
 // Discrete conformal structure, method.md §1 (quads: rho = (v3 - v1) / (v2 - v0) in a local
 // chart, Remark 1), §2 (triangles: one quad per edge through dual points, rho after unfolding
 // the hinge; Remark 6 per-triangle variant) and §3 (boundary vertices of the quad mesh).
-#include "conformal_structure.h"
+#include "structure/conformal_structure.h"
 
 #include <cmath>
 

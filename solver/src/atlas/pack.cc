@@ -3,7 +3,7 @@
 // conservative). Two packers share them: the bitmap (a column-major occupancy bit grid, holes
 // and all) and, for very many charts, the skyline (per column, the first row above everything
 // placed so far).
-#include "pack.h"
+#include "atlas/pack.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,8 +2,8 @@
 // are projected on the plane orthogonal to its estimated normal; the parallelogram obtained
 // gives rho = (p3 - p1) / (p2 - p0) in a chart of that plane (as Remark 1 for quads), its two
 // triangles the areas of A, and the projected edges the lengths of L and L'.
-#include "digital_structure.h"
-#include "tangent_plane.h"
+#include "structure/digital_structure.h"
+#include "structure/tangent_plane.h"
 
 #include <cmath>
 #include <cstdint>

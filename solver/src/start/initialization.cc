@@ -1,4 +1,4 @@
-#include "initialization.h"
+#include "start/initialization.h"
 
 #include <array>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
-#include "least_squares.h"
-#include "telescoped.h"
+#include "minimize/least_squares.h"
+#include "minimize/telescoped.h"
 
 namespace unfold::internal {
 

@@ -1,5 +1,5 @@
 // Charting (atlas.h, stage 2): region growing into disc charts, see charts.h.
-#include "charts.h"
+#include "atlas/charts.h"
 
 #include <algorithm>
 #include <cmath>

@@ -10,8 +10,8 @@
 
 #include <Eigen/SparseCore>
 
-#include "conformal_structure.h"
-#include "least_squares.h"
+#include "structure/conformal_structure.h"
+#include "minimize/least_squares.h"
 
 namespace unfold::internal {
 

@@ -4,7 +4,7 @@
 // minimiser), and an exact solve for linear problems (H with fixed boundary or the Proposition 1
 // constraints). A flip barrier limits every step so no UV triangle changes orientation
 // (the step bound of Smith & Schaefer 2015), starting from a flip-free layout.
-#include "least_squares.h"
+#include "minimize/least_squares.h"
 #include "trace.h"
 
 #include <algorithm>

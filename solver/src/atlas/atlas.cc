@@ -18,11 +18,11 @@
 #include <tuple>
 #include <unordered_map>
 
-#include "charts.h"
-#include "pack.h"
-#include "repair.h"
-#include "surfel_normals.h"
-#include "tangent_plane.h"
+#include "atlas/charts.h"
+#include "atlas/pack.h"
+#include "mesh/repair.h"
+#include "digital/surfel_normals.h"
+#include "structure/tangent_plane.h"
 #include "trace.h"
 #include "unfold/digital.h"
 

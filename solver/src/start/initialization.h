@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "disc_mesh.h"
+#include "mesh/disc_mesh.h"
 #include "unfold/status.h"
 
 namespace unfold::internal {

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <unordered_map>
 
-#include "surfel_normals.h"
+#include "digital/surfel_normals.h"
 #include "unfold/digital.h"
 
 namespace unfold::digital {

@@ -4,7 +4,7 @@
 // breadth-first walk over the edges shared by exactly two faces -> glue the edges whose two faces
 // now agree -> split every vertex into its fans of glued corners (this also splits non-manifold
 // edges, whose faces are not glued) -> check, detaching any face that still breaks manifoldness.
-#include "repair.h"
+#include "mesh/repair.h"
 
 #include <algorithm>
 #include <array>
