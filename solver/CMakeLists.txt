@@ -10,6 +10,10 @@ add_library(unfold_solver
   src/minimize/least_squares.cc
   src/start/initialization.cc
   src/minimize/telescoped.cc
+  src/options.cc
+  src/disc/disc_problem.cc
+  src/disc/start_layout.cc
+  src/disc/fold_safeguard.cc
   src/parameterize.cc
   src/mesh/repair.cc
   src/atlas/charts.cc
