@@ -7,7 +7,16 @@ add_library(unfold_solver
   src/digital/digital_surface.cc
   src/digital/digital_normals.cc
   src/structure/digital_structure.cc
-  src/minimize/least_squares.cc
+  src/energy/problem.cc
+  src/energy/terms.cc
+  src/minimize/cholmod_settings.cc
+  src/minimize/flip_barrier.cc
+  src/minimize/normal_equations.cc
+  src/minimize/complex_preconditioner.cc
+  src/minimize/linear_solve.cc
+  src/minimize/levenberg_marquardt.cc
+  src/minimize/lbfgs.cc
+  src/minimize/minimize.cc
   src/start/initialization.cc
   src/minimize/telescoped.cc
   src/options.cc

@@ -1,4 +1,9 @@
-// Forwards to minimize/least_squares.h for the tests, which include this stage by its old flat name
-// (tests/ reaches into solver/src); new code includes the folder path.
+// Forwards to the problem (energy/) and the minimisers (minimize/) for the tests, which include
+// them by this old flat name (tests/ reaches into solver/src); new code includes the folder path.
 #pragma once
-#include "minimize/least_squares.h"
+#include "energy/problem.h"
+#include "minimize/cholmod_settings.h"
+#include "minimize/complex_preconditioner.h"
+#include "minimize/flip_barrier.h"
+#include "minimize/minimize.h"
+#include "minimize/normal_equations.h"

@@ -13,7 +13,7 @@
 #include "disc/fold_safeguard.h"
 #include "disc/start_layout.h"
 #include "mesh/disc_mesh.h"
-#include "minimize/least_squares.h"
+#include "minimize/minimize.h"
 #include "minimize/telescoped.h"
 #include "structure/conformal_structure.h"
 #include "structure/digital_structure.h"

@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 
 #include "mesh/disc_mesh.h"
-#include "minimize/least_squares.h"
+#include "energy/problem.h"
 #include "structure/conformal_structure.h"
 #include "unfold/parameterize.h"
 #include "unfold/status.h"

@@ -3,25 +3,14 @@
 
 #include <algorithm>
 
+#include "energy/barrier.h"
+#include "minimize/flip_barrier.h"
 #include "start/initialization.h"
 
 namespace unfold::internal {
 
 bool is_folded(const LeastSquaresProblem& problem, const std::vector<cplx>& z, const DiscMesh& mesh) {
   return count_flips(problem, z) > 0 || polyline_self_intersects(z, mesh.boundary);
-}
-
-void add_barrier_blocks(const ConformalStructure& cs, double area_scale, LeastSquaresProblem* p) {
-  for (const auto& tri : p->flip_triangles) {
-    Block b;
-    b.type = BlockType::kBarrier;
-    b.term = kTermBarrier;
-    b.nz = 3;
-    b.var = {tri[0], tri[1], tri[2], 0};
-    const Eigen::Vector3d& a = cs.position3d[tri[0]];
-    b.target = (cs.position3d[tri[1]] - a).cross(cs.position3d[tri[2]] - a).norm() * area_scale;
-    p->blocks.push_back(b);
-  }
 }
 
 // The restart layout is the LSCM start itself when it is injective (it usually is, and it is

@@ -7,16 +7,12 @@
 #include <vector>
 
 #include "disc/disc_problem.h"
+#include "minimize/minimize.h"
 
 namespace unfold::internal {
 
 // True when z flips one of the problem's triangles or the disc's boundary crosses itself.
 bool is_folded(const LeastSquaresProblem& problem, const std::vector<cplx>& z, const DiscMesh& mesh);
-
-// Area barrier on every flip triangle, target = its 3D area times `area_scale` (the UV/3D area
-// ratio of the layout): residual target / area_uv - 1, infinite at a flip. It steers the
-// minimiser away from folds while its weight vanishes.
-void add_barrier_blocks(const ConformalStructure& cs, double area_scale, LeastSquaresProblem* p);
 
 // The restart: from `start` (the start layout) when it is the LSCM one and was not folded, else
 // from a Tutte embedding. Replaces *run (iterations and newton_from over all the runs) and *z,

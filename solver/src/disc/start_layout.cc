@@ -1,6 +1,7 @@
 // Start layouts of one disc parameterization, see start_layout.h.
 #include "disc/start_layout.h"
 
+#include "minimize/minimize.h"
 #include "minimize/telescoped.h"
 #include "start/initialization.h"
 

@@ -1,4 +1,5 @@
 #include "minimize/telescoped.h"
+#include "minimize/cholmod_settings.h"
 #include "trace.h"
 
 

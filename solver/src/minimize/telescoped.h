@@ -11,7 +11,7 @@
 #include <Eigen/SparseCore>
 
 #include "structure/conformal_structure.h"
-#include "minimize/least_squares.h"
+#include "energy/problem.h"
 
 namespace unfold::internal {
 

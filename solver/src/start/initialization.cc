@@ -6,7 +6,7 @@
 #include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
 
-#include "minimize/least_squares.h"
+#include "minimize/minimize.h"
 #include "minimize/telescoped.h"
 
 namespace unfold::internal {
