@@ -26,6 +26,7 @@ add_library(unfold_solver
   src/parameterize.cc
   src/mesh/repair.cc
   src/atlas/charts.cc
+  src/atlas/flatten_chart.cc
   src/atlas/pack.cc
   src/atlas/atlas.cc
   src/unwrap_mesh.cc
