@@ -129,6 +129,298 @@ std::string join_counts(const std::map<std::string, int>& counts) {
   return s;
 }
 
+// Digital surfaces: the smoothed surfel normals, estimated once on the whole repaired object,
+// for the chart grower and for every chart's digital structure (chart_options).
+Status prepare_digital_charts(const PolygonMesh& mesh, const RepairedMesh& r, const ParameterizeOptions& options,
+                              ParameterizeOptions* chart_options_out, ChartGrower* grower_out) {
+  ParameterizeOptions& chart_options = *chart_options_out;
+  ChartGrower& grower = *grower_out;
+  DigitalOptions on_repaired = options.digital;  // face_normals are per input face
+  if (!on_repaired.face_normals.empty()) {
+    if (on_repaired.face_normals.size() != mesh.num_faces())
+      return InvalidArgument("digital.face_normals: " + std::to_string(on_repaired.face_normals.size()) +
+                             " normals for " + std::to_string(mesh.num_faces()) + " faces");
+    on_repaired.face_normals.resize(r.mesh.num_faces());
+    for (std::size_t f = 0; f < r.mesh.num_faces(); ++f)
+      on_repaired.face_normals[f] = options.digital.face_normals[r.face_to_input[f]];
+  }
+  StatusOr<std::vector<Vec3d>> normals_or = internal::resolve_surfel_normals(r.mesh, on_repaired);
+  if (!normals_or.ok()) return normals_or.status();
+  std::vector<Vec3d> normals = std::move(normals_or).value();
+  for (Vec3d& n : normals) {
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    n = len > 0 && std::isfinite(len) ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 1};
+  }
+  chart_options.structure = Structure::kDigital;
+  if (chart_options.digital.min_tangent_cos == DigitalOptions::kAutoTangentCos)
+    chart_options.digital.min_tangent_cos = DigitalOptions::kAtlasTangentCos;
+  if (!options.digital.object_normals || !options.digital.face_normals.empty())
+    chart_options.digital.object_normals = std::make_shared<const digital::SurfelNormalTable>(r.mesh, normals);
+  chart_options.digital.face_normals.clear();  // per input face: charts renumber faces
+  grower.set_face_normals(std::move(normals));
+  return Status::Ok();
+}
+
+// The charts' layouts packed into the atlas (their faces fanned into triangles).
+StatusOr<internal::PackResult> pack_chart_layouts(const RepairedMesh& r, const std::vector<ChartLayout>& charts,
+                                                  const PackingOptions& packing, const internal::PackSearch& search,
+                                                  const ProgressCallback& progress) {
+  std::vector<internal::PackChart> pack_in(charts.size());
+  for (std::size_t i = 0; i < charts.size(); ++i) {
+    const ChartLayout& c = charts[i];
+    pack_in[i].uv = c.uv;
+    const int* corner = c.corners.data();
+    for (int f : c.faces) {
+      const int n = r.mesh.face_size(f);
+      for (int k = 1; k + 1 < n; ++k) pack_in[i].triangles.push_back({corner[0], corner[k], corner[k + 1]});
+      corner += n;
+    }
+  }
+  return internal::pack_charts(pack_in, packing, search, progress);
+}
+
+// Strips cut across their length into pieces that keep their part of the strip's layout (the
+// pieces by each face's UV centroid along the long axis); *trial gets every chart, cut or not.
+// Returns how many charts were added.
+int cut_strips(const RepairedMesh& r, const ChartGrower& grower, const std::vector<ChartLayout>& done, double res,
+               double per_unit, std::vector<ChartLayout>* trial_out) {
+  std::vector<ChartLayout>& trial = *trial_out;
+  int added = 0;
+  for (const ChartLayout& c : done) {
+    const internal::ChartAxis ax = internal::chart_axis(c.uv);
+    const double piece = std::max(kStripPieceAspect * ax.width, kStripPieceFraction * res / per_unit);
+    const int k = static_cast<int>(std::ceil(ax.length / piece - 1e-9));
+    bool cut = c.cuts.empty() && !c.planar && ax.length >= kStripAspect * ax.width &&
+               ax.length * per_unit >= kStripMinFraction * res && k >= 2 && c.faces.size() >= 2 * static_cast<std::size_t>(k);
+    std::vector<std::vector<int>> bins;
+    if (cut) {
+      // By each face's UV centroid along the long axis.
+      double lo = 1e300, hi = -1e300;
+      for (const Vec2d& p : c.uv) {
+        const double x = p[0] * ax.dir[0] + p[1] * ax.dir[1];
+        lo = std::min(lo, x), hi = std::max(hi, x);
+      }
+      bins.resize(k);
+      const int* corner = c.corners.data();
+      for (std::size_t i = 0; i < c.faces.size(); ++i) {
+        const int n = r.mesh.face_size(c.faces[i]);
+        double x = 0;
+        for (int j = 0; j < n; ++j) x += (c.uv[corner[j]][0] * ax.dir[0] + c.uv[corner[j]][1] * ax.dir[1]) / n;
+        corner += n;
+        bins[std::clamp(static_cast<int>((x - lo) / (hi - lo) * k), 0, k - 1)].push_back(static_cast<int>(i));
+      }
+      std::vector<int> faces;
+      for (const auto& b : bins) {
+        faces.clear();
+        for (int i : b) faces.push_back(c.faces[i]);
+        if (b.empty() || !grower.is_disc(faces)) cut = false;
+      }
+    }
+    if (!cut) {
+      trial.push_back(c);
+      continue;
+    }
+    for (std::size_t b = 0; b < bins.size(); ++b) trial.push_back(sub_layout(r, grower.face_areas(), c, bins[b], b == 0));
+    added += k - 1;
+  }
+  return added;
+}
+
+// Wedge UVs on the input mesh: every chart's UVs as packed, each input corner pointing at its
+// wedge's UV, each UV knowing its input vertex (xref). Faces the repair dropped: a duplicate
+// takes its original's UVs; a degenerate face gets its own UVs, all at one point of the atlas
+// (a UV triangle of zero area overlaps nothing).
+void wedge_uvs(const PolygonMesh& mesh, const RepairedMesh& r, const std::vector<ChartLayout>& done,
+               const internal::PackResult& packed, Atlas* atlas_out) {
+  Atlas& atlas = *atlas_out;
+  atlas.charts = static_cast<int>(done.size());
+  atlas.corner_uv.assign(mesh.face_indices.size(), -1);
+  atlas.face_chart.assign(mesh.num_faces(), -1);
+  atlas.face_reversed.assign(mesh.num_faces(), 0);
+  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) atlas.face_reversed[r.face_to_input[f]] = r.reversed[f];
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    const ChartLayout& c = done[i];
+    const int base = static_cast<int>(atlas.uv.size());
+    for (std::size_t k = 0; k < c.vertices.size(); ++k) {
+      atlas.uv.push_back(packed.uv[i][k]);
+      atlas.uv_vertex.push_back(r.vertex_to_input[c.vertices[k]]);
+    }
+    const int* corner = c.corners.data();
+    for (int f : c.faces) {
+      atlas.face_chart[r.face_to_input[f]] = static_cast<int>(i);
+      for (int cc = r.mesh.face_offsets[f]; cc < r.mesh.face_offsets[f + 1]; ++cc)
+        atlas.corner_uv[r.corner_to_input[cc]] = base + *corner++;
+    }
+  }
+  // Faces the repair dropped.
+  std::vector<int> any_uv(mesh.num_vertices(), -1);
+  for (std::size_t i = 0; i < atlas.uv_vertex.size(); ++i)
+    if (any_uv[atlas.uv_vertex[i]] < 0) any_uv[atlas.uv_vertex[i]] = static_cast<int>(i);
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    if (atlas.face_chart[f] >= 0) continue;
+    const int d = r.duplicate_of[f];
+    if (d >= 0) {
+      // Same vertices as face d: reversed like d, and once more if it runs the other way round.
+      const int n = mesh.face_size(f);
+      const int* fv = mesh.face_begin(f);
+      const int* dv = mesh.face_begin(d);
+      int k = 0;
+      while (k < n && fv[k] != dv[0]) ++k;
+      const bool opposite = k < n && n > 2 && fv[(k + 1) % n] != dv[1];
+      atlas.face_reversed[f] = static_cast<char>(atlas.face_reversed[d] ^ (opposite ? 1 : 0));
+    }
+    for (int c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const int v = mesh.face_indices[c];
+      if (d >= 0) {
+        for (int e = mesh.face_offsets[d]; e < mesh.face_offsets[d + 1]; ++e)
+          if (mesh.face_indices[e] == v) atlas.corner_uv[c] = atlas.corner_uv[e];
+      }
+      if (atlas.corner_uv[c] >= 0) continue;
+      Vec2d at{0, 0};
+      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e)
+        if (any_uv[mesh.face_indices[e]] >= 0) {
+          at = atlas.uv[any_uv[mesh.face_indices[e]]];
+          break;
+        }
+      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e) {
+        atlas.corner_uv[e] = static_cast<int>(atlas.uv.size());
+        atlas.uv.push_back(at);
+        atlas.uv_vertex.push_back(mesh.face_indices[e]);
+      }
+      break;
+    }
+  }
+}
+
+// Seams: edges whose two faces lie in different charts, or cut within one, by 3D length.
+double seam_length_ratio(const RepairedMesh& r, const std::vector<ChartLayout>& done, const Atlas& atlas) {
+  std::vector<int> chart_of_repaired(r.mesh.num_faces());
+  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) chart_of_repaired[f] = atlas.face_chart[r.face_to_input[f]];
+  std::vector<char> is_cut(r.mesh.face_indices.size(), 0);
+  for (const ChartLayout& c : done)
+    for (int cc : c.cuts) is_cut[cc] = 1;
+  double all_length = 0, seam_length = 0;
+  for (std::size_t c = 0; c < r.mesh.face_indices.size(); ++c) {
+    const int o = r.opposite[c];
+    if (o >= 0 && o < static_cast<int>(c)) continue;
+    const Vec3d& a = r.mesh.positions[r.mesh.face_indices[c]];
+    const Vec3d& b = r.mesh.positions[r.mesh.face_indices[internal::next_corner(r.mesh, r.corner_face, static_cast<int>(c))]];
+    const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+    all_length += len;
+    if (o >= 0 && (is_cut[c] || chart_of_repaired[r.corner_face[c]] != chart_of_repaired[r.corner_face[o]])) seam_length += len;
+  }
+  return all_length > 0 ? seam_length / all_length : 0;
+}
+
+
+// What the charts' summaries add up to (atlas.chart_stats, the atlas summary's counts and
+// energies) and what the atlas notes report of them.
+struct ChartTally {
+  std::map<std::string, int> terminations;
+  std::set<std::string> notes;
+  int planar = 0, projected = 0;
+};
+
+// Per-chart stats and the merged summary, in chart order.
+ChartTally summarize_charts(const std::vector<ChartLayout>& done, Atlas* atlas_out) {
+  Atlas& atlas = *atlas_out;
+  Summary& summary = atlas.summary;
+  ChartTally tally;
+  std::map<std::string, int>& terminations = tally.terminations;
+  std::set<std::string> algorithms, initializations, structures;
+  std::set<std::string>& notes = tally.notes;
+  int largest = -1;
+  int& planar = tally.planar;
+  int& projected = tally.projected;
+  for (std::size_t i = 0; i < done.size(); ++i) {
+    const ChartLayout& c = done[i];
+    ChartStats st;
+    st.faces = static_cast<int>(c.faces.size());
+    st.area_3d = c.area_3d;
+    st.summary = c.result.summary;
+    st.metrics = c.result.metrics;
+    if (c.planar) {
+      st.summary.algorithm = "planar";
+      st.summary.initialization = "none";
+      st.summary.structure = "face";
+      ++planar;
+    } else if (c.projected) {
+      st.summary.algorithm = "projection";
+      st.summary.initialization = "none";
+      st.summary.structure = "plane";
+      ++projected;
+    } else {
+      const Summary& s = c.result.summary;
+      ++terminations[TerminationName(s.termination)];
+      algorithms.insert(s.algorithm);
+      initializations.insert(s.initialization);
+      structures.insert(s.structure);
+      for (const auto& n : s.notes) notes.insert(n);
+      summary.iterations += s.iterations;
+      summary.unknowns += s.unknowns;
+      auto add = [](EnergyBreakdown* to, const EnergyBreakdown& e) {
+        to->conformal += e.conformal, to->circle += e.circle, to->boundary_length += e.boundary_length;
+        to->edge_length += e.edge_length, to->area += e.area, to->boundary_angle += e.boundary_angle;
+        to->total += e.total;
+      };
+      add(&summary.initial_energy, s.initial_energy);
+      add(&summary.final_energy, s.final_energy);
+      for (const auto& [stage, ms] : s.time_ms)
+        if (stage != "total") summary.time_ms["chart_" + stage] += ms;
+      if (largest < 0 || c.faces.size() > done[largest].faces.size()) largest = static_cast<int>(i);
+    }
+    atlas.chart_stats.push_back(std::move(st));
+  }
+  auto merged = [](const std::set<std::string>& names, const char* none) {
+    return names.empty() ? std::string(none) : names.size() == 1 ? *names.begin() : std::string("mixed");
+  };
+  summary.algorithm = merged(algorithms, "planar");
+  summary.initialization = merged(initializations, "none");
+  summary.structure = merged(structures, "face");
+  summary.termination = largest >= 0 ? done[largest].result.summary.termination : Termination::kLinearSolve;
+  return tally;
+}
+
+// The charts grown on the repaired mesh and, while nearly developable, merged: the merge
+// forest whose roots are the charts to lay out, and how many were grown.
+struct GrownCharts {
+  internal::ChartMerges merges;
+  int grown = 0;
+  internal::MergeParams merging;  // the limits of the merges (the second round keeps max_faces)
+};
+
+StatusOr<GrownCharts> grow_charts(const RepairedMesh& r, bool digital, ChartGrower* grower, ProgressTicker* ticker) {
+  GrownCharts out;
+  internal::ChartMerges& merges = out.merges;
+  internal::MergeParams& merging = out.merging;
+  std::vector<internal::Chart> initial;
+  // Large meshes grow charts of at most a fraction of their faces: each chart's solve grows faster
+  // than its size, and a large chart that overlaps itself is only found out after its screening
+  // solve (the 1M-face torus: 8 grown charts of up to 416k faces, 13 of them or their pieces
+  // split again after screening).
+  internal::ChartingParams charting;
+  if (r.mesh.num_faces() > kLargeMeshFaces) {
+    charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 16, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
+    merging.max_faces = charting.max_chart_faces;
+  }
+  for (auto& faces : grower->segment(charting, ticker)) initial.push_back({std::move(faces), {}});
+  if (ticker->cancelled()) return Cancelled("cancelled while charting");
+  const int grown = out.grown = static_cast<int>(initial.size());
+  // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
+  // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
+  // two charts it was made of.
+  if (!digital) {
+    merges = grower->merge(std::move(initial), merging, {}, ticker);
+    if (ticker->cancelled()) return Cancelled("cancelled while charting");
+  } else {
+    merges.children.assign(initial.size(), {-1, -1});
+    merges.own_cuts.assign(initial.size(), {});
+    for (int k = 0; k < grown; ++k) merges.roots.push_back(k);
+    merges.leaves = std::move(initial);
+  }
+  return out;
+}
+
 }  // namespace
 
 StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOptions& options,
@@ -166,57 +458,13 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                        (options.structure == Structure::kAuto && options.boundary_dual != BoundaryDual::kMidpoint &&
                         digital::is_digital_surface(r.mesh));
   if (digital) {
-    DigitalOptions on_repaired = options.digital;  // face_normals are per input face
-    if (!on_repaired.face_normals.empty()) {
-      if (on_repaired.face_normals.size() != mesh.num_faces())
-        return InvalidArgument("digital.face_normals: " + std::to_string(on_repaired.face_normals.size()) +
-                               " normals for " + std::to_string(mesh.num_faces()) + " faces");
-      on_repaired.face_normals.resize(r.mesh.num_faces());
-      for (std::size_t f = 0; f < r.mesh.num_faces(); ++f)
-        on_repaired.face_normals[f] = options.digital.face_normals[r.face_to_input[f]];
-    }
-    StatusOr<std::vector<Vec3d>> normals_or = internal::resolve_surfel_normals(r.mesh, on_repaired);
-    if (!normals_or.ok()) return normals_or.status();
-    std::vector<Vec3d> normals = std::move(normals_or).value();
-    for (Vec3d& n : normals) {
-      const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-      n = len > 0 && std::isfinite(len) ? Vec3d{n[0] / len, n[1] / len, n[2] / len} : Vec3d{0, 0, 1};
-    }
-    chart_options.structure = Structure::kDigital;
-    if (chart_options.digital.min_tangent_cos == DigitalOptions::kAutoTangentCos)
-      chart_options.digital.min_tangent_cos = DigitalOptions::kAtlasTangentCos;
-    if (!options.digital.object_normals || !options.digital.face_normals.empty())
-      chart_options.digital.object_normals = std::make_shared<const digital::SurfelNormalTable>(r.mesh, normals);
-    chart_options.digital.face_normals.clear();  // per input face: charts renumber faces
-    grower.set_face_normals(std::move(normals));
+    if (Status st = prepare_digital_charts(mesh, r, options, &chart_options, &grower); !st.ok()) return st;
   }
-  std::vector<internal::Chart> initial;
-  // Large meshes grow charts of at most a fraction of their faces: each chart's solve grows faster
-  // than its size, and a large chart that overlaps itself is only found out after its screening
-  // solve (the 1M-face torus: 8 grown charts of up to 416k faces, 13 of them or their pieces
-  // split again after screening).
-  internal::ChartingParams charting;
-  internal::MergeParams merging;
-  if (r.mesh.num_faces() > kLargeMeshFaces) {
-    charting.max_chart_faces = std::max<int>(kLargeMeshFaces / 16, static_cast<int>(r.mesh.num_faces() / kLargeMeshCharts));
-    merging.max_faces = charting.max_chart_faces;
-  }
-  for (auto& faces : grower.segment(charting, &charting_ticker)) initial.push_back({std::move(faces), {}});
-  if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
-  const int grown = static_cast<int>(initial.size());
-  // Merged while nearly developable (not on digital surfaces: their staircase corners carry the
-  // curvature of every voxel step). A merged chart that distorts or folds below falls back to the
-  // two charts it was made of.
-  internal::ChartMerges merges;
-  if (!digital) {
-    merges = grower.merge(std::move(initial), merging, {}, &charting_ticker);
-    if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
-  } else {
-    merges.children.assign(initial.size(), {-1, -1});
-    merges.own_cuts.assign(initial.size(), {});
-    for (int k = 0; k < grown; ++k) merges.roots.push_back(k);
-    merges.leaves = std::move(initial);
-  }
+  StatusOr<GrownCharts> grown_or = grow_charts(r, digital, &grower, &charting_ticker);
+  if (!grown_or.ok()) return grown_or.status();
+  const internal::ChartMerges& merges = grown_or->merges;
+  const internal::MergeParams& merging = grown_or->merging;
+  const int grown = grown_or->grown;
   summary.time_ms["charts"] = ms_since(t);
 
   // Flatten; split what folds (always) or distorts too much (up to max_charts).
@@ -440,18 +688,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // Pack.
   t = Clock::now();
   auto pack_layouts = [&](const std::vector<ChartLayout>& charts, const internal::PackSearch& search) {
-    std::vector<internal::PackChart> pack_in(charts.size());
-    for (std::size_t i = 0; i < charts.size(); ++i) {
-      const ChartLayout& c = charts[i];
-      pack_in[i].uv = c.uv;
-      const int* corner = c.corners.data();
-      for (int f : c.faces) {
-        const int n = r.mesh.face_size(f);
-        for (int k = 1; k + 1 < n; ++k) pack_in[i].triangles.push_back({corner[0], corner[k], corner[k + 1]});
-        corner += n;
-      }
-    }
-    return internal::pack_charts(pack_in, atlas_options.packing, search, progress);
+    return pack_chart_layouts(r, charts, atlas_options.packing, search, progress);
   };
   StatusOr<internal::PackResult> packed = pack_layouts(done, {});
   if (!packed.ok()) return packed.status();
@@ -498,44 +735,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   if (!digital) {
     const double res = atlas_options.packing.resolution, per_unit = packed->texels_per_unit;
     std::vector<ChartLayout> trial;
-    int added = 0;
-    for (const ChartLayout& c : done) {
-      const internal::ChartAxis ax = internal::chart_axis(c.uv);
-      const double piece = std::max(kStripPieceAspect * ax.width, kStripPieceFraction * res / per_unit);
-      const int k = static_cast<int>(std::ceil(ax.length / piece - 1e-9));
-      bool cut = c.cuts.empty() && !c.planar && ax.length >= kStripAspect * ax.width &&
-                 ax.length * per_unit >= kStripMinFraction * res && k >= 2 && c.faces.size() >= 2 * static_cast<std::size_t>(k);
-      std::vector<std::vector<int>> bins;
-      if (cut) {
-        // By each face's UV centroid along the long axis.
-        double lo = 1e300, hi = -1e300;
-        for (const Vec2d& p : c.uv) {
-          const double x = p[0] * ax.dir[0] + p[1] * ax.dir[1];
-          lo = std::min(lo, x), hi = std::max(hi, x);
-        }
-        bins.resize(k);
-        const int* corner = c.corners.data();
-        for (std::size_t i = 0; i < c.faces.size(); ++i) {
-          const int n = r.mesh.face_size(c.faces[i]);
-          double x = 0;
-          for (int j = 0; j < n; ++j) x += (c.uv[corner[j]][0] * ax.dir[0] + c.uv[corner[j]][1] * ax.dir[1]) / n;
-          corner += n;
-          bins[std::clamp(static_cast<int>((x - lo) / (hi - lo) * k), 0, k - 1)].push_back(static_cast<int>(i));
-        }
-        std::vector<int> faces;
-        for (const auto& b : bins) {
-          faces.clear();
-          for (int i : b) faces.push_back(c.faces[i]);
-          if (b.empty() || !grower.is_disc(faces)) cut = false;
-        }
-      }
-      if (!cut) {
-        trial.push_back(c);
-        continue;
-      }
-      for (std::size_t b = 0; b < bins.size(); ++b) trial.push_back(sub_layout(r, grower.face_areas(), c, bins[b], b == 0));
-      added += k - 1;
-    }
+    const int added = cut_strips(r, grower, done, res, per_unit, &trial);
     if (added > 0 && (co.max_charts == 0 || total + added <= co.max_charts)) {
       StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
       if (is_cancelled(repacked)) return repacked.status();
@@ -562,134 +762,13 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
 
   // Wedge UVs on the input mesh.
   t = Clock::now();
-  atlas.charts = static_cast<int>(done.size());
-  atlas.corner_uv.assign(mesh.face_indices.size(), -1);
-  atlas.face_chart.assign(mesh.num_faces(), -1);
-  atlas.face_reversed.assign(mesh.num_faces(), 0);
-  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) atlas.face_reversed[r.face_to_input[f]] = r.reversed[f];
-  for (std::size_t i = 0; i < done.size(); ++i) {
-    const ChartLayout& c = done[i];
-    const int base = static_cast<int>(atlas.uv.size());
-    for (std::size_t k = 0; k < c.vertices.size(); ++k) {
-      atlas.uv.push_back(packed->uv[i][k]);
-      atlas.uv_vertex.push_back(r.vertex_to_input[c.vertices[k]]);
-    }
-    const int* corner = c.corners.data();
-    for (int f : c.faces) {
-      atlas.face_chart[r.face_to_input[f]] = static_cast<int>(i);
-      for (int cc = r.mesh.face_offsets[f]; cc < r.mesh.face_offsets[f + 1]; ++cc)
-        atlas.corner_uv[r.corner_to_input[cc]] = base + *corner++;
-    }
-  }
-  // Faces the repair dropped: a duplicate takes its original's UVs; a degenerate face gets its
-  // own UVs, all at one point of the atlas (a UV triangle of zero area overlaps nothing).
-  std::vector<int> any_uv(mesh.num_vertices(), -1);
-  for (std::size_t i = 0; i < atlas.uv_vertex.size(); ++i)
-    if (any_uv[atlas.uv_vertex[i]] < 0) any_uv[atlas.uv_vertex[i]] = static_cast<int>(i);
-  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-    if (atlas.face_chart[f] >= 0) continue;
-    const int d = r.duplicate_of[f];
-    if (d >= 0) {
-      // Same vertices as face d: reversed like d, and once more if it runs the other way round.
-      const int n = mesh.face_size(f);
-      const int* fv = mesh.face_begin(f);
-      const int* dv = mesh.face_begin(d);
-      int k = 0;
-      while (k < n && fv[k] != dv[0]) ++k;
-      const bool opposite = k < n && n > 2 && fv[(k + 1) % n] != dv[1];
-      atlas.face_reversed[f] = static_cast<char>(atlas.face_reversed[d] ^ (opposite ? 1 : 0));
-    }
-    for (int c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
-      const int v = mesh.face_indices[c];
-      if (d >= 0) {
-        for (int e = mesh.face_offsets[d]; e < mesh.face_offsets[d + 1]; ++e)
-          if (mesh.face_indices[e] == v) atlas.corner_uv[c] = atlas.corner_uv[e];
-      }
-      if (atlas.corner_uv[c] >= 0) continue;
-      Vec2d at{0, 0};
-      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e)
-        if (any_uv[mesh.face_indices[e]] >= 0) {
-          at = atlas.uv[any_uv[mesh.face_indices[e]]];
-          break;
-        }
-      for (int e = mesh.face_offsets[f]; e < mesh.face_offsets[f + 1]; ++e) {
-        atlas.corner_uv[e] = static_cast<int>(atlas.uv.size());
-        atlas.uv.push_back(at);
-        atlas.uv_vertex.push_back(mesh.face_indices[e]);
-      }
-      break;
-    }
-  }
+  wedge_uvs(mesh, r, done, *packed, &atlas);
 
-  // Seams: edges whose two faces lie in different charts, or cut within one, by 3D length.
-  std::vector<int> chart_of_repaired(r.mesh.num_faces());
-  for (std::size_t f = 0; f < r.mesh.num_faces(); ++f) chart_of_repaired[f] = atlas.face_chart[r.face_to_input[f]];
-  std::vector<char> is_cut(r.mesh.face_indices.size(), 0);
-  for (const ChartLayout& c : done)
-    for (int cc : c.cuts) is_cut[cc] = 1;
-  double all_length = 0, seam_length = 0;
-  for (std::size_t c = 0; c < r.mesh.face_indices.size(); ++c) {
-    const int o = r.opposite[c];
-    if (o >= 0 && o < static_cast<int>(c)) continue;
-    const Vec3d& a = r.mesh.positions[r.mesh.face_indices[c]];
-    const Vec3d& b = r.mesh.positions[r.mesh.face_indices[internal::next_corner(r.mesh, r.corner_face, static_cast<int>(c))]];
-    const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
-    all_length += len;
-    if (o >= 0 && (is_cut[c] || chart_of_repaired[r.corner_face[c]] != chart_of_repaired[r.corner_face[o]])) seam_length += len;
-  }
-  atlas.seam_length_ratio = all_length > 0 ? seam_length / all_length : 0;
+  atlas.seam_length_ratio = seam_length_ratio(r, done, atlas);
   atlas.packing_efficiency = packed->efficiency;
 
   // Per-chart stats and the merged summary.
-  std::map<std::string, int> terminations;
-  std::set<std::string> algorithms, initializations, structures, notes;
-  int largest = -1, planar = 0, projected = 0;
-  for (std::size_t i = 0; i < done.size(); ++i) {
-    const ChartLayout& c = done[i];
-    ChartStats st;
-    st.faces = static_cast<int>(c.faces.size());
-    st.area_3d = c.area_3d;
-    st.summary = c.result.summary;
-    st.metrics = c.result.metrics;
-    if (c.planar) {
-      st.summary.algorithm = "planar";
-      st.summary.initialization = "none";
-      st.summary.structure = "face";
-      ++planar;
-    } else if (c.projected) {
-      st.summary.algorithm = "projection";
-      st.summary.initialization = "none";
-      st.summary.structure = "plane";
-      ++projected;
-    } else {
-      const Summary& s = c.result.summary;
-      ++terminations[TerminationName(s.termination)];
-      algorithms.insert(s.algorithm);
-      initializations.insert(s.initialization);
-      structures.insert(s.structure);
-      for (const auto& n : s.notes) notes.insert(n);
-      summary.iterations += s.iterations;
-      summary.unknowns += s.unknowns;
-      auto add = [](EnergyBreakdown* to, const EnergyBreakdown& e) {
-        to->conformal += e.conformal, to->circle += e.circle, to->boundary_length += e.boundary_length;
-        to->edge_length += e.edge_length, to->area += e.area, to->boundary_angle += e.boundary_angle;
-        to->total += e.total;
-      };
-      add(&summary.initial_energy, s.initial_energy);
-      add(&summary.final_energy, s.final_energy);
-      for (const auto& [stage, ms] : s.time_ms)
-        if (stage != "total") summary.time_ms["chart_" + stage] += ms;
-      if (largest < 0 || c.faces.size() > done[largest].faces.size()) largest = static_cast<int>(i);
-    }
-    atlas.chart_stats.push_back(std::move(st));
-  }
-  auto merged = [](const std::set<std::string>& names, const char* none) {
-    return names.empty() ? std::string(none) : names.size() == 1 ? *names.begin() : std::string("mixed");
-  };
-  summary.algorithm = merged(algorithms, "planar");
-  summary.initialization = merged(initializations, "none");
-  summary.structure = merged(structures, "face");
-  summary.termination = largest >= 0 ? done[largest].result.summary.termination : Termination::kLinearSolve;
+  const ChartTally tally = summarize_charts(done, &atlas);
   for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
   summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(grown) + " grown, " +
                           std::to_string(merges.merges + second_merges - unmerged) + " merges kept of " +
@@ -698,11 +777,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                           " splits for distortion, " +
                           std::to_string(split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
                           " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
-                          std::to_string(planar) + " single faces laid flat, " +
-                          std::to_string(projected) + " planar charts projected; " +
+                          std::to_string(tally.planar) + " single faces laid flat, " +
+                          std::to_string(tally.projected) + " planar charts projected; " +
                           std::to_string(merges.cut_merges + second_cut_merges) + " merges along one of several shared runs)");
-  if (terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(terminations));
-  for (const auto& n : notes) summary.notes.push_back(n);
+  if (tally.terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(tally.terminations));
+  for (const auto& n : tally.notes) summary.notes.push_back(n);
   for (const auto& n : packed->notes) summary.notes.push_back(n);
   if (progress && !progress({Stage::kMetrics, summary.iterations, summary.final_energy.total}))
     return Cancelled("cancelled");
