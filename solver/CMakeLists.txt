@@ -27,6 +27,7 @@ add_library(unfold_solver
   src/mesh/repair.cc
   src/atlas/charts.cc
   src/atlas/flatten_chart.cc
+  src/atlas/chart_flattening.cc
   src/atlas/pack.cc
   src/atlas/atlas.cc
   src/unwrap_mesh.cc

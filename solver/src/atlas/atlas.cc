@@ -18,6 +18,7 @@
 #include <tuple>
 #include <unordered_map>
 
+#include "atlas/chart_flattening.h"
 #include "atlas/charts.h"
 #include "atlas/flatten_chart.h"
 #include "atlas/pack.h"
@@ -57,6 +58,7 @@ PolygonMesh split_mesh(const PolygonMesh& mesh, const Atlas& atlas) {
 
 namespace {
 
+using internal::ChartFlattening;
 using internal::ChartGrower;
 using internal::ChartLayout;
 using internal::Flattener;
@@ -65,14 +67,7 @@ using internal::sub_layout;
 using internal::RepairedMesh;
 using Clock = std::chrono::steady_clock;
 
-constexpr double kScreenAreaSlack = 0.1;
 using internal::kPlanarTolerance;  // planar charts are laid out by projection: distortion of its square
-constexpr double kMinAreaScale = 1e-4;
-// A merged chart may be at most this long (packed_extent, at 3D scale) relative to the square
-// root of the mesh's surface area (the side of a square atlas filled to 64% is 1.25 of it),
-// unless it is less than kLongAspect times longer than wide (a plate with its hole).
-constexpr double kMaxExtent = 1.0;
-constexpr double kLongAspect = 2.0;
 // The second, verified merge round only puts charts of at most this fraction of a union's faces
 // into their neighbours (2CylinderEngine at padding 1, with cuts and strips: 0 (no round) ->
 // 1295 charts, packing efficiency 0.576; 0.05 -> 1252, 0.575; 0.1 -> 1207, 0.576; 0.2 -> 1109,
@@ -108,15 +103,6 @@ constexpr std::size_t kLargeMeshCharts = 80;
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-
-// The fields that make two option sets solve the same problem.
-std::tuple<double, double, double, double, double, double, int, int, int, int> options_to_compare(
-    const ParameterizeOptions& o) {
-  const EnergyWeights& w = o.weights;
-  return {w.conformal, w.circle, w.boundary_length, w.edge_length, w.area, w.boundary_angle,
-          static_cast<int>(o.structure), static_cast<int>(o.dual_point), static_cast<int>(o.boundary),
-          static_cast<int>(o.boundary_dual)};
-}
 
 // A trial packing that failed is dropped, one that was cancelled ends the atlas.
 bool is_cancelled(const StatusOr<internal::PackResult>& packed) {
@@ -471,183 +457,17 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   t = Clock::now();
   // Charts are screened with one linear solve (the lscm preset: cheap, and as conformal as the
   // others) so that a chart that must be split does not cost a full nonlinear solve first.
-  // One flattener (its scratch arrays span the mesh) per chart laid out at a time; progress
-  // reports from charts laid out side by side reach the caller one at a time.
-  std::mutex progress_mutex;
-  const ProgressCallback serial_progress =
-      !progress ? ProgressCallback{} : ProgressCallback([&](const Progress& p) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        return progress(p);
-      });
-  auto make_flattener = [&] {
-    return std::make_unique<Flattener>(r, grower, digital, chart_options.digital.min_tangent_cos, serial_progress);
-  };
-  FlattenerPool flatteners(make_flattener);  // the charts laid out as tasks
-  // Single faces and planar charts are laid out without a solve (and without a report): the
-  // tasks tick this, under progress_mutex, so that 18k voxel charts still report every ~50 ms.
-  ProgressTicker chart_ticker(progress, Stage::kCharting);
-  auto chart_tick = [&] {
-    std::lock_guard<std::mutex> lock(progress_mutex);
-    return chart_ticker.tick();
-  };
-  const std::unique_ptr<Flattener> serial_flattener = make_flattener();  // the second round's merges
-  auto run_tasks = [&](const std::vector<std::function<void()>>& tasks) {
-    if (atlas_options.run_tasks && tasks.size() > 1) {
-      atlas_options.run_tasks(tasks);
-    } else {
-      for (const auto& task : tasks) task();
-    }
-  };
   ParameterizeOptions screen_options;
   if (Status s = apply_preset("lscm", &screen_options); !s.ok()) return s;
-  // No screening of digital charts: the lscm preset takes the dual structure, which sees the
-  // staircase.
-  const bool screen = !digital && options_to_compare(chart_options) != options_to_compare(screen_options);
-  double total_area = 0;
-  for (double a : grower.face_areas()) total_area += a;
+  ChartFlattening flattening(r, grower, digital, chart_options, screen_options, atlas_options, progress,
+                             static_cast<int>(merges.roots.size()));
+  const bool screen = flattening.screen();
   const ChartOptions& co = atlas_options.charts;
-  struct Verdict {
-    bool invalid = false, distorted = false;
-  };
-  // Folds, overlaps or slivers make a layout invalid; distortion beyond co (the screening map
-  // gets kScreenAreaSlack more), or a merged chart too long for the atlas, distorted.
-  auto judge = [&](const StatusOr<ChartLayout>& layout, bool screening, bool merged) {
-    Verdict v;
-    v.invalid = !layout.ok();
-    if (!layout.ok()) return v;
-    const Metrics& mt = layout->judged;
-    v.invalid = mt.flipped_faces > 0 || mt.overlapping_faces > 0 || layout->min_area_scale < kMinAreaScale ||
-                layout->copies_meet;
-    // The linear screening map ignores area; the nonlinear presets recover about 0.05-0.1 of
-    // area ratio on the same chart, so screening allows that much more.
-    const double area_limit = std::min(1.0, co.max_area_distortion + (screening ? kScreenAreaSlack : 0.0));
-    v.distorted = mt.angle_error_mean_rad > co.max_angle_error || 1 - mt.area_ratio_mean > area_limit;
-    // A chart too long for the atlas (a strip over roof, hood and front) would bound the packing
-    // scale by itself: taken apart like a distorted one.
-    // (Not a compact one, a plate with its hole: only charts kLongAspect times longer than wide.)
-    if (merged) {
-      const internal::ChartAxis ax = internal::chart_axis(layout->uv);
-      if (ax.length > kMaxExtent * std::sqrt(total_area) && ax.length >= kLongAspect * ax.width) v.distorted = true;
-    }
-    return v;
-  };
-  struct Todo {
-    internal::Chart chart;
-    bool screened = false;
-    int node = -1;  // in the merge forest, -1 for the pieces of a split
-    std::shared_ptr<ChartLayout> screen_layout;  // the screening layout it passed, if any
-  };
-  // Charts that passed their screening solve without the fold safeguard: where the preset's
-  // minimum folds or distorts, the screening layout is kept if it meets the limits itself (on
-  // 2CylinderEngine the safeguard restarts took 0.6 s for 19 charts).
-  if (screen) chart_options.solver.fold_safeguard = false;
-  int total = static_cast<int>(merges.roots.size()), split_distortion = 0, split_invalid = 0, unmerged = 0;
-  // Lays out every chart of `todo` into *done: screening first, then the chart options; a
-  // merged chart (a node of `forest` with children) that fails falls back to its children
-  // (those with a layout in `known`, by node, are taken as they are), any other is split.
-  auto flatten_all = [&](std::deque<Todo> todo, const internal::ChartMerges& forest,
-                         std::unordered_map<int, ChartLayout>* known, std::vector<ChartLayout>* done) -> Status {
-    // A chart not laid out yet gets its screening layout first (a single face needs none).
-    auto screens = [](const Todo& item) { return !item.screened && item.chart.faces.size() > 1; };
-    // In waves: every chart of the queue is laid out (side by side through
-    // AtlasOptions::run_tasks when the caller gives one), then judged in queue order; what the
-    // judging queues, the real solves of screened charts first, is the next wave. The waves,
-    // and so the result, do not depend on how the tasks ran.
-    while (!todo.empty()) {
-      std::vector<Todo> wave(std::make_move_iterator(todo.begin()), std::make_move_iterator(todo.end()));
-      todo.clear();
-      std::vector<std::optional<StatusOr<ChartLayout>>> layouts(wave.size());
-      // Largest charts first, so that side by side no large chart starts last.
-      std::vector<std::size_t> order;
-      for (std::size_t i = 0; i < wave.size(); ++i)
-        if (!(wave[i].node >= 0 && known != nullptr && known->count(wave[i].node))) order.push_back(i);
-      std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-        return wave[a].chart.faces.size() > wave[b].chart.faces.size();
-      });
-      std::vector<std::function<void()>> tasks;
-      for (std::size_t i : order) {
-        const bool screening = screens(wave[i]);
-        tasks.push_back([&, i, screening] {
-          if (!chart_tick()) {
-            layouts[i] = StatusOr<ChartLayout>(Cancelled("cancelled while charting"));
-            return;
-          }
-          FlattenerPool::Lease f = flatteners.lease();
-          layouts[i] = f->flatten(wave[i].chart, screening ? screen_options : chart_options);
-        });
-      }
-      run_tasks(tasks);
-      std::deque<Todo> next;  // queued to the front: the real solves, in wave order
-      for (std::size_t i = 0; i < wave.size(); ++i) {
-        Todo& item = wave[i];
-        if (!layouts[i]) {
-          auto it = known != nullptr ? known->find(item.node) : decltype(known->end()){};
-          if (known == nullptr || it == known->end())
-            return SolverFailed("AtlasOptions::run_tasks returned before running every task");
-          done->push_back(std::move(it->second));
-          known->erase(it);
-          continue;
-        }
-        StatusOr<ChartLayout>& layout = *layouts[i];
-        const std::size_t num_faces = item.chart.faces.size();
-        const bool screening = screens(item);
-        if (!layout.ok() && layout.status().code() == StatusCode::kCancelled) return layout.status();
-        const bool merged = item.node >= 0 && forest.children[item.node][0] >= 0;
-        const Verdict v = judge(layout, screening, merged);
-        // A chart whose screening layout folds is split at once (a merged one taken apart): the
-        // nonlinear solve would have to start from a Tutte embedding (the injectivity safeguard),
-        // and on 2CylinderEngine those layouts cost 4 s for 237 charts and ended at 0.3-1.0 rad
-        // of angle error in 163 of them, split anyway.
-        const bool may_split = num_faces > 1 &&
-                               (v.invalid || (v.distorted && (co.max_charts == 0 || total < co.max_charts)));
-        if (internal::trace_enabled() && may_split && layout.ok())
-          std::fprintf(stderr, "[unfold] %s fail%s: %zu faces, flips %d overlaps %d min_area %.2g angle %.3f area %.3f extent %.2f\n",
-                       screening ? "screen" : "solve", merged ? " merged" : "", num_faces, layout->judged.flipped_faces,
-                       layout->judged.overlapping_faces, layout->min_area_scale, layout->judged.angle_error_mean_rad,
-                       layout->judged.area_ratio_mean, internal::packed_extent(layout->uv) / std::sqrt(total_area));
-        // (Only a layout of the same structure: an explicit "quad" stays quad.)
-        if (may_split && item.screen_layout && layout.ok() &&
-            item.screen_layout->result.summary.structure == layout->result.summary.structure) {
-          const Verdict sv = judge(StatusOr<ChartLayout>(*item.screen_layout), false, merged);
-          if (internal::trace_enabled())
-            std::fprintf(stderr, "[unfold] screening layout instead: invalid %d distorted %d\n", sv.invalid, sv.distorted);
-          if (!sv.invalid && !sv.distorted) {
-            done->push_back(std::move(*item.screen_layout));
-            continue;
-          }
-        }
-        if (may_split && merged) {
-          total += 1;
-          ++unmerged;
-          for (int child : forest.children[item.node]) todo.push_back({forest.chart(child), !screen, child, nullptr});
-          continue;
-        }
-        if (may_split) {
-          std::vector<std::vector<int>> pieces = grower.split(item.chart.faces);
-          if (pieces.size() > 1) {
-            total += static_cast<int>(pieces.size()) - 1;
-            (v.invalid ? split_invalid : split_distortion) += 1;
-            for (auto& p : pieces) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
-            continue;
-          }
-        }
-        // Passed: now the real solve (a projected planar chart is already its exact minimum).
-        if (screening && !layout->projected) {
-          next.push_back({std::move(item.chart), true, item.node, std::make_shared<ChartLayout>(std::move(layout).value())});
-          continue;
-        }
-        if (!layout.ok()) return layout.status();
-        done->push_back(std::move(layout).value());
-      }
-      for (auto it = next.rbegin(); it != next.rend(); ++it) todo.push_front(std::move(*it));
-    }
-    return Status::Ok();
-  };
   std::vector<ChartLayout> done;
   {
-    std::deque<Todo> todo;
+    std::deque<ChartFlattening::Todo> todo;
     for (int root : merges.roots) todo.push_back({merges.chart(root), !screen, root, nullptr});
-    if (Status s = flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
+    if (Status s = flattening.flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
   }
   int second_merges = 0, second_cut_merges = 0;
   if (!digital && done.size() > 1) {
@@ -662,8 +482,8 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     std::unordered_map<int, ChartLayout> known;
     std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
     internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
-      StatusOr<ChartLayout> layout = serial_flattener->flatten(chart, screen ? screen_options : chart_options);
-      const Verdict v = judge(layout, screen, true);
+      StatusOr<ChartLayout> layout = flattening.serial_flattener().flatten(chart, flattening.options_for(screen));
+      const ChartFlattening::Verdict v = flattening.judge(layout, screen, true);
       if (v.invalid || v.distorted) return false;
       if (!screen) known.emplace(id, std::move(layout).value());
       else if (layout->projected) known.emplace(id, std::move(layout).value());
@@ -673,15 +493,15 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
     second_merges = again.merges;
     second_cut_merges = again.cut_merges;
-    total -= again.merges;
-    std::deque<Todo> todo;
+    flattening.total -= again.merges;
+    std::deque<ChartFlattening::Todo> todo;
     for (std::size_t k = 0; k < done.size(); ++k) known.emplace(static_cast<int>(k), std::move(done[k]));
     done.clear();
     for (int root : again.roots) {
       auto it = screen_of.find(root);
       todo.push_back({again.chart(root), true, root, it == screen_of.end() ? nullptr : it->second});
     }
-    if (Status s = flatten_all(std::move(todo), again, &known, &done); !s.ok()) return s;
+    if (Status s = flattening.flatten_all(std::move(todo), again, &known, &done); !s.ok()) return s;
   }
   summary.time_ms["parameterize"] = ms_since(t);
 
@@ -696,7 +516,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // rod), it is split across its length and the charts packed again, kept while that fills the
   // atlas better.
   int split_packing = 0;
-  for (int round = 0; round < kMaxPackingSplits && (co.max_charts == 0 || total < co.max_charts); ++round) {
+  for (int round = 0; round < kMaxPackingSplits && (co.max_charts == 0 || flattening.total < co.max_charts); ++round) {
     int longest = -1;
     double extent = 0;
     for (std::size_t i = 0; i < done.size(); ++i) {
@@ -709,19 +529,19 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     if (longest < 0 || done[longest].faces.size() < 2 ||
         extent * packed->texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
       break;
-    std::deque<Todo> todo;
+    std::deque<ChartFlattening::Todo> todo;
     for (auto& p : grower.split(done[longest].faces)) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
     if (todo.size() < 2) break;
     std::vector<ChartLayout> trial;
     for (std::size_t i = 0; i < done.size(); ++i)
       if (static_cast<int>(i) != longest) trial.push_back(done[i]);
-    const int total_before = total;
-    total += static_cast<int>(todo.size()) - 1;
-    if (Status s = flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
+    const int total_before = flattening.total;
+    flattening.total += static_cast<int>(todo.size()) - 1;
+    if (Status s = flattening.flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
     StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
     if (is_cancelled(repacked)) return repacked.status();
     if (!repacked.ok() || !(repacked->efficiency > packed->efficiency * kPackingSplitGain)) {
-      total = total_before;
+      flattening.total = total_before;
       break;
     }
     done = std::move(trial);
@@ -736,7 +556,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     const double res = atlas_options.packing.resolution, per_unit = packed->texels_per_unit;
     std::vector<ChartLayout> trial;
     const int added = cut_strips(r, grower, done, res, per_unit, &trial);
-    if (added > 0 && (co.max_charts == 0 || total + added <= co.max_charts)) {
+    if (added > 0 && (co.max_charts == 0 || flattening.total + added <= co.max_charts)) {
       StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
       if (is_cancelled(repacked)) return repacked.status();
       if (internal::trace_enabled())
@@ -745,7 +565,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
       if (repacked.ok() && repacked->efficiency > packed->efficiency * kPackingSplitGain) {
         done = std::move(trial);
         packed = std::move(repacked);
-        total += added;
+        flattening.total += added;
         strip_pieces = added;
       }
     }
@@ -771,11 +591,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   const ChartTally tally = summarize_charts(done, &atlas);
   for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
   summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(grown) + " grown, " +
-                          std::to_string(merges.merges + second_merges - unmerged) + " merges kept of " +
+                          std::to_string(merges.merges + second_merges - flattening.unmerged) + " merges kept of " +
                           std::to_string(merges.merges + second_merges) + ", " + std::to_string(second_merges) +
-                          " of them verified (" + std::to_string(split_distortion) +
+                          " of them verified (" + std::to_string(flattening.split_distortion) +
                           " splits for distortion, " +
-                          std::to_string(split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
+                          std::to_string(flattening.split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
                           " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
                           std::to_string(tally.planar) + " single faces laid flat, " +
                           std::to_string(tally.projected) + " planar charts projected; " +
