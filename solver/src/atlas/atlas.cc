@@ -407,6 +407,136 @@ StatusOr<GrownCharts> grow_charts(const RepairedMesh& r, bool digital, ChartGrow
   return out;
 }
 
+
+// The second merge round: the laid-out charts (split pieces and charts taken apart included)
+// merge again, each union verified by its screening layout before it is kept; *done_out then
+// holds the layouts of the new roots.
+struct MergeCounts {
+  int merges = 0, cut_merges = 0;
+};
+
+StatusOr<MergeCounts> merge_laid_out_charts(const RepairedMesh& r, const internal::MergeParams& merging,
+                                            ChartGrower* grower_out, ChartFlattening* flattening_out,
+                                            ProgressTicker* charting_ticker_out, std::vector<ChartLayout>* done_out) {
+  ChartGrower& grower = *grower_out;
+  ChartFlattening& flattening = *flattening_out;
+  std::vector<ChartLayout>& done = *done_out;
+  const bool screen = flattening.screen();
+  MergeCounts out;
+  std::vector<internal::Chart> laid;
+  for (const ChartLayout& c : done) laid.push_back(c.chart());
+  internal::MergeParams params;
+  params.max_verified_faces = 4 * static_cast<long>(r.mesh.num_faces());
+  params.max_smaller_fraction = kSecondRoundSmallerFraction;
+  params.max_faces = merging.max_faces;
+  std::unordered_map<int, ChartLayout> known;
+  std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
+  internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
+    StatusOr<ChartLayout> layout = flattening.serial_flattener().flatten(chart, flattening.options_for(screen));
+    const ChartFlattening::Verdict v = flattening.judge(layout, screen, true);
+    if (v.invalid || v.distorted) return false;
+    if (!screen) known.emplace(id, std::move(layout).value());
+    else if (layout->projected) known.emplace(id, std::move(layout).value());
+    else screen_of.emplace(id, std::make_shared<ChartLayout>(std::move(layout).value()));
+    return true;
+  }, charting_ticker_out);
+  if (charting_ticker_out->cancelled()) return Cancelled("cancelled while charting");
+  out.merges = again.merges;
+  out.cut_merges = again.cut_merges;
+  flattening.total -= again.merges;
+  std::deque<ChartFlattening::Todo> todo;
+  for (std::size_t k = 0; k < done.size(); ++k) known.emplace(static_cast<int>(k), std::move(done[k]));
+  done.clear();
+  for (int root : again.roots) {
+    auto it = screen_of.find(root);
+    todo.push_back({again.chart(root), true, root, it == screen_of.end() ? nullptr : it->second});
+  }
+  if (Status s = flattening.flatten_all(std::move(todo), again, &known, done_out); !s.ok()) return s;
+  return out;
+}
+
+// When the longest chart alone sets the texel scale (it spans the atlas: a spring's strip, a
+// rod), it is split across its length and the charts packed again, kept while that fills the
+// atlas better. Returns the number of such splits.
+StatusOr<int> split_spanning_charts(const RepairedMesh& r, const internal::ChartMerges& merges,
+                                    const AtlasOptions& atlas_options, const ProgressCallback& progress,
+                                    ChartGrower* grower, ChartFlattening* flattening,
+                                    std::vector<ChartLayout>* done_out, internal::PackResult* packed_out) {
+  std::vector<ChartLayout>& done = *done_out;
+  internal::PackResult& packed = *packed_out;
+  const bool screen = flattening->screen();
+  const ChartOptions& co = atlas_options.charts;
+  auto pack_layouts = [&](const std::vector<ChartLayout>& charts, const internal::PackSearch& search) {
+    return pack_chart_layouts(r, charts, atlas_options.packing, search, progress);
+  };
+  int split_packing = 0;
+  for (int round = 0; round < kMaxPackingSplits && (co.max_charts == 0 || flattening->total < co.max_charts); ++round) {
+    int longest = -1;
+    double extent = 0;
+    for (std::size_t i = 0; i < done.size(); ++i) {
+      const double e = internal::packed_extent(done[i].uv);
+      if (e > extent) extent = e, longest = static_cast<int>(i);
+    }
+    if (internal::trace_enabled())
+      std::fprintf(stderr, "[unfold] packing: longest chart %d (%zu faces) spans %.0f texels, efficiency %.3f\n", longest,
+                   longest < 0 ? 0 : done[longest].faces.size(), extent * packed.texels_per_unit, packed.efficiency);
+    if (longest < 0 || done[longest].faces.size() < 2 ||
+        extent * packed.texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
+      break;
+    std::deque<ChartFlattening::Todo> todo;
+    for (auto& p : grower->split(done[longest].faces)) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
+    if (todo.size() < 2) break;
+    std::vector<ChartLayout> trial;
+    for (std::size_t i = 0; i < done.size(); ++i)
+      if (static_cast<int>(i) != longest) trial.push_back(done[i]);
+    const int total_before = flattening->total;
+    flattening->total += static_cast<int>(todo.size()) - 1;
+    if (Status s = flattening->flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
+    StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed.texels_per_unit, 0, 8, kTrialPrecision});
+    if (is_cancelled(repacked)) return repacked.status();
+    if (!repacked.ok() || !(repacked->efficiency > packed.efficiency * kPackingSplitGain)) {
+      flattening->total = total_before;
+      break;
+    }
+    done = std::move(trial);
+    packed = std::move(repacked).value();
+    ++split_packing;
+  }
+  return split_packing;
+}
+
+// Strips (tube walls, rods, bands) are as long as rings are wide and too long for their holes
+// and for the gaps between large charts: cut across their length into pieces that keep their
+// part of the strip's layout, and the charts packed again, kept when the atlas fills better.
+// Returns the number of charts added.
+StatusOr<int> cut_and_pack_strips(const RepairedMesh& r, const ChartGrower& grower, const AtlasOptions& atlas_options,
+                                  const ProgressCallback& progress, ChartFlattening* flattening,
+                                  std::vector<ChartLayout>* done_out, internal::PackResult* packed_out) {
+  std::vector<ChartLayout>& done = *done_out;
+  internal::PackResult& packed = *packed_out;
+  const ChartOptions& co = atlas_options.charts;
+  auto pack_layouts = [&](const std::vector<ChartLayout>& charts, const internal::PackSearch& search) {
+    return pack_chart_layouts(r, charts, atlas_options.packing, search, progress);
+  };
+  int strip_pieces = 0;
+  const double res = atlas_options.packing.resolution, per_unit = packed.texels_per_unit;
+  std::vector<ChartLayout> trial;
+  const int added = cut_strips(r, grower, done, res, per_unit, &trial);
+  if (added > 0 && (co.max_charts == 0 || flattening->total + added <= co.max_charts)) {
+    StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed.texels_per_unit, 0, 8, kTrialPrecision});
+    if (is_cancelled(repacked)) return repacked.status();
+    if (internal::trace_enabled())
+      std::fprintf(stderr, "[unfold] strips: %d more charts, efficiency %.3f -> %.3f\n", added, packed.efficiency,
+                   repacked.ok() ? repacked->efficiency : 0.0);
+    if (repacked.ok() && repacked->efficiency > packed.efficiency * kPackingSplitGain) {
+      done = std::move(trial);
+      packed = std::move(repacked).value();
+      flattening->total += added;
+      strip_pieces = added;
+    }
+  }
+  return strip_pieces;
+}
 }  // namespace
 
 StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOptions& options,
@@ -462,46 +592,17 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   ChartFlattening flattening(r, grower, digital, chart_options, screen_options, atlas_options, progress,
                              static_cast<int>(merges.roots.size()));
   const bool screen = flattening.screen();
-  const ChartOptions& co = atlas_options.charts;
   std::vector<ChartLayout> done;
   {
     std::deque<ChartFlattening::Todo> todo;
     for (int root : merges.roots) todo.push_back({merges.chart(root), !screen, root, nullptr});
     if (Status s = flattening.flatten_all(std::move(todo), merges, nullptr, &done); !s.ok()) return s;
   }
-  int second_merges = 0, second_cut_merges = 0;
+  MergeCounts second;
   if (!digital && done.size() > 1) {
-    // Second round: the laid-out charts (split pieces and charts taken apart included) merge
-    // again, each union verified by its screening layout before it is kept.
-    std::vector<internal::Chart> laid;
-    for (const ChartLayout& c : done) laid.push_back(c.chart());
-    internal::MergeParams params;
-    params.max_verified_faces = 4 * static_cast<long>(r.mesh.num_faces());
-    params.max_smaller_fraction = kSecondRoundSmallerFraction;
-    params.max_faces = merging.max_faces;
-    std::unordered_map<int, ChartLayout> known;
-    std::unordered_map<int, std::shared_ptr<ChartLayout>> screen_of;
-    internal::ChartMerges again = grower.merge(std::move(laid), params, [&](int id, const internal::Chart& chart) {
-      StatusOr<ChartLayout> layout = flattening.serial_flattener().flatten(chart, flattening.options_for(screen));
-      const ChartFlattening::Verdict v = flattening.judge(layout, screen, true);
-      if (v.invalid || v.distorted) return false;
-      if (!screen) known.emplace(id, std::move(layout).value());
-      else if (layout->projected) known.emplace(id, std::move(layout).value());
-      else screen_of.emplace(id, std::make_shared<ChartLayout>(std::move(layout).value()));
-      return true;
-    }, &charting_ticker);
-    if (charting_ticker.cancelled()) return Cancelled("cancelled while charting");
-    second_merges = again.merges;
-    second_cut_merges = again.cut_merges;
-    flattening.total -= again.merges;
-    std::deque<ChartFlattening::Todo> todo;
-    for (std::size_t k = 0; k < done.size(); ++k) known.emplace(static_cast<int>(k), std::move(done[k]));
-    done.clear();
-    for (int root : again.roots) {
-      auto it = screen_of.find(root);
-      todo.push_back({again.chart(root), true, root, it == screen_of.end() ? nullptr : it->second});
-    }
-    if (Status s = flattening.flatten_all(std::move(todo), again, &known, &done); !s.ok()) return s;
+    StatusOr<MergeCounts> counts = merge_laid_out_charts(r, merging, &grower, &flattening, &charting_ticker, &done);
+    if (!counts.ok()) return counts.status();
+    second = *counts;
   }
   summary.time_ms["parameterize"] = ms_since(t);
 
@@ -512,63 +613,15 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   };
   StatusOr<internal::PackResult> packed = pack_layouts(done, {});
   if (!packed.ok()) return packed.status();
-  // When the longest chart alone sets the texel scale (it spans the atlas: a spring's strip, a
-  // rod), it is split across its length and the charts packed again, kept while that fills the
-  // atlas better.
-  int split_packing = 0;
-  for (int round = 0; round < kMaxPackingSplits && (co.max_charts == 0 || flattening.total < co.max_charts); ++round) {
-    int longest = -1;
-    double extent = 0;
-    for (std::size_t i = 0; i < done.size(); ++i) {
-      const double e = internal::packed_extent(done[i].uv);
-      if (e > extent) extent = e, longest = static_cast<int>(i);
-    }
-    if (internal::trace_enabled())
-      std::fprintf(stderr, "[unfold] packing: longest chart %d (%zu faces) spans %.0f texels, efficiency %.3f\n", longest,
-                   longest < 0 ? 0 : done[longest].faces.size(), extent * packed->texels_per_unit, packed->efficiency);
-    if (longest < 0 || done[longest].faces.size() < 2 ||
-        extent * packed->texels_per_unit < kSpanningExtent * atlas_options.packing.resolution)
-      break;
-    std::deque<ChartFlattening::Todo> todo;
-    for (auto& p : grower.split(done[longest].faces)) todo.push_back({{std::move(p), {}}, !screen, -1, nullptr});
-    if (todo.size() < 2) break;
-    std::vector<ChartLayout> trial;
-    for (std::size_t i = 0; i < done.size(); ++i)
-      if (static_cast<int>(i) != longest) trial.push_back(done[i]);
-    const int total_before = flattening.total;
-    flattening.total += static_cast<int>(todo.size()) - 1;
-    if (Status s = flattening.flatten_all(std::move(todo), merges, nullptr, &trial); !s.ok()) return s;
-    StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
-    if (is_cancelled(repacked)) return repacked.status();
-    if (!repacked.ok() || !(repacked->efficiency > packed->efficiency * kPackingSplitGain)) {
-      flattening.total = total_before;
-      break;
-    }
-    done = std::move(trial);
-    packed = std::move(repacked);
-    ++split_packing;
-  }
-  // Strips (tube walls, rods, bands) are as long as rings are wide and too long for their holes
-  // and for the gaps between large charts: cut across their length into pieces that keep their
-  // part of the strip's layout, and the charts packed again, kept when the atlas fills better.
+  StatusOr<int> split_packing_or =
+      split_spanning_charts(r, merges, atlas_options, progress, &grower, &flattening, &done, &*packed);
+  if (!split_packing_or.ok()) return split_packing_or.status();
+  const int split_packing = *split_packing_or;
   int strip_pieces = 0;
   if (!digital) {
-    const double res = atlas_options.packing.resolution, per_unit = packed->texels_per_unit;
-    std::vector<ChartLayout> trial;
-    const int added = cut_strips(r, grower, done, res, per_unit, &trial);
-    if (added > 0 && (co.max_charts == 0 || flattening.total + added <= co.max_charts)) {
-      StatusOr<internal::PackResult> repacked = pack_layouts(trial, {packed->texels_per_unit, 0, 8, kTrialPrecision});
-      if (is_cancelled(repacked)) return repacked.status();
-      if (internal::trace_enabled())
-        std::fprintf(stderr, "[unfold] strips: %d more charts, efficiency %.3f -> %.3f\n", added, packed->efficiency,
-                     repacked.ok() ? repacked->efficiency : 0.0);
-      if (repacked.ok() && repacked->efficiency > packed->efficiency * kPackingSplitGain) {
-        done = std::move(trial);
-        packed = std::move(repacked);
-        flattening.total += added;
-        strip_pieces = added;
-      }
-    }
+    StatusOr<int> pieces = cut_and_pack_strips(r, grower, atlas_options, progress, &flattening, &done, &*packed);
+    if (!pieces.ok()) return pieces.status();
+    strip_pieces = *pieces;
   }
   // The charts settled, a last, denser packing from the scale found: twice the candidate
   // columns, and charts that do not fit go first and the packing is tried again.
@@ -591,15 +644,15 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   const ChartTally tally = summarize_charts(done, &atlas);
   for (const auto& line : r.repairs) summary.notes.push_back("repair: " + line);
   summary.notes.push_back(std::to_string(atlas.charts) + " charts from " + std::to_string(grown) + " grown, " +
-                          std::to_string(merges.merges + second_merges - flattening.unmerged) + " merges kept of " +
-                          std::to_string(merges.merges + second_merges) + ", " + std::to_string(second_merges) +
+                          std::to_string(merges.merges + second.merges - flattening.unmerged) + " merges kept of " +
+                          std::to_string(merges.merges + second.merges) + ", " + std::to_string(second.merges) +
                           " of them verified (" + std::to_string(flattening.split_distortion) +
                           " splits for distortion, " +
                           std::to_string(flattening.split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
                           " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
                           std::to_string(tally.planar) + " single faces laid flat, " +
                           std::to_string(tally.projected) + " planar charts projected; " +
-                          std::to_string(merges.cut_merges + second_cut_merges) + " merges along one of several shared runs)");
+                          std::to_string(merges.cut_merges + second.cut_merges) + " merges along one of several shared runs)");
   if (tally.terminations.size() > 1) summary.notes.push_back("chart terminations: " + join_counts(tally.terminations));
   for (const auto& n : tally.notes) summary.notes.push_back(n);
   for (const auto& n : packed->notes) summary.notes.push_back(n);
