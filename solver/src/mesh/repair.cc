@@ -66,19 +66,12 @@ std::string plural(int n, const char* what) {
   return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
 }
 
-}  // namespace
-
-StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker) {
+// The scale for "zero area", relative to the bounding box of the used vertices; every face's
+// vertex must exist and be finite.
+StatusOr<double> zero_area_scale(const PolygonMesh& in, ProgressTicker* ticker) {
   auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
   const int nv_in = static_cast<int>(in.num_vertices());
   const int nf_in = static_cast<int>(in.num_faces());
-  if (nf_in == 0) return InvalidMesh("the mesh has no faces");
-  if (in.face_offsets.empty() || in.face_offsets.back() != static_cast<int>(in.face_indices.size()))
-    return InvalidMesh("inconsistent face index arrays");
-  RepairedMesh out;
-  out.duplicate_of.assign(nf_in, -1);
-
-  // Scale for "zero area", relative to the bounding box of the used vertices.
   Vec3d lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (int f = 0; f < nf_in; ++f) {
     if (stop()) return Cancelled("cancelled while repairing");
@@ -96,11 +89,17 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker
     }
   }
   const double diag = norm(sub(hi, lo));
-  const double area_eps = 1e-12 * diag * diag;
+  return 1e-12 * diag * diag;
 
-  // 1. Clean faces: consecutive repeated corners collapse; faces left with a repeated vertex,
-  // fewer than 3 corners, zero area (or a zero-area fan triangle), or the same vertex set as an
-  // earlier face are dropped.
+}
+
+// 1. Clean faces: consecutive repeated corners collapse; faces left with a repeated vertex,
+// fewer than 3 corners, zero area (or a zero-area fan triangle), or the same vertex set as an
+// earlier face are dropped.
+Status clean_faces(const PolygonMesh& in, double area_eps, ProgressTicker* ticker, RepairedMesh* out_mesh) {
+  auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
+  const int nf_in = static_cast<int>(in.num_faces());
+  RepairedMesh& out = *out_mesh;
   PolygonMesh& m = out.mesh;
   m.positions = in.positions;
   int collapsed = 0, degenerate = 0, duplicates = 0;
@@ -159,12 +158,17 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker
   if (degenerate > 0) out.repairs.push_back("dropped " + plural(degenerate, "degenerate face") + " (zero area or repeated vertex)");
   if (duplicates > 0) out.repairs.push_back("dropped " + plural(duplicates, "duplicate face"));
 
-  const int nf = static_cast<int>(m.num_faces());
-  std::vector<int> cf = corner_faces(m);
-  auto head = [&](int c) { return m.face_indices[c]; };
-  auto tail = [&](int c) { return m.face_indices[next_corner(m, cf, c)]; };
+  return Status::Ok();
+}
 
-  // 2. Orientation: walk each component over its two-face edges, flipping faces to agree.
+// 2. Orientation: walk each component over its two-face edges, flipping faces to agree;
+// closed components get outward normals, open ones keep most faces as they were.
+Status orient_faces(const std::vector<int>& cf, ProgressTicker* ticker, RepairedMesh* out_mesh) {
+  auto stop = [ticker] { return ticker != nullptr && !ticker->tick(); };
+  RepairedMesh& out = *out_mesh;
+  PolygonMesh& m = out.mesh;
+  const int nf = static_cast<int>(m.num_faces());
+  auto head = [&](int c) { return m.face_indices[c]; };
   EdgeGroups groups = group_edges(m, cf);
   const int ne = static_cast<int>(groups.start.size()) - 1;
   std::vector<std::array<int, 2>> pair_of_edge(ne, {-1, -1});  // the two half-edges, if exactly two
@@ -256,8 +260,18 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker
     out.repairs.push_back("split " + plural(non_manifold_edges, "non-manifold edge") +
                           " (more than two faces)");
 
-  // 3-5. Glue, split vertices into fans, check; faces still on a bad edge are detached.
-  groups = group_edges(m, cf);  // corner order changed with the flips
+  return Status::Ok();
+}
+
+// 3-5. Glue, split vertices into fans, check; faces still on a bad edge are detached.
+void glue_into_fans(const PolygonMesh& in, const std::vector<int>& cf, RepairedMesh* out_mesh) {
+  const int nv_in = static_cast<int>(in.num_vertices());
+  RepairedMesh& out = *out_mesh;
+  PolygonMesh& m = out.mesh;
+  const int nf = static_cast<int>(m.num_faces());
+  auto head = [&](int c) { return m.face_indices[c]; };
+  auto tail = [&](int c) { return m.face_indices[next_corner(m, cf, c)]; };
+  EdgeGroups groups = group_edges(m, cf);  // corner order changed with the flips
   std::vector<char> detached(nf, 0);
   int detached_count = 0, split_vertices = 0;
   for (int round = 0;; ++round) {
@@ -341,6 +355,24 @@ StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker
   if (split_vertices > 0)
     out.repairs.push_back("split " + std::to_string(split_vertices) +
                           (split_vertices == 1 ? " vertex" : " vertices") + " into manifold fans");
+}
+
+}  // namespace
+
+StatusOr<RepairedMesh> repair_mesh(const PolygonMesh& in, ProgressTicker* ticker) {
+  const int nf_in = static_cast<int>(in.num_faces());
+  if (nf_in == 0) return InvalidMesh("the mesh has no faces");
+  if (in.face_offsets.empty() || in.face_offsets.back() != static_cast<int>(in.face_indices.size()))
+    return InvalidMesh("inconsistent face index arrays");
+  RepairedMesh out;
+  out.duplicate_of.assign(nf_in, -1);
+  StatusOr<double> area_eps = zero_area_scale(in, ticker);
+  if (!area_eps.ok()) return area_eps.status();
+  if (Status s = clean_faces(in, *area_eps, ticker, &out); !s.ok()) return s;
+  std::vector<int> cf = corner_faces(out.mesh);
+  if (Status s = orient_faces(cf, ticker, &out); !s.ok()) return s;
+  glue_into_fans(in, cf, &out);
+  PolygonMesh& m = out.mesh;
   m.positions.resize(out.vertex_to_input.size());
   for (std::size_t v = 0; v < out.vertex_to_input.size(); ++v) m.positions[v] = in.positions[out.vertex_to_input[v]];
   out.corner_face = std::move(cf);
