@@ -28,26 +28,12 @@ int find_root(std::vector<int>& parent, int x) {
   return x;
 }
 
-}  // namespace
-
-bool all_quads(const PolygonMesh& mesh) {
-  for (std::size_t f = 0; f < mesh.num_faces(); ++f)
-    if (mesh.face_size(f) != 4) return false;
-  return mesh.num_faces() > 0;
-}
-
-StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
+// 1. Per-face checks and compaction of referenced vertices.
+Status compact_vertices(const PolygonMesh& mesh, FaceMode mode, DiscMesh* out_mesh) {
   const int nv_in = static_cast<int>(mesh.num_vertices());
   const int nf_in = static_cast<int>(mesh.num_faces());
-  if (nf_in == 0) return InvalidMesh("the mesh has no faces");
-  if (mesh.face_offsets.empty() || mesh.face_offsets.back() != static_cast<int>(mesh.face_indices.size()))
-    return InvalidMesh("inconsistent face index arrays");
-
-  DiscMesh out;
+  DiscMesh& out = *out_mesh;
   out.from_input.assign(nv_in, -1);
-  int fanned = 0, split_quads = 0;
-
-  // 1. Per-face checks and compaction of referenced vertices.
   for (int f = 0; f < nf_in; ++f) {
     const int n = mesh.face_size(f);
     const int* idx = mesh.face_begin(f);
@@ -76,14 +62,24 @@ StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
   const int isolated = nv_in - static_cast<int>(out.to_input.size());
   if (isolated > 0) out.notes.push_back("ignored " + std::to_string(isolated) + " isolated vertices");
 
-  // Scale for "zero area": relative to the bounding box, so units do not matter.
+  return Status::Ok();
+}
+
+// Scale for "zero area": relative to the bounding box, so units do not matter.
+StatusOr<double> zero_area_scale(const DiscMesh& out) {
   Eigen::Vector3d lo = out.X[0], hi = out.X[0];
   for (const auto& p : out.X) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
   const double diag = (hi - lo).norm();
   if (!(diag > 0)) return InvalidMesh("all vertices coincide");
-  const double area_eps = 1e-14 * diag * diag;
+  return 1e-14 * diag * diag;
 
-  // 2. Working faces (triangles or quads), each with its source face.
+}
+
+// 2. Working faces (triangles or quads), each with its source face.
+Status working_faces(const PolygonMesh& mesh, FaceMode mode, double area_eps, DiscMesh* out_mesh) {
+  const int nf_in = static_cast<int>(mesh.num_faces());
+  int fanned = 0, split_quads = 0;
+  DiscMesh& out = *out_mesh;
   for (int f = 0; f < nf_in; ++f) {
     const int n = mesh.face_size(f);
     const int* idx = mesh.face_begin(f);
@@ -134,9 +130,14 @@ StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
   if (fanned > 0)
     out.notes.push_back("fanned " + std::to_string(fanned) + " polygons with more than 4 sides into triangles");
 
-  // 3. Edge manifoldness and orientation, with messages naming the edge.
-  const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;
-  std::unordered_map<std::uint64_t, int> edge_index;
+  return Status::Ok();
+}
+
+// 3. Edge manifoldness and orientation, with messages naming the edge.
+Status build_edges(DiscMesh* out_mesh, std::unordered_map<std::uint64_t, int>* edge_index_out) {
+  DiscMesh& out = *out_mesh;
+  std::unordered_map<std::uint64_t, int>& edge_index = *edge_index_out;
+  const int nf = out.num_faces(), fs = out.face_size;
   edge_index.reserve(static_cast<std::size_t>(nf) * fs);
   for (int f = 0; f < nf; ++f) {
     for (int k = 0; k < fs; ++k) {
@@ -159,7 +160,12 @@ StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
     }
   }
 
-  // 4. Vertex manifoldness: the faces around each vertex form one fan.
+  return Status::Ok();
+}
+
+// 4. Vertex manifoldness: the faces around each vertex form one fan.
+Status check_vertex_fans(const DiscMesh& out) {
+  const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;
   {
     std::vector<int> parent(static_cast<std::size_t>(nf) * fs);
     std::iota(parent.begin(), parent.end(), 0);
@@ -187,7 +193,14 @@ StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
       }
   }
 
-  // 5. The OpenMesh halfedge model: boundary loops and components.
+  return Status::Ok();
+}
+
+// 5. The OpenMesh halfedge model: boundary loops and components (one disc), the boundary loop
+// with the surface on its left.
+Status check_disc_topology(const std::unordered_map<std::uint64_t, int>& edge_index, DiscMesh* out_mesh) {
+  DiscMesh& out = *out_mesh;
+  const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;
   OMesh om;
   om.reserve(nv, out.edges.size(), nf);
   for (int v = 0; v < nv; ++v) om.add_vertex(OMesh::Point(out.X[v].x(), out.X[v].y(), out.X[v].z()));
@@ -245,6 +258,32 @@ StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
     const MeshEdge& e = out.edges[edge_index.at(edge_key(a, b))];
     if (e.i != a) std::reverse(out.boundary.begin(), out.boundary.end());
   }
+  return Status::Ok();
+}
+
+}  // namespace
+
+bool all_quads(const PolygonMesh& mesh) {
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f)
+    if (mesh.face_size(f) != 4) return false;
+  return mesh.num_faces() > 0;
+}
+
+StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
+  const int nf_in = static_cast<int>(mesh.num_faces());
+  if (nf_in == 0) return InvalidMesh("the mesh has no faces");
+  if (mesh.face_offsets.empty() || mesh.face_offsets.back() != static_cast<int>(mesh.face_indices.size()))
+    return InvalidMesh("inconsistent face index arrays");
+
+  DiscMesh out;
+  if (Status s = compact_vertices(mesh, mode, &out); !s.ok()) return s;
+  StatusOr<double> area_eps = zero_area_scale(out);
+  if (!area_eps.ok()) return area_eps.status();
+  if (Status s = working_faces(mesh, mode, *area_eps, &out); !s.ok()) return s;
+  std::unordered_map<std::uint64_t, int> edge_index;
+  if (Status s = build_edges(&out, &edge_index); !s.ok()) return s;
+  if (Status s = check_vertex_fans(out); !s.ok()) return s;
+  if (Status s = check_disc_topology(edge_index, &out); !s.ok()) return s;
   return out;
 }
 
