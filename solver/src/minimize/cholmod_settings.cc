@@ -1,3 +1,4 @@
+// CHOLMOD's settings for every factorisation (cholmod_settings.h).
 #include "minimize/cholmod_settings.h"
 
 #include <cholmod.h>

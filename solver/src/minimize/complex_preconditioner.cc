@@ -1,3 +1,4 @@
+// The complex preconditioner's matrix and real model for tests (complex_preconditioner.h).
 #include "minimize/complex_preconditioner.h"
 
 namespace unfold::internal {

@@ -1,3 +1,4 @@
+// The normal equations for tests and the linear solve (normal_equations.h).
 #include "minimize/normal_equations.h"
 
 namespace unfold::internal {
