@@ -34,6 +34,50 @@ constexpr double kFirstBlockedForcing = 1e-3;
 // the energies within 5e-5 of their earlier minima (the tolerance is 1e-4).
 constexpr double kFirstShrink = 0.2;
 
+// A solved step dx bounded by the flip barrier: *alpha, the largest fraction of it that keeps
+// every flip triangle positively oriented. A step the barrier cuts is solved again at
+// tight_forcing when the solver's was looser (the path along the barrier bends with the
+// direction, so it gets the accurate solve of the blocked steps). False when that solve fails.
+bool bound_by_flip_barrier(const LeastSquaresProblem& p, const std::vector<cplx>& z, int point,
+                           const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g, double tight_forcing,
+                           DampedSolver* solver_out, Eigen::VectorXd* dx_out, std::vector<cplx>* dz_out,
+                           double* alpha_out) {
+  DampedSolver& solver = *solver_out;
+  Eigen::VectorXd& dx = *dx_out;
+  std::vector<cplx>& dz = *dz_out;
+  double& alpha = *alpha_out;
+  bool solved = true;
+  step_to_dz(p, dx, &dz);
+  alpha = flip_free_step(p, z, dz);
+  if (alpha < 1 && solver.forcing() > tight_forcing) {
+    solver.set_forcing(tight_forcing);
+    solved = solver.solve(point, D, lambda, g, &dx);
+    if (solved) {
+      step_to_dz(p, dx, &dz);
+      alpha = flip_free_step(p, z, dz);
+    }
+  }
+  return solved;
+}
+
+// x + alpha dx (z_new its layout), keeping the boundary simple: the step is halved, at most 30
+// times, while it makes the boundary loop cross itself.
+Eigen::VectorXd step_keeping_boundary_simple(const LeastSquaresProblem& p, const Eigen::VectorXd& x,
+                                             const Eigen::VectorXd& dx, double* alpha_out,
+                                             std::vector<cplx>* z_new_out) {
+  double& alpha = *alpha_out;
+  std::vector<cplx>& z_new = *z_new_out;
+  Eigen::VectorXd x_new = x + alpha * dx;
+  p.to_z(x_new, &z_new);
+  for (int tries = 0; !p.boundary_loop.empty() && tries < 30 &&
+                      polyline_self_intersects(z_new, p.boundary_loop); ++tries) {
+    alpha *= 0.5;
+    x_new = x + alpha * dx;
+    p.to_z(x_new, &z_new);
+  }
+  return x_new;
+}
+
 }  // namespace
 
 StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p, Eigen::VectorXd* x,
@@ -107,33 +151,12 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         if (trace_enabled()) std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
         continue;
       }
-      if (solved) {
+      if (solved && barrier)
+        solved = bound_by_flip_barrier(p, z, point, D, lambda, g, tight_forcing, &solver, &dx, &dz, &alpha);
+      else if (solved)
         alpha = 1;
-        if (barrier) {
-          step_to_dz(p, dx, &dz);
-          alpha = flip_free_step(p, z, dz);
-          if (alpha < 1 && solver.forcing() > tight_forcing) {
-            // Cut by the flip barrier: the path along the barrier bends with the direction, so
-            // it gets the accurate solve of the blocked steps.
-            solver.set_forcing(tight_forcing);
-            solved = solver.solve(point, D, lambda, g, &dx);
-            if (solved) {
-              step_to_dz(p, dx, &dz);
-              alpha = flip_free_step(p, z, dz);
-            }
-          }
-        }
-      }
       if (solved) {
-        Eigen::VectorXd x_new = *x + alpha * dx;
-        p.to_z(x_new, &z_new);
-        // Keep the boundary simple: halve the step while it makes the boundary cross itself.
-        for (int tries = 0; !p.boundary_loop.empty() && tries < 30 &&
-                            polyline_self_intersects(z_new, p.boundary_loop); ++tries) {
-          alpha *= 0.5;
-          x_new = *x + alpha * dx;
-          p.to_z(x_new, &z_new);
-        }
+        Eigen::VectorXd x_new = step_keeping_boundary_simple(p, *x, dx, &alpha, &z_new);
         e_new = p.total_energy(z_new);
         const double hd = dx.dot(solver.apply(dx));
         const double predicted = -(2 * alpha * g.dot(dx) + alpha * alpha * hd);
