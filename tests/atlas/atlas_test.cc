@@ -23,8 +23,8 @@
 
 #include "../corpus.h"
 #include "atlas_check.h"
-#include "charts.h"
-#include "repair.h"
+#include "atlas/charts.h"
+#include "mesh/repair.h"
 #include "unfold/atlas.h"
 #include "unfold/platform/blas_threads.h"
 #include "unfold/io/atlas_io.h"

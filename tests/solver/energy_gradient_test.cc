@@ -8,9 +8,13 @@
 
 #include <Eigen/CholmodSupport>
 
-#include "conformal_structure.h"
-#include "disc_mesh.h"
-#include "least_squares.h"
+#include "structure/conformal_structure.h"
+#include "mesh/disc_mesh.h"
+#include "energy/problem.h"
+#include "minimize/complex_preconditioner.h"
+#include "minimize/flip_barrier.h"
+#include "minimize/minimize.h"
+#include "minimize/normal_equations.h"
 #include "test_meshes.h"
 
 namespace unfold {

@@ -1,7 +1,7 @@
 // Stage "structure": the discrete conformal structure of the working mesh (method.md §1-3).
 // The unknowns are the vertices of the quad mesh: primal vertices first, then one dual point
 // per face, then one per boundary edge (dual structure only). Every residual below is stated on
-// those unknowns; the energies (energy_terms.h) weigh and normalise them.
+// those unknowns; the energies (energy/, listed in energy/terms.cc) weigh and normalise them.
 #pragma once
 
 #include <array>
