@@ -1,5 +1,6 @@
-# unfold-server: the HTTP service (issue 4). httplib lives only in http_api.cc and main.cc,
-# which include no Eigen (httplib pulls in <resolv.h>, whose `_res` macro breaks Eigen).
+# unfold-server: the HTTP service (issue 4). httplib lives only in the HTTP edge (http_api.cc,
+# http_server.cc, routes/) and main.cc, which include no Eigen (httplib pulls in <resolv.h>,
+# whose `_res` macro breaks Eigen).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
@@ -27,8 +28,18 @@ target_link_libraries(unfold_service
   PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver unfold_platform Threads::Threads
   PRIVATE unfold_warnings)
 
-# The HTTP edge (routes, the connection gate), also linked by the request-path fuzzer.
-add_library(unfold_http STATIC src/http_api.cc src/http_server.cc)
+# The HTTP edge (the gate and route table, the routes by resource, the connection layer), also
+# linked by the request-path fuzzer.
+add_library(unfold_http STATIC
+  src/http_api.cc
+  src/http_server.cc
+  src/routes/respond.cc
+  src/routes/submission.cc
+  src/routes/system.cc
+  src/routes/jobs.cc
+  src/routes/results.cc
+  src/routes/events.cc
+)
 target_link_libraries(unfold_http PUBLIC unfold_service PkgConfig::HTTPLIB PRIVATE unfold_warnings)
 if(UNFOLD_BUILD_FUZZERS)  # coverage for tests/server's libFuzzer target
   target_compile_options(unfold_service PRIVATE -fsanitize=fuzzer-no-link)

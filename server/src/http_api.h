@@ -1,6 +1,8 @@
-// The HTTP edge (API v1): routes, request parsing, problem+json errors, CORS, bearer auth,
-// access logs. Handlers stay thin: they turn requests into JobInput and jobs into responses.
-// Only http_api.cc includes httplib.h (it must never share a translation unit with Eigen).
+// The HTTP edge (API v1): the route table, the checks before any handler (CORS, bearer auth,
+// framing, upload limits), problem+json for httplib's own errors, access logs. The handlers, by
+// resource, are in routes/ (routes/routes.h); they stay thin: they turn requests into JobInput
+// and jobs into responses. Only the edge (http_api.cc, http_server.cc, routes/) includes
+// httplib.h, which must never share a translation unit with Eigen.
 #pragma once
 
 #include <memory>

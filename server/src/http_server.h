@@ -11,8 +11,8 @@
 //
 // A slow client (slowloris: a header byte every few seconds; or a body trickled) therefore costs
 // no thread while its headers arrive, and a request thread for at most the body grace period.
-// Only this file and http_api.cc / main.cc see httplib (never Eigen: httplib.h includes
-// <resolv.h>, whose `_res` macro breaks Eigen's headers).
+// Only the HTTP edge (this file, http_api.cc, routes/) and main.cc see httplib (never Eigen:
+// httplib.h includes <resolv.h>, whose `_res` macro breaks Eigen's headers).
 #pragma once
 
 #include <httplib.h>
