@@ -1,5 +1,16 @@
 # The `unfold` command-line tool: mesh file in, mesh file with UVs out, stats JSON on stdout.
-add_executable(unfold main.cc)
+# One skeleton (pipeline.cc) and one file per input kind (*_input.cc).
+add_executable(unfold
+  main.cc
+  args.cc
+  options.cc
+  pipeline.cc
+  progress.cc
+  report.cc
+  mesh_input.cc
+  gltf_input.cc
+  voxel_input.cc
+)
 find_package(Threads REQUIRED)
 target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_solver unfold_platform
                       Threads::Threads unfold_warnings)

@@ -1,0 +1,30 @@
+// The command line: what `unfold --help` says, and argv parsed into Args.
+#pragma once
+
+#include <cstdio>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace unfold::cli {
+
+struct Args {
+  std::string input;
+  std::optional<std::string> output, preset, options, stats, threads_text;
+  int threads = 0;  // --threads: 0 = one per core
+  bool quiet = false;
+  bool embed = false;
+  std::optional<bool> draco;  // --draco / --no-draco
+  bool open_floor = false;    // voxel input: drop the surfels on the grid's floor (z = 0, facing -z)
+};
+
+// Parses argv into *args. Returns -1 to go on, else the exit code (help/version: 0, errors: 2).
+int parse_args(int argc, char** argv, Args* args);
+void print_usage(std::FILE* to);
+
+// "a, b, c".
+std::string join(const std::vector<std::string>& names);
+// ".obj" for "dir/Mesh.OBJ"; "" without an extension.
+std::string lower_extension(const std::string& path);
+
+}  // namespace unfold::cli

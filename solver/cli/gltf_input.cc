@@ -1,0 +1,68 @@
+// glTF in, glTF out (unfold_gltf): the asset is written when it could be read, whatever
+// happened to its individual primitives (they pass through, the stats say why).
+#include <optional>
+#include <string>
+
+#include "options.h"
+#include "pipeline.h"
+#include "report.h"
+#include "unfold/gltf/gltf_asset.h"
+
+namespace unfold::cli {
+namespace {
+
+class GltfInput : public InputKind {
+ public:
+  int check(const Args& args) override {
+    if (const int code = reject_open_floor(args); code >= 0) return code;
+    const std::string out_ext = lower_extension(*args.output);
+    if (!gltf::is_gltf_path(args.input)) {
+      return usage_error("output '" + *args.output + "': glTF output needs a .gltf or .glb INPUT");
+    }
+    if (out_ext != ".gltf" && out_ext != ".glb") {
+      return usage_error("output '" + *args.output + "': a glTF input is written as .gltf or .glb");
+    }
+    if (args.embed && out_ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
+    return build_options(args, &unwrap_.parameterize, &unwrap_.atlas, &unwrap_.overwrite,
+                         &unwrap_.preset);
+  }
+
+  Status read(const Args& args) override { return keep(gltf::read_asset(args.input), &asset_); }
+
+  Status solve(const ProgressCallback& progress) override {
+    unwrap_.progress = progress;
+    return keep(gltf::unwrap_asset(&*asset_, unwrap_), &stats_);
+  }
+
+  // A primitive that cannot be parameterized passes through: only a cancel fails the solve
+  // with exit 4; an asset none of whose primitives can be read is a bad mesh.
+  int solve_exit_code(StatusCode code) const override {
+    return code == StatusCode::kCancelled ? kExitSolverFailed : kExitBadMesh;
+  }
+
+  Status write(const Args& args, const ProgressCallback&) override {
+    gltf::WriteOptions write;
+    write.embed = args.embed;
+    if (args.draco) write.draco = *args.draco ? gltf::DracoOutput::kOn : gltf::DracoOutput::kOff;
+    return gltf::write_asset(*asset_, *args.output, write);
+  }
+
+  nlohmann::json stats() const override { return stats_; }
+
+  std::string summary(const Args& args) const override {
+    const nlohmann::json& a = stats_["asset"];
+    return "wrote '" + *args.output + "': " + a["parameterized_primitives"].dump() + " of " +
+           a["primitives"].dump() + " primitives parameterized";
+  }
+
+ private:
+  gltf::UnwrapOptions unwrap_;
+  std::optional<gltf::Asset> asset_;  // once read
+  nlohmann::json stats_;
+};
+
+}  // namespace
+
+std::unique_ptr<InputKind> gltf_input() { return std::make_unique<GltfInput>(); }
+
+}  // namespace unfold::cli

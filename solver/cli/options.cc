@@ -1,0 +1,152 @@
+#include "options.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <exception>
+#include <fstream>
+#include <functional>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "report.h"
+#include "unfold/json/atlas_json.h"
+#include "unfold/json/bounded_json.h"
+#include "unfold/json/options_json.h"
+#include "unfold/platform/blas_threads.h"
+
+namespace unfold::cli {
+namespace {
+
+using Json = nlohmann::json;
+
+bool read_text_file(const std::string& path, std::string* text, std::string* error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    *error = std::strerror(errno);
+    return false;
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) {
+    *error = "read error";
+    return false;
+  }
+  *text = buffer.str();
+  return true;
+}
+
+// The atlas's chart tasks on `threads` threads (0: one per core), the calling one among them,
+// each solving with one BLAS and one OpenMP thread; none (one after the other) for 1, or when
+// the BLAS is not safe to call from several threads (openblas-serial).
+TaskRunner task_runner(int threads) {
+  static const bool blas_thread_safe = platform::configure_blas().thread_safe;
+  if (threads == 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (threads <= 1 || !blas_thread_safe) return {};
+  return [threads](const std::vector<std::function<void()>>& tasks) {
+    std::atomic<std::size_t> next{0};
+    std::mutex failure_mutex;
+    std::exception_ptr failure;  // the first task that threw (std::bad_alloc ...), rethrown here
+    auto work = [&] {
+      platform::configure_solver_thread();
+      for (std::size_t i = next++; i < tasks.size(); i = next++) {
+        try {
+          tasks[i]();
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(failure_mutex);
+          if (!failure) failure = std::current_exception();
+        }
+      }
+    };
+    std::vector<std::thread> helpers;
+    const std::size_t n = std::min(static_cast<std::size_t>(threads), tasks.size());
+    for (std::size_t k = 1; k < n; ++k) helpers.emplace_back(work);
+    work();
+    for (std::thread& t : helpers) t.join();
+    if (failure) std::rethrow_exception(failure);
+  };
+}
+
+}  // namespace
+
+int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
+                  bool* overwrite, std::string* preset, bool* resolution_given) {
+  const auto& presets = preset_names();
+  if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
+    return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
+                       join(presets) + ")");
+  }
+
+  Json doc = Json::object();
+  if (args.options) {
+    std::string text = *args.options;
+    if (!text.empty() && text[0] == '@') {
+      const std::string path = text.substr(1);
+      std::string error;
+      if (!read_text_file(path, &text, &error)) {
+        return usage_error("--options: cannot read '" + path + "': " + error);
+      }
+    }
+    if (const Status s = check_json_depth(text, kMaxOptionsDepth, "options"); !s.ok()) {
+      complain(s.message());
+      return kExitUsage;
+    }
+    doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (doc.is_discarded()) {
+      // Not JSON: let the library produce its message (line, column, key path).
+      ParameterizeOptions unused;
+      const Status s = parse_options(text, &unused);
+      complain(s.ok() ? std::string("options: invalid JSON") : s.message());
+      return kExitUsage;
+    }
+  }
+
+  if (args.preset && doc.is_object()) {
+    auto it = doc.find("preset");
+    if (it != doc.end()) {
+      if (!(it->is_string() && it->get<std::string>() == *args.preset)) {
+        complain("--preset " + *args.preset + " conflicts with options.preset " +
+                 it->dump(-1, ' ', false, Json::error_handler_t::replace) +
+                 " in --options (give the preset once)");
+        return kExitUsage;
+      }
+    } else {
+      doc["preset"] = *args.preset;
+    }
+  }
+
+  if (overwrite != nullptr && doc.is_object()) {
+    auto it = doc.find("overwrite");
+    if (it != doc.end()) {
+      if (!it->is_boolean()) {
+        complain("options.overwrite: must be true or false");
+        return kExitUsage;
+      }
+      *overwrite = it->get<bool>();
+      doc.erase(it);
+    }
+  }
+  if (preset != nullptr) {
+    *preset = "abf_like";
+    if (doc.is_object() && doc.contains("preset") && doc["preset"].is_string()) {
+      *preset = doc["preset"].get<std::string>();
+    }
+  }
+  if (resolution_given != nullptr) {
+    *resolution_given = doc.is_object() && doc.contains("packing") && doc["packing"].is_object() &&
+                        doc["packing"].contains("resolution");
+  }
+  const Status s = parse_atlas_options(doc, options, atlas);
+  if (!s.ok()) {
+    complain(s.code() == StatusCode::kInvalidArgument ? s.message() : s.ToString());
+    return kExitUsage;
+  }
+  atlas->run_tasks = task_runner(args.threads);
+  return -1;
+}
+
+}  // namespace unfold::cli
