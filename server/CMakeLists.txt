@@ -18,7 +18,10 @@ add_library(unfold_service STATIC
   src/problem.cc
   src/mesh_codec.cc
   src/job_store.cc
+  src/job.cc
   src/jobs.cc
+  src/job_runner.cc
+  src/job_retention.cc
   src/service_metrics.cc
   src/log.cc
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc

@@ -1,8 +1,11 @@
 // Jobs and the solver pool: a bounded queue feeding a fixed set of std::thread workers,
-// separate from the HTTP connection threads. A job's life: queued -> running (stages
-// validating, structure, initializing, solving, metrics, encoding) -> succeeded | failed |
-// canceled. Workers catch everything: no exception leaves a worker, and a failing job only ever
-// changes its own record.
+// separate from the HTTP connection threads (the job itself: job.h). Workers catch everything:
+// no exception leaves a worker, and a failing job only ever changes its own record.
+//   jobs.cc           submitting, finding, canceling, listing, the job document, the workers
+//                     and shutdown
+//   job_runner.cc     one job's run on a worker: the solve slot, progress, timeout, encoding
+//   job_retention.cc  which jobs are kept: eviction (TTL, count and bytes caps), the --data-dir
+//                     store loaded at start and written when a job is final
 #pragma once
 
 #include <atomic>
@@ -21,91 +24,11 @@
 #include <vector>
 
 #include "config.h"
+#include "job.h"
 #include "mesh_codec.h"
-#include "problem.h"
 #include "service_metrics.h"
-#include "unfold/parameterize.h"
 
 namespace unfold::service {
-
-enum class JobStatus { kQueued, kRunning, kSucceeded, kFailed, kCanceled };
-const char* JobStatusName(JobStatus status);
-bool IsFinal(JobStatus status);
-// nullopt for a name that is none of queued, running, succeeded, failed, canceled.
-std::optional<JobStatus> JobStatusFromName(const std::string& name);
-
-enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown, kClientGone };
-
-// What a job was asked to do; fixed once the job exists.
-struct JobInput {
-  DecodedMesh mesh;
-  SolveOptions options;             // parse_solve_options of the options document
-  std::string options_text;         // the options as sent ("" = none), kept by --data-dir
-  std::size_t upload_bytes = 0;
-  std::string idempotency_key;   // "" when none
-  std::size_t payload_hash = 0;  // of the mesh bytes and options, for the idempotency key
-  bool synchronous = false;      // POST /v1/parameterize: removed once answered
-  std::size_t memory_estimate_bytes = 0;  // estimate_job_memory of the decoded mesh
-  std::int64_t decode_peak_bytes = -1;    // counted during the decode (-1: not counted)
-};
-
-using Clock = std::chrono::system_clock;
-
-// A consistent copy of a job's mutable state.
-struct JobState {
-  JobStatus status = JobStatus::kQueued;
-  std::string stage;  // while running
-  int iteration = 0;
-  double energy = 0;
-  double fraction = 0;
-  Clock::time_point created, started, finished;
-  std::optional<Problem> error;                // failed / canceled
-  nlohmann::json stats;                        // succeeded: stats_to_json / unwrap stats
-  std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
-  std::shared_ptr<const SolvedMesh> solved;    // succeeded: for results in other formats
-  std::int64_t memory_peak_bytes = -1;  // finished: counted on the worker (alloc_counter.h)
-  std::uint64_t version = 0;  // bumped on every change
-};
-
-class Job {
- public:
-  Job(std::string id, JobInput input);
-  const std::string& id() const { return id_; }
-  const JobInput& input() const { return input_; }
-
-  JobState state() const;
-  // What eviction and listing read, without copying the stats and results (state() does).
-  struct Brief {
-    JobStatus status = JobStatus::kQueued;
-    Clock::time_point finished;
-    std::size_t result_bytes = 0;  // the default result and the other formats held encoded
-  };
-  Brief brief() const;
-  // Blocks until the state's version differs from `seen`, the job is final, or `timeout`.
-  JobState wait_change(std::uint64_t seen, std::chrono::milliseconds timeout) const;
-  // Records the first cancel reason; later ones are ignored. True if this call set it.
-  bool request_cancel(CancelReason reason);
-  CancelReason cancel_reason() const { return static_cast<CancelReason>(cancel_.load()); }
-
-  // Mutators for the service: apply `f` to the state under the lock, bump version, notify.
-  template <class F>
-  void update(F&& f) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      f(state_);
-      ++state_.version;
-    }
-    cv_.notify_all();
-  }
-
- private:
-  const std::string id_;
-  const JobInput input_;
-  std::atomic<int> cancel_{0};
-  mutable std::mutex mu_;
-  mutable std::condition_variable cv_;
-  JobState state_;
-};
 
 class JobStore;
 struct StoredJob;
@@ -166,16 +89,19 @@ class JobService {
   void finish_shutdown(std::chrono::milliseconds grace);
 
  private:
+  // jobs.cc
   Submit submit_locked(JobInput input, std::shared_ptr<Job>* job, const MeshUpload* upload);
+  void worker_loop();
+  void finish_job(Job& job, JobStatus status, std::optional<Problem> error, const char* why);
+  int queue_position(const Job& job) const;
+  // job_runner.cc
+  void run_job(Job& job);
+  // job_retention.cc
   void restore();
   void restore_one(StoredJob& stored, int* requeued, int* finished);
   void persist_final(const Job& job);
   bool persisted(const Job& job) const { return store_ && !job.input().synchronous; }
-  void worker_loop();
   void janitor_loop();
-  void run_job(Job& job);
-  void finish_job(Job& job, JobStatus status, std::optional<Problem> error, const char* why);
-  int queue_position(const Job& job) const;
   // Evicts expired and excess finished jobs; `reserve` slots of max_jobs_kept are kept free.
   void evict_locked(Clock::time_point now, std::size_t reserve = 0);
 
