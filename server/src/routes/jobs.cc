@@ -89,11 +89,21 @@ void submit(const ApiContext& api, const Request& req, Response& res, bool synch
   send_result(req, res, *job, s);
 }
 
+// POST /v1/jobs: 202 and the job document; the job runs on the pool.
+void post_job(const ApiContext& api, const Request& req, Response& res, const std::string&) {
+  submit(api, req, res, /*synchronous=*/false);
+}
+
+// POST /v1/parameterize: the same submission, answered with the result once the job is done.
+void parameterize(const ApiContext& api, const Request& req, Response& res, const std::string&) {
+  submit(api, req, res, /*synchronous=*/true);
+}
+
 void get_job(const ApiContext& api, const Request& req, Response& res, const std::string& id) {
   if (auto job = find_or_404(api.jobs, req, res, id)) send_json(res, 200, api.jobs.job_json(*job));
 }
 
-void list_jobs(const ApiContext& api, const Request& req, Response& res) {
+void list_jobs(const ApiContext& api, const Request& req, Response& res, const std::string&) {
   std::optional<JobStatus> status;
   if (req.has_param("status")) {
     status = JobStatusFromName(req.get_param_value("status"));
@@ -145,14 +155,11 @@ void delete_job(const ApiContext& api, const Request& req, Response& res,
 
 std::vector<RouteSpec> job_routes() {
   return {
-      {"GET", "/v1/jobs", [](const ApiContext& api, const Request& req, Response& res,
-                             const std::string&) { list_jobs(api, req, res); }},
-      {"POST", "/v1/jobs", [](const ApiContext& api, const Request& req, Response& res,
-                              const std::string&) { submit(api, req, res, false); }},
+      {"GET", "/v1/jobs", list_jobs},
+      {"POST", "/v1/jobs", post_job},
       {"GET", "/v1/jobs/{id}", get_job},
       {"DELETE", "/v1/jobs/{id}", delete_job},
-      {"POST", "/v1/parameterize", [](const ApiContext& api, const Request& req, Response& res,
-                                      const std::string&) { submit(api, req, res, true); }},
+      {"POST", "/v1/parameterize", parameterize},
   };
 }
 
