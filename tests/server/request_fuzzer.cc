@@ -40,10 +40,19 @@ struct Service {
   }
 };
 
+// One server for the whole run, as in production. libFuzzer ends the process from inside its
+// loop, so there it is never destroyed; the replayer stops it (workers joined) before main
+// returns, so that no worker still runs while the statics it uses are destroyed.
+Service*& service_instance() {
+  static Service* service = nullptr;
+  return service;
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
-  static Service* service = new Service();  // one server for the whole run, as in production
+  Service*& service = service_instance();
+  if (service == nullptr) service = new Service();
   const std::string request(reinterpret_cast<const char*>(data), size);
   const std::string response = service->api->serve_bytes(request);
   // Every answer is an HTTP response; never a 5xx other than 503 (queue) / 504 (job timeout).
@@ -62,6 +71,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
 // request_fuzz_replay [-rss_limit_mb=N] [-timeout=S] PATH...: every file whole and cut at three
 // lengths.
 int main(int argc, char** argv) {
-  return unfold::fuzz::replay_main(argc, argv, "request_fuzzer", unfold::fuzz::whole_and_cuts);
+  const int rc = unfold::fuzz::replay_main(argc, argv, "request_fuzzer", unfold::fuzz::whole_and_cuts);
+  delete service_instance();
+  service_instance() = nullptr;
+  return rc;
 }
 #endif

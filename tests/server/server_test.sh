@@ -750,10 +750,14 @@ check "429 has Retry-After" "1" "$(grep -ci '^retry-after:' "$WORK/headers")"
 START=$SECONDS
 kill -TERM "$SERVER_PID"
 sleep 0.3  # within the grace period: still answering, taking no work
+# Both answers are taken first, then checked: the schema checks take a Python start each, which
+# on a loaded machine can outlast the 3 s of grace.
 request GET "$BASE/readyz"
-expect_problem "readyz while shutting down" 503
+cp "$WORK/body" "$WORK/readyz_body"; READYZ=("$STATUS" "$CTYPE" "$BODY")
 request POST "$BASE/v1/jobs" -F "mesh=@$CAT"
 expect_problem "new job while shutting down" 503
+cp "$WORK/readyz_body" "$WORK/body"; STATUS="${READYZ[0]}" CTYPE="${READYZ[1]}" BODY="${READYZ[2]}"
+expect_problem "readyz while shutting down" 503
 wait "$SERVER_PID"; RC=$?
 check "SIGTERM mid-job: exit 0" 0 "$RC"
 ((SECONDS - START <= 5)) && pass "SIGTERM mid-job: prompt exit" || fail "SIGTERM took $((SECONDS - START)) s"
