@@ -22,18 +22,18 @@ MESHES="$(cd "$ROOT/.." && pwd)/shared/meshes"
 # worktree's build dir and must fail; ${WT} and ${MESHES} are expanded when it runs.
 NAMES=() FILES=() EXPRS=() TARGETS=() TESTS=()
 m() { NAMES+=("$1"); FILES+=("$2"); EXPRS+=("$3"); TARGETS+=("$4"); TESTS+=("$5"); }
-HOSTILE='python3 ${WT}/tests/server/hostile_test.py bin/unfold-server ${MESHES} --quick'
+HOSTILE='python3 ${WT}/tests/server/hostile_test.py bin/unfold-server ${WT}/tests/data --quick'
 
 # Solver: the default preset stops after 2 iterations (results far from the minimum).
-m solver-two-iterations solver/src/parameterize.cc \
+m solver-two-iterations solver/src/options.cc \
   's|^  ParameterizeOptions d;  // library defaults = abf_like$|&\n  d.solver.max_iterations = 2;|' \
   disk_meshes_test 'bin/disk_meshes_test --gtest_filter=*DiskMeshes.*'
 # Boundary placement: the harmonic circle spaced uniformly instead of by arc length.
-m boundary-uniform-spacing solver/src/initialization.cc \
+m boundary-uniform-spacing solver/src/start/initialization.cc \
   's|std::polar(radius, 2 \* M_PI \* s\[k\] / s\[n\])|std::polar(radius, 2 * M_PI * k / n)|' \
   proposition1_test 'bin/proposition1_test'
 # Energies: the mirror-image residual of the triangle structure collapses.
-m energy-mirror solver/src/conformal_structure.cc \
+m energy-mirror solver/src/structure/conformal_structure.cc \
   's/r.var = {v2, v1, v0, 0};/r.var = {v0, v0, v0, 0};/' \
   energy_gradient_test 'bin/energy_gradient_test'
 # glTF: no primitive gets new UVs.
@@ -41,15 +41,15 @@ m gltf-no-primitive solver/gltf/src/unwrap.cc \
   's/        if (tp.corners.empty()) {/        if (true) {/' \
   gltf_test 'bin/gltf_test --gtest_filter=Samples/GltfSample.*'
 # Atlas repair: small meshes refused instead of repaired.
-m repair-refuses-small solver/src/repair.cc \
+m repair-refuses-small solver/src/mesh/repair.cc \
   's/  if (m.num_faces() == 0) return InvalidMesh("no face with a positive area");/  if (m.num_faces() <= 2) return InvalidMesh("no face with a positive area");/' \
   atlas_test 'bin/atlas_test --gtest_filter=Bad/AtlasBadMeshes.*'
 # The long stages (charting, packing, baking) stop listening to the cancel.
-m ticker-ignores-cancel solver/src/parameterize.cc \
+m ticker-ignores-cancel solver/src/options.cc \
   's/  if (!progress_({stage_, items, 0})) cancelled_ = true;/  progress_({stage_, items, 0});/' \
   atlas_test 'bin/atlas_test --gtest_filter=AtlasCancel.*'
 # Digital normals: the convolution cut to a tenth of its steps.
-m normals-tenth-steps solver/src/digital_normals.cc \
+m normals-tenth-steps solver/src/digital/digital_normals.cc \
   's|num_surfels) / 76.0;|num_surfels) / 760.0;|' \
   digital_surface_test 'bin/digital_surface_test'
 # Digital surfaces: one direction's surfels dropped (the surface is no longer closed, chi != 2).
@@ -57,11 +57,11 @@ m surfels-drop-direction solver/include/unfold/digital.h \
   's/unsigned direction_mask = 0x3f;/unsigned direction_mask = 0x1f;/' \
   digital_surface_test 'bin/digital_surface_test --gtest_filter=Surfels.*'
 # Quad structure: every rho 1% off.
-m quad-rho-scaled solver/src/conformal_structure.cc \
+m quad-rho-scaled solver/src/structure/conformal_structure.cc \
   's|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / la;|const cplx rho = cplx(b.dot(e1), b.dot(e2)) / (1.01 * la);|' \
   quad_meshes_test 'bin/quad_meshes_test'
 # Packing: a needle chart's width is not checked (the fuzzer's out-of-memory regression).
-m pack-needle-oom solver/src/pack.cc \
+m pack-needle-oom solver/src/atlas/pack.cc \
   's/  if (!(std::floor(w) + 1 + 2 \* pad <= max_width) || !(std::floor(h) + 1 + 2 \* pad <= max_width)) {/  if (w < 0 \&\& h < 0) {/' \
   gltf_fuzz_replay 'ctest -R ^gltf_fuzz_replay$'
 # Service tests: the JSON schema checks silently skipped (jsonschema "missing") under CI.

@@ -1,4 +1,4 @@
-// unfold-server: the Unfold HTTP service (API v1). See server/README-service.md.
+// unfold-server: the Unfold HTTP service (API v1). See docs/http-api.md and docs/deployment.md.
 //
 // Threads: httplib's connection pool answers requests; a fixed pool of solver workers
 // (JobService) runs jobs from a bounded queue; this main thread waits for SIGTERM / SIGINT

@@ -385,7 +385,7 @@ StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload) {
 constexpr double kPerTexel = 8;
 
 std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options) {
-  // Measured peak RSS of unfold (server/README-service.md, "Budgets"): the default preset on a
+  // Measured peak RSS of unfold (docs/deployment.md, "Limits and hostile clients"): the default preset on a
   // 1M-face disc 4.1 GB, the atlas path 0.72 GB at 1M faces, voxel surfels about as much per
   // face as the default preset; the process itself ~40 MB. The fit takes the largest.
   constexpr double kBase = 48.0 * 1024 * 1024;

@@ -89,7 +89,7 @@ struct MeshCost {
 StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload);
 
 // The peak memory a job is expected to take, in bytes. A model fitted to peak RSS measured on
-// this service (server/README-service.md, "Budgets"): per face of the solve, per upload byte,
+// this service (docs/deployment.md, "Limits and hostile clients"): per face of the solve, per upload byte,
 // and per texel of a requested packing resolution (the atlas' raster and voxel textures).
 std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options);
 // The part of it that the packing resolution alone takes (its raster and texture), for a
