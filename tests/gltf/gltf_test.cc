@@ -282,6 +282,17 @@ TEST(GltfSamples, FixtureIsThere) { EXPECT_GE(sample_files().size(), 10u); }
 
 // ---- the generated disc ----
 
+// `asset` written to `out`, checked by the Khronos validator (no error, no warning), read back.
+StatusOr<Asset> written_valid_and_read(const Asset& asset, const fs::path& out) {
+  const Status written = write_asset(asset, out.string());
+  EXPECT_TRUE(written.ok()) << written.ToString();
+  if (!written.ok()) return written;
+  const Json report = validate(out);
+  EXPECT_EQ(report["errors"], 0) << report.dump();
+  EXPECT_EQ(report["warnings"], 0) << report.dump();
+  return read_asset(out.string());
+}
+
 TEST(GltfDisc, WeldsPrimitivesAndCarriesEveryAttribute) {
   UNFOLD_REQUIRE_NODE_TOOLS();
   const fs::path dir = temp_dir("disc");
@@ -303,12 +314,7 @@ TEST(GltfDisc, WeldsPrimitivesAndCarriesEveryAttribute) {
   EXPECT_EQ((*stats)["meshes"][0]["status"], "parameterized");
   EXPECT_EQ((*stats)["faces"], 2 * 11 * 11);
   for (const char* ext : {".glb", ".gltf"}) {
-    const fs::path out = dir / (std::string("out") + ext);
-    ASSERT_TRUE(write_asset(*asset, out.string()).ok());
-    const Json report = validate(out);
-    EXPECT_EQ(report["errors"], 0) << report.dump();
-    EXPECT_EQ(report["warnings"], 0) << report.dump();
-    StatusOr<Asset> back = read_asset(out.string());
+    StatusOr<Asset> back = written_valid_and_read(*asset, dir / (std::string("out") + ext));
     ASSERT_TRUE(back.ok()) << back.status().ToString();
     EXPECT_EQ(check_round_trip(original->impl().model, back->impl().model, *stats), 2);
     // The material still samples TEXCOORD_0.
@@ -343,12 +349,7 @@ TEST(GltfDisc, SkinnedMeshKeepsItsSkin) {
   StatusOr<Json> stats = unwrap_asset(&*asset, fast_options());
   ASSERT_TRUE(stats.ok()) << stats.status().ToString();
   for (const char* ext : {".glb", ".gltf"}) {
-    const fs::path out = dir / (std::string("out") + ext);
-    ASSERT_TRUE(write_asset(*asset, out.string()).ok());
-    const Json report = validate(out);
-    EXPECT_EQ(report["errors"], 0) << report.dump();
-    EXPECT_EQ(report["warnings"], 0) << report.dump();
-    StatusOr<Asset> back = read_asset(out.string());
+    StatusOr<Asset> back = written_valid_and_read(*asset, dir / (std::string("out") + ext));
     ASSERT_TRUE(back.ok()) << back.status().ToString();
     const tinygltf::Model& in = original->impl().model;
     const tinygltf::Model& got = back->impl().model;
