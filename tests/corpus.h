@@ -58,6 +58,10 @@ inline bool in_repo(const std::string& rel) {
   return fs::exists(in_repo_root() / rel, ec);
 }
 
+// True when a test may count on `rel`: it is in tests/data, or the optional corpus (which holds
+// every file the tests name) is there. A case on an optional-only file is skipped otherwise.
+inline bool expected(const std::string& rel) { return in_repo(rel) || optional_present(); }
+
 inline std::string lower_extension(const fs::path& p) {
   std::string ext = p.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });

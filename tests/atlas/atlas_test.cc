@@ -186,7 +186,7 @@ TEST(AtlasBadMeshSet, EveryFileHasAnExpectedOutcome) {
   for (const std::string& file : files_in({"bad"}))
     EXPECT_TRUE(bad_mesh_outcomes().count(file)) << file << ": no expected outcome";
   for (const auto& [file, outcome] : bad_mesh_outcomes()) {
-    if (corpus::optional_present() || corpus::in_repo(file)) {
+    if (corpus::expected(file)) {
       EXPECT_TRUE(fs::exists(corpus::path(file))) << file;
     }
   }

@@ -187,7 +187,7 @@ TEST(QuadMeshes, QuadMeshAndItsTriangulationAgree) {
                             Expected{"fandisk_quads.off", 1.109, 0.0051}}) {
     const char* name = e.name;
     const std::string rel = std::string("quad/") + name;
-    if (!corpus::optional_present() && !corpus::in_repo(rel)) continue;
+    if (!corpus::expected(rel)) continue;
     ++compared;
     auto file = io::read_mesh_file(corpus::path(rel).string());
     ASSERT_TRUE(file.ok()) << rel;

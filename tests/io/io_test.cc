@@ -28,9 +28,6 @@ namespace fs = std::filesystem;
 // A corpus file ("disk/face.obj"; tests/corpus.h): tests/data's, or the optional corpus's.
 std::string MeshPath(const std::string& rel) { return corpus::path(rel).string(); }
 
-// False for a file of the optional corpus when that corpus is absent (the case is skipped).
-bool Have(const std::string& rel) { return corpus::in_repo(rel) || corpus::optional_present(); }
-
 std::string ReadBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::ostringstream ss;
@@ -234,7 +231,7 @@ TEST(IoMeshSet, ExplicitCounts) {
       {"quad/cube.off", 8, 6, MeshFormat::kOff},
   };
   for (const Case& c : cases) {
-    if (!Have(c.path)) continue;
+    if (!corpus::expected(c.path)) continue;
     StatusOr<MeshFile> file = read_mesh_file(MeshPath(c.path));
     ASSERT_TRUE(file.ok()) << c.path << ": " << file.status().ToString();
     EXPECT_EQ(file->format, c.format) << c.path;
@@ -257,7 +254,8 @@ TEST(IoMeshSet, ExplicitCounts) {
 }
 
 TEST(IoMeshSet, LargeObjReadsFast) {
-  if (!Have("closed/kitten_hires.obj")) GTEST_SKIP() << "kitten_hires.obj is in the optional corpus only";
+  if (!corpus::expected("closed/kitten_hires.obj"))
+    GTEST_SKIP() << "kitten_hires.obj is in the optional corpus only";
   const auto start = std::chrono::steady_clock::now();
   StatusOr<MeshFile> file = read_mesh_file(MeshPath("closed/kitten_hires.obj"));
   const double seconds =
@@ -594,7 +592,7 @@ TEST(ObjWrite, InterleavedObjectsGetTexcoordsBeforeTheirFaces) {
 
 TEST(ObjWrite, RoundTripRealFiles) {
   for (const char* name : {"disk/face.obj", "closed/spot.obj", "quad/suzanne.obj", "quad/box.obj"}) {
-    if (!Have(name)) continue;
+    if (!corpus::expected(name)) continue;
     StatusOr<MeshFile> file = read_mesh_file(MeshPath(name));
     ASSERT_TRUE(file.ok()) << name;
     const std::vector<Vec2d> uv = SomeUv(file->mesh);
@@ -858,7 +856,7 @@ TEST(IoFuzz, TruncatedAndFlippedFilesNeverCrash) {
        {"closed/bob_small.ply", "quad/cube.off", "disk/2triangles.off",
         "multi_component/platonic_shelf.obj", "quad/dodecahedron_poly.obj", "disk/planexy.off",
         "quad/hole_capsule.off", "disk/cat_head.obj"}) {
-    if (!Have(name)) continue;
+    if (!corpus::expected(name)) continue;
     inputs.emplace_back(ReadBytes(MeshPath(name)), name);
   }
   {

@@ -547,7 +547,7 @@ TEST(DiskMeshSet, IsPresent) {
     for (const std::string& preset : preset_names())
       EXPECT_TRUE(expected_outcomes().count({file, preset})) << "no expected outcome for " << file << " x " << preset;
   for (const auto& [key, want] : expected_outcomes()) {
-    if (optional || corpus::in_repo("disk/" + key.first)) {
+    if (corpus::expected("disk/" + key.first)) {
       EXPECT_TRUE(fs::exists(corpus::path("disk/" + key.first))) << key.first;
     }
     EXPECT_TRUE(want.layout == "injective" || want.layout == "overlaps" || want.layout == "folds") << want.layout;
