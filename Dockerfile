@@ -18,6 +18,7 @@ FROM debian:bookworm-slim AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libcholmod3 libopenmesh1 libopenblas0-pthread libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
+      libhiredis0.14 \
       curl ca-certificates \
  && rm -rf /var/lib/apt/lists/*
 COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /usr/local/bin/

@@ -18,7 +18,8 @@ PACKAGES=(
   libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  curl jq python3 python3-jsonschema
+  curl jq python3 python3-jsonschema python3-yaml
+  libhiredis-dev redis-server
   clang libclang-rt-14-dev
 )
 

@@ -4,6 +4,8 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
+# --redis (replicas on Redis Streams): hiredis, Debian libhiredis-dev.
+pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
 
 # proto/openapi.json embedded at build time as a byte array (no raw-string delimiter issues).
 set(UNFOLD_OPENAPI_JSON ${CMAKE_SOURCE_DIR}/proto/openapi.json)
@@ -22,6 +24,8 @@ add_library(unfold_service STATIC
   src/jobs.cc
   src/job_runner.cc
   src/job_retention.cc
+  src/redis_client.cc
+  src/redis_jobs.cc
   src/service_metrics.cc
   src/log.cc
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_embed.cc
@@ -29,7 +33,7 @@ add_library(unfold_service STATIC
 target_include_directories(unfold_service PUBLIC src)
 target_link_libraries(unfold_service
   PUBLIC unfold_gltf unfold_voxel unfold_json unfold_io unfold_solver unfold_platform Threads::Threads
-  PRIVATE unfold_warnings)
+  PRIVATE PkgConfig::HIREDIS unfold_warnings)
 
 # The HTTP edge (the gate and route table, the routes by resource, the connection layer), also
 # linked by the request-path fuzzer.

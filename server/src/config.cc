@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <functional>
 #include <map>
+#include <algorithm>
+#include <cctype>
 #include <thread>
 
 #include <unistd.h>
@@ -126,6 +128,51 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
        }},
       {"decode-slots", [c](const std::string& n,
                            const std::string& v) { return parse_int(n, v, 0, 1024, &c->decode_slots); }},
+      {"redis",
+       [c](const std::string& n, const std::string& v) {
+         if (v.rfind("redis://", 0) != 0) {
+           return InvalidArgument(n + ": expected redis://[:password@]host:port[/db], got '" +
+                                  v + "'");
+         }
+         c->redis_url = v;
+         return Status::Ok();
+       }},
+      {"redis-prefix",
+       [c](const std::string& n, const std::string& v) {
+         const bool ok = !v.empty() && v.size() <= 64 &&
+                         std::all_of(v.begin(), v.end(), [](unsigned char ch) {
+                           return std::isalnum(ch) || ch == '-' || ch == '_' || ch == '.';
+                         });
+         if (!ok) return InvalidArgument(n + ": expected 1-64 of [A-Za-z0-9._-], got '" + v + "'");
+         c->redis_prefix = v;
+         return Status::Ok();
+       }},
+      {"role",
+       [c](const std::string& n, const std::string& v) {
+         if (v != "all" && v != "api" && v != "worker") {
+           return InvalidArgument(n + ": expected all, api or worker, got '" + v + "'");
+         }
+         c->role = v;
+         return Status::Ok();
+       }},
+      {"claim-timeout-s",
+       [c](const std::string& n, const std::string& v) {
+         Status s = parse_number(n, v, 0, &c->claim_timeout_s);
+         if (s.ok() && c->claim_timeout_s < 0.5) return InvalidArgument(n + ": must be >= 0.5");
+         return s;
+       }},
+      {"max-attempts", [c](const std::string& n,
+                           const std::string& v) { return parse_int(n, v, 1, 100, &c->max_attempts); }},
+      {"replica-name",
+       [c](const std::string& n, const std::string& v) {
+         const bool ok = !v.empty() && v.size() <= 100 &&
+                         std::all_of(v.begin(), v.end(), [](unsigned char ch) {
+                           return std::isgraph(ch) != 0;
+                         });
+         if (!ok) return InvalidArgument(n + ": expected 1-100 printable characters, no spaces");
+         c->replica_name = v;
+         return Status::Ok();
+       }},
       {"http-threads",
        [c](const std::string& n, const std::string& v) {
          return parse_int(n, v, 1, 4096, &c->connections.threads);
@@ -176,8 +223,9 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
   };
 }
 
-// "max-upload-mb" -> "UNFOLD_MAX_UPLOAD_MB".
+// "max-upload-mb" -> "UNFOLD_MAX_UPLOAD_MB"; --redis is UNFOLD_REDIS_URL.
 std::string env_name(const std::string& flag) {
+  if (flag == "redis") return "UNFOLD_REDIS_URL";
   std::string out = "UNFOLD_";
   for (char ch : flag)
     out += ch == '-' ? '_' : static_cast<char>(std::toupper(static_cast<unsigned char>(ch)));
@@ -235,7 +283,18 @@ nlohmann::json ServerConfig::ToJson() const {
           {"cors_origins", cors_origins},
           {"max_job_memory_mb", static_cast<double>(max_job_memory_bytes()) / (1024.0 * 1024.0)},
           {"decode_slots", decode_slot_count()},
-          {"connections", connections.ToJson()}};
+          {"connections", connections.ToJson()},
+          {"redis", redis_url.empty() ? nlohmann::json(nullptr)
+                                      : nlohmann::json({{"url", redacted_redis_url(redis_url)},
+                                                        {"prefix", redis_prefix},
+                                                        {"role", role},
+                                                        {"claim_timeout_s", claim_timeout_s},
+                                                        {"max_attempts", max_attempts}})}};
+}
+
+std::string redacted_redis_url(const std::string& url) {
+  const std::size_t at = url.rfind('@');
+  return at == std::string::npos ? url : "redis://***" + url.substr(at);
 }
 
 std::string usage() {
@@ -269,6 +328,18 @@ std::string usage() {
          "                         survive a restart (queued and running jobs run again)\n"
          "  --token TOKEN          require 'Authorization: Bearer TOKEN' on /v1/*\n"
          "  --cors-origins LIST    comma-separated allowed origins, or * (default none)\n"
+         "\n"
+         "Replicas on Redis Streams (docs/deployment.md, \"Replicas on Redis\"):\n"
+         "  --redis URL            redis://[:password@]host:port[/db]: the queue, jobs, inputs,\n"
+         "                         results and progress live there, shared by every replica\n"
+         "                         (default none: everything in this process)\n"
+         "  --redis-prefix P       key names start with P: (default unfold)\n"
+         "  --role all|api|worker  api serves HTTP and enqueues, worker solves (and serves\n"
+         "                         /healthz, /readyz, /metrics), all does both (default all)\n"
+         "  --claim-timeout-s S    a running job whose worker stops refreshing its claim for S\n"
+         "                         is taken over by another worker (default 30)\n"
+         "  --max-attempts N       runs of a job before it fails as worker-lost (default 3)\n"
+         "  --replica-name NAME    this replica's consumer names (default host-pid)\n"
          "\n"
          "Budgets (a job's estimate is checked before it is accepted):\n"
          "  --max-job-memory-mb MB estimated memory one job may take, else 413 (default 0 =\n"
@@ -319,6 +390,14 @@ Status parse_config(int argc, char** argv, ServerConfig* config, bool* help) {
     auto it = table.find(name);
     if (it == table.end()) return InvalidArgument("unknown flag '--" + name + "' (see --help)");
     if (Status s = it->second("--" + name, value); !s.ok()) return s;
+  }
+  if (!config->redis_url.empty() && !config->data_dir.empty()) {
+    return InvalidArgument("--data-dir and --redis exclude each other: with --redis the jobs "
+                           "live in Redis (run it with AOF for durability)");
+  }
+  if (config->redis_url.empty() && config->role != "all") {
+    return InvalidArgument("--role " + config->role + " needs --redis (replicas share a queue "
+                           "there)");
   }
   return Status::Ok();
 }

@@ -57,6 +57,15 @@ struct ServerConfig {
   int decode_slots = 0;
   ConnectionLimits connections;
 
+  // Replicas on Redis Streams (redis_jobs.h, docs/deployment.md "Replicas on Redis"). An empty
+  // URL keeps everything in this process (the default).
+  std::string redis_url;              // --redis / UNFOLD_REDIS_URL: redis://[:password@]host:port[/db]
+  std::string redis_prefix = "unfold";  // --redis-prefix / UNFOLD_REDIS_PREFIX: key names' prefix
+  std::string role = "all";  // --role / UNFOLD_ROLE: all | api (HTTP, enqueues) | worker (solves)
+  double claim_timeout_s = 30;  // --claim-timeout-s: a job idle this long is taken over
+  int max_attempts = 3;         // --max-attempts: runs before a job fails as worker-lost
+  std::string replica_name;     // --replica-name: consumer names' prefix ("" = host-pid)
+
   // Resolved job memory budget in bytes.
   std::size_t max_job_memory_bytes() const;
   int decode_slot_count() const;
@@ -73,6 +82,8 @@ struct ServerConfig {
 // Parses environment then argv into *config. kInvalidArgument names the flag or variable.
 // Sets *help when --help was given (the caller prints usage()).
 Status parse_config(int argc, char** argv, ServerConfig* config, bool* help);
+// The URL with its password hidden, for logs.
+std::string redacted_redis_url(const std::string& url);
 std::string usage();
 
 }  // namespace unfold::service

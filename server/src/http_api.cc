@@ -166,6 +166,12 @@ thread_local std::optional<std::chrono::steady_clock::time_point> t_request_star
 
 }  // namespace
 
+// A route that could not reach the service's store (Redis down): 503, retry soon.
+void send_unavailable(const Request& req, Response& res, const BackendUnavailable& e) {
+  res.set_header("Retry-After", "2");
+  send_problem(req, res, MakeProblem(503, "store-unavailable", "Job store unavailable", e.what()));
+}
+
 struct HttpApi::Impl {
   ServerConfig config;
   JobService* jobs;
@@ -229,6 +235,14 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
   if (m.route == nullptr) {
     send_problem(req, res,
                  MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
+    return HandlerResponse::Handled;
+  }
+  if (config.role == "worker" && m.route->needs_token()) {
+    // A worker replica solves; the API is served by the api (or all) replicas.
+    send_problem(req, res,
+                 MakeProblem(404, "not-found", "Not found",
+                             "no resource at " + req.path + " on this replica (role worker: "
+                             "only /healthz, /readyz and /metrics)"));
     return HandlerResponse::Handled;
   }
   const std::string method = req.method == "HEAD" ? "GET" : req.method;
@@ -325,6 +339,12 @@ bool HttpApi::Impl::early_reject(const Request& req, Response& res) {
                        "the server is shutting down and takes no new jobs"));
     return true;
   }
+  if (std::optional<Problem> p = jobs->unready()) {
+    res.set_header("Connection", "close");
+    res.set_header("Retry-After", "2");
+    reject(req, res, "unavailable", *p);
+    return true;
+  }
   return false;
 }
 
@@ -345,6 +365,9 @@ void HttpApi::Impl::setup() {
   server.set_pre_routing_handler([this](const Request& req, Response& res) {
     try {
       return pre_route(req, res);
+    } catch (const BackendUnavailable& e) {
+      send_unavailable(req, res, e);
+      return HandlerResponse::Handled;
     } catch (const std::exception& e) {
       send_problem(req, res, MakeProblem(500, "internal", "Internal error", e.what()));
       return HandlerResponse::Handled;
@@ -380,6 +403,9 @@ void HttpApi::Impl::setup() {
     std::string what = "unknown exception";
     try {
       if (ep) std::rethrow_exception(ep);
+    } catch (const BackendUnavailable& e) {
+      send_unavailable(req, res, e);
+      return;
     } catch (const std::exception& e) {
       what = e.what();
     } catch (...) {

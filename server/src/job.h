@@ -26,7 +26,9 @@ bool IsFinal(JobStatus status);
 // nullopt for a name that is none of queued, running, succeeded, failed, canceled.
 std::optional<JobStatus> JobStatusFromName(const std::string& name);
 
-enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown, kClientGone };
+// kSuperseded (Redis): another worker took the job over while this one could not reach Redis;
+// this run's outcome is dropped.
+enum class CancelReason : int { kNone, kUser, kTimeout, kShutdown, kClientGone, kSuperseded };
 
 // What a job was asked to do; fixed once the job exists.
 struct JobInput {
@@ -56,6 +58,7 @@ struct JobState {
   std::shared_ptr<const EncodedAsset> result;  // succeeded: the default-format result
   std::shared_ptr<const SolvedMesh> solved;    // succeeded: for results in other formats
   std::int64_t memory_peak_bytes = -1;  // finished: counted on the worker (alloc_counter.h)
+  int attempts = 0;  // Redis: the runs a worker started (a lost worker's job runs again)
   std::uint64_t version = 0;  // bumped on every change
 };
 

@@ -11,7 +11,7 @@
 
 namespace unfold::service {
 
-void JobService::janitor_loop() {
+void LocalJobService::janitor_loop() {
   std::unique_lock<std::mutex> lock(mu_);
   while (!stopping_) {
     janitor_cv_.wait_for(lock, std::chrono::seconds(1));
@@ -21,7 +21,7 @@ void JobService::janitor_loop() {
 
 // Finished jobs older than the TTL go, then the oldest finished ones beyond max_jobs_kept or
 // beyond max_results_mb of result bytes in all.
-void JobService::evict_locked(Clock::time_point now, std::size_t reserve) {
+void LocalJobService::evict_locked(Clock::time_point now, std::size_t reserve) {
   std::vector<std::pair<std::uint64_t, std::size_t>> finished;  // seq, result bytes; oldest first
   std::size_t result_bytes = 0;
   for (auto it = jobs_.begin(); it != jobs_.end();) {
@@ -61,7 +61,7 @@ void JobService::evict_locked(Clock::time_point now, std::size_t reserve) {
 // results in the stored default format; other formats converted from the stored UVs or asset),
 // queued and running ones queued again in creation order. A job whose input no longer decodes
 // fails with that reason.
-void JobService::restore() {
+void LocalJobService::restore() {
   std::vector<std::string> skipped;
   std::vector<StoredJob> stored = store_->load(&skipped);
   for (const std::string& why : skipped) log_line("warn", "data-dir: job skipped", {{"why", why}});
@@ -78,32 +78,12 @@ void JobService::restore() {
             {"skipped", skipped.size()}});
 }
 
-void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
+void LocalJobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
   {
     JobInput input;
-    input.options_text = sj.options_text;
     input.idempotency_key = sj.idempotency_key;
     input.payload_hash = sj.payload_hash;
-    input.upload_bytes = sj.upload.bytes.size();
-    std::optional<Problem> problem;
-    Status st = check_json_depth(sj.options_text, kMaxOptionsDepth, "options");
-    const nlohmann::json doc =
-        !st.ok() ? nlohmann::json()
-                 : nlohmann::json::parse(sj.options_text.empty() ? std::string("{}")
-                                                                 : sj.options_text,
-                                         nullptr, false);
-    if (st.ok()) {
-      st = doc.is_discarded() ? InvalidArgument("options: invalid JSON")
-                              : parse_solve_options(doc, &input.options);
-    }
-    if (!st.ok()) problem = OptionsProblem(st);
-    StatusOr<DecodedMesh> decoded = decode_request_mesh(sj.upload);
-    if (!decoded.ok()) {
-      if (!problem) problem = StatusProblem(decoded.status());
-      input.mesh.format = "unknown";
-    } else {
-      input.mesh = std::move(decoded).value();
-    }
+    std::optional<Problem> problem = rebuild_input(sj.upload, sj.options_text, &input);
     auto job = std::make_shared<Job>(sj.id, std::move(input));
     std::shared_ptr<const SolvedMesh> solved;
     if (!problem && sj.status == "succeeded" && sj.result) {
@@ -150,7 +130,32 @@ void JobService::restore_one(StoredJob& sj, int* requeued, int* finished) {
   }
 }
 
-void JobService::persist_final(const Job& job) {
+std::optional<Problem> rebuild_input(const MeshUpload& upload, const std::string& options_text,
+                                     JobInput* input) {
+  input->options_text = options_text;
+  input->upload_bytes = upload.bytes.size();
+  std::optional<Problem> problem;
+  Status st = check_json_depth(options_text, kMaxOptionsDepth, "options");
+  const nlohmann::json doc =
+      !st.ok() ? nlohmann::json()
+               : nlohmann::json::parse(options_text.empty() ? std::string("{}") : options_text,
+                                       nullptr, false);
+  if (st.ok()) {
+    st = doc.is_discarded() ? InvalidArgument("options: invalid JSON")
+                            : parse_solve_options(doc, &input->options);
+  }
+  if (!st.ok()) problem = OptionsProblem(st);
+  StatusOr<DecodedMesh> decoded = decode_request_mesh(upload);
+  if (!decoded.ok()) {
+    if (!problem) problem = StatusProblem(decoded.status());
+    input->mesh.format = "unknown";
+  } else {
+    input->mesh = std::move(decoded).value();
+  }
+  return problem;
+}
+
+void LocalJobService::persist_final(const Job& job) {
   if (!persisted(job)) return;
   const JobState s = job.state();
   StoredState stored;

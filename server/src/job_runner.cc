@@ -1,12 +1,11 @@
-// One job's run on a worker: it waits for the solve slot, solves with progress (the
-// fraction, the cancel and the job timeout through the progress callback), encodes the default
-// result and records how it ended.
+#include "job_runner.h"
+
 #include <algorithm>
 #include <exception>
 
 #include "alloc_counter.h"
-#include "jobs.h"
 #include "log.h"
+#include "mesh_codec.h"
 
 namespace unfold::service {
 namespace {
@@ -40,9 +39,9 @@ double stage_fraction(Stage stage) {
 
 // One solve at a time (see ServerConfig::concurrent_solves). A mutex and condition variable
 // rather than std::timed_mutex, whose pthread_mutex_clocklock ThreadSanitizer does not see.
-class JobService::SolveSlot {
+class JobRunner::SolveSlot {
  public:
-  explicit SolveSlot(JobService* service) : service_(service) {}
+  explicit SolveSlot(JobRunner* service) : service_(service) {}
   SolveSlot(const SolveSlot&) = delete;
   SolveSlot& operator=(const SolveSlot&) = delete;
   ~SolveSlot() { release(); }
@@ -68,17 +67,17 @@ class JobService::SolveSlot {
   }
 
  private:
-  JobService* service_;
+  JobRunner* service_;
   bool held_ = false;
 };
 
-void JobService::run_job(Job& job) {
+void JobRunner::run(Job& job) {
   // The job counts as queued until it holds the solve slot (when solves are serialised); a
   // cancel or shutdown meanwhile ends it without solving.
   SolveSlot slot(this);
   if (config_.concurrent_solves != 1) slot.acquire(job);
   if (job.cancel_reason() != CancelReason::kNone) {
-    finish_job(job, JobStatus::kCanceled,
+    finish_(job, JobStatus::kCanceled,
                job.cancel_reason() == CancelReason::kShutdown
                    ? MakeProblem(503, "shutting-down", "Service shutting down",
                                  "the server stopped before the job started")
@@ -140,21 +139,22 @@ void JobService::run_job(Job& job) {
                               "the solve took longer than the server's job timeout of " +
                                   std::to_string(config_.job_timeout_s) + " s");
       record_peak();
-      finish_job(job, JobStatus::kFailed, p, "timeout");
+      finish_(job, JobStatus::kFailed, p, "timeout");
       return;
     }
     if (reason == CancelReason::kClientGone) {
       record_peak();
-      finish_job(job, JobStatus::kCanceled,
+      finish_(job, JobStatus::kCanceled,
                  MakeProblem(499, "client-closed", "Client closed the request",
                              "the synchronous request's client disconnected"),
                  "client_gone");
       return;
     }
-    if (reason == CancelReason::kUser || reason == CancelReason::kShutdown) {
+    if (reason == CancelReason::kUser || reason == CancelReason::kShutdown ||
+        reason == CancelReason::kSuperseded) {
       const bool user = reason == CancelReason::kUser;
       record_peak();
-      finish_job(job, JobStatus::kCanceled,
+      finish_(job, JobStatus::kCanceled,
           user ? MakeProblem(409, "canceled", "Job canceled", "canceled by DELETE while running")
                : MakeProblem(503, "shutting-down", "Service shutting down",
                              "the server stopped while the job was running"),
@@ -163,7 +163,7 @@ void JobService::run_job(Job& job) {
     }
     if (!solved.ok()) {
       record_peak();
-      finish_job(job, JobStatus::kFailed, StatusProblem(solved.status()),
+      finish_(job, JobStatus::kFailed, StatusProblem(solved.status()),
                  StatusCodeName(solved.status().code()));
       return;
     }
@@ -180,7 +180,7 @@ void JobService::run_job(Job& job) {
       Problem p = StatusProblem(encoded.status());
       p.status = 500;
       record_peak();
-      finish_job(job, JobStatus::kFailed, p, "encode_failed");
+      finish_(job, JobStatus::kFailed, p, "encode_failed");
       return;
     }
     auto asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
@@ -190,15 +190,15 @@ void JobService::run_job(Job& job) {
       s.solved = result;
     });
     record_peak();
-    finish_job(job, JobStatus::kSucceeded, std::nullopt, "ok");
+    finish_(job, JobStatus::kSucceeded, std::nullopt, "ok");
   } catch (const std::exception& e) {
     record_peak();
-    finish_job(job, JobStatus::kFailed,
+    finish_(job, JobStatus::kFailed,
         MakeProblem(500, "internal", "Internal error", std::string("internal error: ") + e.what()),
         "exception");
   } catch (...) {
     record_peak();
-    finish_job(job, JobStatus::kFailed,
+    finish_(job, JobStatus::kFailed,
                MakeProblem(500, "internal", "Internal error", "internal error (unknown exception)"),
                "exception");
   }

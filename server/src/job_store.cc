@@ -60,21 +60,6 @@ bool read_all(const fs::path& path, std::string* out) {
   return !in.bad();
 }
 
-Json problem_record(const Problem& p) {
-  return {{"status", p.status},
-          {"type", p.type},
-          {"title", p.title},
-          {"detail", p.detail},
-          {"extensions", p.extensions}};
-}
-
-Problem problem_from(const Json& j) {
-  Problem p = MakeProblem(j.value("status", 500), j.value("type", "internal"),
-                          j.value("title", "Internal error"), j.value("detail", ""));
-  if (j.contains("extensions") && j["extensions"].is_object()) p.extensions = j["extensions"];
-  return p;
-}
-
 std::string uv_bytes(const std::vector<Vec2d>& uv) {
   std::string out(uv.size() * 2 * sizeof(double), '\0');
   for (std::size_t i = 0; i < uv.size(); ++i) {
@@ -148,7 +133,7 @@ Status JobStore::save_state(const std::string& id, const StoredState& state) {
   record["created_ms"] = to_ms(state.created);
   if (state.started != Clock::time_point{}) record["started_ms"] = to_ms(state.started);
   if (state.finished != Clock::time_point{}) record["finished_ms"] = to_ms(state.finished);
-  if (state.error != nullptr) record["error"] = problem_record(*state.error);
+  if (state.error != nullptr) record["error"] = ProblemRecord(*state.error);
   if (state.stats != nullptr) record["stats"] = *state.stats;
   if (state.result != nullptr) {
     if (Status s = write_atomic(dir / "result.bin", state.result->bytes); !s.ok()) return s;
@@ -229,7 +214,7 @@ std::vector<StoredJob> JobStore::load(std::vector<std::string>* skipped) {
       job.created = from_ms(r.value("created_ms", 0LL));
       if (r.contains("started_ms")) job.started = from_ms(r["started_ms"].get<long long>());
       if (r.contains("finished_ms")) job.finished = from_ms(r["finished_ms"].get<long long>());
-      if (r.contains("error") && r["error"].is_object()) job.error = problem_from(r["error"]);
+      if (r.contains("error") && r["error"].is_object()) job.error = ProblemFromRecord(r["error"]);
       if (r.contains("stats")) job.stats = r["stats"];
       if (job.status == "succeeded") {
         const Json& res = r.at("result");

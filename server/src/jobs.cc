@@ -11,8 +11,6 @@
 #include "log.h"
 
 namespace unfold::service {
-namespace {
-
 // 128 bits from the kernel's CSPRNG: ids are capabilities (whoever knows one can read or
 // delete the job when no token is set), so they must not be predictable.
 std::string new_job_id() {
@@ -35,11 +33,13 @@ std::string new_job_id() {
   return id;
 }
 
-}  // namespace
-
-JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics,
-                       std::unique_ptr<JobStore> store)
-    : config_(config), metrics_(metrics), store_(std::move(store)) {
+LocalJobService::LocalJobService(const ServerConfig& config, ServiceMetrics* metrics,
+                                 std::unique_ptr<JobStore> store)
+    : config_(config),
+      metrics_(metrics),
+      store_(std::move(store)),
+      runner_(config_, [this](Job& job, JobStatus status, std::optional<Problem> error,
+                              const char* why) { finish_job(job, status, std::move(error), why); }) {
   if (store_) restore();
   const int n = config_.worker_count();
   threads_.reserve(static_cast<std::size_t>(n));
@@ -47,12 +47,12 @@ JobService::JobService(const ServerConfig& config, ServiceMetrics* metrics,
   janitor_ = std::thread([this] { janitor_loop(); });
 }
 
-JobService::~JobService() {
+LocalJobService::~LocalJobService() {
   begin_shutdown();
   finish_shutdown(std::chrono::milliseconds(0));
 }
 
-JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job,
+JobService::Submit LocalJobService::submit(JobInput input, std::shared_ptr<Job>* job,
                                       const MeshUpload* upload) {
   const Submit result = submit_locked(std::move(input), job, upload);
   if (result == Submit::kAccepted) {
@@ -65,7 +65,7 @@ JobService::Submit JobService::submit(JobInput input, std::shared_ptr<Job>* job,
   return result;
 }
 
-JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job>* job,
+JobService::Submit LocalJobService::submit_locked(JobInput input, std::shared_ptr<Job>* job,
                                              const MeshUpload* upload) {
   std::lock_guard<std::mutex> lock(mu_);
   if (!accepting_ || stopping_) return Submit::kShuttingDown;
@@ -115,19 +115,19 @@ JobService::Submit JobService::submit_locked(JobInput input, std::shared_ptr<Job
   return Submit::kAccepted;
 }
 
-std::shared_ptr<Job> JobService::find(const std::string& id) const {
+std::shared_ptr<Job> LocalJobService::find(const std::string& id) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = by_id_.find(id);
   return it == by_id_.end() ? nullptr : jobs_.at(it->second);
 }
 
-bool JobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
+bool LocalJobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
   if (cancel(job, CancelReason::kUser)) return true;
   remove(job->id());
   return false;
 }
 
-bool JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
+bool LocalJobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
   bool was_queued = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -152,7 +152,7 @@ bool JobService::cancel(const std::shared_ptr<Job>& job, CancelReason reason) {
   return true;
 }
 
-void JobService::remove(const std::string& id) {
+void LocalJobService::remove(const std::string& id) {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = by_id_.find(id);
   if (it == by_id_.end()) return;
@@ -161,7 +161,7 @@ void JobService::remove(const std::string& id) {
   if (store_) store_->remove(id);
 }
 
-std::vector<JobService::Listed> JobService::list(std::optional<JobStatus> status,
+std::vector<JobService::Listed> LocalJobService::list(std::optional<JobStatus> status,
                                                  const std::string& after, std::size_t limit,
                                                  bool* more) const {
   std::vector<Listed> out;
@@ -189,15 +189,13 @@ std::vector<JobService::Listed> JobService::list(std::optional<JobStatus> status
   return out;
 }
 
-int JobService::queue_position(const Job& job) const {
+int LocalJobService::queue_position(const Job& job) const {
   std::lock_guard<std::mutex> lock(mu_);
   for (std::size_t i = 0; i < queue_.size(); ++i) {
     if (queue_[i].get() == &job) return static_cast<int>(i);
   }
   return -1;
 }
-
-nlohmann::json JobService::job_json(const Job& job) const { return job_json(job, job.state()); }
 
 nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
   using nlohmann::json;
@@ -238,20 +236,37 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
     doc["result"] = {{"format", s.result->format},
                      {"content_type", s.result->content_type},
                      {"bytes", s.result->bytes.size()}};
+  extend_job_json(job, s, &doc);
   return doc;
 }
 
-long JobService::queue_length() const {
+StatusOr<JobService::Result> JobService::result(const Job& job, const JobState& s,
+                                               const std::string& requested) const {
+  StatusOr<std::string> format = result_format(job.input().mesh, requested);
+  if (!format.ok()) return format.status();
+  Result out;
+  out.asset = s.result;
+  if (!out.asset || out.asset->format != *format) {
+    if (!s.solved) return IoError("the job's result is not held");
+    StatusOr<EncodedAsset> encoded = encode_result(job.input().mesh, *s.solved, *format);
+    if (!encoded.ok()) return encoded.status();
+    out.asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
+  }
+  if (s.solved && s.solved->asset) out.parameterized_primitives = s.solved->parameterized_primitives;
+  return out;
+}
+
+long LocalJobService::queue_length() const {
   std::lock_guard<std::mutex> lock(mu_);
   return static_cast<long>(queue_.size());
 }
 
-long JobService::busy_workers() const {
+long LocalJobService::busy_workers() const {
   std::lock_guard<std::mutex> lock(mu_);
   return busy_;
 }
 
-std::map<std::string, long> JobService::count_by_status() const {
+std::map<std::string, long> LocalJobService::count_by_status() const {
   std::vector<std::shared_ptr<Job>> all;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -266,7 +281,7 @@ std::map<std::string, long> JobService::count_by_status() const {
   return counts;
 }
 
-void JobService::begin_shutdown() {
+void LocalJobService::begin_shutdown() {
   accepting_ = false;
   std::deque<std::shared_ptr<Job>> dropped;
   {
@@ -282,7 +297,7 @@ void JobService::begin_shutdown() {
   }
 }
 
-void JobService::finish_shutdown(std::chrono::milliseconds grace) {
+void LocalJobService::finish_shutdown(std::chrono::milliseconds grace) {
   {
     std::unique_lock<std::mutex> lock(mu_);
     if (threads_.empty() && !janitor_.joinable()) return;
@@ -299,7 +314,7 @@ void JobService::finish_shutdown(std::chrono::milliseconds grace) {
   if (janitor_.joinable()) janitor_.join();
 }
 
-void JobService::worker_loop() {
+void LocalJobService::worker_loop() {
   platform::configure_solver_thread();
   for (;;) {
     std::shared_ptr<Job> job;
@@ -312,9 +327,9 @@ void JobService::worker_loop() {
       ++busy_;
     }
     try {
-      run_job(*job);
+      runner_.run(*job);
     } catch (...) {
-      // run_job catches everything itself; this is the last line of defence.
+      // run catches everything itself; this is the last line of defence.
     }
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -324,7 +339,7 @@ void JobService::worker_loop() {
   }
 }
 
-void JobService::finish_job(Job& job, JobStatus status, std::optional<Problem> error,
+void LocalJobService::finish_job(Job& job, JobStatus status, std::optional<Problem> error,
                             const char* why) {
   double seconds = 0;
   {

@@ -19,6 +19,7 @@
 #include "job_store.h"
 #include "jobs.h"
 #include "log.h"
+#include "redis_jobs.h"
 #include "service_metrics.h"
 
 namespace {
@@ -66,7 +67,18 @@ int run(int argc, char** argv) {
   }
 
   ServiceMetrics metrics;
-  JobService jobs(config, &metrics, std::move(store));
+  std::unique_ptr<JobService> service;
+  if (config.redis_url.empty()) {
+    service = std::make_unique<LocalJobService>(config, &metrics, std::move(store));
+  } else {
+    unfold::StatusOr<std::unique_ptr<RedisJobService>> redis = RedisJobService::Open(config, &metrics);
+    if (!redis.ok()) {
+      std::fprintf(stderr, "unfold-server: --redis: %s\n", redis.status().message().c_str());
+      return 2;
+    }
+    service = std::move(redis).value();
+  }
+  JobService& jobs = *service;
   HttpApi api(config, &jobs, &metrics);
   int port = 0;
   if (!api.bind(&port)) {

@@ -52,4 +52,19 @@ Problem StatusProblem(const Status& status) {
   return MakeProblem(500, "internal", "Internal error", m);
 }
 
+nlohmann::json ProblemRecord(const Problem& p) {
+  return {{"status", p.status},
+          {"type", p.type},
+          {"title", p.title},
+          {"detail", p.detail},
+          {"extensions", p.extensions}};
+}
+
+Problem ProblemFromRecord(const nlohmann::json& j) {
+  Problem p = MakeProblem(j.value("status", 500), j.value("type", "internal"),
+                          j.value("title", "Internal error"), j.value("detail", ""));
+  if (j.contains("extensions") && j["extensions"].is_object()) p.extensions = j["extensions"];
+  return p;
+}
+
 }  // namespace unfold::service

@@ -21,6 +21,10 @@ struct Problem {
 
 Problem MakeProblem(int status, std::string slug, std::string title, std::string detail);
 
+// A problem as stored with a job (--data-dir, Redis) and read back.
+nlohmann::json ProblemRecord(const Problem& p);
+Problem ProblemFromRecord(const nlohmann::json& record);
+
 // Invalid options (422) naming the key: the key path is the message's prefix before ':'.
 Problem OptionsProblem(const Status& status);
 // The problem for a failed decode (415 unsupported, 422 invalid mesh) or a failed solve.

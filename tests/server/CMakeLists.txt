@@ -70,3 +70,58 @@ if(TARGET unfold_http)
     set_tests_properties(request_fuzzer PROPERTIES TIMEOUT 300)
   endif()
 endif()
+
+# The multi-replica mode on Redis Streams (tests/server/redis_test.py): a real redis-server on a
+# free loopback port (AOF, its own folder) and api and worker replicas of the real server
+# against it: mixed jobs byte-identical to the CLI's, a worker SIGKILLed mid-job (reclaimed,
+# attempts 2), the api replica SIGKILLed (nothing lost), cancel and server-sent events across
+# replicas, one Idempotency-Key on two replicas, a Redis outage with jobs queued, and a job that
+# fails as worker-lost. About 40 s in Release; the sanitizer builds run it with --quick (fewer
+# jobs, no timing thresholds).
+# Without redis-server the test is skipped, except under CI (CI=true at configure time), which
+# installs it: there the test is registered and fails, saying what is missing.
+find_program(UNFOLD_REDIS_SERVER redis-server)
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET unfold-server AND TARGET unfold AND Python3_Interpreter_FOUND
+   AND (UNFOLD_REDIS_SERVER OR "$ENV{CI}" STREQUAL "true"))
+  set(UNFOLD_REDIS_TEST_ARGS)
+  if(UNFOLD_SANITIZE)
+    set(UNFOLD_REDIS_TEST_ARGS --quick)
+  endif()
+  if(UNFOLD_REDIS_SERVER)
+    list(APPEND UNFOLD_REDIS_TEST_ARGS --redis-server=${UNFOLD_REDIS_SERVER})
+  else()
+    # CI without redis-server: the script reports it and fails.
+    list(APPEND UNFOLD_REDIS_TEST_ARGS --redis-server=redis-server-not-found-at-configure-time)
+  endif()
+  add_test(NAME redis_test
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/redis_test.py
+                   $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold> ${UNFOLD_TEST_DATA}
+                   ${UNFOLD_REDIS_TEST_ARGS})
+  set_tests_properties(redis_test PROPERTIES TIMEOUT 300)
+else()
+  message(STATUS "redis_test skipped (needs the unfold-server and unfold targets, Python 3 and "
+                 "redis-server; Debian: apt-get install redis-server)")
+endif()
+
+# deploy/ statically (no Docker engine or cluster here): the Compose file and the Kubernetes
+# manifests of the Redis replicas parse, set only variables unfold-server reads (taken from
+# server/src/config.cc) and agree with each other and the server on roles, ports, probes, Redis
+# persistence, the stream and group names and KEDA's target (tests/server/deploy_lint.py). Needs
+# only Python 3 with yaml (python3-yaml); without it the test is skipped, except under CI=true
+# where it runs and fails.
+find_package(Python3 COMPONENTS Interpreter)
+set(UNFOLD_PYTHON_YAML_RC 1)
+if(Python3_Interpreter_FOUND)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import yaml"
+                  RESULT_VARIABLE UNFOLD_PYTHON_YAML_RC OUTPUT_QUIET ERROR_QUIET)
+endif()
+if(Python3_Interpreter_FOUND AND (UNFOLD_PYTHON_YAML_RC EQUAL 0 OR "$ENV{CI}" STREQUAL "true"))
+  add_test(NAME deploy_lint
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy_lint.py ${CMAKE_SOURCE_DIR})
+  set_tests_properties(deploy_lint PROPERTIES TIMEOUT 60)
+elseif("$ENV{CI}" STREQUAL "true")
+  message(FATAL_ERROR "deploy_lint needs Python 3 (with yaml: python3-yaml)")
+else()
+  message(STATUS "deploy_lint skipped (needs Python 3 with yaml: apt-get install python3-yaml)")
+endif()

@@ -23,7 +23,7 @@ namespace {
 struct Service {
   unfold::service::ServerConfig config;
   unfold::service::ServiceMetrics metrics;
-  std::unique_ptr<unfold::service::JobService> jobs;
+  std::unique_ptr<unfold::service::LocalJobService> jobs;
   std::unique_ptr<unfold::service::HttpApi> api;
   Service() {
     unfold::service::set_logging(false);
@@ -35,7 +35,7 @@ struct Service {
     config.max_jobs_kept = 8;
     config.max_job_memory_mb = 512;
     config.token = "fuzz-token";  // requests must find the authorised routes too
-    jobs = std::make_unique<unfold::service::JobService>(config, &metrics);
+    jobs = std::make_unique<unfold::service::LocalJobService>(config, &metrics);
     api = std::make_unique<unfold::service::HttpApi>(config, jobs.get(), &metrics);
   }
 };

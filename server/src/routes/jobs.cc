@@ -68,7 +68,7 @@ void submit(const ApiContext& api, const Request& req, Response& res, bool synch
   // Synchronous: the job runs on the pool like any other; this connection thread waits.
   JobState s = job->state();
   while (!IsFinal(s.status)) {
-    s = job->wait_change(s.version, std::chrono::milliseconds(200));
+    s = api.jobs.wait_change(*job, s.version, std::chrono::milliseconds(200));
     if (!IsFinal(s.status) && GuardedServer::client_gone()) {
       // Nobody is left to answer: the job stops and no thread keeps waiting for it.
       api.jobs.cancel(job, CancelReason::kClientGone);
@@ -86,7 +86,7 @@ void submit(const ApiContext& api, const Request& req, Response& res, bool synch
     send_problem(req, res, p);
     return;
   }
-  send_result(req, res, *job, s);
+  send_result(api, req, res, *job, s);
 }
 
 // POST /v1/jobs: 202 and the job document; the job runs on the pool.

@@ -24,7 +24,7 @@ void job_result(const ApiContext& api, const Request& req, Response& res, const 
     send_problem(req, res, p);
     return;
   }
-  send_result(req, res, *job, s);
+  send_result(api, req, res, *job, s);
 }
 
 void job_stats(const ApiContext& api, const Request& req, Response& res, const std::string& id) {
@@ -50,37 +50,35 @@ std::vector<RouteSpec> result_routes() {
   };
 }
 
-void send_result(const Request& req, Response& res, const Job& job, const JobState& s) {
+void send_result(const ApiContext& api, const Request& req, Response& res, const Job& job,
+                 const JobState& s) {
   const std::string requested = req.has_param("format") ? req.get_param_value("format") : "";
-  StatusOr<std::string> format = result_format(job.input().mesh, requested);
-  if (!format.ok()) {
-    Problem p =
-        MakeProblem(400, "invalid-parameter", "Invalid parameter", format.status().message());
-    p.extensions["key"] = "format";
-    send_problem(req, res, p);
-    return;
-  }
-  std::shared_ptr<const EncodedAsset> asset = s.result;
-  if (!asset || asset->format != *format) {
-    StatusOr<EncodedAsset> encoded = encode_result(job.input().mesh, *s.solved, *format);
-    if (!encoded.ok()) {
-      // A conversion this result cannot make is the request's problem (422); anything else ours.
-      Problem p = StatusProblem(encoded.status());
-      if (encoded.status().code() != StatusCode::kInvalidArgument) p.status = 500;
+  StatusOr<JobService::Result> result = api.jobs.result(job, s, requested);
+  if (!result.ok()) {
+    const StatusCode code = result.status().code();
+    if (code == StatusCode::kUnsupported) {
+      Problem p =
+          MakeProblem(400, "invalid-parameter", "Invalid parameter", result.status().message());
+      p.extensions["key"] = "format";
       send_problem(req, res, p);
       return;
     }
-    asset = std::make_shared<const EncodedAsset>(std::move(encoded).value());
+    // A conversion this result cannot make is the request's problem (422); anything else ours.
+    Problem p = StatusProblem(result.status());
+    if (code != StatusCode::kInvalidArgument) p.status = 500;
+    send_problem(req, res, p);
+    return;
   }
+  const EncodedAsset& asset = *result->asset;
   res.status = 200;
-  if (s.solved && s.solved->asset) {
+  if (result->parameterized_primitives >= 0) {
     // glTF: how much of the asset got new UVs (the rest passed through, reasons in the stats).
     res.set_header("Unfold-Parameterized-Primitives",
-                   std::to_string(s.solved->parameterized_primitives));
+                   std::to_string(result->parameterized_primitives));
   }
   res.set_header("Content-Disposition",
-                 "attachment; filename=\"" + job.id() + "." + asset->format + "\"");
-  res.set_content(asset->bytes, asset->content_type.c_str());
+                 "attachment; filename=\"" + job.id() + "." + asset.format + "\"");
+  res.set_content(asset.bytes, asset.content_type.c_str());
 }
 
 }  // namespace unfold::service

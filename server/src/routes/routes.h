@@ -57,6 +57,7 @@ std::vector<RouteSpec> event_routes();
 // A succeeded job's result in the ?format= asked for (default: the job's own), converted when
 // it was not kept encoded in that format: the answer of GET .../result and of POST
 // /v1/parameterize (routes/results.cc).
-void send_result(const Request& req, Response& res, const Job& job, const JobState& state);
+void send_result(const ApiContext& api, const Request& req, Response& res, const Job& job,
+                 const JobState& state);
 
 }  // namespace unfold::service

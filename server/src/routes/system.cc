@@ -47,6 +47,8 @@ void readyz(const ApiContext& api, const Request& req, Response& res, const std:
     send_problem(
         req, res,
         MakeProblem(503, "shutting-down", "Service shutting down", "not accepting new jobs"));
+  } else if (std::optional<Problem> p = api.jobs.unready()) {
+    send_problem(req, res, *p);
   } else {
     send_json(res, 200, {{"status", "ready"}, {"queue_length", api.jobs.queue_length()}});
   }
@@ -57,7 +59,8 @@ void metrics(const ApiContext& api, const Request&, Response& res, const std::st
   const ConnectionStats c = api.server.stats();
   res.set_content(api.metrics.Render(api.jobs.count_by_status(), api.jobs.queue_length(),
                                      api.jobs.busy_workers(), api.jobs.workers()) +
-                      render_connection_metrics(c, api.server.limits().threads),
+                      render_connection_metrics(c, api.server.limits().threads) +
+                      api.jobs.render_metrics(),
                   "text/plain; version=0.0.4; charset=utf-8");
 }
 
