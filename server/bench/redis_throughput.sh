@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Throughput of the Redis Streams replicas (--redis) against the in-process queue, measured in the
 # same run on the same batch; prints jobs/s and ratios, no pass/fail.
-#   server/bench/redis_throughput.sh BUILD_DIR [MESH_DIR] [N] [CLIENTS]
+#   server/bench/redis_throughput.sh BUILD_DIR [MESH_DIR] [N] [CLIENTS] [ROUNDS]
 # The batch: N small synchronous jobs (POST /v1/parameterize, cat_head.obj and hemisphere.obj
 # alternating, a few milliseconds of solve each: the case where a queue's overhead shows most),
 # CLIENTS concurrent curl clients. Three set-ups:
@@ -9,13 +9,15 @@
 #   redis-all     one replica --role all --workers 2 on Redis: the Redis round trips alone
 #   redis-split   one --role api replica and two --role worker replicas of --workers 1 each
 # redis-server runs on a free loopback port in a temporary folder, AOF on (appendfsync everysec,
-# the documented production setting). Every result is compared with the in-process one.
+# the documented production setting). The rounds alternate the three; every result is compared
+# with the in-process one (the "differing" column counts those of the last round that differ).
 set -euo pipefail
 
 BUILD="$(cd "${1:?usage: redis_throughput.sh BUILD_DIR [MESH_DIR] [N] [CLIENTS]}" && pwd)"
 MESHES="${2:-$(cd "$(dirname "$0")/../../tests/data" && pwd)}"
 N="${3:-200}"
 CLIENTS="${4:-8}"
+ROUNDS="${5:-3}"
 WORK="$(mktemp -d)"
 PIDS=()
 cleanup() {
@@ -79,20 +81,30 @@ same_as() {  # same_as NAME: results identical to the in-process ones
 }
 
 start_server "$WORK/local.log" --workers 2 --queue 10000
-LOCAL=$(run_batch "$PORT" local)
-
+P_LOCAL="$PORT"
 start_server "$WORK/all.log" --workers 2 --queue 10000 --redis "$REDIS" --redis-prefix all
-wait_ready "$PORT"
-ALL=$(run_batch "$PORT" all)
-
+P_ALL="$PORT"
 start_server "$WORK/api.log" --queue 10000 --redis "$REDIS" --redis-prefix split --role api
-API="$PORT"
+P_SPLIT="$PORT"
 start_server "$WORK/w1.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
 start_server "$WORK/w2.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
-wait_ready "$API"
-SPLIT=$(run_batch "$API" split)
+wait_ready "$P_ALL"
+wait_ready "$P_SPLIT"
 
-echo "Throughput, $N synchronous jobs (cat_head.obj / hemisphere.obj alternating), $CLIENTS clients, 2 solver threads in all:"
+# Rounds interleave the set-ups so that the machine's drift hits them alike; the median of each.
+median() { tr ' ' '\n' | sort -n | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }'; }
+L=() A=() S=()
+for round in $(seq "$ROUNDS"); do
+  L+=("$(run_batch "$P_LOCAL" local)")
+  A+=("$(run_batch "$P_ALL" all)")
+  S+=("$(run_batch "$P_SPLIT" split)")
+done
+LOCAL=$(echo "${L[*]}" | median)
+ALL=$(echo "${A[*]}" | median)
+SPLIT=$(echo "${S[*]}" | median)
+
+echo "Throughput, $N synchronous jobs a round (cat_head.obj / hemisphere.obj alternating), $CLIENTS clients,"
+echo "2 solver threads in all, median of $ROUNDS rounds (each round: ${L[*]} / ${A[*]} / ${S[*]} jobs/s):"
 printf '%-40s %10s %10s %12s\n' setup jobs/s "vs local" "differing"
 printf '%-40s %10s %10s %12s\n' "in-process, 1 replica --workers 2" "$LOCAL" "1.00" "-"
 for row in "redis, 1 replica --role all --workers 2:$ALL:all" \

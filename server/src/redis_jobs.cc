@@ -383,21 +383,34 @@ JobService::Submit RedisJobService::submit(JobInput input, std::shared_ptr<Job>*
   }
   const Json record_input = input_record(input, *upload);
   checked(conn->pipeline({put, {"EXPIRE", input_key, "3600"}}).front(), "HSET input");
-  const long limit = config_.queue + idle_workers(*conn);
+  const long limit = config_.queue + idle_workers_.load();
   const bool has_key = !input.idempotency_key.empty();
+  const std::string created = std::to_string(now_ms());
   const RedisReply r = checked(
       conn->command(eval(kSubmit,
                          {job_key(id), key("queued"), key(kStream), key("index"), key("seq"),
                           key("idem:" + input.idempotency_key), input_key},
                          {id, std::to_string(limit), has_key ? "1" : "0", "604800",
-                          key("job:"), std::to_string(now_ms()), record_input.dump(),
+                          key("job:"), created, record_input.dump(),
                           std::to_string(input.payload_hash), input.synchronous ? "1" : "0",
                           input.idempotency_key})),
       "SUBMIT");
   const std::string outcome = r.elements.empty() ? "" : r.elements[0].str;
   if (outcome == "ok") {
-    *job = snapshot(id, conn->command({"HGETALL", job_key(id)}));
-    if (!*job) throw BackendUnavailable("the new job's record is gone");
+    // The record as the script wrote it.
+    RedisReply record;
+    record.type = RedisReply::kArray;
+    for (const std::string& f :
+         {std::string("status"), std::string("queued"), std::string("version"), std::string("1"),
+          std::string("created_ms"), created, std::string("input"), record_input.dump(),
+          std::string("payload_hash"), std::to_string(input.payload_hash), std::string("sync"),
+          std::string(input.synchronous ? "1" : "0"), std::string("attempts"), std::string("0")}) {
+      RedisReply e;
+      e.type = RedisReply::kString;
+      e.str = f;
+      record.elements.push_back(std::move(e));
+    }
+    *job = snapshot(id, record);
     log_line("info", "job queued",
              {{"job", id},
               {"format", input.mesh.format},
@@ -708,6 +721,7 @@ void RedisJobService::worker_loop(int index) {
   RedisConnection conn(pool_.url());
   t_worker_conn = &conn;
   bool group = false;
+  auto next_reclaim = std::chrono::steady_clock::now();
   const std::string min_idle =
       std::to_string(static_cast<long long>(config_.claim_timeout_s * 1000));
   while (!stopping_) {
@@ -726,11 +740,14 @@ void RedisJobService::worker_loop(int index) {
       // An entry whose worker stopped refreshing its claim first, then a new one. Not until
       // Redis has been up for a claim timeout and the keepers' reconnect: after an outage every
       // entry looks idle, its worker alive but unable to refresh it.
+      // At most once a second per worker, and at once after a job.
+      const auto now = std::chrono::steady_clock::now();
+      const bool look = may_reclaim() && now >= next_reclaim;
       const RedisReply claimed =
-          may_reclaim()
-              ? conn.command({"XAUTOCLAIM", key(kStream), kGroup, consumer, min_idle, "0-0",
-                              "COUNT", "1"})
-              : RedisReply();
+          look ? conn.command({"XAUTOCLAIM", key(kStream), kGroup, consumer, min_idle, "0-0",
+                               "COUNT", "1"})
+               : RedisReply();
+      if (look) next_reclaim = now + std::chrono::seconds(1);
       if (claimed.error()) {
         if (claimed.str.rfind("NOGROUP", 0) == 0) group = false;
         throw std::runtime_error(claimed.str);
@@ -766,6 +783,7 @@ void RedisJobService::worker_loop(int index) {
       }
       if (entry.empty()) continue;
       process(conn, index, consumer, entry, id, reclaimed);
+      next_reclaim = std::chrono::steady_clock::now();
     } catch (const BackendUnavailable&) {
       group = false;
       std::unique_lock<std::mutex> lock(mu_);
@@ -785,11 +803,14 @@ void RedisJobService::acknowledge(RedisConnection& conn, const std::string& entr
 
 void RedisJobService::process(RedisConnection& conn, int index, const std::string& consumer,
                               const std::string& entry, const std::string& id, bool reclaimed) {
-  // The delivery count is the attempt.
-  const RedisReply pending = conn.command({"XPENDING", key(kStream), kGroup, entry, entry, "1"});
+  // The delivery count is the attempt (1 for an entry read as new).
   long long attempt = 1;
-  if (!pending.elements.empty() && pending.elements[0].elements.size() >= 4) {
-    attempt = pending.elements[0].elements[3].as_int(1);
+  if (reclaimed) {
+    const RedisReply pending =
+        conn.command({"XPENDING", key(kStream), kGroup, entry, entry, "1"});
+    if (!pending.elements.empty() && pending.elements[0].elements.size() >= 4) {
+      attempt = pending.elements[0].elements[3].as_int(1);
+    }
   }
   ++attempts_total_;
   if (reclaimed) {
@@ -1001,7 +1022,7 @@ void RedisJobService::finish_remote(Job& job, JobStatus status, std::optional<Pr
   if (s.error) fields["error"] = s.error->detail;
   log_line(status == JobStatus::kFailed ? "warn" : "info", "job finished", fields);
   try {
-    evict(conn);
+    evict(conn, /*expired=*/false);  // the caps at once; the TTL on the monitor's pass
   } catch (const std::exception&) {
     // the monitor's next pass evicts
   }
@@ -1087,6 +1108,7 @@ void RedisJobService::monitor_loop() {
         up_since_ = std::chrono::steady_clock::now().time_since_epoch().count();
       }
       up_ = !pong.error();
+      idle_workers_ = idle_workers(conn);
       std::vector<RedisCommand> c = {{"ZCARD", key("queued")},
                                      {"XPENDING", key(kStream), kGroup}};
       if (config_.role != "api") {
@@ -1103,7 +1125,7 @@ void RedisJobService::monitor_loop() {
                      ? static_cast<long>(r[1].elements[0].as_int())
                      : 0;
       if (std::chrono::steady_clock::now() >= next_evict) {
-        evict(conn);
+        evict(conn, /*expired=*/true);
         next_evict = std::chrono::steady_clock::now() + std::chrono::seconds(1);
       }
     } catch (const BackendUnavailable& e) {
@@ -1125,11 +1147,13 @@ void RedisJobService::monitor_loop() {
 
 // Finished jobs older than the TTL, then the oldest beyond --max-jobs-kept and beyond
 // --max-results-mb of results in all, across every replica's jobs.
-void RedisJobService::evict(RedisConnection& conn) {
-  const long long cutoff = now_ms() - static_cast<long long>(config_.result_ttl_s * 1000);
-  const RedisReply expired = conn.command(
-      {"ZRANGEBYSCORE", key("finished"), "-inf", std::to_string(cutoff), "LIMIT", "0", "256"});
-  for (const RedisReply& id : expired.elements) remove(conn, id.str);
+void RedisJobService::evict(RedisConnection& conn, bool expired) {
+  if (expired) {
+    const long long cutoff = now_ms() - static_cast<long long>(config_.result_ttl_s * 1000);
+    const RedisReply old = conn.command(
+        {"ZRANGEBYSCORE", key("finished"), "-inf", std::to_string(cutoff), "LIMIT", "0", "256"});
+    for (const RedisReply& id : old.elements) remove(conn, id.str);
+  }
   for (int round = 0; round < 64; ++round) {
     const std::vector<RedisReply> r =
         conn.pipeline({{"ZCARD", key("finished")}, {"GET", key("result_bytes")}});

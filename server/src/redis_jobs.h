@@ -91,7 +91,8 @@ class RedisJobService final : public JobService {
   // Ping (readiness, round-trip time), this replica's heartbeat, the cached queue figures and
   // eviction.
   void monitor_loop();
-  void evict(RedisConnection& conn);
+  // `expired`: also the jobs past --result-ttl-s (the monitor's pass), else the caps alone.
+  void evict(RedisConnection& conn, bool expired);
   void remove(RedisConnection& conn, const std::string& id);
   long idle_workers(RedisConnection& conn) const;
   // The stored result's description (format, sizes, other formats), read again when the job's
@@ -108,6 +109,7 @@ class RedisJobService final : public JobService {
   std::atomic<bool> stopping_{false};  // threads end
   std::atomic<bool> up_{false};
   std::atomic<long> queued_{0}, pending_{0}, busy_{0};
+  std::atomic<long> idle_workers_{0};  // idle worker threads of all replicas (heartbeats)
   std::atomic<long> reclaimed_total_{0}, attempts_total_{0}, worker_lost_total_{0};
   std::atomic<long long> rtt_us_{0};
   std::atomic<long long> up_since_{0};  // steady clock ticks when Redis last came up
