@@ -29,19 +29,8 @@ f:close()
 wrk.headers["Content-Type"] = "model/obj"
 LUA
 
-start_server() {  # start_server BIN LOG -> PORT, SERVER
-  "$1" --port 0 --workers 2 >"$2" 2>&1 &
-  SERVER=$!
-  PIDS+=("$SERVER")
-  PORT=""
-  for _ in $(seq 200); do
-    PORT="$(grep -m1 '"msg":"listening"' "$2" 2>/dev/null | jq -r .port 2>/dev/null || true)"
-    [[ -n "$PORT" ]] && return 0
-    sleep 0.05
-  done
-  echo "load.sh: server did not start" >&2
-  exit 1
-}
+# shellcheck source=common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 # run_wrk NAME CONNECTIONS URL [ARGS] -> prints "NAME req/s p50 p99 errors"
 run_wrk() {
@@ -59,7 +48,7 @@ run_wrk() {
 
 measure() {  # measure LABEL BIN
   LABEL="$1"
-  start_server "$2" "$WORK/server-$1.log"
+  start_server "$2" "$WORK/server-$1.log" --workers 2
   local base="http://127.0.0.1:$PORT"
   echo "== $1 ($2)"
   printf "%-34s %10s %10s %10s\n" "case" "req/s" "p50" "p99"

@@ -28,18 +28,8 @@ cleanup() {
 trap cleanup EXIT
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
-start_server() {  # start_server LOG ARGS... -> PORT
-  "$BUILD/bin/unfold-server" --port 0 "${@:2}" >"$1" 2>&1 &
-  PIDS+=($!)
-  PORT=""
-  for _ in $(seq 200); do
-    PORT="$(grep -m1 '"msg":"listening"' "$1" 2>/dev/null | jq -r .port 2>/dev/null || true)"
-    [[ -n "$PORT" ]] && return 0
-    sleep 0.05
-  done
-  echo "server did not start: $(cat "$1")" >&2
-  exit 1
-}
+# shellcheck source=common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 wait_ready() {  # wait_ready PORT: /readyz 200 (Redis reached)
   for _ in $(seq 200); do
     [[ "$(curl -s -o /dev/null -w '%{http_code}' "http://127.0.0.1:$1/readyz")" == 200 ]] && return 0
@@ -48,7 +38,6 @@ wait_ready() {  # wait_ready PORT: /readyz 200 (Redis reached)
   echo "replica on port $1 not ready" >&2
   exit 1
 }
-now_ms() { date +%s%N | awk '{printf "%.3f", $1 / 1e6}'; }
 
 RPORT="$(free_port)"
 redis-server --port "$RPORT" --bind 127.0.0.1 --dir "$WORK" --appendonly yes \
@@ -80,14 +69,14 @@ same_as() {  # same_as NAME: results identical to the in-process ones
   echo "$diff"
 }
 
-start_server "$WORK/local.log" --workers 2 --queue 10000
+start_server "$BUILD/bin/unfold-server" "$WORK/local.log" --workers 2 --queue 10000
 P_LOCAL="$PORT"
-start_server "$WORK/all.log" --workers 2 --queue 10000 --redis "$REDIS" --redis-prefix all
+start_server "$BUILD/bin/unfold-server" "$WORK/all.log" --workers 2 --queue 10000 --redis "$REDIS" --redis-prefix all
 P_ALL="$PORT"
-start_server "$WORK/api.log" --queue 10000 --redis "$REDIS" --redis-prefix split --role api
+start_server "$BUILD/bin/unfold-server" "$WORK/api.log" --queue 10000 --redis "$REDIS" --redis-prefix split --role api
 P_SPLIT="$PORT"
-start_server "$WORK/w1.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
-start_server "$WORK/w2.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
+start_server "$BUILD/bin/unfold-server" "$WORK/w1.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
+start_server "$BUILD/bin/unfold-server" "$WORK/w2.log" --workers 1 --redis "$REDIS" --redis-prefix split --role worker
 wait_ready "$P_ALL"
 wait_ready "$P_SPLIT"
 

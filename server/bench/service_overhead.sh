@@ -19,22 +19,11 @@ WORK="$(mktemp -d)"
 PIDS=()
 trap 'for p in "${PIDS[@]}"; do kill "$p" 2>/dev/null || true; done; rm -rf "$WORK"' EXIT
 
-start_server() {  # start_server LOG ARGS... -> PORT
-  "$BUILD/bin/unfold-server" --port 0 "${@:2}" >"$1" 2>&1 &
-  PIDS+=($!)
-  PORT=""
-  for _ in $(seq 200); do
-    PORT="$(grep -m1 '"msg":"listening"' "$1" 2>/dev/null | jq -r .port 2>/dev/null || true)"
-    [[ -n "$PORT" ]] && return 0
-    sleep 0.05
-  done
-  echo "server did not start" >&2
-  exit 1
-}
-now_ms() { date +%s%N | awk '{printf "%.3f", $1 / 1e6}'; }
+# shellcheck source=common.sh
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 # The glTF row uses a GLB made from cat_head by the service itself.
-start_server "$WORK/server.log" --workers 1
+start_server "$BUILD/bin/unfold-server" "$WORK/server.log" --workers 1
 BASE="http://127.0.0.1:$PORT"
 curl -sS -f -o "$WORK/cat_head.glb" -F "mesh=@$MESHES/disk/cat_head.obj" "$BASE/v1/parameterize?format=glb"
 
@@ -56,7 +45,7 @@ for path in "$MESHES/disk/cat_head.obj" "$MESHES/disk/grid.off" "$MESHES/disk/he
     'BEGIN { cli = (b - a) / n; svc = (c - b) / n; printf "%-18s %10.2f %12.2f %8.2f\n", m, cli, svc, svc / cli }'
 done
 
-start_server "$WORK/pool.log" --workers "$CLIENTS" --queue 1000
+start_server "$BUILD/bin/unfold-server" "$WORK/pool.log" --workers "$CLIENTS" --queue 1000
 BASE="http://127.0.0.1:$PORT"
 CAT="$MESHES/disk/cat_head.obj"
 echo

@@ -60,7 +60,10 @@ bool read_all(const fs::path& path, std::string* out) {
   return !in.bad();
 }
 
-std::string uv_bytes(const std::vector<Vec2d>& uv) {
+
+}  // namespace
+
+std::string EncodeUv(const std::vector<Vec2d>& uv) {
   std::string out(uv.size() * 2 * sizeof(double), '\0');
   for (std::size_t i = 0; i < uv.size(); ++i) {
     std::memcpy(&out[i * 2 * sizeof(double)], uv[i].data(), 2 * sizeof(double));
@@ -68,7 +71,14 @@ std::string uv_bytes(const std::vector<Vec2d>& uv) {
   return out;
 }
 
-}  // namespace
+bool DecodeUv(const std::string& bytes, std::vector<Vec2d>* uv) {
+  if (bytes.size() % (2 * sizeof(double)) != 0) return false;
+  uv->resize(bytes.size() / (2 * sizeof(double)));
+  for (std::size_t i = 0; i < uv->size(); ++i) {
+    std::memcpy((*uv)[i].data(), &bytes[i * 2 * sizeof(double)], 2 * sizeof(double));
+  }
+  return true;
+}
 
 StatusOr<std::unique_ptr<JobStore>> JobStore::Open(const std::string& dir) {
   std::error_code ec;
@@ -142,7 +152,7 @@ Status JobStore::save_state(const std::string& id, const StoredState& state) {
                         {"file", "result.bin"}};
   }
   if (state.uv != nullptr) {
-    if (Status s = write_atomic(dir / "uv.bin", uv_bytes(*state.uv)); !s.ok()) return s;
+    if (Status s = write_atomic(dir / "uv.bin", EncodeUv(*state.uv)); !s.ok()) return s;
     record["uv"] = {{"file", "uv.bin"}, {"count", state.uv->size()}};
   }
   if (state.encoded != nullptr) {
@@ -230,13 +240,9 @@ std::vector<StoredJob> JobStore::load(std::vector<std::string>* skipped) {
           std::string bytes;
           const std::size_t count = r["uv"].at("count").get<std::size_t>();
           if (!read_all(dir / r["uv"].at("file").get<std::string>(), &bytes) ||
-              bytes.size() != count * 2 * sizeof(double)) {
+              !DecodeUv(bytes, &job.uv) || job.uv.size() != count) {
             bad("uv.bin is missing or truncated");
             continue;
-          }
-          job.uv.resize(count);
-          for (std::size_t i = 0; i < count; ++i) {
-            std::memcpy(job.uv[i].data(), &bytes[i * 2 * sizeof(double)], 2 * sizeof(double));
           }
         }
       }

@@ -52,6 +52,11 @@ struct StoredState {
   const std::map<std::string, EncodedAsset>* encoded = nullptr;  // atlas / voxel: every format
 };
 
+// A disc's UVs as stored (--data-dir uv.bin, Redis): two native doubles a vertex.
+std::string EncodeUv(const std::vector<Vec2d>& uv);
+// False when `bytes` is not a whole number of UVs.
+bool DecodeUv(const std::string& bytes, std::vector<Vec2d>* uv);
+
 class JobStore {
  public:
   // Creates DIR/jobs when missing; kIoError when DIR cannot be used.

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <exception>
 
+#include "job_store.h"
 #include "log.h"
 #include "unfold/json/bounded_json.h"
 #include "unfold/platform/blas_threads.h"
@@ -60,13 +61,6 @@ std::string field_text(const RedisReply& hash, const std::string& name) {
   return r == nullptr ? std::string() : r->str;
 }
 
-std::string uv_bytes(const std::vector<Vec2d>& uv) {
-  std::string out(uv.size() * 2 * sizeof(double), '\0');
-  for (std::size_t i = 0; i < uv.size(); ++i) {
-    std::memcpy(&out[i * 2 * sizeof(double)], uv[i].data(), 2 * sizeof(double));
-  }
-  return out;
-}
 
 std::string default_replica_name() {
   char host[256] = {0};
@@ -77,6 +71,40 @@ std::string default_replica_name() {
 // Every change of a record is one of these scripts: atomic on the Redis side, so that an api
 // replica canceling and a worker starting the same job never both win.
 //
+// The retention functions the scripts that make a job final (FINISH, CANCEL) and REMOVE share:
+// the caps hold at every moment, as in one process (room is made in the same script that adds
+// a finished job).
+//   drop(id, K): deletes a job's keys and its places in the sets; returns its result bytes.
+//   make_room(K, cap, budget, adding): drops the oldest finished jobs until one more of
+//   `adding` result bytes fits under --max-jobs-kept and --max-results-mb.
+//   K = {finished, index, queued, result_bytes, record_prefix, idem_prefix}
+const char* kRetention = R"lua(
+local function drop(id, K)
+  local rk = K.record_prefix .. id
+  local bytes = tonumber(redis.call('HGET', rk, 'result_bytes') or '0') or 0
+  local idem = redis.call('HGET', rk, 'idem')
+  if redis.call('ZREM', K.finished, id) == 1 and bytes > 0 then
+    redis.call('DECRBY', K.result_bytes, bytes)
+  end
+  redis.call('ZREM', K.index, id)
+  redis.call('ZREM', K.queued, id)
+  if idem and idem ~= '' and redis.call('GET', K.idem_prefix .. idem) == id then
+    redis.call('DEL', K.idem_prefix .. idem)
+  end
+  redis.call('DEL', rk, rk .. ':input', rk .. ':result', rk .. ':events')
+  return bytes
+end
+local function make_room(K, cap, budget, adding)
+  local n = redis.call('ZCARD', K.finished)
+  local bytes = tonumber(redis.call('GET', K.result_bytes) or '0') or 0
+  while n > 0 and (n + 1 > cap or bytes + adding > budget) do
+    local oldest = redis.call('ZRANGE', K.finished, 0, 0)[1]
+    bytes = bytes - drop(oldest, K)
+    n = n - 1
+  end
+end
+)lua";
+
 // SUBMIT  KEYS record queued stream index seq idem input
 //         ARGV id limit has_idem idem_ttl_s record_prefix created_ms input_json payload_hash
 //              sync idem
@@ -127,12 +155,16 @@ redis.call('XADD', KEYS[2], 'MAXLEN', '~', '64', '*', 'v', v)
 return {'running', redis.call('HGET', KEYS[1], 'cancel') or ''}
 )lua";
 
-// CANCEL  KEYS record queued events finished   ARGV id now_ms error_json reason
+// CANCEL  KEYS record queued events finished index result_bytes
+//         ARGV id now_ms error_json reason cap budget record_prefix idem_prefix
 // A queued job is canceled here; a running one gets the cancel field its worker polls.
 const char* kCancel = R"lua(
+local K = {finished = KEYS[4], index = KEYS[5], queued = KEYS[2], result_bytes = KEYS[6],
+           record_prefix = ARGV[7], idem_prefix = ARGV[8]}
 local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return 'gone' end
 if st == 'queued' then
+  make_room(K, tonumber(ARGV[5]), tonumber(ARGV[6]), 0)
   redis.call('ZREM', KEYS[2], ARGV[1])
   redis.call('HSET', KEYS[1], 'status', 'canceled', 'finished_ms', ARGV[2], 'error', ARGV[3],
     'result_bytes', '0')
@@ -148,16 +180,19 @@ end
 return 'final'
 )lua";
 
-// FINISH  KEYS record queued events finished result_bytes
+// FINISH  KEYS record queued events finished result_bytes index
 //         ARGV id status finished_ms error_json stats_json result_json memory_peak bytes
-//              iteration energy attempt
+//              iteration energy attempt cap budget record_prefix idem_prefix
 // `attempt` fences a worker that another took the job from (it could not reach Redis long
 // enough for its claim to run out): its outcome is refused ("" = no check, worker-lost).
 const char* kFinish = R"lua(
+local K = {finished = KEYS[4], index = KEYS[6], queued = KEYS[2], result_bytes = KEYS[5],
+           record_prefix = ARGV[14], idem_prefix = ARGV[15]}
 local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return 'gone' end
 if st == 'succeeded' or st == 'failed' or st == 'canceled' then return 'final' end
 if ARGV[11] ~= '' and redis.call('HGET', KEYS[1], 'attempts') ~= ARGV[11] then return 'stale' end
+make_room(K, tonumber(ARGV[12]), tonumber(ARGV[13]), tonumber(ARGV[8]))
 redis.call('ZREM', KEYS[2], ARGV[1])
 redis.call('HSET', KEYS[1], 'status', ARGV[2], 'finished_ms', ARGV[3], 'error', ARGV[4],
   'stats', ARGV[5], 'result', ARGV[6], 'memory_peak', ARGV[7], 'result_bytes', ARGV[8],
@@ -184,26 +219,19 @@ redis.call('XADD', KEYS[3], '*', 'job', ARGV[1])
 return 'ok'
 )lua";
 
-// REMOVE  KEYS record input result events index finished queued result_bytes
-//         ARGV id idem_prefix
+// REMOVE  KEYS finished index queued result_bytes   ARGV id record_prefix idem_prefix
 const char* kRemove = R"lua(
-local bytes = tonumber(redis.call('HGET', KEYS[1], 'result_bytes') or '0') or 0
-local idem = redis.call('HGET', KEYS[1], 'idem')
-if redis.call('ZREM', KEYS[6], ARGV[1]) == 1 and bytes > 0 then
-  redis.call('DECRBY', KEYS[8], bytes)
-end
-redis.call('ZREM', KEYS[5], ARGV[1])
-redis.call('ZREM', KEYS[7], ARGV[1])
-if idem and idem ~= '' and redis.call('GET', ARGV[2] .. idem) == ARGV[1] then
-  redis.call('DEL', ARGV[2] .. idem)
-end
-redis.call('DEL', KEYS[1], KEYS[2], KEYS[3], KEYS[4])
+local K = {finished = KEYS[1], index = KEYS[2], queued = KEYS[3], result_bytes = KEYS[4],
+           record_prefix = ARGV[2], idem_prefix = ARGV[3]}
+drop(ARGV[1], K)
 return 1
 )lua";
 
 RedisCommand eval(const char* script, std::vector<std::string> keys,
                   std::vector<std::string> args) {
-  RedisCommand c = {"EVAL", script, std::to_string(keys.size())};
+  const bool retention = script == kCancel || script == kFinish || script == kRemove;
+  RedisCommand c = {"EVAL", retention ? std::string(kRetention) + script : std::string(script),
+                    std::to_string(keys.size())};
   for (auto& k : keys) c.push_back(std::move(k));
   for (auto& a : args) c.push_back(std::move(a));
   return c;
@@ -286,6 +314,22 @@ std::shared_ptr<Job> snapshot(const std::string& id, const RedisReply& hash) {
       static_cast<std::uint64_t>(hash.field("version") ? hash.field("version")->as_int() : 0);
   job->update([&](JobState& s) { s.version = version; });
   return job;
+}
+
+// The upload of an HGETALL of P:job:ID:input (mesh, res:<name>), named and typed as the
+// record's input says (they pick the decoder, as for the request).
+MeshUpload upload_from(const RedisReply& input_hash, const Json& record_input) {
+  MeshUpload upload;
+  if (const RedisReply* mesh = input_hash.field("mesh")) upload.bytes = mesh->str;
+  for (std::size_t i = 0; i + 1 < input_hash.elements.size(); i += 2) {
+    const std::string& name = input_hash.elements[i].str;
+    if (name.rfind("res:", 0) == 0) upload.resources[name.substr(4)] = input_hash.elements[i + 1].str;
+  }
+  if (record_input.is_object()) {
+    upload.filename = record_input.value("filename", "");
+    upload.content_type = record_input.value("content_type", "");
+  }
+  return upload;
 }
 
 Problem worker_lost(int attempts) {
@@ -447,9 +491,10 @@ bool RedisJobService::cancel(const std::shared_ptr<Job>& job, CancelReason reaso
   const RedisReply r = checked(
       conn->command(eval(kCancel,
                          {job_key(job->id()), key("queued"), job_key(job->id(), "events"),
-                          key("finished")},
+                          key("finished"), key("index"), key("result_bytes")},
                          {job->id(), std::to_string(now_ms()), ProblemRecord(p).dump(),
-                          std::to_string(static_cast<int>(reason))})),
+                          std::to_string(static_cast<int>(reason)), cap_arg(), budget_arg(),
+                          key("job:"), key("idem:")})),
       "CANCEL");
   if (r.str == "canceled") {
     log_line("info", "job finished",
@@ -468,10 +513,8 @@ bool RedisJobService::cancel_or_delete(const std::shared_ptr<Job>& job) {
 
 void RedisJobService::remove(RedisConnection& conn, const std::string& id) {
   checked(conn.command(eval(kRemove,
-                            {job_key(id), job_key(id, "input"), job_key(id, "result"),
-                             job_key(id, "events"), key("index"), key("finished"), key("queued"),
-                             key("result_bytes")},
-                            {id, key("idem:")})),
+                            {key("finished"), key("index"), key("queued"), key("result_bytes")},
+                            {id, key("job:"), key("idem:")})),
           "REMOVE");
 }
 
@@ -513,9 +556,16 @@ std::vector<JobService::Listed> RedisJobService::list(std::optional<JobStatus> s
     from = "(" + page.elements[page.elements.size() - 1].str;
     if (page.elements.size() < 512) break;
   }
-  std::vector<RedisCommand> reads;
-  for (const std::string& id : chosen) reads.push_back({"HGETALL", job_key(id)});
-  const std::vector<RedisReply> records = reads.empty() ? std::vector<RedisReply>() : conn->pipeline(reads);
+  // The records of the chosen ones at one moment (MULTI / EXEC): a listing never shows more
+  // finished jobs than --max-jobs-kept, as in one process.
+  std::vector<RedisReply> records;
+  if (!chosen.empty()) {
+    std::vector<RedisCommand> reads = {{"MULTI"}};
+    for (const std::string& id : chosen) reads.push_back({"HGETALL", job_key(id)});
+    reads.push_back({"EXEC"});
+    std::vector<RedisReply> replies = conn->pipeline(reads);
+    records = std::move(checked(std::move(replies.back()), "EXEC").elements);
+  }
   for (std::size_t i = 0; i < records.size(); ++i) {
     std::shared_ptr<Job> job = snapshot(chosen[i], records[i]);
     if (!job) continue;
@@ -592,24 +642,11 @@ StatusOr<JobService::Result> RedisJobService::result(const Job& job, const JobSt
   }
   // Another format: the input decoded again and the solve rebuilt from the stored result, as a
   // --data-dir restart does, then converted.
-  std::vector<RedisReply> r = conn->pipeline(
-      {{"HGETALL", job_key(job.id(), "input")}, {"HGETALL", job_key(job.id(), "result")}});
-  MeshUpload upload;
-  if (const RedisReply* mesh = r[0].field("mesh")) upload.bytes = mesh->str;
-  for (std::size_t i = 0; i + 1 < r[0].elements.size(); i += 2) {
-    const std::string& name = r[0].elements[i].str;
-    if (name.rfind("res:", 0) == 0) upload.resources[name.substr(4)] = r[0].elements[i + 1].str;
-  }
+  std::vector<RedisReply> r = conn->pipeline({{"HGETALL", job_key(job.id(), "input")},
+                                              {"HGETALL", job_key(job.id(), "result")},
+                                              {"HGET", job_key(job.id()), "input"}});
+  const MeshUpload upload = upload_from(r[0], parse_field(&r[2]));
   JobInput input;
-  {
-    // The record's filename and content type pick the decoder, as for the request.
-    auto rec = conn->command({"HGET", job_key(job.id()), "input"});
-    const Json ri = parse_field(&rec);
-    if (ri.is_object()) {
-      upload.filename = ri.value("filename", "");
-      upload.content_type = ri.value("content_type", "");
-    }
-  }
   if (std::optional<Problem> p = rebuild_input(upload, job.input().options_text, &input)) {
     return IoError("the job's input no longer decodes: " + p->detail);
   }
@@ -620,11 +657,8 @@ StatusOr<JobService::Result> RedisJobService::result(const Job& job, const JobSt
   stored.content_type = meta.value("content_type", "");
   stored.bytes = def->str;
   std::vector<Vec2d> uv;
-  if (const RedisReply* u = r[1].field("uv")) {
-    uv.resize(u->str.size() / (2 * sizeof(double)));
-    for (std::size_t i = 0; i < uv.size(); ++i) {
-      std::memcpy(uv[i].data(), &u->str[i * 2 * sizeof(double)], 2 * sizeof(double));
-    }
+  if (const RedisReply* u = r[1].field("uv"); u != nullptr && !DecodeUv(u->str, &uv)) {
+    return IoError("the job's stored UVs are truncated");
   }
   StatusOr<SolvedMesh> solved = solved_from_result(input.mesh, stored, state.stats, std::move(uv));
   if (!solved.ok()) return solved.status();
@@ -822,9 +856,10 @@ void RedisJobService::process(RedisConnection& conn, int index, const std::strin
     const int lost = static_cast<int>(attempt - 1);
     conn.command(eval(kFinish,
                       {job_key(id), key("queued"), job_key(id, "events"), key("finished"),
-                       key("result_bytes")},
+                       key("result_bytes"), key("index")},
                       {id, "failed", std::to_string(now_ms()),
-                       ProblemRecord(worker_lost(lost)).dump(), "", "", "-1", "0", "0", "0", ""}));
+                       ProblemRecord(worker_lost(lost)).dump(), "", "", "-1", "0", "0", "0", "",
+                       cap_arg(), budget_arg(), key("job:"), key("idem:")}));
     ++worker_lost_total_;
     metrics_->observe_job("failed", 0, 0);
     log_line("warn", "job finished",
@@ -847,17 +882,7 @@ void RedisJobService::process(RedisConnection& conn, int index, const std::strin
     acknowledge(conn, entry);
     return;
   }
-  const Json in = parse_field(r[0].field("input"));
-  MeshUpload upload;
-  if (const RedisReply* mesh = r[1].field("mesh")) upload.bytes = mesh->str;
-  for (std::size_t i = 0; i + 1 < r[1].elements.size(); i += 2) {
-    const std::string& name = r[1].elements[i].str;
-    if (name.rfind("res:", 0) == 0) upload.resources[name.substr(4)] = r[1].elements[i + 1].str;
-  }
-  if (in.is_object()) {
-    upload.filename = in.value("filename", "");
-    upload.content_type = in.value("content_type", "");
-  }
+  const MeshUpload upload = upload_from(r[1], parse_field(r[0].field("input")));
   JobInput input;
   std::optional<Problem> problem =
       r[1].elements.empty()
@@ -948,7 +973,7 @@ void RedisJobService::finish_remote(Job& job, JobStatus status, std::optional<Pr
     Json formats = Json::object();
     if (s.solved && !s.solved->asset && s.solved->encoded.empty()) {
       put.push_back("uv");
-      put.push_back(uv_bytes(s.solved->uv));
+      put.push_back(EncodeUv(s.solved->uv));
     }
     if (s.solved) {
       for (const auto& [format, asset] : s.solved->encoded) {
@@ -972,7 +997,7 @@ void RedisJobService::finish_remote(Job& job, JobStatus status, std::optional<Pr
   const RedisCommand finish =
       eval(kFinish,
            {job_key(id), key("queued"), job_key(id, "events"), key("finished"),
-            key("result_bytes")},
+            key("result_bytes"), key("index")},
            {id, JobStatusName(status), std::to_string(to_ms(s.finished)),
             s.error ? ProblemRecord(*s.error).dump() : "",
             status == JobStatus::kSucceeded
@@ -980,7 +1005,7 @@ void RedisJobService::finish_remote(Job& job, JobStatus status, std::optional<Pr
                 : "",
             meta.is_null() ? "" : meta.dump(), std::to_string(s.memory_peak_bytes),
             std::to_string(bytes), std::to_string(s.iteration), num(s.energy),
-            std::to_string(s.attempts)});
+            std::to_string(s.attempts), cap_arg(), budget_arg(), key("job:"), key("idem:")});
   auto backoff = std::chrono::milliseconds(100);
   for (int attempt = 0;; ++attempt) {
     try {
@@ -1021,11 +1046,6 @@ void RedisJobService::finish_remote(Job& job, JobStatus status, std::optional<Pr
                  {"attempt", s.attempts}};
   if (s.error) fields["error"] = s.error->detail;
   log_line(status == JobStatus::kFailed ? "warn" : "info", "job finished", fields);
-  try {
-    evict(conn, /*expired=*/false);  // the caps at once; the TTL on the monitor's pass
-  } catch (const std::exception&) {
-    // the monitor's next pass evicts
-  }
 }
 
 void RedisJobService::keeper_loop() {

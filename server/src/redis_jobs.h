@@ -77,6 +77,11 @@ class RedisJobService final : public JobService {
   struct Running;
   std::string key(const std::string& name) const { return config_.redis_prefix + ":" + name; }
   std::string job_key(const std::string& id, const char* part = nullptr) const;
+  // --max-jobs-kept and --max-results-mb (bytes) as script arguments.
+  std::string cap_arg() const { return std::to_string(config_.max_jobs_kept); }
+  std::string budget_arg() const {
+    return std::to_string(static_cast<long long>(config_.max_results_mb * 1024.0 * 1024.0));
+  }
 
   // Worker threads: take an entry (reclaimed or new), run it, acknowledge it.
   void worker_loop(int index);

@@ -27,33 +27,16 @@ import tempfile
 import threading
 import time
 
+from checks import FAILURES, PASSES, check, fail, ok, read  # noqa: E402  (beside this file)
+
 BIN = sys.argv[1]
 MESHES = sys.argv[2]
 QUICK = "--quick" in sys.argv or os.environ.get("UNFOLD_SMALL_TESTS") == "1"
 WORK = tempfile.mkdtemp(prefix="unfold-hostile-")
 SERVERS = []
-FAILURES = []
-PASSES = [0]
 CAT = os.path.join(MESHES, "disk", "cat_head.obj")
 MAZE = os.path.join(MESHES, "disk", "maze.obj")
 SLOW_OPTIONS = '{"solver": {"algorithm": "lbfgs", "max_iterations": 100000, "tolerance": 1e-15}}'
-
-
-def ok(name):
-    PASSES[0] += 1
-    print("ok   - " + name, flush=True)
-
-
-def fail(name):
-    FAILURES.append(name)
-    print("FAIL - " + name, flush=True)
-
-
-def check(name, cond, detail=""):
-    if cond:
-        ok(name)
-    else:
-        fail(name + (": " + detail if detail else ""))
 
 
 class Server:
@@ -199,11 +182,6 @@ def metric_line(port, prefix):
         if line.startswith(prefix):
             return float(line.split()[-1])
     return 0.0
-
-
-def read(path):
-    with open(path, "rb") as f:
-        return f.read()
 
 
 def seconds(a, b):

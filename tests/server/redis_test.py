@@ -40,6 +40,8 @@ import tempfile
 import threading
 import time
 
+from checks import FAILURES, PASSES, check, fail, ok, read  # noqa: E402  (beside this file)
+
 BIN = sys.argv[1]
 CLI = sys.argv[2]
 MESHES = sys.argv[3]
@@ -52,8 +54,6 @@ SLOW = 4.0 if QUICK else 1.0
 PROCS = []          # every process started here: killed on exit
 SERVERS = []
 KILLED = set()      # servers killed on purpose
-FAILURES = []
-PASSES = [0]
 CLAIM_TIMEOUT_S = 2
 CAT = os.path.join(MESHES, "disk", "cat_head.obj")
 HEMI = os.path.join(MESHES, "disk", "hemisphere.obj")
@@ -69,29 +69,6 @@ FINAL = ("succeeded", "failed", "canceled")
 def lbfgs(iterations):
     return ('{"solver": {"algorithm": "lbfgs", "max_iterations": %d, "tolerance": 1e-15}}'
             % iterations)
-
-
-def ok(name):
-    PASSES[0] += 1
-    print("ok   - " + name, flush=True)
-
-
-def fail(name):
-    FAILURES.append(name)
-    print("FAIL - " + name, flush=True)
-
-
-def check(name, cond, detail=""):
-    if cond:
-        ok(name)
-    else:
-        fail(name + (": " + detail if detail else ""))
-    return bool(cond)
-
-
-def read(path):
-    with open(path, "rb") as f:
-        return f.read()
 
 
 def kill_all():
@@ -313,14 +290,14 @@ def job_doc(port, job_id):
         return None
 
 
-def wait_final(port, job_id, seconds):
+def wait_final(port, job_id, seconds, poll=0.1):
     deadline = time.time() + seconds
     doc = None
     while time.time() < deadline:
         doc = job_doc(port, job_id)
         if doc is not None and doc["status"] in FINAL:
             return doc
-        time.sleep(0.1)
+        time.sleep(poll)
     return doc
 
 
@@ -625,12 +602,7 @@ def scenario_cancel_and_events(api1, api2, workers, expected):
     status, _, body = http(api2.port, "DELETE", "/v1/jobs/" + job_id)
     check("cancel: DELETE through %s is 202" % api2.name, status == 202,
           "%s %s" % (status, body[:200]))
-    deadline = time.time() + 30 * SLOW
-    while time.time() < deadline:
-        d = job_doc(api1.port, job_id)
-        if d and d["status"] in FINAL:
-            break
-        time.sleep(0.05)
+    d = wait_final(api1.port, job_id, 30 * SLOW, poll=0.05)
     took = time.time() - t0
     check("cancel: the job ends canceled (%.2f s after the DELETE)" % took,
           d and d["status"] == "canceled", json.dumps(d)[:300])
@@ -832,6 +804,58 @@ def scenario_worker_lost(redis, long_options, long_s):
     KILLED.add(api.name)
 
 
+def scenario_retention(redis):
+    """8. The kept-jobs cap and the result TTL hold across replicas: two api replicas, one
+    worker, --max-jobs-kept 3 and --result-ttl-s 2 on all (their own prefix)."""
+    prefix = PREFIX + "-keep"
+    limits = ("--max-jobs-kept", "3", "--result-ttl-s", "2")
+    api1 = Server("api-keep-1", "api", redis, *limits, prefix=prefix)
+    api2 = Server("api-keep-2", "api", redis, *limits, prefix=prefix)
+    worker = Server("worker-keep", "worker", redis, *limits, prefix=prefix)
+    ids = []
+    for i in range(6):
+        status, _, doc = submit((api1 if i % 2 else api2).port, CAT)
+        if status == 202:
+            ids.append(doc["id"])
+    check("retention: 6 jobs accepted through two api replicas", len(ids) == 6, str(ids))
+    most = 0
+    deadline = time.time() + 30 * SLOW
+    finished = 0
+    while time.time() < deadline:
+        _, _, body = http(api1.port, "GET", "/v1/jobs?limit=100")
+        try:
+            jobs = json.loads(body)["jobs"]
+        except (ValueError, KeyError):
+            jobs = []
+        final = [j for j in jobs if j["status"] in FINAL]
+        most = max(most, len(final))
+        finished = sum(1 for i in ids if job_doc(api2.port, i) is None or
+                       (job_doc(api2.port, i) or {}).get("status") in FINAL)
+        if finished == len(ids):
+            break
+        time.sleep(0.1)
+    check("retention: every job finished or was evicted", finished == len(ids))
+    _, _, body = http(api2.port, "GET", "/v1/jobs?limit=100")
+    left = [j["id"] for j in json.loads(body).get("jobs", [])]
+    check("retention: --max-jobs-kept 3: at most 3 finished jobs listed at any poll (most %d)"
+          % most, most <= 3)
+    check("retention: the newest jobs are the ones kept (%d left)" % len(left),
+          0 < len(left) <= 3 and set(left) <= set(ids[-3:]), str(left))
+    # The TTL: 2 s after finishing, every job is gone from every replica.
+    deadline = time.time() + 10 * SLOW
+    gone = False
+    while time.time() < deadline:
+        if all(status_of(a.port, "/v1/jobs/" + i) == 404 for a in (api1, api2) for i in ids):
+            gone = True
+            break
+        time.sleep(0.2)
+    check("retention: --result-ttl-s 2: every job 404 on both replicas afterwards", gone)
+    for srv in (api1, api2, worker):
+        srv.proc.terminate()
+        srv.proc.wait(15)
+        KILLED.add(srv.name)
+
+
 # ------------------------------------------------------------------------- main
 def main():
     started = time.time()
@@ -914,6 +938,7 @@ def main():
         scenario_idempotency(api, api_c)
         scenario_redis_outage(redis, [api, api_c], workers, mid_options, refs["mid"][0])
         scenario_worker_lost(redis, long_options, long_s)
+        scenario_retention(redis)
         # Nothing died but what was killed on purpose.
         dead = ["%s (rc %s)" % (s.name, s.proc.poll()) for s in SERVERS
                 if s.name not in KILLED and not s.alive()]
