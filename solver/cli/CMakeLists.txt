@@ -12,7 +12,7 @@ add_executable(unfold
   voxel_input.cc
 )
 find_package(Threads REQUIRED)
-target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_solver unfold_platform
+target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_uvimage unfold_solver unfold_platform
                       Threads::Threads unfold_warnings)
 # Chart tasks solve side by side: a thread-safe BLAS (solver/platform).
 unfold_link_thread_safe_blas(unfold)

@@ -6,6 +6,7 @@
 
 #include "report.h"
 #include "unfold/parameterize.h"
+#include "unfold/uvimage/uv_image.h"
 
 #ifndef UNFOLD_VERSION
 #define UNFOLD_VERSION "unknown"
@@ -26,6 +27,7 @@ void print_usage(std::FILE* to) {
       " [--quiet]\n"
       "              [--embed] [--draco | --no-draco]   (glTF output)\n"
       "              [--open-floor]                    (voxel input)\n"
+      "              [--uv-png FILE [--uv-png-color MODE] [--uv-png-size N]]\n"
       "       unfold --help | --version\n"
       "\n"
       "Computes a UV parameterization (generalized discrete conformal map) of a mesh\n"
@@ -46,6 +48,13 @@ void print_usage(std::FILE* to) {
       "                        .vox, the voxel colours baked into a PNG texture), .obj, .ply\n"
       "  --open-floor          voxel input: leave out the surfels on the grid's floor (z = 0,\n"
       "                        facing down), which opens an object standing on it into a disc\n"
+      "  --uv-png FILE         also write a PNG picture of the result's UV layout: the\n"
+      "                        [0,1] square, v up, no antialiasing, seams dark, flipped\n"
+      "                        faces hatched red (the bytes of the service's uv.png)\n"
+      "  --uv-png-color MODE   chart (default: one flat colour per chart), angle (angle\n"
+      "                        error 0..0.5 rad), area (log2 area ratio -2..2), stretch\n"
+      "                        (singular value ratio 1..4)\n"
+      "  --uv-png-size N       the picture's side in pixels, 16..4096 (default 1024)\n"
       "  --embed               .gltf output: buffer and images as data URIs\n"
       "  --draco, --no-draco   glTF output with or without KHR_draco_mesh_compression\n"
       "                        (default: Draco out when Draco came in)\n"
@@ -142,6 +151,12 @@ int parse_args(int argc, char** argv, Args* args) {
       slot = &args->stats;
     else if (a == "--threads")
       slot = &args->threads_text;
+    else if (a == "--uv-png")
+      slot = &args->uv_png;
+    else if (a == "--uv-png-color")
+      slot = &args->uv_png_color_text;
+    else if (a == "--uv-png-size")
+      slot = &args->uv_png_size_text;
 
     if (slot == nullptr) {
       if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco" ||
@@ -188,6 +203,28 @@ int parse_args(int argc, char** argv, Args* args) {
     if (t.empty() || *end != '\0' || n < 0 || n > 256)
       return usage_error("--threads: expected a whole number from 0 (one per core) to 256, got '" + t + "'");
     args->threads = static_cast<int>(n);
+  }
+  if (args->uv_png && args->uv_png->empty()) return usage_error("--uv-png: empty file name");
+  if ((args->uv_png_color_text || args->uv_png_size_text) && !args->uv_png) {
+    return usage_error("--uv-png-color and --uv-png-size need --uv-png FILE");
+  }
+  if (args->uv_png_color_text) {
+    if (!uvimage::UvColorFromName(*args->uv_png_color_text)) {
+      return usage_error("--uv-png-color: expected one of " + uvimage::UvColorNames() + ", got '" +
+                         *args->uv_png_color_text + "'");
+    }
+    args->uv_png_color = *args->uv_png_color_text;
+  }
+  if (args->uv_png_size_text) {
+    const std::string& t = *args->uv_png_size_text;
+    char* end = nullptr;
+    const long n = t.empty() ? -1 : std::strtol(t.c_str(), &end, 10);
+    if (t.empty() || *end != '\0' || n < uvimage::kMinUvImageSize || n > uvimage::kMaxUvImageSize) {
+      return usage_error("--uv-png-size: expected a whole number of pixels from " +
+                         std::to_string(uvimage::kMinUvImageSize) + " to " +
+                         std::to_string(uvimage::kMaxUvImageSize) + ", got '" + t + "'");
+    }
+    args->uv_png_size = static_cast<int>(n);
   }
   return -1;
 }

@@ -16,6 +16,11 @@ struct Args {
   bool embed = false;
   std::optional<bool> draco;  // --draco / --no-draco
   bool open_floor = false;    // voxel input: drop the surfels on the grid's floor (z = 0, facing -z)
+  // --uv-png FILE: a picture of the result's UV layout (unfold/uvimage/uv_image.h), the same
+  // bytes as the service's GET /v1/jobs/{id}/uv.png for the same input and options.
+  std::optional<std::string> uv_png, uv_png_color_text, uv_png_size_text;
+  std::string uv_png_color = "chart";  // --uv-png-color, checked
+  int uv_png_size = 1024;              // --uv-png-size, checked
 };
 
 // Parses argv into *args. Returns -1 to go on, else the exit code (help/version: 0, errors: 2).

@@ -7,6 +7,7 @@
 #include "pipeline.h"
 #include "report.h"
 #include "unfold/gltf/gltf_asset.h"
+#include "unfold/io/mesh_io.h"
 
 namespace unfold::cli {
 namespace {
@@ -45,6 +46,28 @@ class GltfInput : public InputKind {
     write.embed = args.embed;
     if (args.draco) write.draco = *args.draco ? gltf::DracoOutput::kOn : gltf::DracoOutput::kOff;
     return gltf::write_asset(*asset_, *args.output, write);
+  }
+
+  // The parameterized primitives as one mesh with a UV per vertex (v up), as the service's OBJ
+  // result of a glTF job (gltf_as_mesh in server/src/mesh_codec.cc builds the same mesh).
+  StatusOr<std::string> result_obj() const override {
+    StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims = gltf::unwrapped_primitives(*asset_, stats_);
+    if (!prims.ok()) return prims.status();
+    if (prims->empty()) {
+      return InvalidArgument("no primitive of this glTF asset could be parameterized: no UV layout to draw");
+    }
+    io::MeshFile file;
+    file.format = io::MeshFormat::kObj;
+    std::vector<Vec2d> uv;
+    for (const auto& prim : *prims) {
+      const int base = static_cast<int>(file.mesh.positions.size());
+      for (std::size_t i = 0; i < prim.positions.size(); ++i) {
+        file.mesh.positions.push_back({prim.positions[i][0], prim.positions[i][1], prim.positions[i][2]});
+        uv.push_back({prim.texcoords[i][0], 1.0 - prim.texcoords[i][1]});
+      }
+      for (const auto& t : prim.triangles) file.mesh.add_face({base + t[0], base + t[1], base + t[2]});
+    }
+    return io::encode_mesh(file, uv, io::MeshFormat::kObj);
   }
 
   nlohmann::json stats() const override { return stats_; }

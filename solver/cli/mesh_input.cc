@@ -41,6 +41,10 @@ class MeshInput : public InputKind {
     return write_unwrapped(file_, unwrap_.atlas, unwrap_.disc, *args.output);
   }
 
+  StatusOr<std::string> result_obj() const override {
+    return unwrapped_obj(file_, unwrap_.atlas, unwrap_.disc);
+  }
+
   nlohmann::json stats() const override { return unwrap_stats(unwrap_.atlas, unwrap_.disc); }
 
   std::string summary(const Args& args) const override {

@@ -2,13 +2,38 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+
 #include "progress.h"
 #include "report.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
+#include "unfold/uvimage/uv_image.h"
 
 namespace unfold::cli {
+
+namespace {
+
+// --uv-png: the result's OBJ text drawn (uv_image.h) and written to the file.
+Status write_uv_png(const InputKind& kind, const Args& args) {
+  StatusOr<std::string> obj = kind.result_obj();
+  if (!obj.ok()) return obj.status();
+  uvimage::UvImageOptions options;
+  options.size = args.uv_png_size;
+  options.color = *uvimage::UvColorFromName(args.uv_png_color);
+  StatusOr<std::string> png = uvimage::render_uv_png(*obj, options);
+  if (!png.ok()) return png.status();
+  std::ofstream out(*args.uv_png, std::ios::binary | std::ios::trunc);
+  out << *png;
+  out.close();
+  if (!out) return IoError(std::string("cannot write: ") + std::strerror(errno));
+  return Status();
+}
+
+}  // namespace
 
 int InputKind::solve_exit_code(StatusCode code) const { return exit_code_for_solver(code); }
 
@@ -40,6 +65,12 @@ int run_input(InputKind& kind, const Args& args) {
     complain(describe(written, *args.output));
     return kExitWriteFailed;
   }
+  if (args.uv_png) {
+    if (const Status s = write_uv_png(kind, args); !s.ok()) {
+      complain(describe(s, *args.uv_png));
+      return kExitWriteFailed;
+    }
+  }
 
   if (!write_stats(args, kind.stats())) return kExitWriteFailed;
   if (interactive) {
@@ -63,6 +94,12 @@ Status write_unwrapped(const io::MeshFile& file, const std::optional<Atlas>& atl
                        const std::optional<Parameterization>& disc, const std::string& path) {
   return atlas ? io::write_mesh_file_atlas(file, *atlas, path)
                : io::write_mesh_file(file, disc->uv, path);
+}
+
+StatusOr<std::string> unwrapped_obj(const io::MeshFile& file, const std::optional<Atlas>& atlas,
+                                    const std::optional<Parameterization>& disc) {
+  return atlas ? io::encode_mesh_atlas(file, *atlas, io::MeshFormat::kObj)
+               : io::encode_mesh(file, disc->uv, io::MeshFormat::kObj);
 }
 
 }  // namespace unfold::cli

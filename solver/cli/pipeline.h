@@ -32,6 +32,9 @@ class InputKind {
   // Writes OUTPUT; a failure exits 1 (kExitWriteFailed), named after OUTPUT, except a cancel
   // (Ctrl-C in a stage of the write that reports progress): exit 4, named after INPUT.
   virtual Status write(const Args& args, const ProgressCallback& progress) = 0;
+  // The result as the OBJ text the service gives for it (GET /v1/jobs/{id}/result?format=obj),
+  // once solved: what --uv-png draws. kInvalidArgument when the result has no mesh to draw.
+  virtual StatusOr<std::string> result_obj() const = 0;
   // The statistics JSON (--stats), once written.
   virtual nlohmann::json stats() const = 0;
   // The closing line on a terminal ("wrote 'out.obj': ..."); "" for none.
@@ -63,5 +66,8 @@ nlohmann::json unwrap_stats(const std::optional<Atlas>& atlas,
 // corner), as OBJ or PLY.
 Status write_unwrapped(const io::MeshFile& file, const std::optional<Atlas>& atlas,
                        const std::optional<Parameterization>& disc, const std::string& path);
+// The same as OBJ text in memory (the service's OBJ result of a mesh or voxel input).
+StatusOr<std::string> unwrapped_obj(const io::MeshFile& file, const std::optional<Atlas>& atlas,
+                                    const std::optional<Parameterization>& disc);
 
 }  // namespace unfold::cli

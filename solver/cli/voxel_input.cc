@@ -72,6 +72,14 @@ class VoxelInput : public InputKind {
     return write_unwrapped(file, unwrap_.atlas, unwrap_.disc, *args.output);
   }
 
+  // The surfel mesh as the service's OBJ result of a voxel job.
+  StatusOr<std::string> result_obj() const override {
+    io::MeshFile file;
+    file.format = io::MeshFormat::kObj;
+    file.mesh = unwrap_.surfels.mesh;
+    return unwrapped_obj(file, unwrap_.atlas, unwrap_.disc);
+  }
+
   nlohmann::json stats() const override { return unwrap_stats(unwrap_.atlas, unwrap_.disc); }
 
   std::string summary(const Args& args) const override {

@@ -1,6 +1,5 @@
 # unfold_voxel: voxel volumes in (MagicaVoxel .vox, DGtal .vol) and the textured GLB of their
-# surfel mesh out (PNG through zlib). No Eigen, no threads.
-find_package(ZLIB REQUIRED)
+# surfel mesh out (PNG through unfold_uvimage). No Eigen, no threads.
 add_library(unfold_voxel
   src/vox.cc
   src/vol.cc
@@ -9,5 +8,5 @@ add_library(unfold_voxel
 )
 target_include_directories(unfold_voxel PUBLIC include PRIVATE src)
 target_link_libraries(unfold_voxel
-  PUBLIC unfold_solver unfold_warnings
-  PRIVATE ZLIB::ZLIB nlohmann_json::nlohmann_json)
+  PUBLIC unfold_solver unfold_uvimage unfold_warnings
+  PRIVATE nlohmann_json::nlohmann_json)

@@ -125,3 +125,15 @@ elseif("$ENV{CI}" STREQUAL "true")
 else()
   message(STATUS "deploy_lint skipped (needs Python 3 with yaml: apt-get install python3-yaml)")
 endif()
+
+# GET /v1/jobs/{id}/uv.png (issue 19) against the real server for a disc OBJ, a closed OBJ (an
+# atlas) and a .vox: the PNG's size, not blank, chart colours = charts covering a pixel (counted
+# by the script's own rasteriser from the OBJ result), the same bytes twice and from
+# `unfold --uv-png`; 400 / 404 / 409 / 304 (tests/server/uv_png_test.py). About 5 s.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET unfold-server AND TARGET unfold AND Python3_Interpreter_FOUND)
+  add_test(NAME uv_png_test
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/uv_png_test.py
+                   $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold> ${UNFOLD_TEST_DATA})
+  set_tests_properties(uv_png_test PROPERTIES TIMEOUT 120)
+endif()

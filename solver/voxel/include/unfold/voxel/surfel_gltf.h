@@ -12,13 +12,14 @@
 #include "unfold/mesh.h"
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
+#include "unfold/uvimage/png.h"
 
 namespace unfold::voxel {
 
-struct Image {
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;  // width * height * 4, rows top to bottom
-};
+// The image and its PNG codec live in unfold_uvimage (unfold/uvimage/png.h).
+using uvimage::Image;
+using uvimage::encode_png;
+using uvimage::decode_png;
 
 struct SurfelGlbOptions {
   int texture_size = 0;      // square texture side; 0: from the face count (64 .. 4096)
@@ -45,13 +46,6 @@ std::vector<Vec2d> normalized_texcoords(const std::vector<Vec2d>& uv, double mar
 Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& texcoords,
                        const std::vector<std::array<std::uint8_t, 4>>& face_colors, int size,
                        int gutter = 4, ProgressTicker* ticker = nullptr);
-
-// 8-bit RGBA PNG (zlib-compressed, filter 0 on every row), and its decoder for exactly that
-// kind of file (used by the tests to read a baked texture back).
-// Both are cut short (the result then means nothing) once `ticker`, ticked per face and per
-// texel row, says stop: the caller checks ticker->cancelled().
-std::string encode_png(const Image& image, ProgressTicker* ticker = nullptr);
-StatusOr<Image> decode_png(const std::string& bytes);
 
 // The GLB bytes. `uv` has one entry per vertex (any scale: it is normalised); `face_colors`
 // is empty (no texture) or has one colour per face. kInvalidArgument on mismatched sizes or
