@@ -58,6 +58,9 @@ CLAIM_TIMEOUT_S = 2
 CAT = os.path.join(MESHES, "disk", "cat_head.obj")
 HEMI = os.path.join(MESHES, "disk", "hemisphere.obj")
 MAZE = os.path.join(MESHES, "disk", "maze.obj")
+# The long jobs' mesh: maze.obj (12k faces) in Release; cat_head.obj under the sanitizers, whose
+# solves are 30x slower (an iteration on maze takes 0.1 s there: the calibration alone took 50 s).
+LONG_MESH = CAT if QUICK else MAZE
 SPHERE = os.path.join(MESHES, "closed", "icosphere.obj")
 DRACO = os.path.join(MESHES, "gltf", "Box", "glTF-Draco-Binary", "Box_Draco.glb")
 VOX = os.path.join(MESHES, "voxel", "robot.vox")
@@ -473,7 +476,7 @@ def busy_worker(workers, seconds):
 
 def scenario_worker_killed(api, workers, long_options, long_expected, long_s):
     """2. SIGKILL the worker running a long job: reclaimed by the other, attempts 2."""
-    status, _, doc = submit(api.port, MAZE, long_options)
+    status, _, doc = submit(api.port, LONG_MESH, long_options)
     check("worker killed: long job accepted", status == 202, str(status))
     job_id = doc.get("id")
     if not job_id:
@@ -580,7 +583,7 @@ def scenario_api_killed(redis, api, jobs, expected):
 
 def scenario_cancel_and_events(api1, api2, workers, expected):
     """4. DELETE through the replica that did not take the job; SSE across replicas."""
-    status, _, doc = submit(api1.port, MAZE, SLOW_OPTIONS)
+    status, _, doc = submit(api1.port, LONG_MESH, SLOW_OPTIONS)
     job_id = doc.get("id")
     check("cancel: slow job accepted through %s" % api1.name, status == 202 and job_id, str(status))
     if not job_id:
@@ -697,7 +700,7 @@ def scenario_redis_outage(redis, apis, workers, mid_options, mid_expected):
     ids = []
     count = 4 if QUICK else 6
     for _ in range(count):
-        status, _, doc = submit(api.port, MAZE, mid_options)
+        status, _, doc = submit(api.port, LONG_MESH, mid_options)
         if status == 202:
             ids.append(doc["id"])
     check("outage: %d jobs accepted" % count, len(ids) == count, str(len(ids)))
@@ -765,7 +768,7 @@ def scenario_worker_lost(redis, long_options, long_s):
     the replicas above do not see it)."""
     prefix = PREFIX + "-lost"
     api = Server("api-lost", "api", redis, prefix=prefix, max_attempts=1)
-    status, _, doc = submit(api.port, MAZE, long_options)
+    status, _, doc = submit(api.port, LONG_MESH, long_options)
     job_id = doc.get("id")
     check("worker lost: job accepted", status == 202 and job_id, str(status))
     if not job_id:
@@ -878,22 +881,22 @@ def main():
     # A probe and a first guess fit the time per iteration; up to three more runs while the job
     # is shorter than 85 % or longer than 160 % of the target (the last run's bytes are the
     # reference).
-    probe = 150
-    _, probe_s = cli(MAZE, lbfgs(probe), "obj")
+    probe = 100
+    _, probe_s = cli(LONG_MESH, lbfgs(probe), "obj")
     target = 6.0  # the kill lands 3 s in, past the claim timeout, in every build
     refs = {}
 
     def references():
         iterations = int(min(100000, max(probe * 2, probe * target / max(probe_s, 0.05))))
         for _ in range(4):
-            out, took = cli(MAZE, lbfgs(iterations), "obj")
+            out, took = cli(LONG_MESH, lbfgs(iterations), "obj")
             refs["long"], refs["iterations"] = (out, took), iterations
             if 0.85 * target <= took <= 1.6 * target or iterations >= 100000:
                 break
             per = max(1e-5, (took - probe_s) / max(1, iterations - probe))
             iterations = int(min(100000, max(probe * 2, iterations + (target - took) / per)))
         refs["mid_options"] = lbfgs(max(probe, refs["iterations"] // 4))
-        refs["mid"] = cli(MAZE, refs["mid_options"], "obj")
+        refs["mid"] = cli(LONG_MESH, refs["mid_options"], "obj")
     ref_thread = threading.Thread(target=references, daemon=True)
     ref_thread.start()
     try:
@@ -925,12 +928,12 @@ def main():
         long_ref, long_s = refs["long"]
         iterations = refs["iterations"]
         long_options, mid_options = lbfgs(iterations), refs["mid_options"]
-        expected[(MAZE, long_options)] = long_ref
+        expected[(LONG_MESH, long_options)] = long_ref
         print("# long job: %d L-BFGS iterations, %.1f s in the CLI" % (iterations, long_s),
               flush=True)
         long_id = scenario_worker_killed(api, workers, long_options, long_ref, long_s)
         if long_id:
-            jobs[long_id] = (MAZE, long_options)
+            jobs[long_id] = (LONG_MESH, long_options)
         workers = [w for w in workers if w.alive()] + [Server("worker-3", "worker", redis)]
         api = scenario_api_killed(redis, api, jobs, expected)
         api_c = Server("api-c", "api", redis, "--queue", "200")

@@ -148,6 +148,16 @@ def covers_a_pixel(p, size):
 def charts_covering_pixels(obj_text, size):
     uvs, tris = obj_layout(obj_text)
     chart = charts_of(uvs, tris)
+    # As the renderer: a layout not inside the unit square is fitted into it (one scale, centred).
+    used = [uvs[i] for tri in tris for i in tri if all(math.isfinite(c) for c in uvs[i])]
+    lo = [min(q[d] for q in used) for d in (0, 1)]
+    hi = [max(q[d] for q in used) for d in (0, 1)]
+    extent = max(hi[0] - lo[0], hi[1] - lo[1])
+    eps = 1e-9
+    if extent > 0 and not (lo[0] >= -eps and lo[1] >= -eps and hi[0] <= 1 + eps and hi[1] <= 1 + eps):
+        k = 1.0 / extent
+        shift = [0.5 * (1.0 - (hi[d] - lo[d]) * k) for d in (0, 1)]
+        uvs = [tuple((q[d] - lo[d]) * k + shift[d] for d in (0, 1)) for q in uvs]
     scale = size * 256.0
     image = [(math.floor(u * scale + 0.5), math.floor((1.0 - v) * scale + 0.5)) for u, v in uvs]
     covering = set()

@@ -45,11 +45,13 @@ UvLayout triangles(const std::vector<std::array<std::array<double, 2>, 3>>& tris
   return l;
 }
 
-Image render(const UvLayout& l, int size, UvColor color = UvColor::kChart, bool overlays = true) {
+Image render(const UvLayout& l, int size, UvColor color = UvColor::kChart, bool overlays = true,
+             bool fit = false) {
   UvImageOptions o;
   o.size = size;
   o.color = color;
   o.overlays = overlays;
+  o.fit = fit;
   StatusOr<Image> img = render_uv_image(l, o);
   EXPECT_TRUE(img.ok()) << img.status().message();
   return img.ok() ? *img : Image{};
@@ -193,6 +195,21 @@ TEST(UvImage, OutsideTheSquareIsClipped) {
   EXPECT_EQ(ha.size(), 2u);
   EXPECT_EQ(ha.at(kOutlineColor), 60);
   EXPECT_EQ(ha.at(Rgba{0, 0, 0, 0}), 16 * 16 - 60);
+}
+
+TEST(UvImage, ALayoutOutsideTheSquareIsFitted) {
+  // A disc keeps the solver's scale: [10, 14] x [2, 4] is drawn as [0, 1] x [0.25, 0.75], the
+  // same as the layout moved there by hand, and one inside the square is not moved at all.
+  const UvLayout far = triangles({{{{10, 2}, {14, 2}, {10, 4}}}, {{{14, 2}, {14, 4}, {10, 4}}}});
+  const UvLayout there =
+      triangles({{{{0, 0.25}, {1, 0.25}, {0, 0.75}}}, {{{1, 0.25}, {1, 0.75}, {0, 0.75}}}});
+  EXPECT_EQ(render(far, 64, UvColor::kChart, true, true).rgba,
+            render(there, 64, UvColor::kChart, true, false).rgba);
+  const std::map<Rgba, int> h = histogram(render(far, 64, UvColor::kChart, false, true));
+  EXPECT_EQ(h.at(chart_color(0)) + h.at(chart_color(1)), 64 * 32);  // two triangles, two charts
+  const UvLayout inside = triangles({{{{0.1, 0.1}, {0.6, 0.1}, {0.1, 0.4}}}});
+  EXPECT_EQ(render(inside, 32, UvColor::kChart, true, true).rgba,
+            render(inside, 32, UvColor::kChart, true, false).rgba);
 }
 
 TEST(UvImage, VIsUp) {

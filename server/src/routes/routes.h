@@ -49,7 +49,7 @@ struct RouteSpec {
 std::vector<RouteSpec> system_routes();
 // /v1/jobs, /v1/jobs/{id}, /v1/parameterize (routes/jobs.cc).
 std::vector<RouteSpec> job_routes();
-// /v1/jobs/{id}/result, /v1/jobs/{id}/stats (routes/results.cc).
+// /v1/jobs/{id}/result, /v1/jobs/{id}/stats, /v1/jobs/{id}/uv.png (routes/results.cc).
 std::vector<RouteSpec> result_routes();
 // /v1/jobs/{id}/events (routes/events.cc).
 std::vector<RouteSpec> event_routes();

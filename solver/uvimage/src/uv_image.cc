@@ -325,13 +325,48 @@ std::array<std::uint8_t, 4> chart_color(int chart) {
           static_cast<std::uint8_t>(128 + ((j >> 14) & 127)), 255};
 }
 
-StatusOr<Image> render_uv_image(const UvLayout& layout, const UvImageOptions& options) {
+namespace {
+
+UvLayout fitted_layout(const UvLayout& layout) {
+  // The used UVs' bounds; the layout as it is when they lie in the unit square.
+  double lo[2] = {HUGE_VAL, HUGE_VAL}, hi[2] = {-HUGE_VAL, -HUGE_VAL};
+  for (const auto& tri : layout.uv_triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const auto& q = layout.uvs[tri[k]];
+      if (!std::isfinite(q[0]) || !std::isfinite(q[1])) continue;
+      for (int d = 0; d < 2; ++d) {
+        lo[d] = std::min(lo[d], q[d]);
+        hi[d] = std::max(hi[d], q[d]);
+      }
+    }
+  }
+  const double eps = 1e-9;
+  const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
+  if (!(extent > 0) || (lo[0] >= -eps && lo[1] >= -eps && hi[0] <= 1 + eps && hi[1] <= 1 + eps)) {
+    return layout;
+  }
+  // One scale for both axes (angles and area ratios stay as they are), the layout centred.
+  UvLayout out = layout;
+  const double scale = 1.0 / extent;
+  const double shift[2] = {0.5 * (1.0 - (hi[0] - lo[0]) * scale),
+                           0.5 * (1.0 - (hi[1] - lo[1]) * scale)};
+  for (auto& q : out.uvs) {
+    for (int d = 0; d < 2; ++d) q[d] = (q[d] - lo[d]) * scale + shift[d];
+  }
+  return out;
+}
+
+}  // namespace
+
+StatusOr<Image> render_uv_image(const UvLayout& input, const UvImageOptions& options) {
   const int size = options.size;
   if (size < kMinUvImageSize || size > kMaxUvImageSize) {
     return InvalidArgument("uv image: size must be " + std::to_string(kMinUvImageSize) + ".." +
                            std::to_string(kMaxUvImageSize) + ", got " + std::to_string(size));
   }
-  if (Status s = check_layout(layout); !s.ok()) return s;
+  if (Status s = check_layout(input); !s.ok()) return s;
+  const UvLayout fitted = options.fit ? fitted_layout(input) : UvLayout();
+  const UvLayout& layout = options.fit ? fitted : input;
   const std::size_t n = layout.uv_triangles.size();
   const std::vector<int> chart = uv_charts(layout);
   const std::vector<Rgba> colors = face_colors(layout, options.color, chart);

@@ -5,7 +5,10 @@
 // for every result (`v`, `vt`, `f v/vt`), so that both draw from the same bytes.
 //
 // What is drawn, in this order, on a transparent background, v up (row 0 is v = 1), the image
-// covering [0,1]^2 exactly (UVs outside it are clipped):
+// covering [0,1]^2 exactly (UVs outside it are clipped). A layout whose UVs do not all lie in
+// [0,1]^2 (a disc keeps the solver's own scale) is first fitted into it, one scale for both axes
+// and centred, as the glTF output of a disc is (UvImageOptions::fit; atlases and voxel models
+// are packed in the unit square and drawn as they are):
 //  1. every triangle filled flat (a pixel belongs to the triangle its centre lies in, decided
 //     with exact integer edge functions on coordinates rounded to 1/256 pixel and a fixed
 //     tie rule, so that triangles sharing an edge never both take a pixel and the bytes are the
@@ -67,6 +70,7 @@ struct UvImageOptions {
   int size = 1024;                 // the image is size x size pixels, kMinUvImageSize .. kMaxUvImageSize
   UvColor color = UvColor::kChart;
   bool overlays = true;  // the seams and the unit square (false: the fill and the flips alone)
+  bool fit = true;       // a layout not inside [0,1]^2 is fitted into it (false: clipped)
 };
 
 // Charts: connected components of triangles that share a UV index (a corner), numbered in order
