@@ -27,7 +27,7 @@ import tempfile
 import threading
 import time
 
-from checks import FAILURES, PASSES, check, fail, ok, read  # noqa: E402  (beside this file)
+from checks import FAILURES, PASSES, check, fail, ok, read, wait_listening  # noqa: E402  (beside this file)
 
 BIN = sys.argv[1]
 MESHES = sys.argv[2]
@@ -45,18 +45,7 @@ class Server:
         self.proc = subprocess.Popen([BIN, "--port", "0", *args], stdout=open(self.log, "w"),
                                      stderr=subprocess.STDOUT)
         SERVERS.append(self)
-        deadline = time.time() + 20
-        self.port = None
-        while time.time() < deadline and self.port is None:
-            try:
-                for line in open(self.log):
-                    if '"msg":"listening"' in line:
-                        self.port = json.loads(line)["port"]
-            except (OSError, ValueError):
-                pass
-            if self.proc.poll() is not None:
-                break
-            time.sleep(0.05)
+        self.port = wait_listening(self.proc, self.log, 20)
         if self.port is None:
             print(open(self.log).read())
             raise SystemExit("server did not start")

@@ -40,7 +40,7 @@ import tempfile
 import threading
 import time
 
-from checks import FAILURES, PASSES, check, fail, ok, read  # noqa: E402  (beside this file)
+from checks import FAILURES, PASSES, check, fail, ok, read, wait_listening  # noqa: E402  (beside this file)
 
 BIN = sys.argv[1]
 CLI = sys.argv[2]
@@ -168,18 +168,7 @@ class Server:
         self.proc = subprocess.Popen(cmd, stdout=open(self.log, "w"), stderr=subprocess.STDOUT)
         PROCS.append(self.proc)
         SERVERS.append(self)
-        deadline = time.time() + 20 * SLOW
-        self.port = None
-        while time.time() < deadline and self.port is None:
-            try:
-                for line in open(self.log):
-                    if '"msg":"listening"' in line:
-                        self.port = json.loads(line)["port"]
-            except (OSError, ValueError):
-                pass
-            if self.proc.poll() is not None:
-                break
-            time.sleep(0.05)
+        self.port = wait_listening(self.proc, self.log, 20 * SLOW)
         if self.port is None:
             print(open(self.log).read())
             raise SystemExit("%s (%s) did not start: %s" % (name, role, " ".join(cmd)))
