@@ -37,6 +37,14 @@ std::array<double, 3> dual_point_weights(DualPoint dual, double l0, double l1, d
   return w;
 }
 
+LinearResidual quad_residual(int a, int b, int c, int d, cplx rho) {
+  LinearResidual r;
+  r.n = 4;
+  r.var = {a, b, c, d};
+  r.coef = {1.0, -1.0, -rho, rho};
+  return r;
+}
+
 StatusOr<ConformalStructure> build_conformal_structure(const DiscMesh& mesh, StructureKind kind,
                                                        DualPoint dual_point) {
   ConformalStructure cs;
@@ -54,18 +62,8 @@ StatusOr<ConformalStructure> build_conformal_structure(const DiscMesh& mesh, Str
                             .cross(X[mesh.corner(f, k + 1)] - X[mesh.corner(f, 0)])
                             .norm();
   cs.mean_face_area = area_sum / nf;
-  double len_sum = 0, blen_sum = 0;
-  for (const MeshEdge& e : mesh.edges) {
-    const double l2 = (X[e.i] - X[e.j]).squaredNorm();
-    cs.all_edges.push_back({e.i, e.j, l2});
-    len_sum += std::sqrt(l2);
-    if (e.right < 0) {
-      cs.boundary_edges.push_back({e.i, e.j, l2});
-      blen_sum += std::sqrt(l2);
-    }
-  }
-  cs.mean_edge_length = len_sum / mesh.edges.size();
-  cs.mean_boundary_edge_length = blen_sum / cs.boundary_edges.size();
+  set_edge_lengths(mesh.edges, [&](const MeshEdge& e) { return (X[e.i] - X[e.j]).squaredNorm(); },
+                   &cs);
 
   // B: boundary angles. theta_i = sum of the face angles at v_i; tau_i = pi - theta_i.
   {
@@ -110,11 +108,7 @@ StatusOr<ConformalStructure> build_conformal_structure(const DiscMesh& mesh, Str
           return InvalidMesh("quad " + std::to_string(mesh.face_source[f]) + " is degenerate");
         const Eigen::Vector3d e1 = a / la, e2 = n.cross(e1);
         const cplx rho = cplx(b.dot(e1), b.dot(e2)) / la;
-        LinearResidual r;
-        r.n = 4;
-        r.var = {v3, v1, v2, v0};
-        r.coef = {1.0, -1.0, -rho, rho};
-        cs.conformal.push_back(r);
+        cs.conformal.push_back(quad_residual(v3, v1, v2, v0, rho));
         add_area(v0, v1, v2);
         add_area(v0, v2, v3);
       }
@@ -195,11 +189,7 @@ StatusOr<ConformalStructure> build_conformal_structure(const DiscMesh& mesh, Str
         const cplx rho = (cf - cg) / L;
         cs.edge_rho[e] = rho;
         // Quad (v_i, c_g, v_j, c_f): (c_f - c_g) - rho (v_j - v_i).
-        LinearResidual r;
-        r.n = 4;
-        r.var = {zf, zg, j, i};
-        r.coef = {1.0, -1.0, -rho, rho};
-        cs.conformal.push_back(r);
+        cs.conformal.push_back(quad_residual(zf, zg, j, i, rho));
         add_area(i, zg, j);
         add_area(i, j, zf);
       }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <complex>
 #include <vector>
 
@@ -70,6 +71,34 @@ struct ConformalStructure {
 
 StatusOr<ConformalStructure> build_conformal_structure(const DiscMesh& mesh, StructureKind kind,
                                                        DualPoint dual_point);
+
+// H on one quad: (z_a - z_b) - rho (z_c - z_d), zero when the diagonal z_a - z_b is rho times
+// the diagonal z_c - z_d (the quad structure, the dual hinges, the digital surfels).
+LinearResidual quad_residual(int a, int b, int c, int d, cplx rho);
+
+// L and L': every mesh edge with its squared length `length_sq(edge)` into cs->all_edges, the
+// boundary ones also into cs->boundary_edges, and the mean lengths (the boundary mean left as it
+// was when there is no boundary edge).
+template <class LengthSq>
+void set_edge_lengths(const std::vector<MeshEdge>& edges, LengthSq length_sq,
+                      ConformalStructure* cs) {
+  cs->all_edges.clear();
+  cs->boundary_edges.clear();
+  double len_sum = 0, blen_sum = 0;
+  for (const MeshEdge& e : edges) {
+    const double l2 = length_sq(e);
+    cs->all_edges.push_back({e.i, e.j, l2});
+    len_sum += std::sqrt(l2);
+    if (e.right < 0) {
+      cs->boundary_edges.push_back({e.i, e.j, l2});
+      blen_sum += std::sqrt(l2);
+    }
+  }
+  cs->mean_edge_length = len_sum / edges.size();
+  if (!cs->boundary_edges.empty()) {
+    cs->mean_boundary_edge_length = blen_sum / cs->boundary_edges.size();
+  }
+}
 
 // Barycentric weights of the dual point of a triangle with side lengths opposite its corners.
 std::array<double, 3> dual_point_weights(DualPoint dual, double l0, double l1, double l2);

@@ -61,11 +61,8 @@ StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
     if (!(la > 0)) return InvalidMesh("surfel " + std::to_string(mesh.face_source[f]) + " is degenerate");
     const Eigen::Vector3d e1 = a / la, e2 = plane[f].cross(e1);
     const cplx rho = cplx(b.dot(e1), b.dot(e2)) / la;
-    LinearResidual r;
-    r.n = 4;
-    r.var = {mesh.corner(f, 3), mesh.corner(f, 1), mesh.corner(f, 2), mesh.corner(f, 0)};
-    r.coef = {1.0, -1.0, -rho, rho};
-    cs.conformal.push_back(r);
+    cs.conformal.push_back(
+        quad_residual(mesh.corner(f, 3), mesh.corner(f, 1), mesh.corner(f, 2), mesh.corner(f, 0), rho));
     const double d012 = (p[1] - p[0]).cross(p[2] - p[0]).norm(), d023 = (p[2] - p[0]).cross(p[3] - p[0]).norm();
     cs.area_triangles.push_back({mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2), d012});
     cs.area_triangles.push_back({mesh.corner(f, 0), mesh.corner(f, 2), mesh.corner(f, 3), d023});
@@ -74,22 +71,12 @@ StatusOr<ConformalStructure> build_digital_structure(const DiscMesh& mesh,
   cs.mean_face_area = area_sum / nf;
 
   // L and L': each edge projected on the planes of its faces, squared lengths averaged.
-  cs.all_edges.clear();
-  cs.boundary_edges.clear();
-  double len_sum = 0, blen_sum = 0;
-  for (const MeshEdge& e : mesh.edges) {
+  set_edge_lengths(mesh.edges, [&](const MeshEdge& e) {
     const Eigen::Vector3d d = X[e.j] - X[e.i];
     double l2 = project(e.left, d).squaredNorm();
     if (e.right >= 0) l2 = 0.5 * (l2 + project(e.right, d).squaredNorm());
-    cs.all_edges.push_back({e.i, e.j, l2});
-    len_sum += std::sqrt(l2);
-    if (e.right < 0) {
-      cs.boundary_edges.push_back({e.i, e.j, l2});
-      blen_sum += std::sqrt(l2);
-    }
-  }
-  cs.mean_edge_length = len_sum / mesh.edges.size();
-  if (!cs.boundary_edges.empty()) cs.mean_boundary_edge_length = blen_sum / cs.boundary_edges.size();
+    return l2;
+  }, &cs);
 
   // B: boundary angles from the projected corner angles (the raw staircase has 90 / 270 degree
   // corners that the smooth surface does not).
