@@ -71,12 +71,14 @@ std::string default_replica_name() {
 // Every change of a record is one of these scripts: atomic on the Redis side, so that an api
 // replica canceling and a worker starting the same job never both win.
 //
-// The retention functions the scripts that make a job final (FINISH, CANCEL) and REMOVE share:
+// The functions the scripts that make a job final (FINISH, CANCEL) and REMOVE share:
 // the caps hold at every moment, as in one process (room is made in the same script that adds
 // a finished job).
 //   drop(id, K): deletes a job's keys and its places in the sets; returns its result bytes.
 //   make_room(K, cap, budget, adding): drops the oldest finished jobs until one more of
 //   `adding` result bytes fits under --max-jobs-kept and --max-results-mb.
+//   make_final(K, record, events, id, finished_ms, fields): the record's final fields, its
+//   version and event, and its place among the finished.
 //   K = {finished, index, queued, result_bytes, record_prefix, idem_prefix}
 const char* kRetention = R"lua(
 local function drop(id, K)
@@ -93,6 +95,15 @@ local function drop(id, K)
   end
   redis.call('DEL', rk, rk .. ':input', rk .. ':result', rk .. ':events')
   return bytes
+end
+-- A job becomes final: out of the queue, its record's `fields` set and its version bumped, an
+-- event for its readers, and its place among the finished (by finish time).
+local function make_final(K, record, events, id, finished_ms, fields)
+  redis.call('ZREM', K.queued, id)
+  redis.call('HSET', record, unpack(fields))
+  local v = redis.call('HINCRBY', record, 'version', 1)
+  redis.call('XADD', events, 'MAXLEN', '~', '64', '*', 'v', v)
+  redis.call('ZADD', K.finished, finished_ms, id)
 end
 local function make_room(K, cap, budget, adding)
   local n = redis.call('ZCARD', K.finished)
@@ -165,12 +176,8 @@ local st = redis.call('HGET', KEYS[1], 'status')
 if not st then return 'gone' end
 if st == 'queued' then
   make_room(K, tonumber(ARGV[5]), tonumber(ARGV[6]), 0)
-  redis.call('ZREM', KEYS[2], ARGV[1])
-  redis.call('HSET', KEYS[1], 'status', 'canceled', 'finished_ms', ARGV[2], 'error', ARGV[3],
-    'result_bytes', '0')
-  local v = redis.call('HINCRBY', KEYS[1], 'version', 1)
-  redis.call('XADD', KEYS[3], 'MAXLEN', '~', '64', '*', 'v', v)
-  redis.call('ZADD', KEYS[4], ARGV[2], ARGV[1])
+  make_final(K, KEYS[1], KEYS[3], ARGV[1], ARGV[2],
+             {'status', 'canceled', 'finished_ms', ARGV[2], 'error', ARGV[3], 'result_bytes', '0'})
   return 'canceled'
 end
 if st == 'running' then
@@ -193,13 +200,10 @@ if not st then return 'gone' end
 if st == 'succeeded' or st == 'failed' or st == 'canceled' then return 'final' end
 if ARGV[11] ~= '' and redis.call('HGET', KEYS[1], 'attempts') ~= ARGV[11] then return 'stale' end
 make_room(K, tonumber(ARGV[12]), tonumber(ARGV[13]), tonumber(ARGV[8]))
-redis.call('ZREM', KEYS[2], ARGV[1])
-redis.call('HSET', KEYS[1], 'status', ARGV[2], 'finished_ms', ARGV[3], 'error', ARGV[4],
-  'stats', ARGV[5], 'result', ARGV[6], 'memory_peak', ARGV[7], 'result_bytes', ARGV[8],
-  'iteration', ARGV[9], 'energy', ARGV[10])
-local v = redis.call('HINCRBY', KEYS[1], 'version', 1)
-redis.call('XADD', KEYS[3], 'MAXLEN', '~', '64', '*', 'v', v)
-redis.call('ZADD', KEYS[4], ARGV[3], ARGV[1])
+make_final(K, KEYS[1], KEYS[3], ARGV[1], ARGV[3],
+           {'status', ARGV[2], 'finished_ms', ARGV[3], 'error', ARGV[4], 'stats', ARGV[5],
+            'result', ARGV[6], 'memory_peak', ARGV[7], 'result_bytes', ARGV[8],
+            'iteration', ARGV[9], 'energy', ARGV[10]})
 redis.call('INCRBY', KEYS[5], ARGV[8])
 return 'ok'
 )lua";
@@ -1145,7 +1149,7 @@ void RedisJobService::monitor_loop() {
                      ? static_cast<long>(r[1].elements[0].as_int())
                      : 0;
       if (std::chrono::steady_clock::now() >= next_evict) {
-        evict(conn, /*expired=*/true);
+        evict_expired(conn);
         next_evict = std::chrono::steady_clock::now() + std::chrono::seconds(1);
       }
     } catch (const BackendUnavailable& e) {
@@ -1165,29 +1169,13 @@ void RedisJobService::monitor_loop() {
   }
 }
 
-// Finished jobs older than the TTL, then the oldest beyond --max-jobs-kept and beyond
-// --max-results-mb of results in all, across every replica's jobs.
-void RedisJobService::evict(RedisConnection& conn, bool expired) {
-  if (expired) {
-    const long long cutoff = now_ms() - static_cast<long long>(config_.result_ttl_s * 1000);
-    const RedisReply old = conn.command(
-        {"ZRANGEBYSCORE", key("finished"), "-inf", std::to_string(cutoff), "LIMIT", "0", "256"});
-    for (const RedisReply& id : old.elements) remove(conn, id.str);
-  }
-  for (int round = 0; round < 64; ++round) {
-    const std::vector<RedisReply> r =
-        conn.pipeline({{"ZCARD", key("finished")}, {"GET", key("result_bytes")}});
-    const long long count = r[0].as_int();
-    const long long bytes = r[1].as_int();
-    const long long excess = count - config_.max_jobs_kept;
-    const bool over_bytes = static_cast<double>(bytes) > config_.max_results_mb * 1024.0 * 1024.0;
-    if (excess <= 0 && !over_bytes) break;
-    const long long n = std::max(1LL, std::min(256LL, excess));
-    const RedisReply oldest =
-        conn.command({"ZRANGE", key("finished"), "0", std::to_string(n - 1)});
-    if (oldest.elements.empty()) break;
-    for (const RedisReply& id : oldest.elements) remove(conn, id.str);
-  }
+// Finished jobs older than --result-ttl-s, across every replica's jobs (the count and bytes
+// caps are kept by the scripts that make a job final).
+void RedisJobService::evict_expired(RedisConnection& conn) {
+  const long long cutoff = now_ms() - static_cast<long long>(config_.result_ttl_s * 1000);
+  const RedisReply old = conn.command(
+      {"ZRANGEBYSCORE", key("finished"), "-inf", std::to_string(cutoff), "LIMIT", "0", "256"});
+  for (const RedisReply& id : old.elements) remove(conn, id.str);
 }
 
 // ------------------------------------------------------------------------------ shutdown

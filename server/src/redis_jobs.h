@@ -94,10 +94,9 @@ class RedisJobService final : public JobService {
   // Progress, cancels and claims of the running jobs, every 100 ms.
   void keeper_loop();
   // Ping (readiness, round-trip time), this replica's heartbeat, the cached queue figures and
-  // eviction.
+  // the TTL.
   void monitor_loop();
-  // `expired`: also the jobs past --result-ttl-s (the monitor's pass), else the caps alone.
-  void evict(RedisConnection& conn, bool expired);
+  void evict_expired(RedisConnection& conn);
   void remove(RedisConnection& conn, const std::string& id);
   long idle_workers(RedisConnection& conn) const;
   // The stored result's description (format, sizes, other formats), read again when the job's
