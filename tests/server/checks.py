@@ -1,7 +1,9 @@
-"""The check lines of the Python server suites (hostile_test.py, redis_test.py): one `ok   - ` or
-`FAIL - ` line a check, counted in PASSES and FAILURES for the suite's summary and exit code."""
+"""What the Python server suites (hostile_test.py, redis_test.py) share: the check lines (one
+`ok   - ` or `FAIL - ` line a check, counted in PASSES and FAILURES for the suite's summary and
+exit code), the wait for a started server's port, and multipart bodies."""
 
 import json
+import random
 import time
 
 FAILURES = []
@@ -46,3 +48,17 @@ def wait_listening(proc, log, seconds):
             return None
         time.sleep(0.05)
     return None
+
+
+def multipart(fields):
+    """fields: list of (name, filename or None, bytes). Returns (content type, body)."""
+    boundary = "----unfold%016x" % random.getrandbits(64)
+    out = b""
+    for name, filename, data in fields:
+        out += b"--" + boundary.encode() + b"\r\n"
+        disp = 'form-data; name="%s"' % name
+        if filename:
+            disp += '; filename="%s"' % filename
+        out += ("Content-Disposition: %s\r\n\r\n" % disp).encode() + data + b"\r\n"
+    out += b"--" + boundary.encode() + b"--\r\n"
+    return "multipart/form-data; boundary=" + boundary, out

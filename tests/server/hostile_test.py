@@ -27,7 +27,7 @@ import tempfile
 import threading
 import time
 
-from checks import FAILURES, PASSES, check, fail, ok, read, wait_listening  # noqa: E402  (beside this file)
+from checks import FAILURES, PASSES, check, fail, multipart, ok, read, wait_listening  # noqa: E402  (beside this file)
 
 BIN = sys.argv[1]
 MESHES = sys.argv[2]
@@ -114,20 +114,6 @@ def request(port, method, path, body=b"", headers=None, source="127.0.0.1", time
     head = "%s %s HTTP/1.1\r\n" % (method, path) + "".join("%s: %s\r\n" % kv for kv in h.items())
     # No half-close: the server takes a client that shuts its sending side as gone.
     return raw(port, head.encode() + b"\r\n" + body, source=source, timeout=timeout, shut=False)
-
-
-def multipart(fields):
-    """fields: list of (name, filename or None, bytes). Returns (content type, body)."""
-    boundary = "----unfold%016x" % random.getrandbits(64)
-    out = b""
-    for name, filename, data in fields:
-        out += b"--" + boundary.encode() + b"\r\n"
-        disp = 'form-data; name="%s"' % name
-        if filename:
-            disp += '; filename="%s"' % filename
-        out += ("Content-Disposition: %s\r\n\r\n" % disp).encode() + data + b"\r\n"
-    out += b"--" + boundary.encode() + b"--\r\n"
-    return "multipart/form-data; boundary=" + boundary, out
 
 
 def submit(port, mesh_bytes, filename, options=None, path="/v1/jobs", headers=None, timeout=60.0):

@@ -40,7 +40,7 @@ import tempfile
 import threading
 import time
 
-from checks import FAILURES, PASSES, check, fail, ok, read, wait_listening  # noqa: E402  (beside this file)
+from checks import FAILURES, PASSES, check, fail, multipart, ok, read, wait_listening  # noqa: E402  (beside this file)
 
 BIN = sys.argv[1]
 CLI = sys.argv[2]
@@ -242,19 +242,6 @@ def http(port, method, path, body=b"", headers=None, timeout=30.0):
     return int(m.group(1)), headers, rest
 
 
-def multipart(fields):
-    boundary = "----unfold%016x" % random.getrandbits(64)
-    out = b""
-    for name, filename, data in fields:
-        out += b"--" + boundary.encode() + b"\r\n"
-        disp = 'form-data; name="%s"' % name
-        if filename:
-            disp += '; filename="%s"' % filename
-        out += ("Content-Disposition: %s\r\n\r\n" % disp).encode() + data + b"\r\n"
-    out += b"--" + boundary.encode() + b"--\r\n"
-    return "multipart/form-data; boundary=" + boundary, out
-
-
 def submit(port, path, options=None, headers=None, body=None):
     """POST /v1/jobs (multipart: mesh, options); returns (status, headers, parsed body or {})."""
     if body is None:
@@ -337,6 +324,18 @@ def metric(port, name):
 def metric_sum(port, prefix):
     """Sum over a metric's samples, labelled or not."""
     return sum(v for k, v in metrics(port).items() if k == prefix or k.startswith(prefix + "{"))
+
+
+def wait_readyz(servers, code, seconds):
+    """{name: /readyz status} once every server answers `code`, or as last seen at the deadline."""
+    deadline = time.time() + seconds
+    ready = {}
+    while time.time() < deadline:
+        ready = {s.name: status_of(s.port, "/readyz") for s in servers}
+        if all(v == code for v in ready.values()):
+            break
+        time.sleep(0.1)
+    return ready
 
 
 def status_of(port, path):
@@ -698,13 +697,7 @@ def scenario_redis_outage(redis, apis, workers, mid_options, mid_expected):
     t_down = time.time()
     check("outage: redis-server stopped with SIGTERM", redis.stop())
     everyone = [s for s in SERVERS if s.name not in KILLED]
-    deadline = time.time() + 15 * SLOW
-    ready = {}
-    while time.time() < deadline:
-        ready = {s.name: status_of(s.port, "/readyz") for s in everyone}
-        if all(v == 503 for v in ready.values()):
-            break
-        time.sleep(0.1)
+    ready = wait_readyz(everyone, 503, 15 * SLOW)
     check("outage: /readyz is 503 on every replica (%.1f s after the stop)"
           % (time.time() - t_down),
           all(v == 503 for v in ready.values()), str(ready))
@@ -722,12 +715,7 @@ def scenario_redis_outage(redis, apis, workers, mid_options, mid_expected):
           not dead, str(dead))
     check("outage: redis-server started again on its AOF", redis.start())
     t_up = time.time()
-    deadline = time.time() + 30 * SLOW
-    while time.time() < deadline:
-        ready = {s.name: status_of(s.port, "/readyz") for s in everyone}
-        if all(v == 200 for v in ready.values()):
-            break
-        time.sleep(0.1)
+    ready = wait_readyz(everyone, 200, 30 * SLOW)
     check("outage: /readyz 200 on every replica again (%.1f s after the restart)"
           % (time.time() - t_up), all(v == 200 for v in ready.values()), str(ready))
     # Everyone reconnected: the first request to each api replica once its /readyz is 200
