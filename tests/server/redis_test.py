@@ -483,7 +483,10 @@ def scenario_worker_killed(api, workers, long_options, long_expected, long_s):
         return job_id
     other = [w for w in workers if w is not victim][0]
     # The kill lands past the claim timeout: a live worker's job is not taken from it.
-    kill_after = max(1.5 * CLAIM_TIMEOUT_S, long_s / 2)
+    # Past the claim timeout (a live worker's job must not be reclaimed), and early in the run:
+    # the CLI's time for the job is taken while the mixed jobs run beside it, and can be twice
+    # what the job then takes on an idle worker.
+    kill_after = 1.5 * CLAIM_TIMEOUT_S
     time.sleep(kill_after)
     d = job_doc(api.port, job_id)
     check("worker killed: still running on its worker %.1f s in, past the claim timeout "
@@ -860,7 +863,10 @@ def main():
     # reference).
     probe = 100
     _, probe_s = cli(LONG_MESH, lbfgs(probe), "obj")
-    target = 6.0  # the kill lands 3 s in, past the claim timeout, in every build
+    # The kill lands 3 s in, past the claim timeout, in every build. Under the sanitizers the job
+    # is cat_head's, whose calibration beside the mixed jobs can read twice the job's own time
+    # (a 7.8 s estimate that ran in under 3.9 s): a longer target there.
+    target = 10.0 if QUICK else 6.0
     refs = {}
 
     def references():
