@@ -6,8 +6,14 @@
 FROM debian:bookworm-slim AS build
 WORKDIR /src
 COPY scripts/install-deps.sh scripts/install-deps.sh
-RUN scripts/install-deps.sh && rm -rf /var/lib/apt/lists/*
+# nodejs and npm for this stage only: three.js (server/web/package-lock.json), which the build
+# embeds in unfold-server for the page at / (docs/web.md). The runtime stage has no node.
+RUN scripts/install-deps.sh \
+ && apt-get update \
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends nodejs npm \
+ && rm -rf /var/lib/apt/lists/*
 COPY . .
+RUN npm ci --prefix server/web --no-audit --no-fund
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DUNFOLD_BUILD_TESTS=OFF \
  && cmake --build build -j2 --target unfold-server unfold
 

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Unfold builds and tests against. Idempotent: when every package
 # is already installed (checked with dpkg-query) it does nothing, so repeated runs are fast.
-# Then, for the glTF tests, node + npm (any install: Debian's or NodeSource's) and the Node tools
-# in tools/node/ (scripts/install-node-tools.sh; skipped when that script is not beside this one,
-# as in the Docker build, or with UNFOLD_SKIP_NODE_TOOLS=1).
+# Then node + npm (any install: Debian's or NodeSource's) and the Node packages: the glTF tests'
+# tools, the page's three.js (server/web/node_modules, which the build embeds) and the browser
+# tests' playwright-core (scripts/install-node-tools.sh; skipped when that script is not beside
+# this one, as in the Docker build, which runs `npm ci --prefix server/web` itself, or with
+# UNFOLD_SKIP_NODE_TOOLS=1).
 set -euo pipefail
 
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -22,6 +24,11 @@ PACKAGES=(
   libhiredis-dev redis-server
   clang libclang-rt-14-dev
 )
+# The page's browser tests (tests/web) drive Debian's chromium headless with the Node tools'
+# playwright-core: installed with them (not in the Docker build, which has no use for either).
+if [[ $WANT_NODE_TOOLS -eq 1 ]]; then
+  PACKAGES+=(chromium)
+fi
 
 missing=()
 for pkg in "${PACKAGES[@]}"; do
