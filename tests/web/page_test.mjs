@@ -586,16 +586,35 @@ async function uploadAndCheck(ctx, page, server, c) {
   const total = { charts: layouts.reduce((n, l) => n + l.charts, 0), sure: layouts.reduce((n, l) => n + l.sure, 0) };
   check(`${label}: the stats' charts (${stats.charts ?? 'absent: 1'}) = the charts of the OBJ result (${total.charts}${layouts.length > 1 ? ' = ' + layouts.map((l) => l.charts).join(' + ') + ' per glTF mesh' : ''})`,
     total.charts === charts, `OBJ result ${objRes.status}`);
-  // The whole layout, or (several glTF meshes) one mesh's.
-  const candidates = [['the whole layout', total], ...(layouts.length > 1 ? layouts.map((l, g) => [`glTF mesh ${g}'s layout`, l]) : [])];
-  const match = cl && candidates.find(([, l]) => cl.n >= l.sure && cl.n <= l.charts);
   const range = (l) => (l.sure === l.charts ? `${l.charts}` : `${l.sure}..${l.charts}`);
-  check(`${label}: #canvasuv in chart colours without overlays shows ${cl ? cl.n : '?'} colour(s) on rgb(32,32,36), ` +
-    (match ? `${range(match[1])} expected for ${match[0]}` : `expected ${candidates.map(([n, l]) => range(l) + ' (' + n + ')').join(' or ')}`) +
-    ` (charts covering at least ${MIN_CHART_PX} px must show)`,
-    match,
-    puv.error || `${cl.n} colours (${cl.exact} exact values, ${cl.withCore} with a pixel whose 4 neighbours match), ` +
-    `${puv.background} background pixels of ${puv.width}x${puv.height}; most: ${cl.top}; least: ${cl.rare}`);
+  const uvCheck = (what, p, l) => {
+    const c = p.error ? null : colourClusters(p.list);
+    check(`${label}: #canvasuv (${what}) in chart colours without overlays shows ${c ? c.n : '?'} colour(s) on rgb(32,32,36), ` +
+      `${range(l)} expected (charts covering at least ${MIN_CHART_PX} px must show)`,
+      c && c.n >= l.sure && c.n <= l.charts,
+      p.error || `${c.n} colours (${c.exact} exact values, ${c.withCore} with a pixel whose 4 neighbours match), ` +
+      `${p.background} background pixels of ${p.width}x${p.height}; most: ${c.top}; least: ${c.rare}`);
+  };
+  // Several parameterized glTF meshes: #uv-mesh picks the one whose layout is drawn (docs/web.md);
+  // each is checked against its own charts.
+  const meshStats = (stats.meshes || []).filter((m) => m.stats && (m.primitives || []).some((q) => q.status === 'parameterized'));
+  const options = await page.$$eval('#uv-mesh option', (os) => os.map((o) => o.value)).catch(() => []);
+  if (layouts.length > 1) {
+    const values = options.filter((o) => Number(o) >= 0);
+    check(`${label}: #uv-mesh offers the ${layouts.length} parameterized glTF meshes`, values.length === layouts.length,
+      `options: ${options.join(', ') || 'none'}`);
+    for (const vstr of values) {
+      const g = Number(vstr);
+      if (!layouts[g]) continue;
+      await page.selectOption('#uv-mesh', vstr, { timeout: 5_000 });
+      if (meshStats[g]) check(`${label}: glTF mesh ${g}: stats.meshes[].stats.charts (${meshStats[g].stats.charts}) = its charts in the OBJ result (${layouts[g].charts})`,
+        meshStats[g].stats.charts === layouts[g].charts);
+      uvCheck(`#uv-mesh=${g}`, await stableUv(page), layouts[g]);
+    }
+    if (values.length) await page.selectOption('#uv-mesh', values[0], { timeout: 5_000 });
+  } else {
+    uvCheck('the whole layout', puv, total);
+  }
 
   // #stats and #chart-stats against GET /v1/jobs/{id}/stats.
   const shown = await page.evaluate(() => {
