@@ -303,9 +303,22 @@ async function closePage(page) {
 
 // ---------------------------------------------------------------------------------------------
 // Reading the page.
-async function shot(page, name) {
-  const file = path.join(args.out, name + '.png');
-  await page.screenshot({ path: file, timeout: 20_000 }).catch((e) => fail(`screenshot ${name}: ${e.message}`));
+// NAME.png: the viewport with `selector` scrolled to its top; NAME-full.png: the whole page.
+async function shot(page, name, selector = null) {
+  try {
+    await page.evaluate((sel) => {
+      const e = sel && document.querySelector(sel);
+      if (e) {
+        e.scrollIntoView({ block: 'start' });
+        window.scrollBy(0, -48);
+      }
+      else window.scrollTo(0, 0);
+    }, selector);
+    await page.screenshot({ path: path.join(args.out, name + '.png'), timeout: 20_000 });
+    await page.screenshot({ path: path.join(args.out, name + '-full.png'), fullPage: true, timeout: 20_000 });
+  } catch (e) {
+    fail(`screenshot ${name}: ${e.message.split('\n')[0]}`);
+  }
 }
 
 // The job a POST /v1/jobs from the page made, and the page's response to it.
@@ -646,7 +659,7 @@ async function uploadAndCheck(ctx, page, server, c) {
       shown.charts.length > 0 && cells > 0 && badc.length === 0,
       shown.charts.length === 0 ? 'no #chart-stats tr[data-chart]' : badc.slice(0, 8).join('; '));
   }
-  await shot(page, label);
+  await shot(page, label, '#canvas3d');
 
   // Every download link: the download's bytes = GET /v1/jobs/{id}/result?format=F.
   // One link a result format: those the job says (result.formats), else the four of
@@ -790,7 +803,7 @@ async function main() {
       const it = j && j.progress ? j.progress.iteration : -1;
       check(`2-cancel: the job is running in the page and solving (iteration ${it} of 100000) before #cancel`,
         st === 'running' && j && j.status === 'running' && it >= 1, `page ${st}, API ${j && j.status}`);
-      await shot(page, '2-running');
+      await shot(page, '2-running', '#job-status');
       await page.click('#cancel', { timeout: 10_000 });
       const tc = Date.now();
       const end = await waitStatus(page, id, 'canceled', 30_000);
@@ -799,17 +812,27 @@ async function main() {
       const after = (await api(s1, `/v1/jobs/${id}`)).json;
       check('2-cancel: GET /v1/jobs/{id} says canceled', after && after.status === 'canceled',
         after ? `status ${after.status}, iteration ${after.progress && after.progress.iteration}` : 'no job');
-      await shot(page, '2-canceled');
+      await shot(page, '2-canceled', '#job-status');
       note(`2-cancel: ${((Date.now() - t) / 1000).toFixed(1)} s`);
     }
   }
   checkClean('2-cancel');
 
   // ---- Step 4's narrow viewport, on the canceled job's page.
+  // A succeeded job (the atlas) at 600x900.
   step = '4-narrow';
   await page.setViewportSize({ width: 600, height: 900 });
-  await sleep(300);
-  await shot(page, '4-narrow-600x900');
+  const atlas = ids.find(([l]) => l === '1-atlas-spot');
+  if (atlas) {
+    await page.goto(`${base1}/#job=${atlas[1]}`, { waitUntil: 'load', timeout: 30_000 });
+    const st = await waitStatus(page, atlas[1], 'succeeded', 30_000);
+    const ready = st === 'succeeded' && (await waitReady(page, atlas[1], 60_000));
+    await sleep(300);
+    const p3 = await canvasPixels(page, '#canvas3d');
+    check(`4-narrow: at 600x900 /#job=${atlas[1]} is drawn and #canvas3d not blank`, ready && !p3.error && p3.variance > 20,
+      ready ? p3.error || `variance ${p3.variance}` : `saw ${st}; ${await readyValues(page)}`);
+  }
+  await shot(page, '4-narrow-600x900', '#canvas3d');
   const overflow = await page.evaluate(() => document.documentElement.scrollWidth);
   note(`4-narrow: document scrollWidth ${overflow} at a 600 px viewport`);
   checkClean('4-narrow');
