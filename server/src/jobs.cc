@@ -237,6 +237,10 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
                      {"content_type", s.result->content_type},
                      {"bytes", s.result->bytes.size()}};
   extend_job_json(job, s, &doc);
+  // What GET .../result?format= can give (both services: the Redis one sets result above).
+  if (doc.contains("result") && doc["result"].is_object()) {
+    doc["result"]["formats"] = result_formats(job.input().mesh.format);
+  }
   return doc;
 }
 

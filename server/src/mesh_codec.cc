@@ -241,15 +241,7 @@ Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Ve
 }
 
 const std::vector<std::string>& output_names(const DecodedMesh& input) {
-  static const std::vector<std::string> voxel = {"glb", "obj", "ply"};
-  static const std::vector<std::string> mesh = [] {
-    std::vector<std::string> names;
-    for (const auto& k : known_formats()) {
-      if (k.output) names.push_back(k.name);
-    }
-    return names;
-  }();
-  return input.is_voxel() ? voxel : mesh;
+  return result_formats(input.is_voxel() ? std::string("vox") : input.format);
 }
 
 Status put(std::map<std::string, EncodedAsset>* out, const std::string& format,
@@ -463,6 +455,11 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
       o.open_floor = it->get<bool>();
       doc.erase("open_floor");
     }
+    if (auto it = doc.find("overwrite"); it != doc.end()) {
+      if (!it->is_boolean()) return InvalidArgument("options.overwrite: must be true or false");
+      o.overwrite = it->get<bool>();
+      doc.erase("overwrite");
+    }
     o.atlas_resolution_given = doc.contains("packing") && doc["packing"].is_object() &&
                                doc["packing"].contains("resolution");
     if (doc.contains("preset") && doc["preset"].is_string()) {
@@ -472,6 +469,20 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
   if (Status s = parse_atlas_options(doc, &o.parameterize, &o.atlas); !s.ok()) return s;
   *out = std::move(o);
   return Status::Ok();
+}
+
+const std::vector<std::string>& result_formats(const std::string& input_format) {
+  static const std::vector<std::string> none;
+  static const std::vector<std::string> voxel = {"glb", "obj", "ply"};
+  static const std::vector<std::string> mesh = [] {
+    std::vector<std::string> names;
+    for (const auto& k : known_formats()) {
+      if (k.output) names.push_back(k.name);
+    }
+    return names;
+  }();
+  if (input_format == "vox" || input_format == "vol") return voxel;
+  return by_name(input_format) != nullptr ? mesh : none;
 }
 
 StatusOr<std::string> result_format(const DecodedMesh& input, const std::string& requested) {
@@ -545,6 +556,7 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
   unwrap.parameterize = options.parameterize;
   unwrap.atlas = options.atlas;
   unwrap.preset = options.preset;
+  unwrap.overwrite = options.overwrite;
   unwrap.progress = progress;
   StatusOr<nlohmann::json> stats = gltf::unwrap_asset(&*asset, unwrap);
   if (!stats.ok()) return stats.status();

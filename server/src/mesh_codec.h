@@ -65,6 +65,9 @@ struct SolveOptions {
   AtlasOptions atlas;
   bool atlas_resolution_given = false;  // "packing.resolution" was sent (voxels: else sized)
   bool open_floor = false;              // "open_floor": voxel input only (the CLI's --open-floor)
+  // "overwrite": glTF input only (the CLI's options.overwrite): the new UVs become TEXCOORD_0,
+  // the old TEXCOORD_0 moves to the first free set and the textures follow it.
+  bool overwrite = false;
   std::string preset = "abf_like";      // the options' preset, recorded in glTF stats
 };
 // `doc` an object (or null: defaults). kInvalidArgument naming the key on error.
@@ -136,6 +139,11 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
 StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedAsset& result,
                                         const nlohmann::json& stats, std::vector<Vec2d> uv,
                                         std::map<std::string, EncodedAsset> encoded = {});
+// The formats GET /v1/jobs/{id}/result?format= can give for input in `input_format` (a
+// known_formats() name): voxel input glb, obj, ply; any other known input every output format;
+// an unknown name none. The job document's result.formats.
+const std::vector<std::string>& result_formats(const std::string& input_format);
+
 // `format` from result_format(). kInvalidArgument (-> 422) when this result cannot be written in
 // that format.
 StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh& solved,

@@ -228,6 +228,7 @@ check "glb job succeeded" succeeded "$JOB_STATUS"
 request GET "$BASE/v1/jobs/$GLB_ID"
 validate "glb job" job
 check "glb job: one primitive parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
+check "glb job: result.formats" '["obj","ply","glb","gltf"]' "$(jq -c .result.formats <<<"$BODY")"
 request GET "$BASE/v1/jobs/$GLB_ID/result"
 check "glb result: model/gltf-binary" "model/gltf-binary" "$CTYPE"
 check "glb result: Unfold-Parameterized-Primitives" 1 "$(header Unfold-Parameterized-Primitives)"
@@ -322,6 +323,37 @@ request POST "$BASE/v1/parameterize" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "
   -F "texture=@$TRUCK/CesiumMilkTruck.png"
 check "Draco .gltf + parts (sync): 200" 200 "$STATUS"
 cp "$WORK/body" "$WORK/duck_sync.gltf"; gltf_valid "Draco .gltf + parts (sync)" "$WORK/duck_sync.gltf"
+# options.overwrite (glTF only): the new UVs become TEXCOORD_0 on every primitive, the truck's
+# own TEXCOORD_0 moved aside (its textures follow it); without it the primitives that had a
+# TEXCOORD_0 get theirs in the next free set.
+TRUCK_GLB="$GLTF/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb"
+for overwrite in true false; do
+  request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F "options={\"overwrite\": $overwrite}"
+  check "truck overwrite=$overwrite: 202" 202 "$STATUS"
+  sid="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$sid" 60
+  check "truck overwrite=$overwrite: succeeded" succeeded "$JOB_STATUS"
+  request GET "$BASE/v1/jobs/$sid"
+  validate "truck overwrite=$overwrite job" job
+  check "truck overwrite=$overwrite: result.formats" '["obj","ply","glb","gltf"]' "$(jq -c .result.formats <<<"$BODY")"
+  TEXCOORDS="$(jq -c '[.stats.meshes[].primitives[] | select(.status == "parameterized") | .texcoord]' <<<"$BODY")"
+  if [[ $overwrite == true ]]; then
+    check "truck overwrite: every parameterized primitive's UVs in TEXCOORD_0" true \
+      "$(jq 'length > 0 and all(. == 0)' <<<"$TEXCOORDS")"
+  else
+    check "truck without overwrite: some primitive's UVs not in TEXCOORD_0 (it had one)" true \
+      "$(jq 'any(. != 0)' <<<"$TEXCOORDS")"
+  fi
+  request GET "$BASE/v1/jobs/$sid/result"
+  check "truck overwrite=$overwrite: glb result" "model/gltf-binary" "$CTYPE"
+  cp "$WORK/body" "$WORK/truck_$overwrite.glb"; gltf_valid "truck overwrite=$overwrite" "$WORK/truck_$overwrite.glb"
+done
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"overwrite": true}'
+expect_problem "overwrite on an OBJ" 422
+check "overwrite on an OBJ: key" "options.overwrite" "$(jq -r .key <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F 'options={"overwrite": "yes"}'
+expect_problem "overwrite not a boolean" 422
+check "overwrite not a boolean: key" "options.overwrite" "$(jq -r .key <<<"$BODY")"
 request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "texture=@$TRUCK/CesiumMilkTruck.png"
 expect_problem ".gltf without its .bin part" 422
 check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("0.bin")' <<<"$BODY")"

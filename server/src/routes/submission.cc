@@ -177,6 +177,10 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     return OptionsProblem(InvalidArgument(
         "options.open_floor: applies to voxel input (vox, vol) only, not " + decoded->format));
   }
+  if (solve.overwrite && !decoded->is_gltf()) {
+    return OptionsProblem(InvalidArgument(
+        "options.overwrite: applies to glTF input (glb, gltf) only, not " + decoded->format));
+  }
   if (StatusOr<std::string> f = result_format(*decoded, *requested_format); !f.ok()) {
     Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", f.status().message());
     p.extensions["key"] = "format";
@@ -192,6 +196,7 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
                         (std::hash<std::string>()(dump(options_to_json(options)) +
                                                   dump(atlas_options_to_json(solve.atlas)) +
                                                   (solve.open_floor ? "f" : "") +
+                                                  (solve.overwrite ? "o" : "") +
                                                   (solve.atlas_resolution_given ? "r" : "")) *
                          31u);
   input->upload_bytes = upload.bytes.size();
