@@ -64,7 +64,7 @@ const char* reason_phrase(int status) {
 std::vector<RouteSpec> all_routes() {
   using RouteList = std::vector<RouteSpec> (*)();
   std::vector<RouteSpec> all;
-  for (RouteList list : {system_routes, job_routes, result_routes, event_routes}) {
+  for (RouteList list : {system_routes, job_routes, result_routes, event_routes, web_routes}) {
     for (RouteSpec& spec : list()) all.push_back(std::move(spec));
   }
   return all;
@@ -78,6 +78,8 @@ struct Route {
   std::vector<RouteHandler> handlers;  // one per method
   // The API proper (/v1/...) takes the bearer token when one is set; the probes do not.
   bool needs_token() const { return !segments.empty() && segments.front() == "v1"; }
+  // The web page (/ and /ui/..., routes/web.cc): no token (the page asks for one itself).
+  bool page() const { return segments.empty() || segments.front() == "ui"; }
 };
 
 std::vector<std::string> split_path(const std::string& path) {
@@ -237,7 +239,7 @@ HandlerResponse HttpApi::Impl::pre_route(const Request& req, Response& res) {
                  MakeProblem(404, "not-found", "Not found", "no resource at " + req.path));
     return HandlerResponse::Handled;
   }
-  if (config.role == "worker" && m.route->needs_token()) {
+  if (config.role == "worker" && (m.route->needs_token() || m.route->page())) {
     // A worker replica solves; the API is served by the api (or all) replicas.
     send_problem(req, res,
                  MakeProblem(404, "not-found", "Not found",

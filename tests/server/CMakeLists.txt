@@ -137,3 +137,22 @@ if(TARGET unfold-server AND TARGET unfold AND Python3_Interpreter_FOUND)
                    $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold> ${UNFOLD_TEST_DATA})
   set_tests_properties(uv_png_test PROPERTIES TIMEOUT 120)
 endif()
+
+# The web page's routes (issue 19, docs/web.md) against the real server: / and every /ui/ file
+# with the page's headers (CSP, nosniff, no-referrer, no-cache, strong ETag, Vary), 304 on
+# If-None-Match, gzip bodies, HEAD, every import and URL target of the served scripts,
+# /ui/config.json with and without --token, no token on the page while /v1 keeps needing it (path
+# spellings included), 404 problems; with redis-server, a worker replica's 404 on the page and a
+# job's result.formats across replicas (tests/server/web_static_test.py). About 3 s.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET unfold-server AND Python3_Interpreter_FOUND)
+  set(UNFOLD_WEB_STATIC_ARGS)
+  if(UNFOLD_REDIS_SERVER)
+    set(UNFOLD_WEB_STATIC_ARGS --redis-server=${UNFOLD_REDIS_SERVER})
+  endif()
+  add_test(NAME web_static_test
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_static_test.py
+                   $<TARGET_FILE:unfold-server> ${CMAKE_SOURCE_DIR} ${UNFOLD_TEST_DATA}
+                   ${UNFOLD_WEB_STATIC_ARGS})
+  set_tests_properties(web_static_test PROPERTIES TIMEOUT 60)
+endif()

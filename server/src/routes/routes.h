@@ -53,6 +53,8 @@ std::vector<RouteSpec> job_routes();
 std::vector<RouteSpec> result_routes();
 // /v1/jobs/{id}/events (routes/events.cc).
 std::vector<RouteSpec> event_routes();
+// The web page: /, every embedded /ui/... file and /ui/config.json (routes/web.cc).
+std::vector<RouteSpec> web_routes();
 
 // A succeeded job's result in the ?format= asked for (default: the job's own), converted when
 // it was not kept encoded in that format: the answer of GET .../result and of POST
