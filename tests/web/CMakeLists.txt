@@ -3,7 +3,7 @@
 # unfold-server on loopback, with and without --token (tests/web/page_test.mjs: uploads of a
 # disc, an atlas and two Draco glTFs, canvases, stats, downloads, cancel, the token prompt, no
 # console errors or failed requests). Screenshots of each state go to web-screenshots/ in the
-# build tree. About 30 s in Release. Not registered in the sanitizer builds (the page does not
+# build tree. About 45 s in Release on 2 cores. Not registered in the sanitizer builds (the page does not
 # depend on how the server is built, and a sanitized server makes the browser's waits slow).
 # Without node, playwright-core or chromium the test is registered and fails, naming
 # scripts/install-deps.sh: it is never skipped silently.
