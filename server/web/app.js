@@ -147,6 +147,8 @@ async function submit(event) {
     }
     const job = await res.json();
     location.hash = 'job=' + job.id;  // openJob via hashchange
+    $('#job-panel').hidden = false;
+    $('#job-panel').scrollIntoView({ block: 'nearest', behavior: 'smooth' });
     refreshJobs();
   } catch (e) {
     showError('Upload failed: ' + e.message);

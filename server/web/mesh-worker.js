@@ -11,9 +11,9 @@
 //
 // A glTF result holds one layout per glTF mesh (each mesh has its own texture space), so its OBJ
 // holds several layouts over each other: `groups` (from the stats: the parameterized primitives
-// in order, their face counts) says which faces belong to which mesh. Charts and overlaps are
-// found within a mesh, and within a mesh corners with the same position and the same UV are one
-// (glTF splits vertices at hard edges, the layout does not).
+// in order, their face counts; given for glTF results only) says which faces belong to which
+// mesh. Charts and overlaps are found within a mesh, and within a mesh corners with the same
+// position and the same UV are one (glTF splits vertices at hard edges, the layout does not).
 //
 // In:  {url, headers, groups?: [{name, faces}]}
 // Out: {ok: true, mesh: {...typed arrays...}} or {ok: false, error}
@@ -165,7 +165,8 @@ function build({ pos, uv: uvRaw, triP, triT: triTRaw }, groupsIn) {
     for (let k = 0; k < groups[g].faces; ++k) group[t++] = g;
     groupStart[g + 1] = t;
   }
-  const triT = groups.length > 1 ? weld(pos, uvRaw, triP, triTRaw, group) : triTRaw;
+  // A glTF result (groups given): its vertices are split wherever the asset split them.
+  const triT = Array.isArray(groupsIn) ? weld(pos, uvRaw, triP, triTRaw, group) : triTRaw;
   const { uv, fitted } = fitUv(uvRaw, triT);
 
   // Charts: union of the triangles that share a UV index.
