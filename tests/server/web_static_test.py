@@ -229,7 +229,8 @@ def main():
     for f in page_files:
         path = "/" if f == "index.html" else "/ui/" + f
         check("%s: server/web/%s's bytes" % (path, f),
-              served[path].body == read(os.path.join(SRC, "server/web", f)))
+              served[path].body == read(os.path.join(SRC, "server/web", f)),
+              "the binary embeds the files as they were when it was built: build again")
     three = os.path.join(SRC, "server/web/node_modules/three")
     check("/ui/options.schema.json: proto/schemas' bytes", served["/ui/options.schema.json"].body ==
           read(os.path.join(SRC, "proto/schemas/options.schema.json")))
