@@ -285,8 +285,16 @@ async function cancelJob() {
 
 function drawEnergy() {
   const c = $('#energy-plot');
+  // Drawn at the size it is shown, in device pixels (sharp text at any width).
+  const dpr = window.devicePixelRatio || 1;
+  const W = Math.max(100, c.clientWidth || 320), H = Math.max(60, c.clientHeight || 90);
+  if (c.width !== Math.round(W * dpr) || c.height !== Math.round(H * dpr)) {
+    c.width = Math.round(W * dpr);
+    c.height = Math.round(H * dpr);
+  }
   const ctx = c.getContext('2d');
-  ctx.clearRect(0, 0, c.width, c.height);
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.clearRect(0, 0, W, H);
   const pts = state.energy.filter((p) => p.energy > 0);
   ctx.fillStyle = '#9a9aa6';
   ctx.font = '11px system-ui, sans-serif';
@@ -302,14 +310,14 @@ function drawEnergy() {
   ctx.lineWidth = 1.5;
   ctx.beginPath();
   pts.forEach((p, i) => {
-    const x = pad + (i / (pts.length - 1)) * (c.width - 2 * pad);
-    const y = pad + (1 - (ys[i] - lo) / span) * (c.height - 2 * pad - 10);
+    const x = pad + (i / (pts.length - 1)) * (W - 2 * pad);
+    const y = pad + (1 - (ys[i] - lo) / span) * (H - 2 * pad - 14);
     if (i === 0) ctx.moveTo(x, y);
     else ctx.lineTo(x, y);
   });
   ctx.stroke();
   const last = pts[pts.length - 1];
-  ctx.fillText(`energy (log scale) ${formatNumber(pts[0].energy)} → ${formatNumber(last.energy)}`, pad, c.height - 2);
+  ctx.fillText(`energy (log scale) ${formatNumber(pts[0].energy)} → ${formatNumber(last.energy)}, iteration ${last.iteration}`, pad, H - 4);
   c.setAttribute('aria-label', `Energy per iteration: ${pts.length} samples, from ${formatNumber(pts[0].energy)} to ${formatNumber(last.energy)} at iteration ${last.iteration}`);
 }
 

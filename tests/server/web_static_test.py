@@ -39,7 +39,7 @@ PROCS = []
 TOKEN = "web-static-token"
 
 CSP = ("default-src 'none'; script-src 'self' 'wasm-unsafe-eval'; style-src 'self'; "
-       "img-src 'self' blob: data:; connect-src 'self'; worker-src 'self' blob:; base-uri 'none'; "
+       "img-src 'self' blob: data:; connect-src 'self' blob:; worker-src 'self' blob:; base-uri 'none'; "
        "form-action 'none'; frame-ancestors 'none'")
 JS = "text/javascript; charset=utf-8"
 TYPES = {".html": "text/html; charset=utf-8", ".js": JS, ".css": "text/css; charset=utf-8",
