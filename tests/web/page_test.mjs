@@ -834,14 +834,17 @@ async function main() {
   }
   await shot(page, '4-narrow-600x900', '#canvas3d');
   const overflow = await page.evaluate(() => document.documentElement.scrollWidth);
-  note(`4-narrow: document scrollWidth ${overflow} at a 600 px viewport`);
+  check('4-narrow: nothing wider than a 600 px viewport (no horizontal scrolling)', overflow <= 600,
+        `document scrollWidth ${overflow}`);
   checkClean('4-narrow');
   await closePage(page);
   await ctx1.close();
 
   // ---- Step 3: the server with --token.
   step = '3-token';
-  const s2 = await startServer('server-token', ['--token', TOKEN]);
+  // With --cors-origins too: the page is same-origin, and CORS for other origins must not get
+  // in its way.
+  const s2 = await startServer('server-token', ['--token', TOKEN, '--cors-origins', 'https://pipeline.example']);
   const base2 = await pageBase(s2, 'bearer');
   const ctx2 = await browser.newContext({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
   ctx2.setDefaultTimeout(15_000);
