@@ -51,6 +51,21 @@ function onCleanClick(el, onClick) {
   });
 }
 
+// Draws `view` at the next frame (several changes in one frame, one drawing): the canvas sized
+// to its box, the camera set by `aim`, then onRendered.
+function renderOnce(view, aim) {
+  if (view.pending) return;
+  view.pending = true;
+  requestAnimationFrame(() => {
+    view.pending = false;
+    fitCanvas(view.renderer, view.canvas);
+    aim();
+    view.camera.updateProjectionMatrix();
+    view.renderer.render(view.scene, view.camera);
+    if (view.onRendered) view.onRendered();
+  });
+}
+
 function fitCanvas(renderer, canvas) {
   const w = Math.max(1, canvas.clientWidth), h = Math.max(1, canvas.clientHeight);
   if (canvas.width !== Math.round(w * renderer.getPixelRatio()) || canvas.height !== Math.round(h * renderer.getPixelRatio())) {
@@ -212,15 +227,8 @@ export class ModelView {
   }
 
   render() {
-    if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => {
-      this.pending = false;
-      fitCanvas(this.renderer, this.canvas);
+    renderOnce(this, () => {
       this.camera.aspect = this.canvas.clientWidth / Math.max(1, this.canvas.clientHeight);
-      this.camera.updateProjectionMatrix();
-      this.renderer.render(this.scene, this.camera);
-      if (this.onRendered) this.onRendered();
     });
   }
 }
@@ -465,17 +473,7 @@ export class UvView {
   }
 
   render() {
-    if (this.pending) return;
-    this.pending = true;
-    requestAnimationFrame(() => {
-      this.pending = false;
-      fitCanvas(this.renderer, this.canvas);
-      const b = this.bounds();
-      Object.assign(this.camera, b);
-      this.camera.updateProjectionMatrix();
-      this.renderer.render(this.scene, this.camera);
-      if (this.onRendered) this.onRendered();
-    });
+    renderOnce(this, () => Object.assign(this.camera, this.bounds()));
   }
 }
 

@@ -1,5 +1,8 @@
 #include "routes/respond.h"
 
+#include <cstdint>
+#include <cstdio>
+
 namespace unfold::service {
 
 std::string dump(const nlohmann::json& doc) {
@@ -31,6 +34,14 @@ std::shared_ptr<Job> find_or_404(const JobService& jobs, const httplib::Request&
                              "no job '" + id + "' (it may have expired)"));
   }
   return job;
+}
+
+std::string body_etag(std::string_view bytes) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
+  char text[24];
+  std::snprintf(text, sizeof text, "\"%016llx\"", static_cast<unsigned long long>(h));
+  return text;
 }
 
 }  // namespace unfold::service

@@ -8,6 +8,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "jobs.h"
 #include "problem.h"
@@ -26,6 +27,9 @@ void send_problem(const httplib::Request& req, httplib::Response& res, const Pro
 // A refused request: counted under `reason` (unfold_http_rejected_total), then sent.
 void reject(ServiceMetrics& metrics, const httplib::Request& req, httplib::Response& res,
             const std::string& reason, const Problem& p);
+// A strong validator of a body made at run time (the quoted FNV-1a hash, 64 bits): the ETag of
+// a uv.png picture and of /ui/config.json.
+std::string body_etag(std::string_view bytes);
 // The job `id`, or null with a 404 sent.
 std::shared_ptr<Job> find_or_404(const JobService& jobs, const httplib::Request& req,
                                  httplib::Response& res, const std::string& id);

@@ -75,15 +75,6 @@ bool uv_png_options(const Request& req, Response& res, uvimage::UvImageOptions* 
   return true;
 }
 
-// A strong validator of the image bytes (FNV-1a, 64 bits).
-std::string png_etag(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  char text[24];
-  std::snprintf(text, sizeof text, "\"%016llx\"", static_cast<unsigned long long>(h));
-  return text;
-}
-
 // The UV layout drawn from the job's OBJ result (the bytes GET .../result?format=obj gives, so
 // `unfold --uv-png` draws the same picture from the same input).
 void job_uv_png(const ApiContext& api, const Request& req, Response& res, const std::string& id) {
@@ -112,7 +103,7 @@ void job_uv_png(const ApiContext& api, const Request& req, Response& res, const 
     send_problem(req, res, p);
     return;
   }
-  const std::string etag = png_etag(*png);
+  const std::string etag = body_etag(*png);
   res.set_header("ETag", etag);
   if (req.has_header("If-None-Match") && req.get_header_value("If-None-Match") == etag) {
     res.status = 304;

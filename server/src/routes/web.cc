@@ -106,15 +106,6 @@ void send_page(const Request& req, Response& res, std::string_view content_type,
   res.set_content(body.data(), body.size(), std::string(content_type));
 }
 
-// A strong validator of a body made at run time (FNV-1a, 64 bits).
-std::string body_etag(const std::string& bytes) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : bytes) h = (h ^ c) * 1099511628211ull;
-  char text[24];
-  std::snprintf(text, sizeof text, "\"%016llx\"", static_cast<unsigned long long>(h));
-  return text;
-}
-
 void config_json(const ApiContext& api, const Request& req, Response& res, const std::string&) {
   const std::string body = dump({{"auth", api.config.token.empty() ? "none" : "bearer"},
                                  {"version", UNFOLD_VERSION},
