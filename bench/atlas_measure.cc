@@ -1,13 +1,20 @@
-// atlas_measure FILE.glb|.gltf [TEXCOORD_INDEX]: measures the atlas in TEXCOORD_n (default 0) of
-// every glTF mesh with the same code whoever wrote it (bench/atlas_vs_xatlas.sh runs it on our
-// output and on xatlas'). Per mesh, all triangle primitives together; vertices welded by
-// position and UV; charts = connected components of triangles sharing a welded edge;
+// atlas_measure FILE.glb|.gltf [TEXCOORD_INDEX [RESOLUTION]]: measures the atlas in TEXCOORD_n
+// (default 0) of every glTF mesh with the same code whoever wrote it (bench/atlas_vs_xatlas.sh
+// runs it on our output and on xatlas'). Per mesh, all triangle primitives together; vertices
+// welded by position and UV; charts = connected components of triangles sharing a welded edge;
 // angle error and area ratio from unfold::compute_metrics; packing efficiency = UV area of the
-// triangles (the square [0,1]^2 has area 1). Prints one JSON line: face-weighted means over
-// the meshes, charts and triangles summed.
+// triangles (the square [0,1]^2 has area 1); texel-density spread = max / min over charts of
+// sqrt(UV area / 3D area) (texels per unit surface length, up to the resolution) in one mesh's
+// atlas, the largest over the meshes; min gap = the
+// smallest distance between triangles of different charts, in texels of RESOLUTION (default
+// 1024; only gaps under kGapCap are seen). Prints one JSON line: face-weighted means over the
+// meshes, charts and triangles summed, the largest spread and the smallest gap.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <string>
@@ -53,6 +60,68 @@ int root(std::vector<int>& p, int x) {
   return x;
 }
 
+// Gaps at least this wide (texels) are all the same to the check: the padding is at most 64
+// and the bench pads 1 to 4.
+constexpr double kGapCap = 8;
+
+double orient(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
+  return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+double point_segment(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1], len2 = dx * dx + dy * dy;
+  const double t = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+bool inside(const Vec2d& p, const Vec2d* t) {
+  const double a = orient(t[0], t[1], p), b = orient(t[1], t[2], p), c = orient(t[2], t[0], p);
+  return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
+}
+
+// Euclidean distance between two triangles (0 when they meet): disjoint convex sets are closest
+// at a vertex of one and an edge of the other.
+double triangle_distance(const Vec2d* s, const Vec2d* t) {
+  for (int k = 0; k < 3; ++k)
+    if (inside(s[k], t) || inside(t[k], s)) return 0;
+  double d = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec2d &a = s[i], &b = s[(i + 1) % 3], &c = t[j], &e = t[(j + 1) % 3];
+      if (orient(a, b, c) * orient(a, b, e) < 0 && orient(c, e, a) * orient(c, e, b) < 0) return 0;
+      d = std::min({d, point_segment(a, c, e), point_segment(c, a, b)});
+    }
+  return d;
+}
+
+// The smallest distance (texels, capped at kGapCap) between triangles of different charts:
+// triangles binned by their bounding boxes grown by the cap, pairs sharing a bin compared.
+double min_chart_gap(const PolygonMesh& pm, const std::vector<Vec2d>& uv, const std::vector<int>& chart,
+                     double resolution) {
+  const int nf = static_cast<int>(pm.num_faces());
+  const int cells = std::max(1, static_cast<int>(resolution / kGapCap));
+  const double cell = resolution / cells;
+  std::vector<std::vector<int>> bins(static_cast<std::size_t>(cells) * cells);
+  std::vector<std::array<Vec2d, 3>> tri(nf);
+  for (int f = 0; f < nf; ++f) {
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (int k = 0; k < 3; ++k) {
+      const Vec2d& q = uv[pm.face_indices[3 * f + k]];
+      tri[f][k] = {q[0] * resolution, q[1] * resolution};
+      for (int d = 0; d < 2; ++d) lo[d] = std::min(lo[d], tri[f][k][d]), hi[d] = std::max(hi[d], tri[f][k][d]);
+    }
+    auto bin = [&](double x) { return std::clamp(static_cast<int>(std::floor(x / cell)), 0, cells - 1); };
+    for (int i = bin(lo[0] - kGapCap); i <= bin(hi[0] + kGapCap); ++i)
+      for (int j = bin(lo[1] - kGapCap); j <= bin(hi[1] + kGapCap); ++j) bins[static_cast<std::size_t>(i) * cells + j].push_back(f);
+  }
+  double gap = kGapCap;
+  for (const auto& b : bins)
+    for (std::size_t x = 0; x < b.size(); ++x)
+      for (std::size_t y = x + 1; y < b.size(); ++y)
+        if (chart[b[x]] != chart[b[y]]) gap = std::min(gap, triangle_distance(tri[b[x]].data(), tri[b[y]].data()));
+  return gap;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -61,6 +130,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string name = "TEXCOORD_" + std::string(argc > 2 ? argv[2] : "0");
+  const double resolution = argc > 3 ? std::atof(argv[3]) : 1024;
   StatusOr<Asset> asset = read_asset(argv[1]);
   if (!asset.ok()) {
     std::fprintf(stderr, "atlas_measure: %s\n", asset.status().ToString().c_str());
@@ -69,6 +139,7 @@ int main(int argc, char** argv) {
   const tinygltf::Model& model = asset->impl().model;
   long faces = 0, charts = 0, flipped = 0, overlapping = 0, missing = 0;
   double angle = 0, area_ratio = 0, efficiency = 0;
+  double spread = 0, gap = kGapCap;
   for (const auto& mesh : model.meshes) {
     PolygonMesh pm;
     std::vector<Vec2d> uv;
@@ -100,7 +171,7 @@ int main(int argc, char** argv) {
         const int a = id[tri[t]], b = id[tri[t + 1]], c = id[tri[t + 2]];
         if (a == b || b == c || a == c) continue;
         pm.add_face({a, b, c});
-        uv_area += 0.5 * std::abs((uv[b][0] - uv[a][0]) * (uv[c][1] - uv[a][1]) - (uv[b][1] - uv[a][1]) * (uv[c][0] - uv[a][0]));
+        uv_area += 0.5 * std::abs(orient(uv[a], uv[b], uv[c]));
       }
     }
     const int nf = static_cast<int>(pm.num_faces());
@@ -117,6 +188,28 @@ int main(int argc, char** argv) {
         if (!inserted) parent[root(parent, f)] = root(parent, it->second);
       }
     for (int f = 0; f < nf; ++f) charts += root(parent, f) == f;
+    // Per chart: UV and 3D area, for its texel density.
+    std::vector<int> chart(nf);
+    std::map<int, std::array<double, 2>> chart_area;
+    for (int f = 0; f < nf; ++f) {
+      chart[f] = root(parent, f);
+      const int* v = &pm.face_indices[3 * f];
+      const Vec3d& p = pm.positions[v[0]];
+      const Vec3d e1{pm.positions[v[1]][0] - p[0], pm.positions[v[1]][1] - p[1], pm.positions[v[1]][2] - p[2]};
+      const Vec3d e2{pm.positions[v[2]][0] - p[0], pm.positions[v[2]][1] - p[1], pm.positions[v[2]][2] - p[2]};
+      const double nx = e1[1] * e2[2] - e1[2] * e2[1], ny = e1[2] * e2[0] - e1[0] * e2[2], nz = e1[0] * e2[1] - e1[1] * e2[0];
+      auto& a = chart_area[chart[f]];
+      a[0] += 0.5 * std::abs(orient(uv[v[0]], uv[v[1]], uv[v[2]]));
+      a[1] += 0.5 * std::sqrt(nx * nx + ny * ny + nz * nz);
+    }
+    double density_min = std::numeric_limits<double>::infinity(), density_max = 0;
+    for (const auto& [c, a] : chart_area) {
+      if (!(a[0] > 0 && a[1] > 0)) continue;
+      const double density = std::sqrt(a[0] / a[1]);
+      density_min = std::min(density_min, density), density_max = std::max(density_max, density);
+    }
+    if (density_max > 0) spread = std::max(spread, density_max / density_min);
+    gap = std::min(gap, min_chart_gap(pm, uv, chart, resolution));
     // (UVs read from 32-bit floats in [0,1]: penetrations within their rounding are touching.)
     const Metrics m = compute_metrics(pm, uv, 0x1p-24);
     faces += nf;
@@ -129,7 +222,9 @@ int main(int argc, char** argv) {
   const double w = faces > 0 ? static_cast<double>(faces) : 1.0;
   std::printf(
       "{\"file\": \"%s\", \"triangles\": %ld, \"without_uv\": %ld, \"charts\": %ld, \"angle_error_mean_rad\": %.6f, "
-      "\"area_ratio_mean\": %.6f, \"packing_efficiency\": %.6f, \"flipped_faces\": %ld, \"overlapping_faces\": %ld}\n",
-      argv[1], faces, missing, charts, angle / w, area_ratio / w, efficiency / w, flipped, overlapping);
+      "\"area_ratio_mean\": %.6f, \"packing_efficiency\": %.6f, \"texel_density_spread\": %.4f, "
+      "\"min_gap_texels\": %.3f, \"flipped_faces\": %ld, \"overlapping_faces\": %ld}\n",
+      argv[1], faces, missing, charts, angle / w, area_ratio / w, efficiency / w,
+      spread, gap, flipped, overlapping);
   return 0;
 }

@@ -9,6 +9,9 @@ target_include_directories(atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 add_executable(atlas_measure ${CMAKE_SOURCE_DIR}/bench/atlas_measure.cc)
 target_include_directories(atlas_measure PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
 target_link_libraries(atlas_measure PRIVATE unfold_gltf unfold_solver unfold_warnings)
+# ... and gives xatlas the closed meshes through this one (OBJ / OFF / PLY -> GLB).
+add_executable(mesh_to_glb ${CMAKE_SOURCE_DIR}/bench/mesh_to_glb.cc)
+target_link_libraries(mesh_to_glb PRIVATE unfold_io unfold_solver unfold_warnings)
 
 # glTF samples through the atlas, with the Khronos validator (tools/node, see tests/gltf).
 unfold_add_test(atlas_gltf_test SOURCES atlas_gltf_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
