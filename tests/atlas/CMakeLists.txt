@@ -5,6 +5,10 @@ unfold_link_thread_safe_blas(atlas_test)
 # (The chart growing tests reach into solver/src for the internal stage.)
 target_include_directories(atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 
+# The packing stage: its floor on the closed meshes, gaps by exact distances, texel density.
+unfold_add_test(pack_test SOURCES pack_test.cc LIBS unfold_solver unfold_io)
+target_include_directories(pack_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
+
 # bench/atlas_vs_xatlas.sh measures both tools' glTF outputs with this one program.
 add_executable(atlas_measure ${CMAKE_SOURCE_DIR}/bench/atlas_measure.cc)
 target_include_directories(atlas_measure PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)

@@ -19,6 +19,12 @@ namespace {
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr int kFar = 1 << 29;  // a row below which nothing lies: floor - kFar is never the max
 constexpr std::size_t kBitmapMaxCharts = 4000;
+// Up to this many charts (a closed mesh in a few large pieces, where the shapes decide and the
+// search is cheap), the bitmap packer then tries every candidate column, and each chart also
+// turned by kFewChartTurns - 1 angles in between its quarter turns.
+constexpr std::size_t kFewCharts = 16;
+constexpr int kFewChartTurns = 4;
+constexpr int kEveryColumn = 1 << 20;  // as PackSearch::columns: a candidate at every column
 
 double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
@@ -73,7 +79,8 @@ MinRect min_area_rect(const std::vector<Vec2d>& hull) {
   return out;
 }
 
-// A chart rotated to its minimum-area bounding rectangle, moved to the origin.
+// A chart rotated to its minimum-area bounding rectangle (and possibly turned further, see
+// kFewCharts), moved to the origin.
 struct Prepared {
   std::vector<Vec2d> p;
   double w = 0, h = 0;
@@ -81,14 +88,20 @@ struct Prepared {
   Vec2d shift{0, 0};        // then this translation
 };
 
-Prepared prepare(const PackChart& chart) {
-  Prepared out;
+// The points of the chart's triangles.
+std::vector<Vec2d> used_points(const PackChart& chart) {
   std::vector<Vec2d> used;
   for (const auto& t : chart.triangles)
     for (int v : t) used.push_back(chart.uv[v]);
-  const MinRect rect = min_area_rect(convex_hull(used));
-  out.cos = rect.cos;
-  out.sin = rect.sin;
+  return used;
+}
+
+// The chart rotated by its minimum-area rectangle's angle plus `turn` radians.
+Prepared prepare(const PackChart& chart, const MinRect& rect, double turn) {
+  Prepared out;
+  const std::vector<Vec2d> used = used_points(chart);
+  out.cos = rect.cos * std::cos(turn) - rect.sin * std::sin(turn);
+  out.sin = rect.sin * std::cos(turn) + rect.cos * std::sin(turn);
   out.p.resize(chart.uv.size());
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   for (std::size_t v = 0; v < chart.uv.size(); ++v) {
@@ -370,7 +383,8 @@ int lowest_fit(const Occupancy& occ, const Footprint& fp, int x, int res, int to
 }
 
 struct Placement {
-  int rot = 0;  // quarter turns
+  int turn = 0;  // which of the chart's Prepared orientations
+  int rot = 0;   // then quarter turns
   int x = 0, y = 0;
 };
 
@@ -378,27 +392,32 @@ struct Placement {
 // row, then lowest column), in the holes that earlier charts left as well as above them; false
 // when something does not fit in res x res. Candidate columns are an eighth of the chart's
 // width apart.
-// Per chart, its footprints in the 4 quarter turns at one scale and padding, made when first
-// asked for (a packing that fails stops early; its retries at the same scale reuse them).
+// Per chart, its footprints in the 4 quarter turns of each of its orientations (4 k + rot) at
+// one scale and padding, made when first asked for (a packing that fails stops early; its
+// retries at the same scale reuse them).
 class FootprintCache {
  public:
-  FootprintCache(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep, int res,
+  FootprintCache(const std::vector<PackChart>& charts, const std::vector<std::vector<Prepared>>& prep, int res,
                  ProgressTicker* ticker)
       : charts_(charts), prep_(prep), res_(res), ticker_(ticker) {}
-  void set_scale(double s, int pad) {
-    if (s == s_ && pad == pad_) return;
-    s_ = s, pad_ = pad;
+  // Footprints at scale s with gutter pad, in the first `turns` orientations of each chart.
+  void set_scale(double s, int pad, int turns) {
+    if (s == s_ && pad == pad_ && turns == turns_) return;
+    s_ = s, pad_ = pad, turns_ = turns;
     made_.assign(charts_.size(), 0);
     fps_.resize(charts_.size());
   }
-  const std::array<Footprint, 4>& get(int i) {
+  const std::vector<Footprint>& get(int i) {
     if (made_[i]) return fps_[i];
-    std::array<Footprint, 4>& fps = fps_[i];
-    for (int rot = 0; rot < 4; ++rot) {
-      if (rot < 2 || fps[rot - 2].width > res_)
-        fps[rot] = rot < 2 ? rasterise(charts_[i], prep_[i], s_, rot, pad_, res_, ticker_) : fps[rot - 2];
+    std::vector<Footprint>& fps = fps_[i];
+    fps.resize(4 * std::min<std::size_t>(turns_, prep_[i].size()));
+    for (std::size_t k = 0; k < fps.size(); ++k) {
+      const Prepared& c = prep_[i][k / 4];
+      const int rot = static_cast<int>(k % 4);
+      if (rot < 2 || fps[k - 2].width > res_)
+        fps[k] = rot < 2 ? rasterise(charts_[i], c, s_, rot, pad_, res_, ticker_) : fps[k - 2];
       else
-        fps[rot] = half_turn(fps[rot - 2], texel_span(rot == 2 ? prep_[i].h : prep_[i].w, s_, pad_));
+        fps[k] = half_turn(fps[k - 2], texel_span(rot == 2 ? c.h : c.w, s_, pad_));
     }
     // (A footprint cut short by a cancel is not kept: the packing stops anyway.)
     made_[i] = ticker_->cancelled() ? 0 : 1;
@@ -407,43 +426,43 @@ class FootprintCache {
 
  private:
   const std::vector<PackChart>& charts_;
-  const std::vector<Prepared>& prep_;
+  const std::vector<std::vector<Prepared>>& prep_;
   const int res_;
   ProgressTicker* ticker_;
   double s_ = -1;
-  int pad_ = -1;
+  int pad_ = -1, turns_ = 1;
   std::vector<char> made_;
-  std::vector<std::array<Footprint, 4>> fps_;
+  std::vector<std::vector<Footprint>> fps_;
 };
 
 // False (failed -1) when cancelled through `ticker`, ticked per candidate column.
 bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, double s, int res, int pad,
-                     int columns, std::vector<Placement>* out, int* failed, ProgressTicker* ticker) {
+                     int turns, int columns, std::vector<Placement>* out, int* failed, ProgressTicker* ticker) {
   TraceTimer trace("pack bitmap");
   Occupancy occ(res);
   out->assign(order.size(), Placement{});
-  cache->set_scale(s, pad);
+  cache->set_scale(s, pad, turns);
   for (int i : order) {
     int best_top = kEmpty, best_y = 0, best_x = 0;
-    int best_rot = 0;
-    const std::array<Footprint, 4>& fps = cache->get(i);
-    auto consider = [&](int rot, int x) {
-      const int y = lowest_fit(occ, fps[rot], x, res, best_top);
+    int best_k = 0;
+    const std::vector<Footprint>& fps = cache->get(i);
+    auto consider = [&](int k, int x) {
+      const int y = lowest_fit(occ, fps[k], x, res, best_top);
       if (y == kEmpty) return;
-      const int top = y + fps[rot].max_dilated_top;
-      if (top < best_top || (top == best_top && y < best_y)) best_top = top, best_y = y, best_x = x, best_rot = rot;
+      const int top = y + fps[k].max_dilated_top;
+      if (top < best_top || (top == best_top && y < best_y)) best_top = top, best_y = y, best_x = x, best_k = k;
     };
-    // Candidate columns an eighth of the chart's width apart, in every quarter turn.
-    for (int rot = 0; rot < 4; ++rot) {
-      if (fps[rot].width > res) continue;
-      const int stride = std::max(1, fps[rot].width / columns);
-      for (int x = 0; x + fps[rot].width <= res; x += stride) {
+    // Candidate columns `columns` per chart width, in every orientation.
+    for (int k = 0; k < static_cast<int>(fps.size()); ++k) {
+      if (fps[k].width > res) continue;
+      const int stride = std::max(1, fps[k].width / columns);
+      for (int x = 0; x + fps[k].width <= res; x += stride) {
         if (!ticker->tick()) return false;
-        consider(rot, x);
+        consider(k, x);
       }
     }
     if (ticker->cancelled()) return false;
-    const Footprint& best_fp = fps[best_rot];
+    const Footprint& best_fp = fps[best_k];
     if (best_top == kEmpty || best_top >= res) {
       *failed = i;
       return false;
@@ -451,7 +470,7 @@ bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, doubl
     for (int col = 0; col < best_fp.width; ++col)
       for (int k = best_fp.dilated_begin[col]; k < best_fp.dilated_begin[col + 1]; ++k)
         occ.fill(best_x + col, best_y + best_fp.dilated[k].lo, best_y + best_fp.dilated[k].hi);
-    (*out)[i] = {best_rot, best_x, best_y};
+    (*out)[i] = {best_k / 4, best_k % 4, best_x, best_y};
   }
   return true;
 }
@@ -459,7 +478,7 @@ bool try_pack_bitmap(FootprintCache* cache, const std::vector<int>& order, doubl
 // Skyline packing: places every chart at scale s on the skyline of those placed before (holes
 // under overhangs are given up); false when something does not fit in res x res. Fast: it
 // finds the scale.
-bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Prepared>& prep,
+bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<std::vector<Prepared>>& prep,
               const std::vector<int>& order, double s, int res, int pad, std::vector<Placement>* out, int* failed,
               ProgressTicker* ticker) {
   TraceTimer trace("pack skyline");
@@ -469,7 +488,7 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
     int best_top = kEmpty, best_y = 0, best_x = 0;
     int best_rot = 0;
     for (int rot : {0, 1}) {
-      const Footprint fp = rasterise(charts[i], prep[i], s, rot, pad, res, ticker);
+      const Footprint fp = rasterise(charts[i], prep[i][0], s, rot, pad, res, ticker);
       if (ticker->cancelled()) return false;
       if (fp.width > res) continue;
       const int max_dtop = fp.max_dilated_top;
@@ -490,11 +509,11 @@ bool try_pack_skyline(const std::vector<PackChart>& charts, const std::vector<Pr
       *failed = i;
       return false;
     }
-    const Footprint fp = rasterise(charts[i], prep[i], s, best_rot, pad, res, ticker);
+    const Footprint fp = rasterise(charts[i], prep[i][0], s, best_rot, pad, res, ticker);
     if (ticker->cancelled()) return false;
     for (int col = 0; col < fp.width; ++col)
       if (fp.dilated_top[col] >= 0) sky[best_x + col] = std::max(sky[best_x + col], best_y + fp.dilated_top[col] + 1);
-    (*out)[i] = {best_rot, best_x, best_y};
+    (*out)[i] = {0, best_rot, best_x, best_y};
   }
   return true;
 }
@@ -523,19 +542,22 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   const int retries = search.retries;
   PackResult result;
   const int res = options.resolution;
-  std::vector<Prepared> prep;
-  prep.reserve(charts.size());
+  // Per chart its orientations: the minimum-area rectangle's, and for few charts also turned by
+  // kFewChartTurns steps in between its quarter turns.
+  const int turns = charts.size() <= kFewCharts ? kFewChartTurns : 1;
+  std::vector<std::vector<Prepared>> prep(charts.size());
   double area = 0;
-  for (const auto& c : charts) {
-    prep.push_back(prepare(c));
+  for (std::size_t i = 0; i < charts.size(); ++i) {
+    const PackChart& c = charts[i];
+    const MinRect rect = min_area_rect(convex_hull(used_points(c)));
+    for (int t = 0; t < turns; ++t) prep[i].push_back(prepare(c, rect, 0.5 * M_PI * t / turns));
     for (const auto& t : c.triangles) area += triangle_area(c.uv[t[0]], c.uv[t[1]], c.uv[t[2]]);
   }
   if (charts.empty() || !(area > 0)) return SolverFailed("pack: the charts have no area");
   std::vector<int> order(charts.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return std::max(prep[a].w, prep[a].h) * std::min(prep[a].w, prep[a].h) >
-           std::max(prep[b].w, prep[b].h) * std::min(prep[b].w, prep[b].h);
+    return prep[a][0].w * prep[a][0].h > prep[b][0].w * prep[b][0].h;
   });
 
   // The bitmap packer (holes used) up to kBitmapMaxCharts, the skyline beyond: the bitmap's
@@ -547,10 +569,11 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
   // the later scales): a greedy packer fails on the charts it places last, when only scattered
   // room is left.
   FootprintCache cache(charts, prep, res, &ticker);
+  int turns_in_use = 1, columns = search.columns;
   auto try_pack = [&](double s, int pad, std::vector<Placement>* out, int tries_left) {
     for (int attempt = 0;; ++attempt) {
       int failed = -1;
-      if (bitmap ? try_pack_bitmap(&cache, order, s, res, pad, search.columns, out, &failed, &ticker)
+      if (bitmap ? try_pack_bitmap(&cache, order, s, res, pad, turns_in_use, columns, out, &failed, &ticker)
                  : try_pack_skyline(charts, prep, order, s, res, pad, out, &failed, &ticker))
         return true;
       if (ticker.cancelled()) return false;
@@ -620,12 +643,31 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
       hi = s;
     }
   }
+  // Few charts: every candidate column, then the orientations in between the quarter turns as
+  // well, tried at scales above the one found while either fits. Only gains are kept: with more
+  // choices the greedy also makes other mistakes (the closed meshes at padding 1 with both from
+  // the start: icosphere 0.580 -> 0.663, torus 0.331 -> 0.349, but double-torus 0.541 ->
+  // 0.504, bob_small 0.551 -> 0.534).
+  // (Only in a dense packing, PackSearch::retries > 0: the atlas' last one. In all the trial
+  // packings too, 2CylinderEngine, 29 meshes of few charts, took 25 s instead of 8.)
+  if (turns > 1 && bitmap && retries > 0) {
+    for (double s = lo * search.precision; s < s_full && !ticker.cancelled(); s *= search.precision) {
+      bool fits = false;
+      for (int t : {1, turns}) {
+        turns_in_use = t, columns = kEveryColumn;
+        if ((fits = try_pack(s, pad, &placement, 0))) break;
+      }
+      if (!fits) break;
+      lo = s;
+      best_placement = placement;
+    }
+  }
 
   if (ticker.cancelled()) return Cancelled("cancelled while packing");
   if (trace_enabled()) {
     double raw = 0, dil = 0;
     for (std::size_t i = 0; i < charts.size(); ++i) {
-      const Footprint fp = rasterise(charts[i], prep[i], lo, 0, pad, res, &ticker);
+      const Footprint fp = rasterise(charts[i], prep[i][0], lo, 0, pad, res, &ticker);
       for (const auto& iv : fp.raw) raw += iv.hi - iv.lo + 1;
       for (const auto& iv : fp.dilated) dil += iv.hi - iv.lo + 1;
     }
@@ -634,20 +676,45 @@ StatusOr<PackResult> pack_charts(const std::vector<PackChart>& charts, const Pac
                  uv_area / res / res, raw / res / res, dil / res / res);
   }
   result.padding = pad;
+  // The layout in texels, and the box around the charts' triangles.
   result.uv.resize(charts.size());
+  double box_lo[2] = {1e300, 1e300}, box_hi[2] = {-1e300, -1e300};
   for (std::size_t i = 0; i < charts.size(); ++i) {
     const Placement& pl = best_placement[i];
     result.uv[i].resize(charts[i].uv.size());
     for (std::size_t v = 0; v < charts[i].uv.size(); ++v) {
-      const Vec2d q = place_point(prep[i], prep[i].p[v], lo, pl.rot, pad);
-      result.uv[i][v] = {std::clamp((q[0] + pl.x) / res, 0.0, 1.0), std::clamp((q[1] + pl.y) / res, 0.0, 1.0)};
+      const Prepared& c = prep[i][pl.turn];
+      const Vec2d q = place_point(c, c.p[v], lo, pl.rot, pad);
+      result.uv[i][v] = {q[0] + pl.x, q[1] + pl.y};
+    }
+    for (const auto& t : charts[i].triangles)
+      for (int v : t)
+        for (int d = 0; d < 2; ++d)
+          box_lo[d] = std::min(box_lo[d], result.uv[i][v][d]), box_hi[d] = std::max(box_hi[d], result.uv[i][v][d]);
+  }
+  // Scaled up about that box until it just fits within the border of pad texels: the scale is
+  // only found to search.precision and the greedy's last row rarely reaches across, so a strip
+  // is left at the top or the right. Every gap grows by the same factor (>= 1: the packed
+  // triangles lie within pad texels of the border), so none gets narrower than the padding.
+  const double extent = std::max(box_hi[0] - box_lo[0], box_hi[1] - box_lo[1]);
+  result.fit_scale = extent > 0 ? std::max(1.0, (res - 2.0 * pad) / extent) : 1.0;
+  for (auto& chart_uv : result.uv)
+    for (Vec2d& q : chart_uv)
+      for (int d = 0; d < 2; ++d)
+        q[d] = std::clamp((pad + (q[d] - box_lo[d]) * result.fit_scale) / res, 0.0, 1.0);
+  double packed = 0, density_min = std::numeric_limits<double>::infinity(), density_max = 0;
+  for (std::size_t i = 0; i < charts.size(); ++i) {
+    double chart_packed = 0;
+    for (const auto& t : charts[i].triangles)
+      chart_packed += triangle_area(result.uv[i][t[0]], result.uv[i][t[1]], result.uv[i][t[2]]);
+    packed += chart_packed;
+    if (charts[i].area_3d > 0 && chart_packed > 0) {
+      const double density = std::sqrt(chart_packed / charts[i].area_3d);
+      density_min = std::min(density_min, density), density_max = std::max(density_max, density);
     }
   }
-  double packed = 0;
-  for (std::size_t i = 0; i < charts.size(); ++i)
-    for (const auto& t : charts[i].triangles)
-      packed += triangle_area(result.uv[i][t[0]], result.uv[i][t[1]], result.uv[i][t[2]]);
   result.efficiency = packed;
+  result.texel_density_spread = density_max > 0 ? density_max / density_min : 0;
   result.texels_per_unit = lo;
   return result;
 }

@@ -7,7 +7,10 @@
 // chart (largest first) where its top is lowest, in any of 4 quarter turns, holes included;
 // beyond, a skyline packer (0 and 90 degrees, holes under overhangs given up) is fast enough.
 // The texel scale is the largest one (bisection to 1%) at which everything fits in
-// resolution x resolution texels.
+// resolution x resolution texels; for a few charts (16 at most) a dense packing then also tries
+// every candidate column and 16 orientations at scales above it. The layout is then scaled up
+// until it just fits (every gap grows with it). Each chart's texel density (texels per unit of
+// surface length) is reported as the spread max / min over the charts.
 #pragma once
 
 #include <array>
@@ -24,12 +27,20 @@ namespace unfold::internal {
 struct PackChart {
   std::vector<Vec2d> uv;                       // the chart's layout at its 3D scale
   std::vector<std::array<int, 3>> triangles;   // footprint triangles (polygons fanned)
+  double area_3d = 0;                          // surface area of its faces (0: not known)
 };
 
 struct PackResult {
   std::vector<std::vector<Vec2d>> uv;  // per chart: its vertices in [0,1]^2
   double efficiency = 0;               // UV area of the charts / 1
-  double texels_per_unit = 0;          // the common scale: texels per unit of the charts' UVs
+  // The scale the charts were packed at (texels per unit of their UVs: the next packing's
+  // PackSearch::scale_hint), and the factor (>= 1) the packed layout was then scaled up by to
+  // fill the atlas: the charts' UVs are texels_per_unit * fit_scale texels per unit.
+  double texels_per_unit = 0;
+  double fit_scale = 1;
+  // Max / min over the charts with a known area_3d of their texels per unit surface length,
+  // sqrt(packed UV area / area_3d) (1: one texel density; 0 when no chart has area_3d).
+  double texel_density_spread = 0;
   int padding = 0;                     // gutter actually used (reduced if nothing fitted)
   std::vector<std::string> notes;
 };
