@@ -213,8 +213,10 @@ TEST(Packing, EfficiencyDoesNotRegressOnClosedMeshes) {
     ASSERT_TRUE(file.ok()) << file.status().ToString();
     StatusOr<Atlas> atlas = parameterize_atlas(file->mesh, options, AtlasOptions{});
     ASSERT_TRUE(atlas.ok()) << name << ": " << atlas.status().ToString();
-    std::printf("%s: packing efficiency %.4f, %d charts\n", name.c_str(), atlas->packing_efficiency, atlas->charts);
+    std::printf("%s: packing efficiency %.4f, texel-density spread %.4f, %d charts\n", name.c_str(),
+                atlas->packing_efficiency, atlas->texel_density_spread, atlas->charts);
     EXPECT_GE(atlas->packing_efficiency, 0.98 * floor) << name;
+    EXPECT_GE(atlas->texel_density_spread, 1.0) << name;
   }
 }
 

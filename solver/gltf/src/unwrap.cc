@@ -393,6 +393,7 @@ Json aggregate(const std::vector<Json>& parts) {
     out["charts"] = static_cast<long long>(std::llround(charts));
     weighted("seam_length_ratio");
     weighted("packing_efficiency");
+    maximum("texel_density_spread");
     out["chart_stats"] = std::move(chart_stats);
   }
   sum("flipped_faces");

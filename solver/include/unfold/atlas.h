@@ -86,6 +86,9 @@ struct Atlas {
   Metrics metrics;
   double seam_length_ratio = 0;   // 3D length of seam edges / 3D length of all edges
   double packing_efficiency = 0;  // UV area of all charts / area of [0,1]^2
+  // Max / min over the charts of their texels per unit surface length, sqrt(UV area / 3D
+  // area) (1: every chart at one texel density).
+  double texel_density_spread = 0;
   std::vector<std::string> repairs;  // what the topology repair changed, one line each
 };
 

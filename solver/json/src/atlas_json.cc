@@ -99,8 +99,8 @@ Json atlas_options_to_json(const AtlasOptions& a) {
 }
 
 const std::vector<std::string>& atlas_stats_keys() {
-  static const std::vector<std::string> keys = {"charts", "seam_length_ratio", "packing_efficiency", "repairs",
-                                                "chart_stats"};
+  static const std::vector<std::string> keys = {"charts", "seam_length_ratio", "packing_efficiency",
+                                                "texel_density_spread", "repairs", "chart_stats"};
   return keys;
 }
 
@@ -112,6 +112,7 @@ Json atlas_stats_to_json(const Atlas& atlas) {
   doc["charts"] = atlas.charts;
   doc["seam_length_ratio"] = number(atlas.seam_length_ratio);
   doc["packing_efficiency"] = number(atlas.packing_efficiency);
+  doc["texel_density_spread"] = number(atlas.texel_density_spread);
   doc["repairs"] = atlas.repairs;
   Json charts = Json::array();
   for (std::size_t i = 0; i < atlas.chart_stats.size(); ++i) {

@@ -155,6 +155,7 @@ StatusOr<internal::PackResult> pack_chart_layouts(const RepairedMesh& r, const s
   for (std::size_t i = 0; i < charts.size(); ++i) {
     const ChartLayout& c = charts[i];
     pack_in[i].uv = c.uv;
+    pack_in[i].area_3d = c.area_3d;
     const int* corner = c.corners.data();
     for (int f : c.faces) {
       const int n = r.mesh.face_size(f);
@@ -639,6 +640,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
 
   atlas.seam_length_ratio = seam_length_ratio(r, done, atlas);
   atlas.packing_efficiency = packed->efficiency;
+  atlas.texel_density_spread = packed->texel_density_spread;
 
   // Per-chart stats and the merged summary.
   const ChartTally tally = summarize_charts(done, &atlas);

@@ -30,7 +30,7 @@ Status parse_atlas_keys(const nlohmann::json& doc, AtlasOptions* atlas);
 nlohmann::json atlas_options_to_json(const AtlasOptions& atlas);
 
 // stats_to_json() of the whole result (summary + metrics of all charts together), plus
-//   charts (count), seam_length_ratio, packing_efficiency, repairs (array of strings),
+//   charts (count), seam_length_ratio, packing_efficiency, texel_density_spread, repairs (array of strings),
 //   chart_stats: [{chart, faces, area_3d, stats_to_json() keys of the chart's own layout}].
 nlohmann::json atlas_stats_to_json(const Atlas& atlas);
 
