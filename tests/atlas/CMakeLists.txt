@@ -5,10 +5,17 @@ unfold_link_thread_safe_blas(atlas_test)
 # (The chart growing tests reach into solver/src for the internal stage.)
 target_include_directories(atlas_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 
+# The packing stage: its floor on the closed meshes, gaps by exact distances, texel density.
+unfold_add_test(pack_test SOURCES pack_test.cc LIBS unfold_solver unfold_io)
+target_include_directories(pack_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
+
 # bench/atlas_vs_xatlas.sh measures both tools' glTF outputs with this one program.
 add_executable(atlas_measure ${CMAKE_SOURCE_DIR}/bench/atlas_measure.cc)
 target_include_directories(atlas_measure PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
 target_link_libraries(atlas_measure PRIVATE unfold_gltf unfold_solver unfold_warnings)
+# ... and gives xatlas the closed meshes through this one (OBJ / OFF / PLY -> GLB).
+add_executable(mesh_to_glb ${CMAKE_SOURCE_DIR}/bench/mesh_to_glb.cc)
+target_link_libraries(mesh_to_glb PRIVATE unfold_io unfold_solver unfold_warnings)
 
 # glTF samples through the atlas, with the Khronos validator (tools/node, see tests/gltf).
 unfold_add_test(atlas_gltf_test SOURCES atlas_gltf_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
