@@ -51,6 +51,9 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
   std::vector<int> face_v;
   std::vector<int> face_n;
   bool normals_started = false;  // some face named a normal: corner_normals is kept from then on
+  std::vector<int> face_t;
+  bool any_texcoord = false;       // some corner named a texture coordinate
+  bool texcoords_started = false;  // corner_texcoords is kept from then on
 
   while (pos < n) {
     // One logical line: physical lines joined where one ends in a backslash.
@@ -117,11 +120,22 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
       mesh.positions.push_back({c[0], c[1], c[2]});
       obj.lines.emplace_back(line);
     } else if (keyword == "vt") {
-      ++obj.num_texcoords;  // dropped: the writer emits the new UVs
+      ++obj.num_texcoords;  // not written back: the writer emits the new UVs
+      double t[2] = {0, 0};
+      for (double& value : t) {
+        const std::string_view token = NextToken(&rest);
+        if (token.empty() || token[0] == '#') break;
+        if (!ParseDouble(token, &value)) {
+          return MeshError(At(first_line) + "texture coordinate " +
+                           std::to_string(obj.texcoords.size()) + ": non-numeric token " + Quote(token));
+        }
+      }
+      obj.texcoords.push_back({t[0], t[1]});
     } else if (keyword == "f" || keyword == "fo") {
       const std::size_t face_id = mesh.num_faces();
       face_v.clear();
       face_n.clear();
+      face_t.clear();
       bool any_normal = false;
       while (true) {
         const std::string_view token = NextToken(&rest);
@@ -188,6 +202,12 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
           any_normal = true;
         }
         face_n.push_back(nrm);
+        // 1-based, or relative to the `vt` lines so far; 0 (invalid) and no vt are -1.
+        const std::int64_t t = !has_t ? -1
+                               : ti > 0 ? std::min<std::int64_t>(ti - 1, INT_MAX)
+                                        : ti < 0 ? static_cast<std::int64_t>(obj.texcoords.size()) + ti : -1;
+        face_t.push_back(static_cast<int>(std::max<std::int64_t>(t, -1)));
+        any_texcoord = any_texcoord || has_t;
       }
       if (face_v.size() < 3) {
         return MeshError(At(first_line) + "face " + std::to_string(face_id) + " has " +
@@ -202,6 +222,13 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
       }
       if (normals_started) {
         obj.corner_normals.insert(obj.corner_normals.end(), face_n.begin(), face_n.end());
+      }
+      if (any_texcoord && !texcoords_started) {
+        obj.corner_texcoords.assign(mesh.face_indices.size(), -1);
+        texcoords_started = true;
+      }
+      if (texcoords_started) {
+        obj.corner_texcoords.insert(obj.corner_texcoords.end(), face_t.begin(), face_t.end());
       }
       mesh.face_indices.insert(mesh.face_indices.end(), face_v.begin(), face_v.end());
       mesh.face_offsets.push_back(static_cast<int>(mesh.face_indices.size()));

@@ -55,6 +55,13 @@ struct ObjSource {
   std::vector<int> corner_normals;
   int num_normals = 0;    // `vn` statements
   int num_texcoords = 0;  // `vt` statements in the source (dropped; the writer emits new ones)
+  // The source's `vt` u v (a w dropped), read for repacking (unfold/repack.h); the writers
+  // ignore them.
+  std::vector<Vec2d> texcoords;
+  // Per face corner, parallel to mesh.face_indices: the 0-based `vt` index as written (a forward
+  // or out-of-range index kept for the repack to reject), or -1 where the corner names none.
+  // Empty when no face names a texture coordinate.
+  std::vector<int> corner_texcoords;
 };
 
 enum class PlyEncoding { kAscii, kBinaryLittleEndian, kBinaryBigEndian };
