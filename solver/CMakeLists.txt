@@ -29,6 +29,7 @@ add_library(unfold_solver
   src/atlas/flatten_chart.cc
   src/atlas/chart_flattening.cc
   src/atlas/pack.cc
+  src/atlas/repack.cc
   src/atlas/atlas.cc
   src/unwrap_mesh.cc
 )
