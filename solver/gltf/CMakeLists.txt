@@ -14,6 +14,7 @@ add_library(unfold_gltf
   src/meshopt_codec.cc
   src/read.cc
   src/unwrap.cc
+  src/repack.cc
   src/write.cc
 )
 target_include_directories(unfold_gltf PUBLIC include PRIVATE src ${TINYGLTF_INCLUDE_DIR})

@@ -13,6 +13,7 @@
 #include <set>
 
 #include "model.h"
+#include "unwrap_parts.h"
 #include "unfold/atlas.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
@@ -26,11 +27,7 @@ constexpr double kFloatUvRounding = 0x1p-24;
 
 using Json = nlohmann::json;
 
-struct TrianglePrim {
-  int index = 0;                  // primitive index in its mesh
-  AccessorData positions;
-  std::vector<uint32_t> corners;  // 3 per triangle, input vertex indices, no index repeated
-};
+}  // namespace
 
 const char* mode_name(int mode) {
   switch (mode) {
@@ -86,6 +83,8 @@ Status collect(const tinygltf::Model& model, int m, int p, TrianglePrim* out) {
   }
   return Status::Ok();
 }
+
+namespace {
 
 // One welded surface made of some triangle primitives of a mesh, and its layout: one chart
 // (a disc, UVs per welded vertex) or an atlas of charts (wedge UVs, split along the seams).
@@ -223,11 +222,15 @@ AccessorData gather(const AccessorData& src, const std::vector<uint32_t>& xref) 
   return out;
 }
 
+}  // namespace
+
 int first_free_texcoord(const std::map<std::string, int>& attributes, int skip) {
   for (int n = 0;; ++n) {
     if (n != skip && !attributes.count("TEXCOORD_" + std::to_string(n))) return n;
   }
 }
+
+namespace {
 
 // Rewrites primitive `member` of `surface` with the new UVs. Returns the TEXCOORD slot used;
 // *moved_from0 gets the slot the old TEXCOORD_0 moved to (overwrite), else -1.
@@ -471,6 +474,8 @@ void remap_material(tinygltf::Material* mat, int to) {
   for (auto& [name, ext] : mat->extensions) ext = remap_extension_texcoords(ext, to);
 }
 
+}  // namespace
+
 void apply_material_remaps(tinygltf::Model* model,
                            const std::map<std::pair<int, int>, int>& moved) {  // (m,p) -> slot
   // material -> the distinct targets its primitives need (-1: unchanged).
@@ -506,8 +511,6 @@ void apply_material_remaps(tinygltf::Model* model,
     }
   }
 }
-
-}  // namespace
 
 StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
   Asset::Impl& impl = asset->impl();
