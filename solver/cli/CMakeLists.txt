@@ -10,6 +10,7 @@ add_executable(unfold
   mesh_input.cc
   gltf_input.cc
   voxel_input.cc
+  repack_input.cc
 )
 find_package(Threads REQUIRED)
 target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_uvimage unfold_solver unfold_platform

@@ -27,6 +27,7 @@ void print_usage(std::FILE* to) {
       " [--quiet]\n"
       "              [--embed] [--draco | --no-draco]   (glTF output)\n"
       "              [--open-floor]                    (voxel input)\n"
+      "              [--repack]                        (OBJ with vt, glTF with UVs)\n"
       "              [--uv-png FILE [--uv-png-color MODE] [--uv-png-size N]]\n"
       "       unfold --help | --version\n"
       "\n"
@@ -48,6 +49,9 @@ void print_usage(std::FILE* to) {
       "                        .vox, the voxel colours baked into a PNG texture), .obj, .ply\n"
       "  --open-floor          voxel input: leave out the surfels on the grid's floor (z = 0,\n"
       "                        facing down), which opens an object standing on it into a disc\n"
+      "  --repack              keep the UV islands the input has (OBJ vt, glTF TEXCOORD_n)\n"
+      "                        and only pack them again into [0,1]^2, each moved rigidly;\n"
+      "                        the same as the options key \"mode\": \"repack\"\n"
       "  --uv-png FILE         also write a PNG picture of the result's UV layout: the\n"
       "                        [0,1] square, v up, no antialiasing, seams dark, flipped\n"
       "                        faces hatched red (the bytes of the service's uv.png)\n"
@@ -91,8 +95,11 @@ void print_usage(std::FILE* to) {
       "   \"charts\": {\"max_angle_error\": RADIANS, \"max_area_distortion\": (0, 1],\n"
       "              \"max_charts\": N (0 = no limit)},   (atlas: when to split a chart)\n"
       "   \"packing\": {\"resolution\": 16..16384, \"padding\": 0..64},   (atlas texels)\n"
-      "   \"overwrite\": true|false}  (glTF only: new UVs become TEXCOORD_0, the old set\n"
+      "   \"overwrite\": true|false,  (glTF only: new UVs become TEXCOORD_0, the old set\n"
       "                             moves to a free slot with the materials updated)\n"
+      "   \"mode\": \"unwrap|repack\", and for repack \"keep_stacked\": true|false (coinciding\n"
+      "   islands stay stacked), \"repack_scale\": \"common|texel_density\",\n"
+      "   \"source_texcoord\": N (glTF: the TEXCOORD_N to repack)}\n"
       "\n"
       "Exit status: 0 success, 1 output could not be written, 2 bad usage or options,\n"
       "3 unreadable or invalid mesh, 4 the solver failed. A glTF asset that was read\n"
@@ -160,10 +167,12 @@ int parse_args(int argc, char** argv, Args* args) {
 
     if (slot == nullptr) {
       if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco" ||
-          a == "--open-floor") {
+          a == "--open-floor" || a == "--repack") {
         if (inline_value) return usage_error("option '" + a + "' takes no value");
         if (a == "--open-floor") {
           args->open_floor = true;
+        } else if (a == "--repack") {
+          args->repack = true;
         } else if (a == "--embed") {
           args->embed = true;
         } else if (a == "--draco" || a == "--no-draco") {

@@ -71,17 +71,10 @@ TaskRunner task_runner(int threads) {
   };
 }
 
-}  // namespace
-
-int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
-                  bool* overwrite, std::string* preset, bool* resolution_given) {
-  const auto& presets = preset_names();
-  if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
-    return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
-                       join(presets) + ")");
-  }
-
-  Json doc = Json::object();
+// The --options document (an empty object without one) into *doc: -1, or the exit code with the
+// message written.
+int read_options_doc(const Args& args, Json* doc) {
+  *doc = Json::object();
   if (args.options) {
     std::string text = *args.options;
     if (!text.empty() && text[0] == '@') {
@@ -95,8 +88,8 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
       complain(s.message());
       return kExitUsage;
     }
-    doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
-    if (doc.is_discarded()) {
+    *doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (doc->is_discarded()) {
       // Not JSON: let the library produce its message (line, column, key path).
       ParameterizeOptions unused;
       const Status s = parse_options(text, &unused);
@@ -104,6 +97,36 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
       return kExitUsage;
     }
   }
+  return -1;
+}
+
+}  // namespace
+
+bool repack_requested(const Args& args) {
+  if (args.repack) return true;
+  if (!args.options) return false;
+  // Quietly: build_options reads the document again and reports what is wrong with it.
+  std::string text = *args.options;
+  if (!text.empty() && text[0] == '@') {
+    std::string error;
+    if (!read_text_file(text.substr(1), &text, &error)) return false;
+  }
+  if (!check_json_depth(text, kMaxOptionsDepth, "options").ok()) return false;
+  const Json doc = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+  return doc.is_object() && doc.value("mode", Json()) == "repack";
+}
+
+int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
+                  bool* overwrite, std::string* preset, bool* resolution_given,
+                  RepackRequest* repack) {
+  const auto& presets = preset_names();
+  if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
+    return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
+                       join(presets) + ")");
+  }
+
+  Json doc;
+  if (const int code = read_options_doc(args, &doc); code >= 0) return code;
 
   if (args.preset && doc.is_object()) {
     auto it = doc.find("preset");
@@ -136,6 +159,25 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
       *preset = doc["preset"].get<std::string>();
     }
   }
+  RepackRequest request;
+  if (doc.is_object()) {
+    if (args.repack) {
+      if (doc.contains("mode") && doc["mode"] != "repack") {
+        complain("--repack conflicts with options.mode " + doc["mode"].dump(-1, ' ', false, Json::error_handler_t::replace) +
+                 " in --options (give the mode once)");
+        return kExitUsage;
+      }
+      doc["mode"] = "repack";
+    }
+    if (const Status s = take_repack_keys(&doc, &request); !s.ok()) {
+      complain(s.message());
+      return kExitUsage;
+    }
+  }
+  if (request.repack && repack == nullptr) {
+    complain("options.mode: repack applies to mesh (.obj with vt) and glTF input only");
+    return kExitUsage;
+  }
   if (resolution_given != nullptr) {
     *resolution_given = doc.is_object() && doc.contains("packing") && doc["packing"].is_object() &&
                         doc["packing"].contains("resolution");
@@ -146,6 +188,10 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
     return kExitUsage;
   }
   atlas->run_tasks = task_runner(args.threads);
+  if (repack != nullptr) {
+    request.options.packing = atlas->packing;
+    *repack = request;
+  }
   return -1;
 }
 

@@ -48,6 +48,7 @@ int run_input(InputKind& kind, const Args& args);
 std::unique_ptr<InputKind> mesh_input();   // .obj, .off, .ply (unfold_io)
 std::unique_ptr<InputKind> gltf_input();   // .gltf, .glb (unfold_gltf)
 std::unique_ptr<InputKind> voxel_input();  // .vox, .vol (unfold_voxel)
+std::unique_ptr<InputKind> repack_input(); // --repack: .obj with vt, .gltf, .glb
 
 // Helpers of more than one kind.
 // The value of `result` into *out, else its status.

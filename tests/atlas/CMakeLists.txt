@@ -17,3 +17,12 @@ target_include_directories(atlas_gltf_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gl
 target_compile_definitions(atlas_gltf_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
   UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
+
+# Repack (unfold/repack.h): spot's atlas scrambled and packed again, checked by atlas_check.h.
+unfold_add_test(repack_test SOURCES repack_test.cc LIBS unfold_solver unfold_io)
+unfold_add_test(repack_gltf_test SOURCES repack_gltf_test.cc ${CMAKE_SOURCE_DIR}/tests/gltf/gltf_test_util.cc
+                LIBS unfold_gltf unfold_solver)
+target_include_directories(repack_gltf_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src ${CMAKE_SOURCE_DIR}/tests/gltf)
+target_compile_definitions(repack_gltf_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")

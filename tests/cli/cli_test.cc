@@ -714,4 +714,73 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 INSTANTIATE_TEST_SUITE_P(Bad, CliBadMeshes, ::testing::ValuesIn(bad_meshes()), test_name);
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(CliBadMeshes);
 
+// ---------------------------------------------------------------- --repack (unfold/repack.h)
+
+class CliRepack : public CliTest {
+ protected:
+  // The CLI's atlas of the closed test mesh: an OBJ with vt whose islands are its charts.
+  std::string make_atlas() {
+    const RunResult r = run({kClosed, "-o", path("atlas.obj"), "--stats", path("atlas.json")});
+    EXPECT_EQ(r.code(), 0) << r.describe();
+    return path("atlas.obj");
+  }
+};
+
+TEST_F(CliRepack, ObjAtlasIsRepackedIntoTheSquare) {
+  const std::string atlas = make_atlas();
+  const Json atlas_stats = Json::parse(read_file(path("atlas.json")));
+  const RunResult r = run({atlas, "-o", path("out.obj"), "--repack", "--options", R"({"packing": {"padding": 2}})"});
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  const Json stats = Json::parse(r.out);
+  EXPECT_EQ(stats["mode"], "repack");
+  EXPECT_EQ(stats["islands"], atlas_stats["charts"]) << stats.dump();
+  EXPECT_EQ(stats["padding"], 2);
+  EXPECT_LT(stats["max_shape_error"].get<double>(), 1e-9);
+  EXPECT_GT(stats["packing_efficiency"].get<double>(), 0.3);
+  const std::string in = read_file(atlas), out = read_file(path("out.obj"));
+  EXPECT_EQ(obj_statements(out, "v"), obj_statements(in, "v"));
+  EXPECT_EQ(obj_statements(out, "f").size(), obj_statements(in, "f").size());
+  for (const auto& vt : obj_statements(out, "vt")) {
+    for (int k = 0; k < 2; ++k) EXPECT_TRUE(std::stod(vt[k]) >= 0 && std::stod(vt[k]) <= 1) << vt[k];
+  }
+  // "mode": "repack" in the options is the same as the flag.
+  const RunResult same = run({atlas, "-o", path("same.obj"), "--options", R"({"mode": "repack", "packing": {"padding": 2}})"});
+  ASSERT_EQ(same.code(), 0) << same.describe();
+  EXPECT_EQ(read_file(path("same.obj")), out);
+}
+
+TEST_F(CliRepack, MeshWithoutUvsIsRefused) {
+  const RunResult r = run({kCatHead, "-o", path("out.obj"), "--repack"});
+  EXPECT_EQ(r.code(), 3) << r.describe();
+  EXPECT_TRUE(starts_with(r.err, "unfold: ")) << r.describe();
+  EXPECT_TRUE(contains(r.err, "no texture coordinates to repack")) << r.describe();
+  EXPECT_FALSE(fs::exists(path("out.obj")));
+}
+
+TEST_F(CliRepack, RepackKeysAreChecked) {
+  expect_usage_error({kCatHead, "-o", path("out.obj"), "--options", R"({"keep_stacked": false})"},
+                     "options.keep_stacked: applies to mode repack only");
+  expect_usage_error({kCatHead, "-o", path("out.obj"), "--repack", "--options", R"({"repack_scale": "big"})"},
+                     "options.repack_scale");
+  expect_usage_error({kCatHead, "-o", path("out.obj"), "--repack", "--options", R"({"mode": "unwrap"})"},
+                     "--repack conflicts with options.mode");
+  expect_usage_error({kCatHead, "-o", path("out.obj"), "--repack", "--options", R"({"source_texcoord": 1})"},
+                     "options.source_texcoord: applies to glTF input only");
+}
+
+TEST_F(CliRepack, GltfTexcoordsAreRepackedIntoANewSet) {
+  const std::string truck = corpus::path("gltf/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb").string();
+  const RunResult r = run({truck, "-o", path("out.glb"), "--repack", "--options",
+                           R"({"keep_stacked": true, "repack_scale": "texel_density"})"});
+  ASSERT_EQ(r.code(), 0) << r.describe();
+  const Json stats = Json::parse(r.out);
+  EXPECT_GT(stats["asset"]["repacked_primitives"].get<int>(), 0) << stats.dump();
+  EXPECT_EQ(stats["repack_scale"], "texel_density");
+  EXPECT_EQ(stats["meshes"][0]["primitives"][0]["texcoord_attribute"], "TEXCOORD_1") << stats.dump();
+  EXPECT_TRUE(fs::exists(path("out.glb")));
+  const RunResult missing = run({truck, "-o", path("bad.glb"), "--repack", "--options", R"({"source_texcoord": 5})"});
+  EXPECT_EQ(missing.code(), 3) << missing.describe();
+  EXPECT_TRUE(contains(missing.err, "TEXCOORD_5")) << missing.describe();
+}
+
 }  // namespace
