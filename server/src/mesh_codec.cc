@@ -9,6 +9,7 @@
 #include <limits>
 #include <string_view>
 
+#include "unfold/gltf/gltf_repack.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
@@ -220,7 +221,8 @@ std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, 
 // (OBJ / PLY conventions: v up). kInvalidArgument when nothing was parameterized.
 Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Vec2d>* uv) {
   StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims =
-      gltf::unwrapped_primitives(*solved.asset, solved.stats);
+      solved.stats.value("mode", "") == "repack" ? gltf::repacked_primitives(*solved.asset, solved.stats)
+                                                 : gltf::unwrapped_primitives(*solved.asset, solved.stats);
   if (!prims.ok()) return prims.status();
   if (prims->empty()) {
     return InvalidArgument(
@@ -416,6 +418,7 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     }
     decoded.faces = asset->num_triangles();
     decoded.vertices = asset->num_vertices();
+    decoded.gltf_texcoord_sets = gltf::triangle_texcoord_sets(*asset);
     if (decoded.faces == 0) return InvalidMesh(decoded.format + ": the asset has no triangles");
     decoded.gltf_bytes = std::make_shared<const std::string>(upload.bytes);
     decoded.gltf_files = std::move(files);
@@ -460,6 +463,7 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
       o.overwrite = it->get<bool>();
       doc.erase("overwrite");
     }
+    if (Status s = take_repack_keys(&doc, &o.repack); !s.ok()) return s;
     o.atlas_resolution_given = doc.contains("packing") && doc["packing"].is_object() &&
                                doc["packing"].contains("resolution");
     if (doc.contains("preset") && doc["preset"].is_string()) {
@@ -467,6 +471,7 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
     }
   }
   if (Status s = parse_atlas_options(doc, &o.parameterize, &o.atlas); !s.ok()) return s;
+  o.repack.options.packing = o.atlas.packing;
   *out = std::move(o);
   return Status::Ok();
 }
@@ -509,8 +514,71 @@ std::size_t SolvedMesh::encoded_bytes() const {
   return n;
 }
 
+Status check_repack_input(const DecodedMesh& input, const SolveOptions& options) {
+  if (!options.repack.repack) return Status::Ok();
+  if (input.is_gltf()) {
+    const std::vector<int>& sets = input.gltf_texcoord_sets;
+    if (std::find(sets.begin(), sets.end(), options.repack.source_texcoord) == sets.end()) {
+      return InvalidMesh(input.format + ": no triangle primitive has TEXCOORD_" +
+                         std::to_string(options.repack.source_texcoord) + ": no texture coordinates to repack");
+    }
+    return Status::Ok();
+  }
+  if (options.repack.source_texcoord != 0) {
+    return InvalidArgument("options.source_texcoord: applies to glTF input only, not " + input.format);
+  }
+  if (input.is_voxel() || input.file->format != io::MeshFormat::kObj) {
+    return InvalidMesh(input.format + ": no texture coordinates to repack (repack reads OBJ vt and glTF TEXCOORD_n)");
+  }
+  const io::ObjSource& obj = input.file->obj;
+  for (std::size_t c = 0; c < obj.corner_texcoords.size(); ++c) {
+    const int t = obj.corner_texcoords[c];
+    if (t < 0 || static_cast<std::size_t>(t) >= obj.texcoords.size()) {
+      return InvalidMesh("obj: face corner " + std::to_string(c) + " names no texture coordinate: nothing to repack");
+    }
+  }
+  if (obj.corner_texcoords.empty()) return InvalidMesh("obj: no face names a vt: no texture coordinates to repack");
+  return Status::Ok();
+}
+
+namespace {
+
+// Repack mode: the input's islands packed again, written as the unwrap's outputs are (an OBJ's
+// moved vt as the atlas's wedges in every format; a glTF asset with the moved UVs as a new set).
+StatusOr<SolvedMesh> repack_mesh(const DecodedMesh& input, const SolveOptions& options,
+                                 const ProgressCallback& progress) {
+  if (Status s = check_repack_input(input, options); !s.ok()) return s;
+  SolvedMesh solved;
+  if (!input.is_gltf()) {
+    const io::MeshFile& file = *input.file;
+    StatusOr<Repack> repack =
+        repack_uvs(file.mesh, file.obj.texcoords, file.obj.corner_texcoords, options.repack.options, progress);
+    if (!repack.ok()) return repack.status();
+    const Atlas atlas = repacked_atlas(file.mesh, file.obj.corner_texcoords, *repack);
+    if (Status s = encode_atlas(file, atlas, &solved.encoded); !s.ok()) return s;
+    solved.stats = repack_stats_to_json(*repack, options.repack.options, file.mesh.num_faces());
+    return solved;
+  }
+  StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(*input.gltf_bytes, *input.gltf_files);
+  if (!asset.ok()) return asset.status();
+  gltf::RepackAssetOptions repack;
+  repack.repack = options.repack.options;
+  repack.source_texcoord = options.repack.source_texcoord;
+  repack.overwrite = options.overwrite;
+  repack.progress = progress;
+  StatusOr<nlohmann::json> stats = gltf::repack_asset(&*asset, repack);
+  if (!stats.ok()) return stats.status();
+  solved.parameterized_primitives = (*stats)["asset"].value("repacked_primitives", 0);
+  solved.stats = std::move(stats).value();
+  solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
+  return solved;
+}
+
+}  // namespace
+
 StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& options,
                                 const ProgressCallback& progress) {
+  if (options.repack.repack) return repack_mesh(input, options, progress);
   SolvedMesh solved;
   if (input.is_voxel()) {
     voxel::VoxelUnwrapOptions unwrap_options;
@@ -591,7 +659,8 @@ StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedA
   if (!asset.ok()) return asset.status();
   solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
   if (stats.contains("asset") && stats["asset"].is_object()) {
-    solved.parameterized_primitives = stats["asset"].value("parameterized_primitives", 0);
+    solved.parameterized_primitives =
+        stats["asset"].value("parameterized_primitives", stats["asset"].value("repacked_primitives", 0));
   }
   return solved;
 }

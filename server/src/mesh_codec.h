@@ -20,6 +20,7 @@
 #include "unfold/atlas.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/mesh_io.h"
+#include "unfold/json/repack_json.h"
 #include "unfold/mesh.h"
 #include "unfold/parameterize.h"
 #include "unfold/status.h"
@@ -54,6 +55,8 @@ struct DecodedMesh {
   std::shared_ptr<const voxel::VoxelModel> voxel;  // .vox / .vol source
   std::size_t faces = 0;     // faces (glTF: triangles of the triangle primitives; voxels: surfels)
   std::size_t vertices = 0;  // vertices (glTF: POSITION counts; voxels: surfel corners)
+  // glTF: the n of the TEXCOORD_n sets some triangle primitive has (what a repack can read).
+  std::vector<int> gltf_texcoord_sets;
   bool is_gltf() const { return gltf_bytes != nullptr; }
   bool is_voxel() const { return voxel != nullptr; }
 };
@@ -69,9 +72,17 @@ struct SolveOptions {
   // the old TEXCOORD_0 moves to the first free set and the textures follow it.
   bool overwrite = false;
   std::string preset = "abf_like";      // the options' preset, recorded in glTF stats
+  // "mode": "repack" and its keys (repack_json.h): the input's UV islands packed again instead of
+  // a new parameterization; its packing is the document's "packing".
+  RepackRequest repack;
 };
 // `doc` an object (or null: defaults). kInvalidArgument naming the key on error.
 Status parse_solve_options(const nlohmann::json& doc, SolveOptions* out);
+
+// A repack needs UVs to repack: kInvalidMesh (-> 422) when the decoded input has none (an OBJ
+// some of whose face corners name no vt, OFF / PLY / voxels, a glTF asset without
+// TEXCOORD_<source_texcoord> on a triangle primitive). OK when no repack is asked for.
+Status check_repack_input(const DecodedMesh& input, const SolveOptions& options);
 
 // What a job will cost, from the cheap pass over an upload (probe_request_mesh) or from the
 // decoded mesh (Of): the limits and the memory budget are checked on it before a job exists.

@@ -358,6 +358,41 @@ request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "texture=
 expect_problem ".gltf without its .bin part" 422
 check ".gltf without its .bin part: names the file" true "$(jq '.detail | contains("0.bin")' <<<"$BODY")"
 
+# "mode": "repack" (the CLI's --repack): spot.obj's own vt islands packed again, the stats the
+# repack's; the truck's TEXCOORD_0 repacked into a new set, valid; a mesh without vt refused.
+SPOT="$MESHES/closed/spot.obj"
+request POST "$BASE/v1/jobs" -F "mesh=@$SPOT" -F 'options={"mode": "repack", "packing": {"padding": 2}}'
+check "repack spot: 202" 202 "$STATUS"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 60
+check "repack spot: succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid"
+validate "repack spot job" job
+check "repack spot: stats are the repack's" repack "$(jq -r .stats.mode <<<"$BODY")"
+check "repack spot: islands, shapes kept, packed" true \
+  "$(jq '.stats.islands > 1 and .stats.max_shape_error < 1e-9 and .stats.packing_efficiency > 0.3 and .stats.padding == 2' <<<"$BODY")"
+check "repack spot: result.formats" '["obj","ply","glb","gltf"]' "$(jq -c .result.formats <<<"$BODY")"
+request GET "$BASE/v1/jobs/$sid/result"
+check "repack spot: obj result" "model/obj" "$CTYPE"
+check "repack spot: every vt in [0,1]" 0 "$(awk '$1 == "vt" && ($2 < 0 || $2 > 1 || $3 < 0 || $3 > 1)' "$WORK/body" | wc -l)"
+check "repack spot: the v lines kept" "$(grep -c '^v ' "$SPOT")" "$(grep -c '^v ' "$WORK/body")"
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F 'options={"mode": "repack", "keep_stacked": false}'
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 60
+check "repack truck: succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid"
+validate "repack truck job" job
+check "repack truck: the textured primitives repacked, the glass passed through" true \
+  "$(jq '.stats.asset.repacked_primitives == 2 and .stats.asset.passed_through_primitives == 2' <<<"$BODY")"
+request GET "$BASE/v1/jobs/$sid/result"
+cp "$WORK/body" "$WORK/truck_repack.glb"; gltf_valid "repack truck" "$WORK/truck_repack.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"mode": "repack"}'
+expect_problem "repack of a mesh without vt" 422
+check "repack of a mesh without vt: says so" true "$(jq '.detail | contains("no texture coordinates to repack")' <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"keep_stacked": true}'
+expect_problem "keep_stacked without repack" 422
+check "keep_stacked without repack: key" "options.keep_stacked" "$(jq -r .key <<<"$BODY")"
+
 # Disc assets through the Draco and external-file paths, parameterized.
 if [[ -x "$CLI" ]]; then
   "$CLI" "$WORK/disc.glb" -o "$WORK/disc_draco.glb" --draco --quiet >/dev/null

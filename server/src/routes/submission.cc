@@ -181,6 +181,9 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     return OptionsProblem(InvalidArgument(
         "options.overwrite: applies to glTF input (glb, gltf) only, not " + decoded->format));
   }
+  if (const Status s = check_repack_input(*decoded, solve); !s.ok()) {
+    return s.code() == StatusCode::kInvalidArgument ? OptionsProblem(s) : StatusProblem(s);
+  }
   if (StatusOr<std::string> f = result_format(*decoded, *requested_format); !f.ok()) {
     Problem p = MakeProblem(400, "invalid-parameter", "Invalid parameter", f.status().message());
     p.extensions["key"] = "format";
@@ -197,7 +200,10 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
                                                   dump(atlas_options_to_json(solve.atlas)) +
                                                   (solve.open_floor ? "f" : "") +
                                                   (solve.overwrite ? "o" : "") +
-                                                  (solve.atlas_resolution_given ? "r" : "")) *
+                                                  (solve.atlas_resolution_given ? "r" : "") +
+                                                  (solve.repack.repack
+                                                       ? dump(repack_request_to_json(solve.repack))
+                                                       : std::string())) *
                          31u);
   input->upload_bytes = upload.bytes.size();
   input->memory_estimate_bytes = estimate_job_memory(MeshCost::Of(*decoded, upload), solve);
