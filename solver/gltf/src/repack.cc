@@ -1,6 +1,7 @@
 // glTF repack (gltf_repack.h): per mesh, the triangle primitives with the source UV set welded by
 // (position, UV) into one PolygonMesh whose corners index the welded UVs, repack_uvs() on it, and
 // each primitive's vertices given their welded vertex's moved UV in a new TEXCOORD accessor.
+#include <algorithm>
 #include <cstring>
 #include <map>
 #include <set>
