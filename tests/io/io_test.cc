@@ -302,6 +302,25 @@ TEST(ObjRead, FaceFormsAndRelativeIndices) {
             file->obj.lines.end());
 }
 
+// The vt and each corner's vt index are kept for the repack (unfold/repack.h): 1-based and
+// relative indices resolved, -1 where a corner names none, nothing before the first corner that does.
+TEST(ObjRead, TexcoordsAndCornerTexcoords) {
+  const std::string text =
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n"
+      "f 1 2 3\n"
+      "vt 0.25 0.5 0.75\nvt 1 0\nvt 1 1\n"
+      "f 1/1 3/3 4/2\n"
+      "f 1 2/-1 3/-3\n";
+  StatusOr<MeshFile> file = ReadText(text, "obj");
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  EXPECT_EQ(file->obj.texcoords, (std::vector<Vec2d>{{0.25, 0.5}, {1, 0}, {1, 1}}));
+  EXPECT_EQ(file->obj.corner_texcoords, (std::vector<int>{-1, -1, -1, 0, 2, 1, -1, 2, 0}));
+  StatusOr<MeshFile> none = ReadText("v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nf 1 2 3\n", "obj");
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->obj.corner_texcoords.empty());
+  EXPECT_EQ(none->obj.texcoords.size(), 1u);
+}
+
 TEST(ObjRead, ContinuationsCrlfAndComments) {
   const std::string text =
       "\xEF\xBB\xBF# BOM, CRLF and continuations\r\n"
