@@ -273,6 +273,27 @@ TEST(Repack, TexelDensityEqualisesScales) {
   EXPECT_NEAR(common[0].scale / common[1].scale, 1.0, 1e-6);
 }
 
+// Islands without area (all corners on one UV, or on one line) are packed too, and two of them
+// on the same point stack.
+TEST(Repack, DegenerateIslandsArePlacedInTheSquare) {
+  UvMesh m;
+  m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {5, 0, 0}, {6, 0, 0}, {5, 1, 0}, {9, 0, 0}, {9, 1, 0}, {9, 0, 1}};
+  m.mesh.add_face({0, 1, 2});
+  m.mesh.add_face({3, 4, 5});
+  m.mesh.add_face({6, 7, 8});
+  m.mesh.add_face({6, 8, 7});
+  m.uv = {{0.1, 0.1}, {0.6, 0.1}, {0.1, 0.6}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7}, {0.2, 0.9}, {0.5, 0.9}, {0.9, 0.9}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7}};
+  m.corner_uv = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  StatusOr<Repack> r = repack_uvs(m.mesh, m.uv, m.corner_uv, {});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->islands, 4);
+  EXPECT_EQ(r->stacks, 1);
+  for (const Vec2d& p : r->uv) {
+    EXPECT_TRUE(std::isfinite(p[0]) && std::isfinite(p[1]) && p[0] >= 0 && p[0] <= 1 && p[1] >= 0 && p[1] <= 1)
+        << p[0] << " " << p[1];
+  }
+}
+
 TEST(Repack, CornerWithoutUvIsAnInvalidMesh) {
   UvMesh m;
   m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};

@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 #include <map>
 #include <numeric>
 #include <unordered_map>
@@ -104,12 +103,13 @@ std::vector<Island> find_islands(const PolygonMesh& mesh, const std::vector<Vec2
 
 // True when every UV triangle of `b` coincides with a distinct triangle of `a` (corners within
 // `tol`, in any order: a mirrored part's triangles run the other way round). Triangles of `a`
-// are found through a grid of their centroids (cells of 2 tol: a match is within tol).
+// are found through a grid of their centroids (cells of 2 tol: a match is within tol), counted
+// from a's box so that the cell numbers stay small (b's box is within tol of a's).
 bool coincide(const Island& a, const Island& b, const std::vector<Vec2d>& uv, double tol) {
   if (a.triangles.size() != b.triangles.size()) return false;
-  const double cell = 2 * tol;
+  const double cell = tol > 0 ? 2 * tol : 1.0;  // a point island: one cell
   auto centroid = [&](const std::array<int, 3>& t) {
-    return Vec2d{(uv[t[0]][0] + uv[t[1]][0] + uv[t[2]][0]) / 3, (uv[t[0]][1] + uv[t[1]][1] + uv[t[2]][1]) / 3};
+    return Vec2d{(uv[t[0]][0] + uv[t[1]][0] + uv[t[2]][0]) / 3 - a.lo[0], (uv[t[0]][1] + uv[t[1]][1] + uv[t[2]][1]) / 3 - a.lo[1]};
   };
   auto key = [&](long long x, long long y) { return static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(y); };
   std::unordered_multimap<std::uint64_t, int> grid;
@@ -148,7 +148,7 @@ std::vector<int> find_stacks(const std::vector<Island>& islands, const std::vect
   std::map<std::size_t, std::vector<int>> firsts_by_size;  // triangle count -> stack firsts
   for (std::size_t i = 0; i < islands.size(); ++i) {
     const Island& island = islands[i];
-    const double tol = kStackTolerance * std::max(island.diagonal(), std::numeric_limits<double>::min());
+    const double tol = kStackTolerance * island.diagonal();
     stack_of[i] = static_cast<int>(i);
     std::vector<int>& firsts = firsts_by_size[island.triangles.size()];
     for (int r : firsts) {
