@@ -29,7 +29,8 @@ class RepackInput : public InputKind {
     const std::string ext = lower_extension(*args.output);
     if (gltf_) {
       if (ext != ".gltf" && ext != ".glb") {
-        return usage_error("output '" + *args.output + "': a glTF input is written as .gltf or .glb");
+        return usage_error("output '" + *args.output +
+                           "': a glTF input is written as .gltf or .glb");
       }
       if (args.embed && ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
     } else {
@@ -44,13 +45,14 @@ class RepackInput : public InputKind {
     ParameterizeOptions unused_parameterize;
     AtlasOptions atlas;
     bool overwrite = false;
-    if (const int code = build_options(args, &unused_parameterize, &atlas, gltf_ ? &overwrite : nullptr,
-                                       nullptr, nullptr, &request_);
+    if (const int code = build_options(args, &unused_parameterize, &atlas,
+                                       gltf_ ? &overwrite : nullptr, nullptr, nullptr, &request_);
         code >= 0) {
       return code;
     }
     if (!gltf_ && request_.source_texcoord != 0) {
-      return usage_error("options.source_texcoord: applies to glTF input only (an OBJ has one vt set)");
+      return usage_error(
+          "options.source_texcoord: applies to glTF input only (an OBJ has one vt set)");
     }
     gltf_options_.repack = request_.options;
     gltf_options_.source_texcoord = request_.source_texcoord;
@@ -70,12 +72,14 @@ class RepackInput : public InputKind {
     }
     const io::ObjSource& obj = file_.obj;
     if (file_.format != io::MeshFormat::kObj || obj.corner_texcoords.empty()) {
-      return InvalidMesh("no texture coordinates to repack (repack needs an OBJ whose faces name vt, or a "
-                         "glTF asset with TEXCOORD_n)");
+      return InvalidMesh(
+          "no texture coordinates to repack (repack needs an OBJ whose faces name vt, or a "
+          "glTF asset with TEXCOORD_n)");
     }
     Repack repack;
-    if (Status s = keep(repack_uvs(file_.mesh, obj.texcoords, obj.corner_texcoords, request_.options, progress),
-                        &repack);
+    if (Status s = keep(
+            repack_uvs(file_.mesh, obj.texcoords, obj.corner_texcoords, request_.options, progress),
+            &repack);
         !s.ok()) {
       return s;
     }
@@ -95,17 +99,20 @@ class RepackInput : public InputKind {
   StatusOr<std::string> result_obj() const override {
     if (!gltf_) return io::encode_mesh_atlas(file_, atlas_, io::MeshFormat::kObj);
     // The repacked primitives as one mesh, v up (as gltf_input.cc draws an unwrap).
-    StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims = gltf::repacked_primitives(*asset_, stats_);
+    StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims =
+        gltf::repacked_primitives(*asset_, stats_);
     if (!prims.ok()) return prims.status();
     io::MeshFile file;
     std::vector<Vec2d> uv;
     for (const auto& prim : *prims) {
       const int base = static_cast<int>(file.mesh.positions.size());
       for (std::size_t i = 0; i < prim.positions.size(); ++i) {
-        file.mesh.positions.push_back({prim.positions[i][0], prim.positions[i][1], prim.positions[i][2]});
+        file.mesh.positions.push_back(
+            {prim.positions[i][0], prim.positions[i][1], prim.positions[i][2]});
         uv.push_back({prim.texcoords[i][0], 1.0 - prim.texcoords[i][1]});
       }
-      for (const auto& t : prim.triangles) file.mesh.add_face({base + t[0], base + t[1], base + t[2]});
+      for (const auto& t : prim.triangles)
+        file.mesh.add_face({base + t[0], base + t[1], base + t[2]});
     }
     return io::encode_mesh(file, uv, io::MeshFormat::kObj);
   }
@@ -113,8 +120,9 @@ class RepackInput : public InputKind {
   nlohmann::json stats() const override { return stats_; }
 
   std::string summary(const Args& args) const override {
-    return "wrote '" + *args.output + "': " + stats_["islands"].dump() + " islands repacked, packing efficiency " +
-           stats_["packing_efficiency_before"].dump() + " -> " + stats_["packing_efficiency"].dump();
+    return "wrote '" + *args.output + "': " + stats_["islands"].dump() +
+           " islands repacked, packing efficiency " + stats_["packing_efficiency_before"].dump() +
+           " -> " + stats_["packing_efficiency"].dump();
   }
 
  private:

@@ -20,8 +20,8 @@ const fs::path kTruck = corpus::path("gltf/CesiumMilkTruck/glTF-Binary/CesiumMil
 
 // Largest residual of the best similarity from `old_uv` to `new_uv` over each island (components
 // of the corners' welded (position, old UV) vertices sharing a triangle).
-double worst_island_residual(const tinygltf::Model& model, const tinygltf::Primitive& prim, const std::string& old_set,
-                             const std::string& new_set) {
+double worst_island_residual(const tinygltf::Model& model, const tinygltf::Primitive& prim,
+                             const std::string& old_set, const std::string& new_set) {
   AccessorData pos, a, b;
   EXPECT_TRUE(read_accessor(model, prim.attributes.at("POSITION"), "POSITION", &pos).ok());
   EXPECT_TRUE(read_accessor(model, prim.attributes.at(old_set), old_set, &a).ok());
@@ -29,7 +29,8 @@ double worst_island_residual(const tinygltf::Model& model, const tinygltf::Primi
   std::map<std::array<double, 5>, int> weld;
   std::vector<int> id(pos.count);
   for (int v = 0; v < pos.count; ++v) {
-    const std::array<double, 5> key = {pos.get(v, 0), pos.get(v, 1), pos.get(v, 2), a.get(v, 0), a.get(v, 1)};
+    const std::array<double, 5> key = {pos.get(v, 0), pos.get(v, 1), pos.get(v, 2), a.get(v, 0),
+                                       a.get(v, 1)};
     id[v] = weld.emplace(key, static_cast<int>(weld.size())).first->second;
   }
   std::vector<int> parent(weld.size());
@@ -55,7 +56,8 @@ double worst_island_residual(const tinygltf::Model& model, const tinygltf::Primi
       }
     double dot = 0, crs = 0, norm = 0;
     for (int v : vs) {
-      const double px = a.get(v, 0) - pc[0], py = a.get(v, 1) - pc[1], qx = b.get(v, 0) - qc[0], qy = b.get(v, 1) - qc[1];
+      const double px = a.get(v, 0) - pc[0], py = a.get(v, 1) - pc[1], qx = b.get(v, 0) - qc[0],
+                   qy = b.get(v, 1) - qc[1];
       dot += px * qx + py * qy;
       crs += px * qy - py * qx;
       norm += px * px + py * py;
@@ -63,7 +65,8 @@ double worst_island_residual(const tinygltf::Model& model, const tinygltf::Primi
     const double c = norm > 0 ? dot / norm : 0, s = norm > 0 ? crs / norm : 0;
     for (int v : vs) {
       const double px = a.get(v, 0) - pc[0], py = a.get(v, 1) - pc[1];
-      worst = std::max(worst, std::hypot(c * px - s * py + qc[0] - b.get(v, 0), s * px + c * py + qc[1] - b.get(v, 1)));
+      worst = std::max(worst, std::hypot(c * px - s * py + qc[0] - b.get(v, 0),
+                                         s * px + c * py + qc[1] - b.get(v, 1)));
     }
   }
   return worst;
@@ -97,21 +100,27 @@ TEST(RepackGltf, MilkTruckIsValidAndKeepsItsIslands) {
     for (std::size_t p = 0; p < model.meshes[m].primitives.size(); ++p) {
       const Json& pj = (*stats)["meshes"][m]["primitives"][p];
       const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
-      ASSERT_EQ(pj["status"], prim.attributes.count("TEXCOORD_0") ? "repacked" : "passed_through") << pj.dump();
+      ASSERT_EQ(pj["status"], prim.attributes.count("TEXCOORD_0") ? "repacked" : "passed_through")
+          << pj.dump();
       if (pj["status"] != "repacked") continue;
       const std::string set = pj["texcoord_attribute"];
       EXPECT_NE(set, "TEXCOORD_0");
       AccessorData uv, old_uv, source_uv;
       ASSERT_TRUE(read_accessor(model, prim.attributes.at(set), set, &uv).ok());
       for (int v = 0; v < uv.count; ++v) {
-        ASSERT_TRUE(uv.get(v, 0) >= 0 && uv.get(v, 0) <= 1 && uv.get(v, 1) >= 0 && uv.get(v, 1) <= 1) << set << " " << v;
+        ASSERT_TRUE(uv.get(v, 0) >= 0 && uv.get(v, 0) <= 1 && uv.get(v, 1) >= 0 &&
+                    uv.get(v, 1) <= 1)
+            << set << " " << v;
       }
       // The old set is untouched.
       ASSERT_TRUE(read_accessor(model, prim.attributes.at("TEXCOORD_0"), "old", &old_uv).ok());
       const tinygltf::Model& source = original->impl().model;
-      ASSERT_TRUE(read_accessor(source, source.meshes[m].primitives[p].attributes.at("TEXCOORD_0"), "source", &source_uv).ok());
+      ASSERT_TRUE(read_accessor(source, source.meshes[m].primitives[p].attributes.at("TEXCOORD_0"),
+                                "source", &source_uv)
+                      .ok());
       EXPECT_EQ(old_uv.bytes, source_uv.bytes);
-      EXPECT_LT(worst_island_residual(model, prim, "TEXCOORD_0", set), 1e-6) << "mesh " << m << " primitive " << p;
+      EXPECT_LT(worst_island_residual(model, prim, "TEXCOORD_0", set), 1e-6)
+          << "mesh " << m << " primitive " << p;
     }
   }
 }
@@ -136,7 +145,9 @@ TEST(RepackGltf, OverwriteMovesTheOldSetAndItsMaterials) {
       EXPECT_EQ(pj["texcoord_attribute"], "TEXCOORD_0");
       const int moved = pj["old_texcoord_0_moved_to"];
       const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
-      EXPECT_LT(worst_island_residual(model, prim, "TEXCOORD_" + std::to_string(moved), "TEXCOORD_0"), 1e-6);
+      EXPECT_LT(
+          worst_island_residual(model, prim, "TEXCOORD_" + std::to_string(moved), "TEXCOORD_0"),
+          1e-6);
       if (prim.material >= 0) {
         const auto& base = model.materials[prim.material].pbrMetallicRoughness.baseColorTexture;
         if (base.index >= 0) {

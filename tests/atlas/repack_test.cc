@@ -3,6 +3,8 @@
 // them overlap), repacked; then per island a similarity fitted by the test itself (shape kept to
 // 1e-6, one common scale), atlas_check.h's texel rasteriser for overlaps and gutters, the UV
 // area over the square for the efficiencies, and stacks built from copies of the islands.
+#include "unfold/repack.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,7 +17,6 @@
 #include "atlas_check.h"
 #include "unfold/atlas.h"
 #include "unfold/io/mesh_io.h"
-#include "unfold/repack.h"
 
 namespace unfold {
 namespace {
@@ -57,7 +58,9 @@ const UvMesh& spot_atlas() {
   return m;
 }
 
-int count_islands(const UvMesh& m) { return 1 + *std::max_element(m.island.begin(), m.island.end()); }
+int count_islands(const UvMesh& m) {
+  return 1 + *std::max_element(m.island.begin(), m.island.end());
+}
 
 // Each island turned by a random angle and moved to a random place in [0, spread]^2 (they overlap).
 UvMesh scrambled(const UvMesh& in, double spread, unsigned seed) {
@@ -70,7 +73,8 @@ UvMesh scrambled(const UvMesh& in, double spread, unsigned seed) {
     for (std::size_t j = 0; j < in.uv.size(); ++j) {
       if (in.island[j] != i) continue;
       const Vec2d& p = in.uv[j];
-      out.uv[j] = {std::cos(a) * p[0] - std::sin(a) * p[1] + ox, std::sin(a) * p[0] + std::cos(a) * p[1] + oy};
+      out.uv[j] = {std::cos(a) * p[0] - std::sin(a) * p[1] + ox,
+                   std::sin(a) * p[0] + std::cos(a) * p[1] + oy};
     }
   }
   return out;
@@ -81,7 +85,8 @@ UvMesh scrambled(const UvMesh& in, double spread, unsigned seed) {
 struct Fit {
   double scale = 0, residual = 0;
 };
-std::vector<Fit> fit_islands(const UvMesh& m, const std::vector<Vec2d>& before, const std::vector<Vec2d>& after) {
+std::vector<Fit> fit_islands(const UvMesh& m, const std::vector<Vec2d>& before,
+                             const std::vector<Vec2d>& after) {
   const int n = count_islands(m);
   std::vector<Fit> fits(n);
   for (int i = 0; i < n; ++i) {
@@ -108,7 +113,9 @@ std::vector<Fit> fit_islands(const UvMesh& m, const std::vector<Vec2d>& before, 
     for (int j : idx) {
       const double px = before[j][0] - pc[0], py = before[j][1] - pc[1];
       const Vec2d q{c * px - s * py + qc[0], s * px + c * py + qc[1]};
-      fits[i].residual = std::max(fits[i].residual, std::hypot(q[0] - after[j][0], q[1] - after[j][1]) / (fits[i].scale * size));
+      fits[i].residual =
+          std::max(fits[i].residual,
+                   std::hypot(q[0] - after[j][0], q[1] - after[j][1]) / (fits[i].scale * size));
     }
   }
   return fits;
@@ -118,7 +125,8 @@ std::vector<Tri> triangles(const UvMesh& m) {
   std::vector<Tri> tris;
   for (std::size_t f = 0; f < m.mesh.num_faces(); ++f) {
     const int* c = m.corner_uv.data() + m.mesh.face_offsets[f];
-    for (int k = 1; k + 1 < m.mesh.face_size(f); ++k) tris.push_back({{c[0], c[k], c[k + 1]}, m.island[c[0]]});
+    for (int k = 1; k + 1 < m.mesh.face_size(f); ++k)
+      tris.push_back({{c[0], c[k], c[k + 1]}, m.island[c[0]]});
   }
   return tris;
 }
@@ -127,7 +135,8 @@ std::vector<UV> as_uv(const std::vector<Vec2d>& uv) { return {uv.begin(), uv.end
 
 double uv_area(const UvMesh& m, const std::vector<Vec2d>& uv) {
   double area = 0;
-  for (const Tri& t : triangles(m)) area += std::abs(atlas_test::signed_area(uv[t.uv[0]], uv[t.uv[1]], uv[t.uv[2]]));
+  for (const Tri& t : triangles(m))
+    area += std::abs(atlas_test::signed_area(uv[t.uv[0]], uv[t.uv[1]], uv[t.uv[2]]));
   return area;
 }
 
@@ -146,7 +155,8 @@ TEST(Repack, ScrambledAtlasKeepsShapesAndPacksWithoutOverlap) {
   const std::vector<Fit> fits = fit_islands(in, in.uv, r->uv);
   for (std::size_t i = 0; i < fits.size(); ++i) {
     EXPECT_LT(fits[i].residual, 1e-6) << "island " << i << " changed shape";
-    EXPECT_NEAR(fits[i].scale / fits[0].scale, 1.0, 1e-6) << "island " << i << ": not the common scale";
+    EXPECT_NEAR(fits[i].scale / fits[0].scale, 1.0, 1e-6)
+        << "island " << i << ": not the common scale";
   }
   const atlas_test::LayoutReport layout =
       atlas_test::check_layout(as_uv(r->uv), triangles(in), options.packing.resolution, r->padding);
@@ -186,10 +196,12 @@ UvMesh tripled(const UvMesh& in) {
   const int nv = static_cast<int>(in.mesh.num_vertices()), nuv = static_cast<int>(in.uv.size());
   const int ni = count_islands(in);
   for (int copy = 1; copy <= 2; ++copy) {
-    for (const Vec3d& p : in.mesh.positions) out.mesh.positions.push_back({copy == 2 ? -p[0] : p[0], p[1], p[2] + 3 * copy});
+    for (const Vec3d& p : in.mesh.positions)
+      out.mesh.positions.push_back({copy == 2 ? -p[0] : p[0], p[1], p[2] + 3 * copy});
     for (std::size_t f = 0; f < in.mesh.num_faces(); ++f) {
       std::vector<int> face(in.mesh.face_begin(f), in.mesh.face_begin(f) + in.mesh.face_size(f));
-      std::vector<int> cuv(in.corner_uv.begin() + in.mesh.face_offsets[f], in.corner_uv.begin() + in.mesh.face_offsets[f + 1]);
+      std::vector<int> cuv(in.corner_uv.begin() + in.mesh.face_offsets[f],
+                           in.corner_uv.begin() + in.mesh.face_offsets[f + 1]);
       if (copy == 2) {
         std::reverse(face.begin(), face.end());
         std::reverse(cuv.begin(), cuv.end());
@@ -219,12 +231,15 @@ TEST(Repack, StackedIslandsStayStackedWhenKept) {
   EXPECT_EQ(r->stacked_islands, 3 * n);
   for (int j = 0; j < nuv; ++j) {
     for (int copy = 1; copy <= 2; ++copy) {
-      ASSERT_NEAR(r->uv[j + copy * nuv][0], r->uv[j][0], 1e-9) << "UV " << j << " copy " << copy << " left its stack";
-      ASSERT_NEAR(r->uv[j + copy * nuv][1], r->uv[j][1], 1e-9) << "UV " << j << " copy " << copy << " left its stack";
+      ASSERT_NEAR(r->uv[j + copy * nuv][0], r->uv[j][0], 1e-9)
+          << "UV " << j << " copy " << copy << " left its stack";
+      ASSERT_NEAR(r->uv[j + copy * nuv][1], r->uv[j][1], 1e-9)
+          << "UV " << j << " copy " << copy << " left its stack";
     }
   }
   // The stack is packed once: the first copy alone is a valid layout, as efficient as the base.
-  const atlas_test::LayoutReport layout = atlas_test::check_layout(as_uv(r->uv), triangles(base), 512, r->padding);
+  const atlas_test::LayoutReport layout =
+      atlas_test::check_layout(as_uv(r->uv), triangles(base), 512, r->padding);
   EXPECT_EQ(layout.overlap_texels, 0) << layout.first_problem;
   EXPECT_EQ(layout.gutter_texels, 0) << layout.first_problem;
   StatusOr<Repack> single = repack_uvs(base.mesh, base.uv, base.corner_uv, options);
@@ -243,7 +258,8 @@ TEST(Repack, StackedIslandsAreSeparatedWhenNotKept) {
   const std::vector<Fit> fits = fit_islands(in, in.uv, r->uv);
   for (std::size_t i = 0; i < fits.size(); ++i) EXPECT_LT(fits[i].residual, 1e-6) << "island " << i;
   // Mirrored copies have clockwise UV triangles: only overlaps and gutters are asked of them.
-  const atlas_test::LayoutReport layout = atlas_test::check_layout(as_uv(r->uv), triangles(in), 512, r->padding);
+  const atlas_test::LayoutReport layout =
+      atlas_test::check_layout(as_uv(r->uv), triangles(in), 512, r->padding);
   EXPECT_EQ(layout.outside, 0);
   EXPECT_EQ(layout.overlap_texels, 0) << layout.first_problem;
   EXPECT_EQ(layout.gutter_texels, 0) << layout.first_problem;
@@ -252,7 +268,8 @@ TEST(Repack, StackedIslandsAreSeparatedWhenNotKept) {
 // Two unit squares in 3D, one drawn 4 times larger in UV: texel_density makes them equal.
 TEST(Repack, TexelDensityEqualisesScales) {
   UvMesh m;
-  m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}};
+  m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                      {2, 0, 0}, {3, 0, 0}, {3, 1, 0}, {2, 1, 0}};
   m.mesh.add_face({0, 1, 2, 3});
   m.mesh.add_face({4, 5, 6, 7});
   m.uv = {{0, 0}, {0.1, 0}, {0.1, 0.1}, {0, 0.1}, {0.5, 0.5}, {0.9, 0.5}, {0.9, 0.9}, {0.5, 0.9}};
@@ -277,19 +294,22 @@ TEST(Repack, TexelDensityEqualisesScales) {
 // on the same point stack.
 TEST(Repack, DegenerateIslandsArePlacedInTheSquare) {
   UvMesh m;
-  m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {5, 0, 0}, {6, 0, 0}, {5, 1, 0}, {9, 0, 0}, {9, 1, 0}, {9, 0, 1}};
+  m.mesh.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {5, 0, 0}, {6, 0, 0},
+                      {5, 1, 0}, {9, 0, 0}, {9, 1, 0}, {9, 0, 1}};
   m.mesh.add_face({0, 1, 2});
   m.mesh.add_face({3, 4, 5});
   m.mesh.add_face({6, 7, 8});
   m.mesh.add_face({6, 8, 7});
-  m.uv = {{0.1, 0.1}, {0.6, 0.1}, {0.1, 0.6}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7}, {0.2, 0.9}, {0.5, 0.9}, {0.9, 0.9}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7}};
+  m.uv = {{0.1, 0.1}, {0.6, 0.1}, {0.1, 0.6}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7},
+          {0.2, 0.9}, {0.5, 0.9}, {0.9, 0.9}, {0.7, 0.7}, {0.7, 0.7}, {0.7, 0.7}};
   m.corner_uv = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
   StatusOr<Repack> r = repack_uvs(m.mesh, m.uv, m.corner_uv, {});
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->islands, 4);
   EXPECT_EQ(r->stacks, 1);
   for (const Vec2d& p : r->uv) {
-    EXPECT_TRUE(std::isfinite(p[0]) && std::isfinite(p[1]) && p[0] >= 0 && p[0] <= 1 && p[1] >= 0 && p[1] <= 1)
+    EXPECT_TRUE(std::isfinite(p[0]) && std::isfinite(p[1]) && p[0] >= 0 && p[0] <= 1 && p[1] >= 0 &&
+                p[1] <= 1)
         << p[0] << " " << p[1];
   }
 }
@@ -306,7 +326,8 @@ TEST(Repack, CornerWithoutUvIsAnInvalidMesh) {
   RepackOptions bad;
   bad.packing.padding = 65;
   m.corner_uv = {0, 1, 1};
-  EXPECT_EQ(repack_uvs(m.mesh, m.uv, m.corner_uv, bad).status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(repack_uvs(m.mesh, m.uv, m.corner_uv, bad).status().code(),
+            StatusCode::kInvalidArgument);
 }
 
 }  // namespace

@@ -113,7 +113,8 @@ std::vector<int> triangle_texcoord_sets(const Asset& asset) {
   return {sets.begin(), sets.end()};
 }
 
-StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset, const Json& stats) {
+StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset,
+                                                              const Json& stats) {
   const tinygltf::Model& model = asset.impl().model;
   std::vector<UnwrappedPrimitive> out;
   if (!stats.contains("meshes") || !stats["meshes"].is_array()) return out;
@@ -122,13 +123,15 @@ StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset
     if (m < 0 || m >= static_cast<int>(model.meshes.size()) || !mj.contains("primitives")) continue;
     for (const Json& pj : mj["primitives"]) {
       const int p = pj.value("primitive", -1);
-      if (pj.value("status", "") != "repacked" || p < 0 || p >= static_cast<int>(model.meshes[m].primitives.size())) {
+      if (pj.value("status", "") != "repacked" || p < 0 ||
+          p >= static_cast<int>(model.meshes[m].primitives.size())) {
         continue;
       }
       const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
       const tinygltf::Primitive& prim = model.meshes[m].primitives[p];
       const auto tex = prim.attributes.find(pj.value("texcoord_attribute", ""));
-      if (tex == prim.attributes.end()) return InvalidMesh(what + ": the repacked primitive lost its texture coordinates");
+      if (tex == prim.attributes.end())
+        return InvalidMesh(what + ": the repacked primitive lost its texture coordinates");
       TrianglePrim tp;
       AccessorData td;
       if (Status s = collect(model, m, p, &tp); !s.ok()) return s;
@@ -141,7 +144,8 @@ StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset
       u.primitive = p;
       u.mesh_name = model.meshes[m].name;
       for (int i = 0; i < td.count; ++i) {
-        u.positions.push_back({tp.positions.get(i, 0), tp.positions.get(i, 1), tp.positions.get(i, 2)});
+        u.positions.push_back(
+            {tp.positions.get(i, 0), tp.positions.get(i, 1), tp.positions.get(i, 2)});
         u.texcoords.push_back({td.get(i, 0), td.get(i, 1)});
       }
       for (std::size_t t = 0; t + 2 < tp.corners.size(); t += 3) {
@@ -177,8 +181,11 @@ StatusOr<Json> repack_asset(Asset* asset, const RepackAssetOptions& options) {
       } else {
         const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
         if (Status s = collect(model, m, p, &member.prim); !s.ok()) return s;
-        if (Status s = read_accessor(model, tex->second, what + " " + source, &member.texcoord); !s.ok()) return s;
-        if (member.texcoord.count != member.prim.positions.count || member.texcoord.components != 2) {
+        if (Status s = read_accessor(model, tex->second, what + " " + source, &member.texcoord);
+            !s.ok())
+          return s;
+        if (member.texcoord.count != member.prim.positions.count ||
+            member.texcoord.components != 2) {
           return InvalidMesh(what + ": " + source + " does not match POSITION");
         }
         if (member.prim.corners.empty()) pj["reason"] = "no non-degenerate triangles";
@@ -207,8 +214,9 @@ StatusOr<Json> repack_asset(Asset* asset, const RepackAssetOptions& options) {
           for (int k = 0; k < 3; ++k) {
             const uint32_t v = tp.corners[t + k];
             if (member.weld[v] < 0) {
-              const std::array<double, 5> key = {tp.positions.get(v, 0), tp.positions.get(v, 1), tp.positions.get(v, 2),
-                                                 member.texcoord.get(v, 0), member.texcoord.get(v, 1)};
+              const std::array<double, 5> key = {tp.positions.get(v, 0), tp.positions.get(v, 1),
+                                                 tp.positions.get(v, 2), member.texcoord.get(v, 0),
+                                                 member.texcoord.get(v, 1)};
               const auto [it, inserted] = by_key.emplace(key, static_cast<int>(uv.size()));
               if (inserted) {
                 welded.positions.push_back({key[0], key[1], key[2]});
@@ -238,14 +246,15 @@ StatusOr<Json> repack_asset(Asset* asset, const RepackAssetOptions& options) {
       mesh_json["stats"] = repack_stats_to_json(*repack, options.repack, welded.num_faces());
       mesh_stats.push_back(mesh_json["stats"]);
     }
-    mesh_json["status"] = members.empty() ? "passed_through"
+    mesh_json["status"] = members.empty()                      ? "passed_through"
                           : members.size() == prim_json.size() ? "repacked"
                                                                : "partial";
     mesh_json["primitives"] = prim_json;
     meshes.push_back(mesh_json);
   }
   if (mesh_stats.empty()) {
-    return InvalidMesh("no triangle primitive has " + source + ": no texture coordinates to repack");
+    return InvalidMesh("no triangle primitive has " + source +
+                       ": no texture coordinates to repack");
   }
   if (!moved.empty()) apply_material_remaps(&model, moved);
   Json stats = aggregate(mesh_stats);

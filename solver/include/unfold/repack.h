@@ -41,11 +41,11 @@ const char* RepackScaleName(RepackOptions::Scale scale);
 struct Repack {
   // The new UV of every input UV index (a UV no face uses is kept as it was).
   std::vector<Vec2d> uv;
-  std::vector<int> uv_island;  // per input UV: its island, -1 when no face uses it
+  std::vector<int> uv_island;    // per input UV: its island, -1 when no face uses it
   std::vector<int> face_island;  // per face: its island
   int islands = 0;
-  int stacks = 0;            // groups of two or more coinciding islands (found either way)
-  int stacked_islands = 0;   // islands in those groups
+  int stacks = 0;           // groups of two or more coinciding islands (found either way)
+  int stacked_islands = 0;  // islands in those groups
   // UV area of the islands (a stack counted once) over the area of the square around them all,
   // before; and over [0,1]^2 after.
   double packing_efficiency_before = 0;

@@ -48,7 +48,8 @@ Status take_repack_keys(Json* doc, RepackRequest* out) {
       return InvalidArgument("options.repack_scale: must be one of common, texel_density");
     }
   }
-  for (const char* key : {"mode", "source_texcoord", "keep_stacked", "repack_scale"}) doc->erase(key);
+  for (const char* key : {"mode", "source_texcoord", "keep_stacked", "repack_scale"})
+    doc->erase(key);
   *out = r;
   return Status::Ok();
 }
@@ -80,11 +81,18 @@ Json repack_stats_to_json(const Repack& repack, const RepackOptions& options, st
 }
 
 const std::vector<std::string>& repack_stats_keys() {
-  static const std::vector<std::string> keys = {
-      "mode",       "faces",        "islands",
-      "stacks",     "stacked_islands", "keep_stacked",
-      "repack_scale", "packing_efficiency_before", "packing_efficiency",
-      "max_shape_error", "padding",  "notes"};
+  static const std::vector<std::string> keys = {"mode",
+                                                "faces",
+                                                "islands",
+                                                "stacks",
+                                                "stacked_islands",
+                                                "keep_stacked",
+                                                "repack_scale",
+                                                "packing_efficiency_before",
+                                                "packing_efficiency",
+                                                "max_shape_error",
+                                                "padding",
+                                                "notes"};
   return keys;
 }
 

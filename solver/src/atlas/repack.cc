@@ -23,9 +23,9 @@ namespace {
 // significant digits and glTF with 24-bit mantissas: 1e-4 of the island stays far above both
 // roundings and far below the shape differences of parts that merely look alike.
 constexpr double kStackTolerance = 1e-4;
-// The packing is all a repack does, so it searches as hard as the atlas's last packing (PackSearch):
-// spot.obj's own 13 islands pack to 0.705 against 0.630 with the defaults, the CLI's 28-chart
-// atlas of it to 0.663 against 0.637, in 0.4-0.6 s instead of 0.1 s.
+// The packing is all a repack does, so it searches as hard as the atlas's last packing
+// (PackSearch): spot.obj's own 13 islands pack to 0.705 against 0.630 with the defaults, the CLI's
+// 28-chart atlas of it to 0.663 against 0.637, in 0.4-0.6 s instead of 0.1 s.
 constexpr int kPackRetries = 4;
 constexpr int kPackColumns = 16;
 
@@ -81,7 +81,8 @@ std::vector<Island> find_islands(const PolygonMesh& mesh, const std::vector<Vec2
     for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
       island.triangles.push_back({c[0], c[k], c[k + 1]});
       island.uv_area += 0.5 * std::abs(cross(uv[c[0]], uv[c[k]], uv[c[k + 1]]));
-      island.area_3d += triangle_area_3d(mesh.positions[v[0]], mesh.positions[v[k]], mesh.positions[v[k + 1]]);
+      island.area_3d +=
+          triangle_area_3d(mesh.positions[v[0]], mesh.positions[v[k]], mesh.positions[v[k + 1]]);
     }
   }
   // A UV index no corner names joins no island.
@@ -109,19 +110,26 @@ bool coincide(const Island& a, const Island& b, const std::vector<Vec2d>& uv, do
   if (a.triangles.size() != b.triangles.size()) return false;
   const double cell = tol > 0 ? 2 * tol : 1.0;  // a point island: one cell
   auto centroid = [&](const std::array<int, 3>& t) {
-    return Vec2d{(uv[t[0]][0] + uv[t[1]][0] + uv[t[2]][0]) / 3 - a.lo[0], (uv[t[0]][1] + uv[t[1]][1] + uv[t[2]][1]) / 3 - a.lo[1]};
+    return Vec2d{(uv[t[0]][0] + uv[t[1]][0] + uv[t[2]][0]) / 3 - a.lo[0],
+                 (uv[t[0]][1] + uv[t[1]][1] + uv[t[2]][1]) / 3 - a.lo[1]};
   };
-  auto key = [&](long long x, long long y) { return static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(y); };
+  auto key = [&](long long x, long long y) {
+    return static_cast<std::uint64_t>(x) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(y);
+  };
   std::unordered_multimap<std::uint64_t, int> grid;
   for (std::size_t t = 0; t < a.triangles.size(); ++t) {
     const Vec2d c = centroid(a.triangles[t]);
-    grid.emplace(key(std::llround(std::floor(c[0] / cell)), std::llround(std::floor(c[1] / cell))), static_cast<int>(t));
+    grid.emplace(key(std::llround(std::floor(c[0] / cell)), std::llround(std::floor(c[1] / cell))),
+                 static_cast<int>(t));
   }
-  auto close = [&](int p, int q) { return std::hypot(uv[p][0] - uv[q][0], uv[p][1] - uv[q][1]) <= tol; };
+  auto close = [&](int p, int q) {
+    return std::hypot(uv[p][0] - uv[q][0], uv[p][1] - uv[q][1]) <= tol;
+  };
   std::vector<char> taken(a.triangles.size(), 0);
   for (const auto& tb : b.triangles) {
     const Vec2d c = centroid(tb);
-    const long long cx = std::llround(std::floor(c[0] / cell)), cy = std::llround(std::floor(c[1] / cell));
+    const long long cx = std::llround(std::floor(c[0] / cell)),
+                    cy = std::llround(std::floor(c[1] / cell));
     bool found = false;
     for (long long dx = -1; dx <= 1 && !found; ++dx) {
       for (long long dy = -1; dy <= 1 && !found; ++dy) {
@@ -131,7 +139,8 @@ bool coincide(const Island& a, const Island& b, const std::vector<Vec2d>& uv, do
           const auto& ta = a.triangles[it->second];
           std::array<int, 3> perm{0, 1, 2};
           do {
-            found = close(ta[perm[0]], tb[0]) && close(ta[perm[1]], tb[1]) && close(ta[perm[2]], tb[2]);
+            found =
+                close(ta[perm[0]], tb[0]) && close(ta[perm[1]], tb[1]) && close(ta[perm[2]], tb[2]);
           } while (!found && std::next_permutation(perm.begin(), perm.end()));
           if (found) taken[it->second] = 1;
         }
@@ -153,8 +162,10 @@ std::vector<int> find_stacks(const std::vector<Island>& islands, const std::vect
     std::vector<int>& firsts = firsts_by_size[island.triangles.size()];
     for (int r : firsts) {
       const Island& first = islands[r];
-      const bool boxes_match = std::abs(first.lo[0] - island.lo[0]) <= tol && std::abs(first.lo[1] - island.lo[1]) <= tol &&
-                               std::abs(first.hi[0] - island.hi[0]) <= tol && std::abs(first.hi[1] - island.hi[1]) <= tol;
+      const bool boxes_match = std::abs(first.lo[0] - island.lo[0]) <= tol &&
+                               std::abs(first.lo[1] - island.lo[1]) <= tol &&
+                               std::abs(first.hi[0] - island.hi[0]) <= tol &&
+                               std::abs(first.hi[1] - island.hi[1]) <= tol;
       if (boxes_match && coincide(first, island, uv, tol)) {
         stack_of[i] = r;
         break;
@@ -208,8 +219,10 @@ Similarity fit_similarity(const std::vector<Vec2d>& p, const std::vector<Vec2d>&
 
 const char* RepackScaleName(RepackOptions::Scale scale) {
   switch (scale) {
-    case RepackOptions::Scale::kCommon: return "common";
-    case RepackOptions::Scale::kTexelDensity: return "texel_density";
+    case RepackOptions::Scale::kCommon:
+      return "common";
+    case RepackOptions::Scale::kTexelDensity:
+      return "texel_density";
   }
   return "unknown";
 }
@@ -238,12 +251,14 @@ StatusOr<Repack> repack_uvs(const PolygonMesh& mesh, const std::vector<Vec2d>& u
   for (std::size_t c = 0; c < corner_uv.size(); ++c) {
     if (corner_uv[c] < 0 || static_cast<std::size_t>(corner_uv[c]) >= uv.size()) {
       return InvalidMesh("repack: face corner " + std::to_string(c) + " has no texture coordinate" +
-                         (corner_uv[c] < 0 ? std::string() : " (index " + std::to_string(corner_uv[c]) +
-                                                                 " of " + std::to_string(uv.size()) + ")"));
+                         (corner_uv[c] < 0 ? std::string()
+                                           : " (index " + std::to_string(corner_uv[c]) + " of " +
+                                                 std::to_string(uv.size()) + ")"));
     }
     const Vec2d& t = uv[corner_uv[c]];
     if (!std::isfinite(t[0]) || !std::isfinite(t[1])) {
-      return InvalidMesh("repack: texture coordinate " + std::to_string(corner_uv[c]) + " is not finite");
+      return InvalidMesh("repack: texture coordinate " + std::to_string(corner_uv[c]) +
+                         " is not finite");
     }
   }
 
@@ -308,7 +323,8 @@ StatusOr<Repack> repack_uvs(const PolygonMesh& mesh, const std::vector<Vec2d>& u
     if (!known.empty()) {
       std::nth_element(known.begin(), known.begin() + known.size() / 2, known.end());
       for (std::size_t u = 0; u < unit_island.size(); ++u) {
-        if (!(islands[unit_island[u]].uv_area > 0 && area3[u] > 0)) factor[u] = known[known.size() / 2];
+        if (!(islands[unit_island[u]].uv_area > 0 && area3[u] > 0))
+          factor[u] = known[known.size() / 2];
       }
     }
   }
@@ -320,20 +336,23 @@ StatusOr<Repack> repack_uvs(const PolygonMesh& mesh, const std::vector<Vec2d>& u
       local.emplace(j, static_cast<int>(charts[u].uv.size()));
       charts[u].uv.push_back({uv[j][0] * factor[u], uv[j][1] * factor[u]});
     }
-    for (const auto& t : island.triangles) charts[u].triangles.push_back({local[t[0]], local[t[1]], local[t[2]]});
+    for (const auto& t : island.triangles)
+      charts[u].triangles.push_back({local[t[0]], local[t[1]], local[t[2]]});
   }
 
   internal::PackSearch search;
   search.retries = kPackRetries;
   search.columns = kPackColumns;
-  StatusOr<internal::PackResult> packed = internal::pack_charts(charts, options.packing, search, progress);
+  StatusOr<internal::PackResult> packed =
+      internal::pack_charts(charts, options.packing, search, progress);
   if (!packed.ok()) return packed.status();
   out.padding = packed->padding;
   out.notes = packed->notes;
 
   // Every island moved by its chart's similarity; the chart's own island takes the packer's UVs.
   std::vector<Similarity> move(unit_island.size());
-  for (std::size_t u = 0; u < unit_island.size(); ++u) move[u] = fit_similarity(charts[u].uv, packed->uv[u]);
+  for (std::size_t u = 0; u < unit_island.size(); ++u)
+    move[u] = fit_similarity(charts[u].uv, packed->uv[u]);
   double area_after = 0;
   for (std::size_t i = 0; i < islands.size(); ++i) {
     const int u = unit_of[i];
@@ -344,18 +363,22 @@ StatusOr<Repack> repack_uvs(const PolygonMesh& mesh, const std::vector<Vec2d>& u
       out.uv[j] = first ? packed->uv[u][k] : move[u].apply(chart_uv);
       const Vec2d back = move[u].undo(out.uv[j]);
       if (move[u].c != 0 || move[u].s != 0) {
-        out.max_shape_error = std::max(out.max_shape_error, std::hypot(back[0] / factor[u] - uv[j][0], back[1] / factor[u] - uv[j][1]));
+        out.max_shape_error =
+            std::max(out.max_shape_error,
+                     std::hypot(back[0] / factor[u] - uv[j][0], back[1] / factor[u] - uv[j][1]));
       }
     }
     if (first) {
-      for (const auto& t : islands[i].triangles) area_after += 0.5 * std::abs(cross(out.uv[t[0]], out.uv[t[1]], out.uv[t[2]]));
+      for (const auto& t : islands[i].triangles)
+        area_after += 0.5 * std::abs(cross(out.uv[t[0]], out.uv[t[1]], out.uv[t[2]]));
     }
   }
   out.packing_efficiency = area_after;
   return out;
 }
 
-Atlas repacked_atlas(const PolygonMesh& mesh, const std::vector<int>& corner_uv, const Repack& repack) {
+Atlas repacked_atlas(const PolygonMesh& mesh, const std::vector<int>& corner_uv,
+                     const Repack& repack) {
   Atlas atlas;
   std::map<std::pair<int, int>, int> wedge;  // (vertex, input UV) -> output UV
   atlas.corner_uv.resize(corner_uv.size());

@@ -36,7 +36,8 @@ StatusOr<nlohmann::json> repack_asset(Asset* asset, const RepackAssetOptions& op
 
 // The repacked primitives (unwrapped_primitives' shape: each vertex with its moved UV, v from the
 // top, triangles listed), from what repack_asset returned for this asset.
-StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset, const nlohmann::json& stats);
+StatusOr<std::vector<UnwrappedPrimitive>> repacked_primitives(const Asset& asset,
+                                                              const nlohmann::json& stats);
 
 // The n of every TEXCOORD_n that some triangle primitive of the asset has, ascending.
 std::vector<int> triangle_texcoord_sets(const Asset& asset);
