@@ -2,6 +2,9 @@
 add_library(unfold_solver
   src/status.cc
   src/metrics/metrics.cc
+  src/metrics/layout_defects.cc
+  src/metrics/uv_overlaps.cc
+  src/metrics/stored_grid.cc
   src/mesh/disc_mesh.cc
   src/structure/conformal_structure.cc
   src/digital/digital_surface.cc
