@@ -15,6 +15,7 @@ add_library(unfold_gltf
   src/read.cc
   src/unwrap.cc
   src/write.cc
+  src/stored_layout.cc
 )
 target_include_directories(unfold_gltf PUBLIC include PRIVATE src ${TINYGLTF_INCLUDE_DIR})
 target_link_libraries(unfold_gltf

@@ -17,3 +17,8 @@ target_include_directories(atlas_gltf_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gl
 target_compile_definitions(atlas_gltf_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
   UNFOLD_GLTF_TEST_DIR="${CMAKE_SOURCE_DIR}/tests/gltf")
+
+# The defects of the layouts in written files (unfold/layout_defects.h): tests/atlas and by hand.
+add_executable(unfold_layout_check layout_check.cc)
+target_link_libraries(unfold_layout_check PRIVATE unfold_gltf unfold_io unfold_solver unfold_warnings)
+

@@ -128,4 +128,16 @@ struct UnwrappedPrimitive {
 StatusOr<std::vector<UnwrappedPrimitive>> unwrapped_primitives(const Asset& asset,
                                                                const nlohmann::json& stats);
 
+// The new UVs of each glTF mesh as stored in `asset` (unwrapped here, or read back from a written
+// file: Draco, normalized-integer and float TEXCOORD accessors decoded as any reader would), for
+// measure_layout_defects (unfold/layout_defects.h). Which primitives and TEXCOORD sets are ours
+// comes from the mesh's extras.unfold; meshes without them are left out. One vertex per stored
+// vertex, the triangles in the file's winding, v measured from the bottom as in the atlas.
+struct StoredLayout {
+  int mesh = 0;
+  PolygonMesh mesh_data;
+  std::vector<Vec2d> uv;
+};
+StatusOr<std::vector<StoredLayout>> stored_layouts(const Asset& asset);
+
 }  // namespace unfold::gltf
