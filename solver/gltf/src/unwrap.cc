@@ -16,13 +16,11 @@
 #include "unfold/atlas.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
+#include "unfold/layout_defects.h"
 #include "unfold/metrics.h"
 
 namespace unfold::gltf {
 namespace {
-
-// The coordinate error of UVs written as 32-bit floats in [0,1] (compute_metrics).
-constexpr double kFloatUvRounding = 0x1p-24;
 
 using Json = nlohmann::json;
 
@@ -97,7 +95,8 @@ struct Surface {
   Parameterization result;
   std::optional<Atlas> atlas;                    // set when the surface is not a disc
   std::vector<Vec2d> texcoord;                   // per UV: in [0,1]^2, v from the top
-  std::vector<Vec2d> written_uv;                 // atlas: the UVs as written (float), v up
+  std::vector<Vec2d> written_uv;                 // disc: the UVs as written (float), v up
+  int quantization_fixes = 0;                    // disc: corners round_to_stored_grid moved
   std::vector<std::vector<int>> corner_uv;       // per member, per input corner: index into texcoord
 };
 
@@ -147,15 +146,10 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
     const Atlas& a = *out->atlas;
     out->result.summary = a.summary;
     out->result.metrics = a.metrics;
-    // The stats describe the UVs as written: 32-bit floats (a needle triangle can flip there).
+    // The atlas's UVs lie on the stored grid (round_to_stored_grid): as 32-bit floats, v from
+    // the top, they are exactly the UVs its stats were measured on.
     out->texcoord.resize(a.uv.size());
-    out->written_uv.resize(a.uv.size());
-    for (std::size_t i = 0; i < a.uv.size(); ++i) {
-      out->texcoord[i] = {static_cast<float>(a.uv[i][0]), static_cast<float>(1.0 - a.uv[i][1])};
-      out->written_uv[i] = {out->texcoord[i][0], 1.0 - out->texcoord[i][1]};
-    }
-    out->atlas->metrics = compute_metrics(split_mesh(out->mesh, a), out->written_uv, kFloatUvRounding);
-    out->result.metrics = out->atlas->metrics;
+    for (std::size_t i = 0; i < a.uv.size(); ++i) out->texcoord[i] = {a.uv[i][0], 1.0 - a.uv[i][1]};
     std::vector<int> any_uv(out->mesh.num_vertices(), -1);
     for (std::size_t i = 0; i < a.uv.size(); ++i)
       if (any_uv[a.uv_vertex[i]] < 0) any_uv[a.uv_vertex[i]] = static_cast<int>(i);
@@ -194,11 +188,18 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
   }
   const double extent = std::max(hi[0] - lo[0], hi[1] - lo[1]);
   const double scale = extent > 0 ? 1.0 / extent : 1.0;
-  out->texcoord.resize(uv.size(), Vec2d{0, 0});
+  // In [0,1]^2, rounded to the stored grid, and the metrics measured there: the float UVs of the
+  // file (the solver's own metrics describe its doubles, where a sliver may turn the other way).
+  std::vector<Vec2d> stored(uv.size(), Vec2d{0, 0});
   for (std::size_t v = 0; v < uv.size(); ++v) {
     if (!std::isfinite(uv[v][0]) || !std::isfinite(uv[v][1])) continue;  // isolated
-    out->texcoord[v] = {(uv[v][0] - lo[0]) * scale, 1.0 - (uv[v][1] - lo[1]) * scale};
+    stored[v] = {(uv[v][0] - lo[0]) * scale, (uv[v][1] - lo[1]) * scale};
   }
+  out->quantization_fixes = round_to_stored_grid(out->mesh, &stored);
+  out->result.metrics = metrics_as_stored(out->mesh, stored);
+  out->written_uv = stored;
+  out->texcoord.resize(uv.size());
+  for (std::size_t v = 0; v < uv.size(); ++v) out->texcoord[v] = {stored[v][0], 1.0 - stored[v][1]};
   out->corner_uv.resize(members.size());
   for (std::size_t k = 0; k < members.size(); ++k) {
     out->corner_uv[k].resize(members[k]->corners.size());
@@ -397,6 +398,8 @@ Json aggregate(const std::vector<Json>& parts) {
   }
   sum("flipped_faces");
   sum("overlapping_faces");
+  sum("quantization_fixes");
+  sum("input_inconsistent_winding_faces");
   sum("iterations");
   sum("unknowns");
   for (const char* k : {"angle_error_mean_rad", "area_ratio_mean", "length_ratio_mean", "qc_mean"}) {
@@ -577,6 +580,7 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
       }
       mesh_parts.push_back(surface.atlas ? atlas_stats_to_json(*surface.atlas)
                                          : stats_to_json(surface.result));
+      if (!surface.atlas) mesh_parts.back()["quantization_fixes"] = surface.quantization_fixes;
       for (std::size_t k = 0; k < groups[g].size(); ++k) {
         const TrianglePrim& tp = *groups[g][k];
         int from0 = -1;
@@ -597,11 +601,11 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
             if (face < 0) continue;
             sub.add_face({a.corner_uv[3 * face], a.corner_uv[3 * face + 1], a.corner_uv[3 * face + 2]});
           }
-          part.metrics = compute_metrics(sub, surface.written_uv, kFloatUvRounding);
+          part.metrics = metrics_as_stored(sub, a.uv);
         } else {
           sub.positions = surface.mesh.positions;
           for (const auto& f : surface.faces[k]) sub.add_face({f[0], f[1], f[2]});
-          part.metrics = compute_metrics(sub, surface.result.uv);
+          part.metrics = metrics_as_stored(sub, surface.written_uv);
         }
         Json& pj = prim_json[slot_of[tp.index]];
         pj["status"] = "parameterized";

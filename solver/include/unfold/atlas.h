@@ -79,11 +79,18 @@ struct Atlas {
   std::vector<char> face_reversed;
   int charts = 0;
   std::vector<ChartStats> chart_stats;
-  // The whole result: metrics of the split mesh (all charts together, UVs as packed) and a
-  // merged summary (iterations and times summed; termination, algorithm ... "mixed" unless all
-  // charts agree).
+  // The whole result: metrics of the split mesh (all charts together, UVs as stored: uv lies on
+  // the 2^-24 grid that float32, glTF's 1 - v and OBJ's decimals hold exactly; flipped_faces and
+  // overlapping_faces from measure_layout_defects, unfold/layout_defects.h) and a merged summary
+  // (iterations and times summed; termination, algorithm ... "mixed" unless all charts agree).
   Summary summary;
   Metrics metrics;
+  // Input faces wound against their surface neighbours (measure_layout_defects on the input's
+  // winding): the repair reversed them, and their texels continue their neighbours'. A writer
+  // that keeps the input's winding (glTF) stores their UVs turning the other way round.
+  int input_inconsistent_winding_faces = 0;
+  // Faces that rounding to the 2^-24 grid would have flipped or collapsed, nudged back.
+  int quantization_fixes = 0;
   double seam_length_ratio = 0;   // 3D length of seam edges / 3D length of all edges
   double packing_efficiency = 0;  // UV area of all charts / area of [0,1]^2
   std::vector<std::string> repairs;  // what the topology repair changed, one line each

@@ -26,6 +26,7 @@
 #include "digital/surfel_normals.h"
 #include "trace.h"
 #include "unfold/digital.h"
+#include "unfold/layout_defects.h"
 
 namespace unfold {
 
@@ -276,6 +277,34 @@ void wedge_uvs(const PolygonMesh& mesh, const RepairedMesh& r, const std::vector
       break;
     }
   }
+}
+
+// The UVs as the writers store them (round_to_stored_grid), and the defects measured on them as the
+// files hold them: every face the writers write (the ones the repair dropped too, with the UVs
+// wedge_uvs gave them), wound as OBJ and PLY wind them (reversed faces reversed). The distortion
+// metrics stay those of the split mesh. The input's winding is measured as well: faces wound
+// against their neighbours (not whole components the repair turned outward).
+void measure_as_stored(const PolygonMesh& mesh, Atlas* atlas_out) {
+  Atlas& atlas = *atlas_out;
+  auto written = [&](bool reversed_as_repaired) {
+    PolygonMesh out;
+    out.positions.resize(atlas.uv.size());
+    for (std::size_t i = 0; i < atlas.uv.size(); ++i) out.positions[i] = mesh.positions[atlas.uv_vertex[i]];
+    std::vector<int> face;
+    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+      face.assign(atlas.corner_uv.begin() + mesh.face_offsets[f], atlas.corner_uv.begin() + mesh.face_offsets[f + 1]);
+      if (reversed_as_repaired && atlas.face_reversed[f]) std::reverse(face.begin(), face.end());
+      out.add_face(face);
+    }
+    return out;
+  };
+  const PolygonMesh as_written = written(true);
+  atlas.quantization_fixes = round_to_stored_grid(as_written, &atlas.uv);
+  atlas.metrics = compute_metrics(split_mesh(mesh, atlas), atlas.uv);
+  const LayoutDefects defects = measure_layout_defects(as_written, atlas.uv);
+  atlas.metrics.flipped_faces = defects.flipped_faces;
+  atlas.metrics.overlapping_faces = defects.overlapping_faces;
+  atlas.input_inconsistent_winding_faces = measure_layout_defects(written(false), atlas.uv).inconsistent_winding_faces;
 }
 
 // Seams: edges whose two faces lie in different charts, or cut within one, by 3D length.
@@ -658,7 +687,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   for (const auto& n : packed->notes) summary.notes.push_back(n);
   if (progress && !progress({Stage::kMetrics, summary.iterations, summary.final_energy.total}))
     return Cancelled("cancelled");
-  atlas.metrics = compute_metrics(split_mesh(mesh, atlas), atlas.uv);
+  measure_as_stored(mesh, &atlas);
   summary.time_ms["metrics"] = ms_since(t);
   summary.time_ms["total"] = ms_since(t_start);
   return atlas;
