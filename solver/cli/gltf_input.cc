@@ -45,7 +45,11 @@ class GltfInput : public InputKind {
     gltf::WriteOptions write;
     write.embed = args.embed;
     if (args.draco) write.draco = *args.draco ? gltf::DracoOutput::kOn : gltf::DracoOutput::kOff;
-    return gltf::write_asset(*asset_, *args.output, write);
+    // The stats printed are the written file's (its Draco texture coordinates decoded).
+    gltf::WriteReport report;
+    if (Status s = gltf::write_asset(*asset_, *args.output, write, &report); !s.ok()) return s;
+    gltf::restate_written_stats(report, &stats_);
+    return Status::Ok();
   }
 
   // The parameterized primitives as one mesh with a UV per vertex (v up), as the service's OBJ

@@ -260,8 +260,23 @@ bool decode_draco_bytes(const std::vector<uint8_t>& bytes, int* num_points, int*
   return true;
 }
 
+void DracoGrid::include(const double* p, int dims) {
+  // The box as origin + range (a cube: Draco's explicit range is one number for all components).
+  float hi[3];
+  for (int d = 0; d < dims; ++d) hi[d] = set ? origin[d] + range : static_cast<float>(p[d]);
+  for (int d = 0; d < dims; ++d) {
+    const float lo = set ? std::min(origin[d], static_cast<float>(p[d])) : static_cast<float>(p[d]);
+    hi[d] = std::max(hi[d], static_cast<float>(p[d]));
+    origin[d] = lo;
+  }
+  range = 0;
+  for (int d = 0; d < dims; ++d) range = std::max(range, hi[d] - origin[d]);
+  set = true;
+}
+
 Status encode_draco_primitive(const tinygltf::Model& model, const tinygltf::Primitive& prim,
-                              const DracoBits& bits, const std::string& what, DracoEncoded* out) {
+                              const DracoBits& bits, const DracoGrids& grids, const std::string& what,
+                              DracoEncoded* out) {
   AccessorData indices;
   if (Status s = read_accessor(model, prim.indices, what + " indices", &indices); !s.ok()) return s;
   auto pos_it = prim.attributes.find("POSITION");
@@ -306,8 +321,18 @@ Status encode_draco_primitive(const tinygltf::Model& model, const tinygltf::Prim
   }
 
   draco::Encoder encoder;
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, bits.position);
-  encoder.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, bits.texcoord);
+  if (grids.position.set) {
+    encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::POSITION, bits.position, 3,
+                                             grids.position.origin, grids.position.range);
+  } else {
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, bits.position);
+  }
+  if (grids.texcoord.set) {
+    encoder.SetAttributeExplicitQuantization(draco::GeometryAttribute::TEX_COORD, bits.texcoord, 2,
+                                             grids.texcoord.origin, grids.texcoord.range);
+  } else {
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::TEX_COORD, bits.texcoord);
+  }
   encoder.SetAttributeQuantization(draco::GeometryAttribute::NORMAL, bits.normal);
   encoder.SetAttributeQuantization(draco::GeometryAttribute::COLOR, bits.color);
   encoder.SetAttributeQuantization(draco::GeometryAttribute::GENERIC, bits.generic);

@@ -21,6 +21,19 @@ struct DracoBits {
   int position = 16, texcoord = 14, normal = 10, color = 10, generic = 12;
 };
 
+// A quantization grid shared by several primitives (Draco's own is each attribute's bounding
+// box): vertices that two primitives of a glTF mesh share decode to the same values in both.
+struct DracoGrid {
+  bool set = false;
+  float origin[3] = {0, 0, 0};
+  float range = 0;
+  // Grows the box to hold `dims` components at p.
+  void include(const double* p, int dims);
+};
+struct DracoGrids {
+  DracoGrid position, texcoord;
+};
+
 // One Draco-compressed primitive: the bytes for a new buffer view, the attribute name -> Draco
 // unique id map of the extension JSON, and the decoded counts for the accessors.
 struct DracoEncoded {
@@ -32,8 +45,10 @@ struct DracoEncoded {
 
 // Encodes an indexed TRIANGLES primitive (no morph targets). The result is decoded again to
 // check it and to learn the counts (the encoder may reorder or split points).
+// grids: POSITION and TEXCOORD_n on these grids instead of their own boxes (when set).
 Status encode_draco_primitive(const tinygltf::Model& model, const tinygltf::Primitive& primitive,
-                              const DracoBits& bits, const std::string& what, DracoEncoded* out);
+                              const DracoBits& bits, const DracoGrids& grids, const std::string& what,
+                              DracoEncoded* out);
 
 // Decodes Draco bytes into a triangle soup, for tests and verification: positions (xyz) and
 // the named attribute's float values by glTF attribute name. Returns false on failure.

@@ -659,6 +659,31 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
 
 namespace unfold::gltf {
 
+void restate_written_stats(const WriteReport& report, Json* stats) {
+  if (!stats->contains("meshes") || !(*stats)["meshes"].is_array()) return;
+  long long flipped = 0, overlapping = 0, fixes = 0;
+  bool any = false;
+  for (Json& mj : (*stats)["meshes"]) {
+    if (!mj.contains("stats")) continue;
+    Json& ms = mj["stats"];
+    auto it = report.meshes.find(mj.value("mesh", -1));
+    if (it != report.meshes.end()) {
+      ms["flipped_faces"] = it->second.flipped_faces;
+      ms["overlapping_faces"] = it->second.overlapping_faces;
+      ms["quantization_fixes"] = ms.value("quantization_fixes", 0) + it->second.quantization_fixes;
+      if (it->second.draco_texcoord_bits > 0) ms["draco_texcoord_bits"] = it->second.draco_texcoord_bits;
+    }
+    any = true;
+    flipped += ms.value("flipped_faces", 0);
+    overlapping += ms.value("overlapping_faces", 0);
+    fixes += ms.value("quantization_fixes", 0);
+  }
+  if (!any) return;
+  (*stats)["flipped_faces"] = flipped;
+  (*stats)["overlapping_faces"] = overlapping;
+  (*stats)["quantization_fixes"] = fixes;
+}
+
 StatusOr<std::vector<UnwrappedPrimitive>> unwrapped_primitives(const Asset& asset,
                                                                const Json& stats) {
   const tinygltf::Model& model = asset.impl().model;

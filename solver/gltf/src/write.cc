@@ -4,6 +4,7 @@
 // images beside it, or data URIs with `embed`). tinygltf only turns the model into JSON text;
 // buffers, images, the Draco extension JSON and the mesh extras are handled here.
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +13,7 @@
 
 #include "draco_codec.h"
 #include "model.h"
+#include "unfold/layout_defects.h"
 
 namespace unfold::gltf {
 namespace {
@@ -55,7 +57,10 @@ struct DracoPrimitive {
   std::map<std::string, int> ids;
 };
 
-Status encode_draco(tinygltf::Model* model, const WriteOptions& options,
+// Per glTF mesh: the texcoord quantization bits its Draco primitives use, where not the options'.
+using TexcoordBits = std::map<int, int>;
+
+Status encode_draco(tinygltf::Model* model, const WriteOptions& options, const TexcoordBits& texcoord_bits,
                     std::map<std::pair<int, int>, DracoPrimitive>* out) {
   DracoBits bits;
   bits.position = options.draco_position_bits;
@@ -63,16 +68,40 @@ Status encode_draco(tinygltf::Model* model, const WriteOptions& options,
   bits.normal = options.draco_normal_bits;
   bits.color = options.draco_color_bits;
   bits.generic = options.draco_generic_bits;
+  auto compressed = [&](const tinygltf::Primitive& prim) {
+    return prim.mode == TINYGLTF_MODE_TRIANGLES && prim.indices >= 0 && prim.targets.empty() &&
+           prim.attributes.count("POSITION") && model->accessors[prim.indices].count >= 3;
+  };
   for (int m = 0; m < int(model->meshes.size()); ++m) {
+    // One grid for all primitives of the mesh: a seam between two primitives that a chart
+    // crosses stays closed in the decoded file.
+    DracoGrids grids;
+    for (const tinygltf::Primitive& prim : model->meshes[m].primitives) {
+      if (!compressed(prim)) continue;
+      for (const auto& [name, accessor] : prim.attributes) {
+        const bool position = name == "POSITION", texcoord = name.rfind("TEXCOORD_", 0) == 0;
+        if (!position && !texcoord) continue;
+        AccessorData data;
+        if (Status s = read_accessor(*model, accessor, "mesh " + std::to_string(m) + " " + name, &data); !s.ok()) return s;
+        DracoGrid& grid = position ? grids.position : grids.texcoord;
+        double v[3];
+        for (int i = 0; i < data.count; ++i) {
+          for (int c = 0; c < data.components && c < 3; ++c) v[c] = data.get(i, c);
+          grid.include(v, position ? 3 : 2);
+        }
+      }
+    }
+    for (DracoGrid* g : {&grids.position, &grids.texcoord})
+      if (!(g->range > 0) || !std::isfinite(g->range)) g->set = false;  // Draco's own then
+      else g->range *= 1 + 0x1p-20f;  // the largest value inside the float range
     for (int p = 0; p < int(model->meshes[m].primitives.size()); ++p) {
       tinygltf::Primitive& prim = model->meshes[m].primitives[p];
-      if (prim.mode != TINYGLTF_MODE_TRIANGLES || prim.indices < 0 || !prim.targets.empty() ||
-          !prim.attributes.count("POSITION") || model->accessors[prim.indices].count < 3) {
-        continue;  // stays uncompressed
-      }
+      if (!compressed(prim)) continue;  // stays uncompressed
+      auto raised = texcoord_bits.find(m);
+      bits.texcoord = raised != texcoord_bits.end() ? raised->second : options.draco_texcoord_bits;
       DracoEncoded enc;
       const std::string what = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
-      if (Status s = encode_draco_primitive(*model, prim, bits, what, &enc); !s.ok()) return s;
+      if (Status s = encode_draco_primitive(*model, prim, bits, grids, what, &enc); !s.ok()) return s;
       const int view = add_buffer_view(model, std::move(enc.bytes));
       for (auto& [name, accessor] : prim.attributes) {
         tinygltf::Accessor a = model->accessors[accessor];
@@ -266,8 +295,15 @@ struct Serialized {
   std::vector<std::pair<fs::path, const std::vector<uint8_t>*>> image_files;
 };
 
+// The per-mesh choices of checked_plan(): texcoord bits and the stats text for extras.unfold.
+struct WritePlan {
+  TexcoordBits texcoord_bits;
+  std::map<int, std::string> mesh_extras;  // replaces Asset::Impl::mesh_extras[m]
+};
+
 Status serialize(const Asset& asset, bool glb, bool embed, const std::string& stem,
-                 const std::string& what, const WriteOptions& options, Serialized* out) {
+                 const std::string& what, const WriteOptions& options, const WritePlan& plan,
+                 Serialized* out) {
   const Asset::Impl& impl = asset.impl();
   tinygltf::Model model = impl.model;
 
@@ -275,7 +311,7 @@ Status serialize(const Asset& asset, bool glb, bool embed, const std::string& st
                      (options.draco == DracoOutput::kAuto && impl.had_draco);
   std::map<std::pair<int, int>, DracoPrimitive> draco_prims;
   if (draco) {
-    if (Status s = encode_draco(&model, options, &draco_prims); !s.ok()) return s;
+    if (Status s = encode_draco(&model, options, plan.texcoord_bits, &draco_prims); !s.ok()) return s;
   }
   drop_orphaned_accessors(&model, impl.mesh_accessor);
 
@@ -334,7 +370,9 @@ Status serialize(const Asset& asset, bool glb, bool embed, const std::string& st
     if (impl.mesh_extras[m].empty()) continue;
     Json& mesh = doc["meshes"][m];
     if (!mesh.contains("extras")) mesh["extras"] = Json::object();
-    if (mesh["extras"].is_object()) mesh["extras"]["unfold"] = Json::parse(impl.mesh_extras[m]);
+    auto planned = plan.mesh_extras.find(static_cast<int>(m));
+    if (mesh["extras"].is_object())
+      mesh["extras"]["unfold"] = Json::parse(planned != plan.mesh_extras.end() ? planned->second : impl.mesh_extras[m]);
   }
   std::string json = doc.dump(glb ? -1 : 2, ' ', false, Json::error_handler_t::replace);
 
@@ -362,9 +400,70 @@ Status serialize(const Asset& asset, bool glb, bool embed, const std::string& st
   return Status::Ok();
 }
 
+// Draco quantizes texture coordinates to a grid of 2^bits steps: a sliver thinner than a step
+// flips, a corner nearer than a step to another triangle lands inside it. The asset is encoded,
+// decoded as a reader would, and measured (stored_layouts, measure_layout_defects) against its
+// float UVs; a mesh whose decoded layout has more flipped or overlapping faces gets 2 more bits,
+// up to 30 (Draco's limit), and the faces so fixed are counted. The stats in extras.unfold then
+// describe the decoded UVs. Without Draco the float UVs are what the file holds: nothing to do.
+constexpr int kMaxDracoBits = 30;
+
+StatusOr<WritePlan> checked_plan(const Asset& asset, const WriteOptions& options, WriteReport* report) {
+  WritePlan plan;
+  const Asset::Impl& impl = asset.impl();
+  StatusOr<std::vector<StoredLayout>> stored = stored_layouts(asset);
+  if (!stored.ok()) return stored.status();
+  std::map<int, LayoutDefects> as_float;
+  for (const StoredLayout& l : *stored) as_float[l.mesh] = measure_layout_defects(l.mesh_data, l.uv);
+  std::map<int, LayoutDefects> as_written = as_float;
+  std::map<int, int> fixes;
+  const bool draco = options.draco == DracoOutput::kOn || (options.draco == DracoOutput::kAuto && impl.had_draco);
+  while (draco && !as_float.empty()) {
+    Serialized trial;
+    if (Status s = serialize(asset, true, true, "check", "Draco check", options, plan, &trial); !s.ok()) return s;
+    StatusOr<Asset> back = read_asset_from_memory(trial.main, std::string());
+    if (!back.ok()) return back.status();
+    StatusOr<std::vector<StoredLayout>> decoded = stored_layouts(*back);
+    if (!decoded.ok()) return decoded.status();
+    bool raised = false;
+    for (const StoredLayout& l : *decoded) {
+      const LayoutDefects d = measure_layout_defects(l.mesh_data, l.uv);
+      as_written[l.mesh] = d;
+      const LayoutDefects& f = as_float[l.mesh];
+      const int worse = std::max(0, d.flipped_faces - f.flipped_faces) + std::max(0, d.overlapping_faces - f.overlapping_faces);
+      int& bits = plan.texcoord_bits.emplace(l.mesh, options.draco_texcoord_bits).first->second;
+      if (worse > 0 && bits < kMaxDracoBits) {
+        bits = std::min(kMaxDracoBits, bits + 2);
+        fixes[l.mesh] += worse;
+        raised = true;
+      }
+    }
+    if (!raised) break;
+  }
+  for (const auto& [m, d] : as_written) {
+    Json extras = Json::parse(impl.mesh_extras[m], nullptr, false);
+    if (!extras.is_object() || !extras.contains("stats")) continue;
+    Json& stats = extras["stats"];
+    stats["flipped_faces"] = d.flipped_faces;
+    stats["overlapping_faces"] = d.overlapping_faces;
+    stats["quantization_fixes"] = stats.value("quantization_fixes", 0) + fixes[m];
+    MeshWriteReport r;
+    r.flipped_faces = d.flipped_faces;
+    r.overlapping_faces = d.overlapping_faces;
+    r.quantization_fixes = fixes[m];
+    if (draco) {
+      r.draco_texcoord_bits = plan.texcoord_bits.count(m) ? plan.texcoord_bits.at(m) : options.draco_texcoord_bits;
+      stats["draco_texcoord_bits"] = r.draco_texcoord_bits;
+    }
+    if (report) report->meshes[m] = r;
+    plan.mesh_extras[m] = extras.dump(-1, ' ', false, Json::error_handler_t::replace);
+  }
+  return plan;
+}
+
 }  // namespace
 
-Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options) {
+Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options, WriteReport* report) {
   std::string ext = fs::path(path).extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -372,9 +471,11 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
     return InvalidArgument("'" + path + "': expected a .gltf or .glb file name");
   }
   const bool glb = ext == ".glb";
+  StatusOr<WritePlan> plan = checked_plan(asset, options, report);
+  if (!plan.ok()) return plan.status();
   Serialized out;
   if (Status s = serialize(asset, glb, options.embed, fs::path(path).stem().string(),
-                           "'" + path + "'", options, &out);
+                           "'" + path + "'", options, *plan, &out);
       !s.ok()) {
     return s;
   }
@@ -401,9 +502,11 @@ Status write_asset(const Asset& asset, const std::string& path, const WriteOptio
 }
 
 StatusOr<std::string> write_asset_to_memory(const Asset& asset, bool glb,
-                                            const WriteOptions& options) {
+                                            const WriteOptions& options, WriteReport* report) {
+  StatusOr<WritePlan> plan = checked_plan(asset, options, report);
+  if (!plan.ok()) return plan.status();
   Serialized out;
-  if (Status s = serialize(asset, glb, /*embed=*/true, "asset", glb ? "GLB" : "glTF", options,
+  if (Status s = serialize(asset, glb, /*embed=*/true, "asset", glb ? "GLB" : "glTF", options, *plan,
                            &out);
       !s.ok()) {
     return s;

@@ -101,19 +101,42 @@ struct WriteOptions {
   bool embed = false;  // .gltf only: buffer and images as data URIs instead of files beside it
   DracoOutput draco = DracoOutput::kAuto;
   int draco_position_bits = 16;
-  int draco_texcoord_bits = 14;  // 12+ keeps the stats on the decoded result
+  int draco_texcoord_bits = 14;  // raised per mesh where the decoded UVs would flip or overlap
   int draco_normal_bits = 10;
   int draco_color_bits = 10;
   int draco_generic_bits = 12;
 };
 
+// What the written file holds, per unwrapped glTF mesh, measured on its UVs as decoded
+// (measure_layout_defects); the same numbers go into the mesh's extras.unfold.stats.
+struct MeshWriteReport {
+  int flipped_faces = 0;
+  int overlapping_faces = 0;
+  // Faces that Draco's quantization flipped or pushed into another triangle at fewer bits, fixed
+  // by raising the mesh's texcoord bits.
+  int quantization_fixes = 0;
+  int draco_texcoord_bits = 0;  // the bits used (0: not Draco-compressed)
+};
+struct WriteReport {
+  std::map<int, MeshWriteReport> meshes;  // by glTF mesh index
+};
+
 // Writes `asset` as .glb (one buffer, images moved into it) or .gltf (the buffer as
-// <name>.bin beside it and external images copied beside it, or everything embedded).
-Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options = {});
+// <name>.bin beside it and external images copied beside it, or everything embedded). With
+// Draco, each unwrapped mesh's texcoord bits are raised from options.draco_texcoord_bits until
+// the decoded UVs have no more flipped or overlapping faces than the float ones (at most 30).
+Status write_asset(const Asset& asset, const std::string& path, const WriteOptions& options = {},
+                   WriteReport* report = nullptr);
 // The same in memory: GLB bytes (glb), else one self-contained .gltf (buffer and images as data
 // URIs whatever options.embed says).
 StatusOr<std::string> write_asset_to_memory(const Asset& asset, bool glb,
-                                            const WriteOptions& options = {});
+                                            const WriteOptions& options = {},
+                                            WriteReport* report = nullptr);
+
+// The stats document of unwrap_asset with the written file's numbers: each unwrapped mesh's
+// flipped_faces, overlapping_faces, quantization_fixes (added) and draco_texcoord_bits from
+// `report`, and the top level's sums over the meshes.
+void restate_written_stats(const WriteReport& report, nlohmann::json* stats);
 
 // The triangles unwrap_asset parameterized, one entry per parameterized primitive, in the
 // mesh's own coordinates (node transforms not applied), each vertex with its new UV (seams
