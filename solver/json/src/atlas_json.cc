@@ -100,7 +100,8 @@ Json atlas_options_to_json(const AtlasOptions& a) {
 
 const std::vector<std::string>& atlas_stats_keys() {
   static const std::vector<std::string> keys = {"charts", "seam_length_ratio", "packing_efficiency", "repairs",
-                                                "chart_stats"};
+                                                "chart_stats", "input_inconsistent_winding_faces",
+                                                "quantization_fixes"};
   return keys;
 }
 
@@ -113,6 +114,8 @@ Json atlas_stats_to_json(const Atlas& atlas) {
   doc["seam_length_ratio"] = number(atlas.seam_length_ratio);
   doc["packing_efficiency"] = number(atlas.packing_efficiency);
   doc["repairs"] = atlas.repairs;
+  doc["input_inconsistent_winding_faces"] = atlas.input_inconsistent_winding_faces;
+  doc["quantization_fixes"] = atlas.quantization_fixes;
   Json charts = Json::array();
   for (std::size_t i = 0; i < atlas.chart_stats.size(); ++i) {
     const ChartStats& c = atlas.chart_stats[i];
