@@ -160,6 +160,32 @@ TEST(LayoutDefects, DoubleSidedCopyWithTheSameUvsIsOneUseOfItsTexels) {
   EXPECT_EQ(d.inconsistent_winding_faces, 2);
 }
 
+TEST(RoundToStoredGrid, NudgesASliverTheGridWouldCollapse) {
+  Layout l;
+  // 1e-8 high: every corner rounds onto v = 0.25 (the grid is 2^-24, 6e-8).
+  l.mesh.add_face({l.vertex({0, 0, 0}, {0.25, 0.25}), l.vertex({1, 0, 0}, {0.75, 0.25}),
+                   l.vertex({0.5, 1e-3, 0}, {0.5, 0.25 + 1e-8})});
+  ASSERT_EQ(measure_layout_defects(l.mesh, l.uv).flipped_faces, 0);
+  std::vector<Vec2d> stored = l.uv;
+  EXPECT_EQ(round_to_stored_grid(l.mesh, &stored), 1);
+  EXPECT_EQ(measure_layout_defects(l.mesh, stored).flipped_faces, 0);
+  for (const Vec2d& p : stored)
+    for (double x : p) EXPECT_EQ(x, std::ldexp(std::nearbyint(std::ldexp(x, 24)), -24)) << "off the grid";
+}
+
+TEST(RoundToStoredGrid, MovesATJunctionCornerOffTheEdgeItTouches) {
+  Layout l;
+  l.mesh.add_face({l.vertex({0, 0, 0}, {0, 0}), l.vertex({1, 0, 0}, {0.5, 0}), l.vertex({0, 1, 0}, {0, 0.5})});
+  // Its corner 1e-9 inside the first triangle's long edge (x + y = 0.5).
+  l.mesh.add_face({l.vertex({0.5, 0.5, 0}, {0.25, 0.25 - 1e-9}), l.vertex({1, 1, 0}, {0.6, 0.3}),
+                   l.vertex({0.6, 1.2, 0}, {0.3, 0.6})});
+  ASSERT_EQ(measure_layout_defects(l.mesh, l.uv).overlapping_faces, 2);
+  std::vector<Vec2d> stored = l.uv;
+  EXPECT_GE(round_to_stored_grid(l.mesh, &stored), 1);
+  EXPECT_EQ(measure_layout_defects(l.mesh, stored).overlapping_faces, 0);
+  EXPECT_GE((stored[3][0] + stored[3][1] - 0.5) / std::sqrt(2.0), std::ldexp(1.0, -20));
+}
+
 TEST(Orient2d, ExactOnNearlyCollinearDoubles) {
   // Shewchuk's example: points 0.5 + k ulp against (12, 12) and (24, 24). With coordinates scaled
   // by 2^53 every value is an integer and the determinant is exact in 128 bits.
