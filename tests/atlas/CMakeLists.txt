@@ -22,3 +22,11 @@ target_compile_definitions(atlas_gltf_test PRIVATE
 add_executable(unfold_layout_check layout_check.cc)
 target_link_libraries(unfold_layout_check PRIVATE unfold_gltf unfold_io unfold_solver unfold_warnings)
 
+# Flips and overlaps counted on the files the CLI writes (every atlas mesh and glTF sample, OBJ,
+# PLY, GLB with and without Draco), and the stats against them.
+unfold_add_test(written_files_test SOURCES written_files_test.cc LIBS unfold_gltf unfold_io unfold_solver)
+target_include_directories(written_files_test PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+if(UNFOLD_SANITIZE)
+  target_compile_definitions(written_files_test PRIVATE UNFOLD_SANITIZE_BUILD)
+endif()
+add_dependencies(written_files_test unfold)
