@@ -674,7 +674,8 @@ TEST(AtlasCharts, PlateWithAHoleIsOneChart) {
   EXPECT_EQ(a->charts, 1);
   ASSERT_EQ(a->chart_stats.size(), 1u);
   EXPECT_EQ(a->chart_stats[0].summary.algorithm, "projection");
-  EXPECT_LT(a->metrics.angle_error_max_rad, 1e-9);
+  // Exact but for the stored grid (UVs rounded to 2^-24: 2.3e-7 rad on these triangles).
+  EXPECT_LT(a->metrics.angle_error_max_rad, 1e-6);
   // The cut: some vertex has two UVs, at the same place (float rounding aside).
   std::map<int, std::vector<Vec2d>> copies;
   for (std::size_t i = 0; i < a->uv.size(); ++i) copies[a->uv_vertex[i]].push_back(a->uv[i]);

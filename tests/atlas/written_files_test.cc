@@ -1,6 +1,7 @@
 // Flips and overlaps counted on the files the tool writes (issue 20, item 1): the CLI runs on
 // every corpus mesh of the atlas folders (closed/, multi_component/, boundary_multi/, quad/,
-// bad/) and every glTF sample, writes .obj and .ply (meshes) or .glb without and with Draco
+// bad/), every voxel model and every glTF sample, writes .obj and .ply (meshes, voxels) or .glb
+// without and with Draco
 // (glTF), and the file is read back as a reader would (written_layout.h: OBJ vt, PLY float,
 // glTF float or Draco-decoded TEXCOORD) and measured with measure_layout_defects. Every file
 // must have no flipped and no overlapping face, and the stats the CLI printed must be those of
@@ -57,6 +58,11 @@ std::vector<Case> cases() {
       if (!small_enough(rel)) continue;
       for (const char* ext : {".obj", ".ply"}) out.push_back({rel, ext, ""});
     }
+  for (const std::string& f : corpus::files("voxel", {".vox", ".vol"})) {
+    const std::string rel = "voxel/" + f;
+    if (!small_enough(rel)) continue;
+    for (const char* ext : {".obj", ".ply"}) out.push_back({rel, ext, ""});
+  }
   for (const std::string& f : corpus::files("gltf", {".glb", ".gltf"}, true)) {
     const std::string rel = "gltf/" + f;
     if (!small_enough(rel)) continue;

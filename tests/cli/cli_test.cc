@@ -255,7 +255,8 @@ std::string check_stats(const std::string& text) {
   // An atlas (any surface that is not a disc) adds its own keys to the core's.
   std::set<std::string> expected = kStatsKeys;
   if (j.contains("charts")) {
-    expected.insert({"charts", "seam_length_ratio", "packing_efficiency", "repairs", "chart_stats"});
+    expected.insert({"charts", "seam_length_ratio", "packing_efficiency", "repairs", "chart_stats",
+                     "input_inconsistent_winding_faces", "quantization_fixes"});
   }
   if (keys_of(j) != expected) return "stats keys differ: " + j.dump();
   if (!j["energy"].is_object() || keys_of(j["energy"]) != kEnergyKeys) {
