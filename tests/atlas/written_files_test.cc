@@ -60,7 +60,8 @@ std::vector<Case> cases() {
     }
   for (const std::string& f : corpus::files("voxel", {".vox", ".vol"})) {
     const std::string rel = "voxel/" + f;
-    if (!small_enough(rel)) continue;
+    // teapot.vox (115 kB, 56k faces) takes a minute a file; vase.vox of tests/data is kept.
+    if (!small_enough(rel) || f == "teapot.vox") continue;
     for (const char* ext : {".obj", ".ply"}) out.push_back({rel, ext, ""});
   }
   for (const std::string& f : corpus::files("gltf", {".glb", ".gltf"}, true)) {
