@@ -100,7 +100,9 @@ Json atlas_options_to_json(const AtlasOptions& a) {
 
 const std::vector<std::string>& atlas_stats_keys() {
   static const std::vector<std::string> keys = {"charts", "seam_length_ratio", "packing_efficiency",
-                                                "texel_density_spread", "repairs", "chart_stats"};
+                                                "texel_density_spread", "repairs", "chart_stats",
+                                                "input_inconsistent_winding_faces",
+                                                "quantization_fixes"};
   return keys;
 }
 
@@ -114,6 +116,8 @@ Json atlas_stats_to_json(const Atlas& atlas) {
   doc["packing_efficiency"] = number(atlas.packing_efficiency);
   doc["texel_density_spread"] = number(atlas.texel_density_spread);
   doc["repairs"] = atlas.repairs;
+  doc["input_inconsistent_winding_faces"] = atlas.input_inconsistent_winding_faces;
+  doc["quantization_fixes"] = atlas.quantization_fixes;
   Json charts = Json::array();
   for (std::size_t i = 0; i < atlas.chart_stats.size(); ++i) {
     const ChartStats& c = atlas.chart_stats[i];
