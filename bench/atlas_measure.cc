@@ -22,6 +22,7 @@
 
 #include "model.h"
 #include "unfold/gltf/gltf_asset.h"
+#include "unfold/layout_defects.h"
 #include "unfold/metrics.h"
 
 using namespace unfold;
@@ -68,32 +69,6 @@ double orient(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
 }
 
-double point_segment(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
-  const double dx = b[0] - a[0], dy = b[1] - a[1], len2 = dx * dx + dy * dy;
-  const double t = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
-  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
-}
-
-bool inside(const Vec2d& p, const Vec2d* t) {
-  const double a = orient(t[0], t[1], p), b = orient(t[1], t[2], p), c = orient(t[2], t[0], p);
-  return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
-}
-
-// Euclidean distance between two triangles (0 when they meet): disjoint convex sets are closest
-// at a vertex of one and an edge of the other.
-double triangle_distance(const Vec2d* s, const Vec2d* t) {
-  for (int k = 0; k < 3; ++k)
-    if (inside(s[k], t) || inside(t[k], s)) return 0;
-  double d = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const Vec2d &a = s[i], &b = s[(i + 1) % 3], &c = t[j], &e = t[(j + 1) % 3];
-      if (orient(a, b, c) * orient(a, b, e) < 0 && orient(c, e, a) * orient(c, e, b) < 0) return 0;
-      d = std::min({d, point_segment(a, c, e), point_segment(c, a, b)});
-    }
-  return d;
-}
-
 // The smallest distance (texels, capped at kGapCap) between triangles of different charts:
 // triangles binned by their bounding boxes grown by the cap, pairs sharing a bin compared.
 double min_chart_gap(const PolygonMesh& pm, const std::vector<Vec2d>& uv, const std::vector<int>& chart,
@@ -118,7 +93,7 @@ double min_chart_gap(const PolygonMesh& pm, const std::vector<Vec2d>& uv, const 
   for (const auto& b : bins)
     for (std::size_t x = 0; x < b.size(); ++x)
       for (std::size_t y = x + 1; y < b.size(); ++y)
-        if (chart[b[x]] != chart[b[y]]) gap = std::min(gap, triangle_distance(tri[b[x]].data(), tri[b[y]].data()));
+        if (chart[b[x]] != chart[b[y]]) gap = std::min(gap, uv_triangle_distance(tri[b[x]], tri[b[y]]));
   return gap;
 }
 

@@ -16,6 +16,7 @@
 #include "../corpus.h"
 #include "atlas/pack.h"
 #include "unfold/atlas.h"
+#include "unfold/layout_defects.h"
 #include "unfold/io/mesh_io.h"
 
 namespace unfold {
@@ -27,30 +28,9 @@ double orient(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
   return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
 }
 
-double point_segment(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
-  const double dx = b[0] - a[0], dy = b[1] - a[1], len2 = dx * dx + dy * dy;
-  const double t = len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
-  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
-}
-
 bool inside(const Vec2d& p, const Triangle& t) {
   const double a = orient(t[0], t[1], p), b = orient(t[1], t[2], p), c = orient(t[2], t[0], p);
   return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
-}
-
-// Euclidean distance between two triangles, 0 when they meet (disjoint convex sets are closest
-// at a vertex of one and an edge of the other).
-double triangle_distance(const Triangle& s, const Triangle& t) {
-  for (int k = 0; k < 3; ++k)
-    if (inside(s[k], t) || inside(t[k], s)) return 0;
-  double d = std::numeric_limits<double>::infinity();
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) {
-      const Vec2d &a = s[i], &b = s[(i + 1) % 3], &c = t[j], &e = t[(j + 1) % 3];
-      if (orient(a, b, c) * orient(a, b, e) < 0 && orient(c, e, a) * orient(c, e, b) < 0) return 0;
-      d = std::min({d, point_segment(a, c, e), point_segment(c, a, b)});
-    }
-  return d;
 }
 
 struct Gaps {
@@ -84,7 +64,7 @@ Gaps measure_gaps(const std::vector<std::vector<Triangle>>& charts, double resol
           if (p.lo[0] > q.hi[0] + limit || q.lo[0] > p.hi[0] + limit || p.lo[1] > q.hi[1] + limit ||
               q.lo[1] > p.hi[1] + limit)
             continue;
-          g.between_charts = std::min(g.between_charts, triangle_distance(charts[a][i], charts[b][j]));
+          g.between_charts = std::min(g.between_charts, uv_triangle_distance(charts[a][i], charts[b][j]));
         }
   return g;
 }

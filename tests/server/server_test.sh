@@ -105,6 +105,21 @@ wait_final() {
   done
 }
 
+# submit_and_wait NAME SECONDS CURL_ARGS...: POST /v1/jobs with the multipart parts given, checks the
+# 202, waits for the job to end and checks that it succeeded; leaves the job's JSON (validated
+# against the schema) in BODY and its id in JOB_ID.
+submit_and_wait() {
+  local name="$1" seconds="$2"
+  shift 2
+  request POST "$BASE/v1/jobs" "$@"
+  check "$name: 202" 202 "$STATUS"
+  JOB_ID="$(jq -r .id <<<"$BODY")"
+  wait_final "$BASE" "$JOB_ID" "$seconds"
+  check "$name: succeeded" succeeded "$JOB_STATUS"
+  request GET "$BASE/v1/jobs/$JOB_ID"
+  validate "$name job" job
+}
+
 wait_status() {  # wait_status BASE ID WANTED SECONDS
   local deadline=$((SECONDS + $4))
   while ((SECONDS < deadline)); do
@@ -279,10 +294,8 @@ for sample in Box/glTF-Binary/Box.glb AnimatedMorphSphere/glTF-Binary/AnimatedMo
   check "$name (sync): 200" 200 "$STATUS"
   check "$name (sync): parameterized (atlas)" 1 "$(header Unfold-Parameterized-Primitives)"
   cp "$WORK/body" "$WORK/out_$name"; gltf_valid "$name (sync)" "$WORK/out_$name"
-  request POST "$BASE/v1/jobs" -F "mesh=@$GLTF/$sample"
-  sid="$(jq -r .id <<<"$BODY")"
-  wait_final "$BASE" "$sid" 20
-  check "$name (async) succeeded" succeeded "$JOB_STATUS"
+  submit_and_wait "$name (async)" 20 -F "mesh=@$GLTF/$sample"
+  sid="$JOB_ID"
   request GET "$BASE/v1/jobs/$sid/result"
   cp "$WORK/body" "$WORK/async_$name"; gltf_valid "$name (async)" "$WORK/async_$name"
 done
@@ -307,12 +320,9 @@ request POST "$BASE/v1/jobs" -F "mesh=@$WORK/points.gltf"
 expect_problem "points-only glTF" 422
 check "points-only glTF: says why" "gltf: the asset has no triangles" "$(jq -r .detail <<<"$BODY")"
 TRUCK="$GLTF/CesiumMilkTruck/glTF-Draco"
-request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
+submit_and_wait "Draco .gltf + parts (async)" 20 -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
   -F "texture=@$TRUCK/CesiumMilkTruck.png"
-check "Draco .gltf + parts: 202" 202 "$STATUS"
-sid="$(jq -r .id <<<"$BODY")"
-wait_final "$BASE" "$sid" 20
-check "Draco .gltf + parts (async) succeeded" succeeded "$JOB_STATUS"
+sid="$JOB_ID"
 request GET "$BASE/v1/jobs/$sid/result"
 check "Draco .gltf + parts: gltf result" "model/gltf+json" "$CTYPE"
 check "Draco .gltf + parts: result is one file" true "$(jq '[.buffers[].uri, .images[].uri | startswith("data:")] | all' "$WORK/body")"
@@ -328,13 +338,8 @@ cp "$WORK/body" "$WORK/duck_sync.gltf"; gltf_valid "Draco .gltf + parts (sync)" 
 # TEXCOORD_0 get theirs in the next free set.
 TRUCK_GLB="$GLTF/CesiumMilkTruck/glTF-Binary/CesiumMilkTruck.glb"
 for overwrite in true false; do
-  request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F "options={\"overwrite\": $overwrite}"
-  check "truck overwrite=$overwrite: 202" 202 "$STATUS"
-  sid="$(jq -r .id <<<"$BODY")"
-  wait_final "$BASE" "$sid" 60
-  check "truck overwrite=$overwrite: succeeded" succeeded "$JOB_STATUS"
-  request GET "$BASE/v1/jobs/$sid"
-  validate "truck overwrite=$overwrite job" job
+  submit_and_wait "truck overwrite=$overwrite" 60 -F "mesh=@$TRUCK_GLB" -F "options={\"overwrite\": $overwrite}"
+  sid="$JOB_ID"
   check "truck overwrite=$overwrite: result.formats" '["obj","ply","glb","gltf"]' "$(jq -c .result.formats <<<"$BODY")"
   TEXCOORDS="$(jq -c '[.stats.meshes[].primitives[] | select(.status == "parameterized") | .texcoord]' <<<"$BODY")"
   if [[ $overwrite == true ]]; then
@@ -361,13 +366,8 @@ check ".gltf without its .bin part: names the file" true "$(jq '.detail | contai
 # "mode": "repack" (the CLI's --repack): spot.obj's own vt islands packed again, the stats the
 # repack's; the truck's TEXCOORD_0 repacked into a new set, valid; a mesh without vt refused.
 SPOT="$MESHES/closed/spot.obj"
-request POST "$BASE/v1/jobs" -F "mesh=@$SPOT" -F 'options={"mode": "repack", "packing": {"padding": 2}}'
-check "repack spot: 202" 202 "$STATUS"
-sid="$(jq -r .id <<<"$BODY")"
-wait_final "$BASE" "$sid" 60
-check "repack spot: succeeded" succeeded "$JOB_STATUS"
-request GET "$BASE/v1/jobs/$sid"
-validate "repack spot job" job
+submit_and_wait "repack spot" 60 -F "mesh=@$SPOT" -F 'options={"mode": "repack", "packing": {"padding": 2}}'
+sid="$JOB_ID"
 check "repack spot: stats are the repack's" repack "$(jq -r .stats.mode <<<"$BODY")"
 check "repack spot: islands, shapes kept, packed" true \
   "$(jq '.stats.islands > 1 and .stats.max_shape_error < 1e-9 and .stats.packing_efficiency > 0.3 and .stats.padding == 2' <<<"$BODY")"
@@ -376,12 +376,8 @@ request GET "$BASE/v1/jobs/$sid/result"
 check "repack spot: obj result" "model/obj" "$CTYPE"
 check "repack spot: every vt in [0,1]" 0 "$(awk '$1 == "vt" && ($2 < 0 || $2 > 1 || $3 < 0 || $3 > 1)' "$WORK/body" | wc -l)"
 check "repack spot: the v lines kept" "$(grep -c '^v ' "$SPOT")" "$(grep -c '^v ' "$WORK/body")"
-request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F 'options={"mode": "repack", "keep_stacked": false}'
-sid="$(jq -r .id <<<"$BODY")"
-wait_final "$BASE" "$sid" 60
-check "repack truck: succeeded" succeeded "$JOB_STATUS"
-request GET "$BASE/v1/jobs/$sid"
-validate "repack truck job" job
+submit_and_wait "repack truck" 60 -F "mesh=@$TRUCK_GLB" -F 'options={"mode": "repack", "keep_stacked": false}'
+sid="$JOB_ID"
 check "repack truck: the textured primitives repacked, the glass passed through" true \
   "$(jq '.stats.asset.repacked_primitives == 2 and .stats.asset.passed_through_primitives == 2' <<<"$BODY")"
 request GET "$BASE/v1/jobs/$sid/result"
@@ -398,10 +394,8 @@ if [[ -x "$CLI" ]]; then
   "$CLI" "$WORK/disc.glb" -o "$WORK/disc_draco.glb" --draco --quiet >/dev/null
   mkdir -p "$WORK/ext"
   "$CLI" "$WORK/disc.glb" -o "$WORK/ext/disc.gltf" --quiet >/dev/null
-  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/disc_draco.glb"
-  sid="$(jq -r .id <<<"$BODY")"
-  wait_final "$BASE" "$sid" 20
-  request GET "$BASE/v1/jobs/$sid"
+  submit_and_wait "Draco disc glb (async)" 20 -F "mesh=@$WORK/disc_draco.glb"
+  sid="$JOB_ID"
   check "Draco disc glb (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
   check "Draco disc glb (async): draco_input" true "$(jq .stats.asset.draco_input <<<"$BODY")"
   request GET "$BASE/v1/jobs/$sid/result"
@@ -409,10 +403,8 @@ if [[ -x "$CLI" ]]; then
   request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/disc_draco.glb"
   check "Draco disc glb (sync): parameterized" 1 "$(header Unfold-Parameterized-Primitives)"
   cp "$WORK/body" "$WORK/draco_sync.glb"; gltf_valid "Draco disc glb (sync)" "$WORK/draco_sync.glb"
-  request POST "$BASE/v1/jobs" -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
-  sid="$(jq -r .id <<<"$BODY")"
-  wait_final "$BASE" "$sid" 20
-  request GET "$BASE/v1/jobs/$sid"
+  submit_and_wait ".gltf + external .bin (async)" 20 -F "mesh=@$WORK/ext/disc.gltf" -F "bin=@$WORK/ext/disc.bin"
+  sid="$JOB_ID"
   check ".gltf + external .bin (async): parameterized" 1 "$(jq .stats.asset.parameterized_primitives <<<"$BODY")"
   request GET "$BASE/v1/jobs/$sid/result"
   cp "$WORK/body" "$WORK/ext_out.gltf"; gltf_valid ".gltf + external .bin (async)" "$WORK/ext_out.gltf"
@@ -519,11 +511,8 @@ check "packing.resolution 64: 200" 200 "$STATUS"
 cp "$WORK/body" "$WORK/atlas_64.obj"
 check "packing.resolution 64: every vt in [0,1]" true "$(uv_in_unit "$WORK/atlas_64.obj")"
 if cmp -s "$WORK/atlas.obj" "$WORK/atlas_64.obj"; then fail "packing.resolution changes the result"; else pass "packing.resolution changes the result"; fi
-request POST "$BASE/v1/jobs" -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angle_error": 0.005}}'
-check "charts.max_angle_error: 202" 202 "$STATUS"
-sid="$(jq -r .id <<<"$BODY")"
-wait_final "$BASE" "$sid" 30
-check "charts.max_angle_error: succeeded" succeeded "$JOB_STATUS"
+submit_and_wait "charts.max_angle_error" 30 -F "mesh=@$SPHERE" -F 'options={"charts": {"max_angle_error": 0.005}}'
+sid="$JOB_ID"
 request GET "$BASE/v1/jobs/$sid/stats"
 check "charts.max_angle_error 0.005: more charts than the default 0.12" true \
   "$(jq --argjson d "$(jq .charts "$WORK/atlas_stats.json")" '.charts > $d' <<<"$BODY")"

@@ -8,6 +8,7 @@
 // edge) are left out: they have no orientation to keep.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "unfold/mesh.h"
@@ -41,7 +42,8 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
 
 // The metrics of a layout as stored: compute_metrics, with flipped_faces and overlapping_faces
 // those of measure_layout_defects (what a reader of the file counts). *defects gets the rest.
-Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, LayoutDefects* defects = nullptr);
+Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
+                          LayoutDefects* defects = nullptr);
 
 // The UVs rounded to what every writer stores exactly: multiples of 2^-24 in [0,1] are 32-bit
 // floats, and so are 1 - u (glTF's v from the top), and OBJ's shortest decimal reads back as the
@@ -55,5 +57,11 @@ Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
 // orientation, so that Draco coordinates of 22 bits and more cannot round it inside. Returns the
 // number of corners so moved.
 int round_to_stored_grid(const PolygonMesh& mesh, std::vector<Vec2d>* uv);
+
+// Euclidean distance between two UV triangles (corner triples in either winding), 0 when they
+// meet or overlap: disjoint convex sets are closest at a vertex of one and an edge of the other.
+// Plain double arithmetic (a gap of a texel, not a sign, is what it measures); used to check the
+// padding between charts (tests/atlas/pack_test.cc, bench/atlas_measure.cc).
+double uv_triangle_distance(const std::array<Vec2d, 3>& s, const std::array<Vec2d, 3>& t);
 
 }  // namespace unfold

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <numeric>
 #include <tuple>
 
@@ -253,6 +254,39 @@ Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
   m.overlapping_faces = d.overlapping_faces;
   if (defects) *defects = d;
   return m;
+}
+
+namespace {
+
+double orient(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
+  return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+}
+
+double point_segment_distance(const Vec2d& p, const Vec2d& a, const Vec2d& b) {
+  const double dx = b[0] - a[0], dy = b[1] - a[1], len2 = dx * dx + dy * dy;
+  const double t =
+      len2 > 0 ? std::clamp(((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+  return std::hypot(p[0] - a[0] - t * dx, p[1] - a[1] - t * dy);
+}
+
+bool inside_triangle(const Vec2d& p, const std::array<Vec2d, 3>& t) {
+  const double a = orient(t[0], t[1], p), b = orient(t[1], t[2], p), c = orient(t[2], t[0], p);
+  return (a >= 0 && b >= 0 && c >= 0) || (a <= 0 && b <= 0 && c <= 0);
+}
+
+}  // namespace
+
+double uv_triangle_distance(const std::array<Vec2d, 3>& s, const std::array<Vec2d, 3>& t) {
+  for (int k = 0; k < 3; ++k)
+    if (inside_triangle(s[k], t) || inside_triangle(t[k], s)) return 0;
+  double d = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec2d &a = s[i], &b = s[(i + 1) % 3], &c = t[j], &e = t[(j + 1) % 3];
+      if (orient(a, b, c) * orient(a, b, e) < 0 && orient(c, e, a) * orient(c, e, b) < 0) return 0;
+      d = std::min({d, point_segment_distance(a, c, e), point_segment_distance(c, a, b)});
+    }
+  return d;
 }
 
 }  // namespace unfold
