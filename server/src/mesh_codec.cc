@@ -96,127 +96,6 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
       supported_input_names() + ")");
 }
 
-std::string base64(const std::string& in) {
-  static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    const auto b = [&](std::size_t j) {
-      return j < in.size() ? static_cast<uint32_t>(static_cast<unsigned char>(in[j])) : 0u;
-    };
-    const uint32_t v = b(i) << 16 | b(i + 1) << 8 | b(i + 2);
-    out += k[v >> 18 & 63];
-    out += k[v >> 12 & 63];
-    out += i + 1 < in.size() ? k[v >> 6 & 63] : '=';
-    out += i + 2 < in.size() ? k[v & 63] : '=';
-  }
-  return out;
-}
-
-template <class T>
-void append_raw(std::string* out, T value) {
-  char b[sizeof(T)];
-  std::memcpy(b, &value, sizeof(T));
-  out->append(b, sizeof(T));
-}
-
-// A mesh with one UV per vertex as a minimal glTF 2.0 asset: one node, one triangle primitive
-// (polygons fanned from their first corner) with POSITION, TEXCOORD_0 (with `fit`, scaled into
-// [0,1]^2 keeping the aspect ratio; an atlas is already packed there; v from the top as glTF
-// wants, like unfold_gltf's unwrapper) and 32-bit indices. GLB, or .gltf with the buffer as a
-// data URI.
-std::string mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, bool glb,
-                         bool fit = true) {
-  using Json = nlohmann::json;
-  const std::size_t n = mesh.num_vertices();
-  std::string positions, texcoords, indices;
-  std::array<float, 3> lo{}, hi{};
-  for (int c = 0; c < 3; ++c) {
-    lo[c] = std::numeric_limits<float>::max();
-    hi[c] = std::numeric_limits<float>::lowest();
-  }
-  for (const Vec3d& p : mesh.positions) {
-    for (int c = 0; c < 3; ++c) {
-      const float f = static_cast<float>(p[c]);
-      append_raw(&positions, f);
-      lo[c] = std::min(lo[c], f);
-      hi[c] = std::max(hi[c], f);
-    }
-  }
-  double ulo[2] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
-  double uhi[2] = {std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest()};
-  for (const Vec2d& t : uv) {
-    for (int c = 0; c < 2; ++c) {
-      ulo[c] = std::min(ulo[c], t[c]);
-      uhi[c] = std::max(uhi[c], t[c]);
-    }
-  }
-  const double extent = std::max(uhi[0] - ulo[0], uhi[1] - ulo[1]);
-  const double scale = !fit ? 1.0 : extent > 0 ? 1.0 / extent : 1.0;
-  if (!fit) ulo[0] = ulo[1] = 0;
-  std::array<float, 2> tlo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
-  std::array<float, 2> thi{std::numeric_limits<float>::lowest(),
-                           std::numeric_limits<float>::lowest()};
-  for (const Vec2d& t : uv) {
-    const float f[2] = {static_cast<float>((t[0] - ulo[0]) * scale),
-                        static_cast<float>(1.0 - (t[1] - ulo[1]) * scale)};
-    for (int c = 0; c < 2; ++c) {
-      append_raw(&texcoords, f[c]);
-      tlo[c] = std::min(tlo[c], f[c]);
-      thi[c] = std::max(thi[c], f[c]);
-    }
-  }
-  std::size_t index_count = 0;
-  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
-    const int* v = mesh.face_begin(f);
-    for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
-      for (int corner : {v[0], v[k], v[k + 1]}) append_raw(&indices, static_cast<uint32_t>(corner));
-      index_count += 3;
-    }
-  }
-  std::string bin = positions + texcoords + indices;  // each a multiple of 4 bytes
-  Json doc = {
-      {"asset", {{"version", "2.0"}, {"generator", "unfold-server"}}},
-      {"scene", 0},
-      {"scenes", Json::array({{{"nodes", {0}}}})},
-      {"nodes", Json::array({{{"mesh", 0}}})},
-      {"meshes", Json::array({{{"primitives", Json::array({{{"attributes",
-                                                             {{"POSITION", 0}, {"TEXCOORD_0", 1}}},
-                                                            {"indices", 2},
-                                                            {"mode", 4}}})}}})},
-      {"bufferViews",
-       Json::array({{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", positions.size()},
-                     {"target", 34962}},
-                    {{"buffer", 0}, {"byteOffset", positions.size()},
-                     {"byteLength", texcoords.size()}, {"target", 34962}},
-                    {{"buffer", 0}, {"byteOffset", positions.size() + texcoords.size()},
-                     {"byteLength", indices.size()}, {"target", 34963}}})},
-      {"accessors",
-       Json::array({{{"bufferView", 0}, {"componentType", 5126}, {"count", n}, {"type", "VEC3"},
-                     {"min", lo}, {"max", hi}},
-                    {{"bufferView", 1}, {"componentType", 5126}, {"count", n}, {"type", "VEC2"},
-                     {"min", tlo}, {"max", thi}},
-                    {{"bufferView", 2}, {"componentType", 5125}, {"count", index_count},
-                     {"type", "SCALAR"}}})}};
-  Json buffer = {{"byteLength", bin.size()}};
-  if (!glb) buffer["uri"] = "data:application/octet-stream;base64," + base64(bin);
-  doc["buffers"] = Json::array({buffer});
-  std::string json = doc.dump();
-  if (!glb) return json + "\n";
-  while (json.size() % 4) json += ' ';
-  std::string out;
-  append_raw(&out, uint32_t{0x46546C67});
-  append_raw(&out, uint32_t{2});
-  append_raw(&out, static_cast<uint32_t>(12 + 8 + json.size() + 8 + bin.size()));
-  append_raw(&out, static_cast<uint32_t>(json.size()));
-  append_raw(&out, uint32_t{0x4E4F534A});
-  out += json;
-  append_raw(&out, static_cast<uint32_t>(bin.size()));
-  append_raw(&out, uint32_t{0x004E4942});
-  out += bin;
-  return out;
-}
-
 // The parameterized primitives of an unwrapped glTF asset as one mesh with a UV per vertex
 // (OBJ / PLY conventions: v up). kInvalidArgument when nothing was parameterized.
 Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Vec2d>* uv) {
@@ -254,17 +133,27 @@ Status put(std::map<std::string, EncodedAsset>* out, const std::string& format,
   return Status::Ok();
 }
 
+// A mesh with one UV per vertex as GLB or a self-contained .gltf (gltf::mesh_asset, `stats` in
+// its extras), written as the CLI writes it.
+StatusOr<std::string> mesh_as_gltf(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
+                                   const nlohmann::json& stats, bool glb, bool fit) {
+  StatusOr<gltf::Asset> asset = gltf::mesh_asset(mesh, uv, stats, fit);
+  if (!asset.ok()) return asset.status();
+  return gltf::write_asset_to_memory(*asset, glb);
+}
+
 // An atlas of an OBJ / OFF / PLY mesh in every output format: OBJ / PLY as the CLI writes them
 // (io::encode_mesh_atlas), glTF the mesh split at the seams with the packed UVs.
-Status encode_atlas(const io::MeshFile& file, const Atlas& atlas,
+Status encode_atlas(const io::MeshFile& file, const Atlas& atlas, const nlohmann::json& stats,
                     std::map<std::string, EncodedAsset>* out) {
   if (Status s = put(out, "obj", io::encode_mesh_atlas(file, atlas, io::MeshFormat::kObj)); !s.ok())
     return s;
   if (Status s = put(out, "ply", io::encode_mesh_atlas(file, atlas, io::MeshFormat::kPly)); !s.ok())
     return s;
   const PolygonMesh split = split_mesh(file.mesh, atlas);
-  if (Status s = put(out, "glb", mesh_as_gltf(split, atlas.uv, true, false)); !s.ok()) return s;
-  return put(out, "gltf", mesh_as_gltf(split, atlas.uv, false, false));
+  if (Status s = put(out, "glb", mesh_as_gltf(split, atlas.uv, stats, true, false)); !s.ok())
+    return s;
+  return put(out, "gltf", mesh_as_gltf(split, atlas.uv, stats, false, false));
 }
 
 // A voxel model's unwrap as the CLI writes it: GLB (voxel_glb), OBJ / PLY of the surfel mesh.
@@ -555,8 +444,8 @@ StatusOr<SolvedMesh> repack_mesh(const DecodedMesh& input, const SolveOptions& o
         repack_uvs(file.mesh, file.obj.texcoords, file.obj.corner_texcoords, options.repack.options, progress);
     if (!repack.ok()) return repack.status();
     const Atlas atlas = repacked_atlas(file.mesh, file.obj.corner_texcoords, *repack);
-    if (Status s = encode_atlas(file, atlas, &solved.encoded); !s.ok()) return s;
     solved.stats = repack_stats_to_json(*repack, options.repack.options, file.mesh.num_faces());
+    if (Status s = encode_atlas(file, atlas, solved.stats, &solved.encoded); !s.ok()) return s;
     return solved;
   }
   StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(*input.gltf_bytes, *input.gltf_files);
@@ -608,8 +497,10 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
         unwrap_mesh(input.file->mesh, options.parameterize, options.atlas, progress);
     if (!result.ok()) return result.status();
     if (result->atlas) {
-      if (Status s = encode_atlas(*input.file, *result->atlas, &solved.encoded); !s.ok()) return s;
       solved.stats = atlas_stats_to_json(*result->atlas);
+      if (Status s = encode_atlas(*input.file, *result->atlas, solved.stats, &solved.encoded);
+          !s.ok())
+        return s;
       return solved;
     }
     solved.stats = stats_to_json(*result->disc);
@@ -695,7 +586,9 @@ StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh&
       bytes = std::move(written).value();
     }
   } else if (gltf_out) {
-    bytes = mesh_as_gltf(input.file->mesh, solved.uv, glb);
+    StatusOr<std::string> written = mesh_as_gltf(input.file->mesh, solved.uv, solved.stats, glb, true);
+    if (!written.ok()) return written.status();
+    bytes = std::move(written).value();
   } else {
     const std::optional<io::MeshFormat> io_format = io::MeshFormatFromName(format);
     if (!io_format) return Unsupported("cannot write format '" + format + "'");

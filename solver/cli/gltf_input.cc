@@ -17,9 +17,6 @@ class GltfInput : public InputKind {
   int check(const Args& args) override {
     if (const int code = reject_open_floor(args); code >= 0) return code;
     const std::string out_ext = lower_extension(*args.output);
-    if (!gltf::is_gltf_path(args.input)) {
-      return usage_error("output '" + *args.output + "': glTF output needs a .gltf or .glb INPUT");
-    }
     if (out_ext != ".gltf" && out_ext != ".glb") {
       return usage_error("output '" + *args.output + "': a glTF input is written as .gltf or .glb");
     }

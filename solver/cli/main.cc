@@ -29,12 +29,12 @@ namespace unfold::cli {
 namespace {
 
 // The input kind of the arguments, tried in order: a repack (of any input) by the flag or the
-// options, voxels by INPUT, then glTF by INPUT or
-// OUTPUT, else a mesh file. A new input format is one *_input.cc file and one line here.
+// options, voxels by INPUT, then glTF by INPUT, else a mesh file (written as OBJ, PLY or glTF).
+// A new input format is one *_input.cc file and one line here.
 std::unique_ptr<InputKind> input_kind(const Args& args) {
   if (repack_requested(args)) return repack_input();
   if (voxel::is_voxel_path(args.input)) return voxel_input();
-  if (gltf::is_gltf_path(*args.output) || gltf::is_gltf_path(args.input)) return gltf_input();
+  if (gltf::is_gltf_path(args.input)) return gltf_input();
   return mesh_input();
 }
 

@@ -1,5 +1,6 @@
-// Mesh in, mesh out (.obj, .off, .ply -> .obj, .ply; unfold_io): a disc keeps the disc path (one
-// vt per vertex); anything else becomes an atlas of disc charts (unfold/unwrap_mesh.h).
+// Mesh in, mesh out (.obj, .off, .ply -> .obj, .ply; unfold_io; or -> .glb, .gltf through
+// unfold_gltf): a disc keeps the disc path (one vt per vertex); anything else becomes an atlas of
+// disc charts (unfold/unwrap_mesh.h).
 #include <string>
 
 #include "options.h"
@@ -15,17 +16,19 @@ class MeshInput : public InputKind {
   // Cheap checks first: a typo in the output name or the options should not cost a solve.
   int check(const Args& args) override {
     if (const int code = reject_open_floor(args); code >= 0) return code;
-    if (args.embed || args.draco) {
+    const std::string ext = lower_extension(*args.output);
+    gltf_output_ = ext == ".glb" || ext == ".gltf";
+    if (!gltf_output_ && (args.embed || args.draco)) {
       return usage_error("--embed, --draco and --no-draco apply to glTF output only");
     }
-    const std::string ext = lower_extension(*args.output);
+    if (args.embed && ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
     if (ext == ".off") {
       return usage_error("output '" + *args.output +
-                         "': OFF cannot store texture coordinates (use .obj or .ply)");
+                         "': OFF cannot store texture coordinates (use .obj, .ply, .glb or .gltf)");
     }
-    if (ext != ".obj" && ext != ".ply") {
+    if (ext != ".obj" && ext != ".ply" && !gltf_output_) {
       return usage_error("output '" + *args.output + "': unknown extension '" + ext +
-                         "' (expected .obj or .ply)");
+                         "' (expected .obj, .ply, .glb or .gltf)");
     }
     return build_options(args, &options_, &atlas_options_);
   }
@@ -37,7 +40,12 @@ class MeshInput : public InputKind {
   }
 
   // Faces the repair reoriented are written reversed (their UVs run counter-clockwise so).
+  // glTF: the stats become the written file's (Draco's decoded UVs measured).
   Status write(const Args& args, const ProgressCallback&) override {
+    if (gltf_output_) {
+      stats_ = unwrap_stats(unwrap_.atlas, unwrap_.disc);
+      return write_unwrapped_gltf(file_, unwrap_.atlas, unwrap_.disc, args, &stats_);
+    }
     return write_unwrapped(file_, unwrap_.atlas, unwrap_.disc, *args.output);
   }
 
@@ -45,7 +53,9 @@ class MeshInput : public InputKind {
     return unwrapped_obj(file_, unwrap_.atlas, unwrap_.disc);
   }
 
-  nlohmann::json stats() const override { return unwrap_stats(unwrap_.atlas, unwrap_.disc); }
+  nlohmann::json stats() const override {
+    return stats_.is_null() ? unwrap_stats(unwrap_.atlas, unwrap_.disc) : stats_;
+  }
 
   std::string summary(const Args& args) const override {
     if (const std::optional<Atlas>& atlas = unwrap_.atlas) {
@@ -63,6 +73,8 @@ class MeshInput : public InputKind {
   AtlasOptions atlas_options_;
   io::MeshFile file_;
   MeshUnwrap unwrap_;
+  bool gltf_output_ = false;  // .glb / .gltf OUTPUT
+  nlohmann::json stats_;      // glTF output: the stats restated from the written file
 };
 
 }  // namespace

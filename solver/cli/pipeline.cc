@@ -8,6 +8,7 @@
 
 #include "progress.h"
 #include "report.h"
+#include "unfold/gltf/gltf_asset.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
@@ -94,6 +95,29 @@ Status write_unwrapped(const io::MeshFile& file, const std::optional<Atlas>& atl
                        const std::optional<Parameterization>& disc, const std::string& path) {
   return atlas ? io::write_mesh_file_atlas(file, *atlas, path)
                : io::write_mesh_file(file, disc->uv, path);
+}
+
+Status write_unwrapped_gltf(const io::MeshFile& file, const std::optional<Atlas>& atlas,
+                            const std::optional<Parameterization>& disc, const Args& args,
+                            nlohmann::json* stats) {
+  StatusOr<gltf::Asset> asset = atlas ? gltf::mesh_asset(split_mesh(file.mesh, *atlas), atlas->uv, *stats)
+                                      : gltf::mesh_asset(file.mesh, disc->uv, *stats, true);
+  if (!asset.ok()) return asset.status();
+  gltf::WriteOptions write;
+  write.embed = args.embed;
+  if (args.draco) write.draco = *args.draco ? gltf::DracoOutput::kOn : gltf::DracoOutput::kOff;
+  gltf::WriteReport report;
+  if (Status s = gltf::write_asset(*asset, *args.output, write, &report); !s.ok()) return s;
+  if (auto it = report.meshes.find(0); it != report.meshes.end()) {
+    (*stats)["flipped_faces"] = it->second.flipped_faces;
+    (*stats)["overlapping_faces"] = it->second.overlapping_faces;
+    if (it->second.draco_texcoord_bits > 0) {
+      (*stats)["draco_texcoord_bits"] = it->second.draco_texcoord_bits;
+      (*stats)["quantization_fixes"] =
+          stats->value("quantization_fixes", 0) + it->second.quantization_fixes;
+    }
+  }
+  return Status::Ok();
 }
 
 StatusOr<std::string> unwrapped_obj(const io::MeshFile& file, const std::optional<Atlas>& atlas,

@@ -67,6 +67,13 @@ nlohmann::json unwrap_stats(const std::optional<Atlas>& atlas,
 // corner), as OBJ or PLY.
 Status write_unwrapped(const io::MeshFile& file, const std::optional<Atlas>& atlas,
                        const std::optional<Parameterization>& disc, const std::string& path);
+// The same as glTF (.glb, or .gltf with its .bin beside it or embedded by --embed; Draco by
+// --draco): the atlas's mesh split at its seams, or the disc's UVs fitted into [0,1]^2, through
+// gltf::mesh_asset and gltf::write_asset. *stats gets the written file's flipped and overlapping
+// faces (and, with Draco, the texcoord bits used and the faces their raise fixed).
+Status write_unwrapped_gltf(const io::MeshFile& file, const std::optional<Atlas>& atlas,
+                            const std::optional<Parameterization>& disc, const Args& args,
+                            nlohmann::json* stats);
 // The same as OBJ text in memory (the service's OBJ result of a mesh or voxel input).
 StatusOr<std::string> unwrapped_obj(const io::MeshFile& file, const std::optional<Atlas>& atlas,
                                     const std::optional<Parameterization>& disc);

@@ -17,6 +17,7 @@ add_library(unfold_gltf
   src/repack.cc
   src/write.cc
   src/stored_layout.cc
+  src/mesh_asset.cc
 )
 target_include_directories(unfold_gltf PUBLIC include PRIVATE src ${TINYGLTF_INCLUDE_DIR})
 target_link_libraries(unfold_gltf

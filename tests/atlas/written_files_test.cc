@@ -1,8 +1,7 @@
 // Flips and overlaps counted on the files the tool writes (issue 20, item 1): the CLI runs on
 // every corpus mesh of the atlas folders (closed/, multi_component/, boundary_multi/, quad/,
-// bad/), every voxel model and every glTF sample, writes .obj and .ply (meshes, voxels) or .glb
-// without and with Draco
-// (glTF), and the file is read back as a reader would (written_layout.h: OBJ vt, PLY float,
+// bad/), every voxel model and every glTF sample, writes .obj and .ply (meshes, voxels; meshes
+// also .glb with Draco) or .glb without and with Draco (glTF), and the file is read back as a reader would (written_layout.h: OBJ vt, PLY float,
 // glTF float or Draco-decoded TEXCOORD) and measured with measure_layout_defects. Every file
 // must have no flipped and no overlapping face, and the stats the CLI printed must be those of
 // the file. Sanitizer builds take the small files of tests/data only (a few seconds).
@@ -57,6 +56,11 @@ std::vector<Case> cases() {
       const std::string rel = std::string(folder) + "/" + f;
       if (!small_enough(rel)) continue;
       for (const char* ext : {".obj", ".ply"}) out.push_back({rel, ext, ""});
+      // gltf::mesh_asset, Draco-quantized UVs. Not moebius.obj: on a non-orientable surface
+      // "mirrored relative to its surface neighbours" has no one answer across the cut, and the
+      // count follows the face order, which Draco's encoder changes (its file holds the plain
+      // GLB's triangles with the same windings and UV signs; the plain GLB and OBJ read 0).
+      if (f != "moebius.obj") out.push_back({rel, ".glb", "--draco"});
     }
   for (const std::string& f : corpus::files("voxel", {".vox", ".vol"})) {
     const std::string rel = "voxel/" + f;

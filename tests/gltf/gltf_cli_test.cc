@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "gltf_test_util.h"
+#include "unfold/layout_defects.h"
 
 namespace unfold::gltf::test {
 namespace {
@@ -166,10 +167,60 @@ TEST(GltfCli, UsageAndBadFiles) {
   const std::string obj = corpus::path("disk/cat_head.obj").string();
   r = run_unfold(obj + " -o " + (dir / "out.obj").string() + " --draco", dir);
   EXPECT_EQ(r.rc, 2) << r.err;
-  r = run_unfold(obj + " -o " + (dir / "out.glb").string(), dir);
+  r = run_unfold(obj + " -o " + (dir / "out.glb").string() + " --embed", dir);
   EXPECT_EQ(r.rc, 2) << r.err;
   r = run_unfold((dir / "missing.glb").string() + " -o " + (dir / "out.glb").string(), dir);
   EXPECT_EQ(r.rc, 3) << r.err;
+}
+
+// An OBJ / OFF / PLY input written as glTF (gltf::mesh_asset through write_asset): a disc (its
+// UVs fitted into [0,1]^2) and an atlas, as .glb, Draco .glb and an embedded .gltf; each one
+// validator clean, TEXCOORD_0 in [0,1] on every vertex of the one primitive (Draco's grid has 0 and
+// 1 on it: 2^-16 outside before), and the stats the
+// CLI printed those of the file (no flipped or overlapping face read back).
+TEST(GltfCli, MeshInputWrittenAsGltf) {
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const fs::path dir = temp_dir("gltf_cli_mesh_input");
+  const std::vector<std::string> inputs = {corpus::path("disk/cat_head.obj").string(),
+                                           corpus::path("closed/icosphere.obj").string()};
+  for (const std::string& input : inputs) {
+    for (const std::string& out : {std::string("out.glb"), std::string("out_draco.glb"),
+                                   std::string("out.gltf")}) {
+      const fs::path path = dir / out;
+      const std::string flags = out == "out_draco.glb" ? " --draco"
+                                : out == "out.gltf"     ? " --embed"
+                                                        : "";
+      const fs::path stats_path = dir / "stats.json";
+      CliRun r = run_unfold(input + " -o " + path.string() + flags + " --stats " +
+                                stats_path.string(),
+                            dir);
+      ASSERT_EQ(r.rc, 0) << input << " -> " << out << ": " << r.err;
+      const Json stats = Json::parse(read_file(stats_path));
+      EXPECT_EQ(stats.value("flipped_faces", -1), 0) << input << " -> " << out;
+      EXPECT_EQ(stats.value("overlapping_faces", -1), 0) << input << " -> " << out;
+      if (out == "out_draco.glb") {
+        EXPECT_GE(stats.value("draco_texcoord_bits", 0), 14) << input;
+      }
+      StatusOr<Asset> asset = read_asset(path.string());
+      ASSERT_TRUE(asset.ok()) << asset.status().message();
+      EXPECT_EQ(asset->num_meshes(), 1);
+      EXPECT_EQ(asset->had_draco(), out == "out_draco.glb");
+      StatusOr<std::vector<StoredLayout>> layouts = stored_layouts(*asset);
+      ASSERT_TRUE(layouts.ok()) << layouts.status().message();
+      ASSERT_EQ(layouts->size(), 1u) << input << " -> " << out;
+      const LayoutDefects d = measure_layout_defects((*layouts)[0].mesh_data, (*layouts)[0].uv);
+      EXPECT_EQ(d.flipped_faces, 0) << input << " -> " << out;
+      EXPECT_EQ(d.overlapping_faces, 0) << input << " -> " << out;
+      for (const Vec2d& t : (*layouts)[0].uv) {
+        // (Draco dequantizes in float: the square's side may come back one ulp outside.)
+        constexpr double kUlp = 0x1p-23;
+        ASSERT_TRUE(t[0] >= -kUlp && t[0] <= 1 + kUlp && t[1] >= -kUlp && t[1] <= 1 + kUlp)
+            << input << " -> " << out << ": " << t[0] << " " << t[1];
+      }
+      const Json report = validate(path);
+      EXPECT_EQ(report.value("errors", -1), 0) << input << " -> " << out << ": " << report.dump();
+    }
+  }
 }
 
 }  // namespace

@@ -340,7 +340,8 @@ double num(const Json& j, const char* key) {
   return it != j.end() && it->is_number() ? it->get<double>() : 0.0;
 }
 
-// A copy of j without its "time_ms" objects, at any depth.
+}  // namespace
+
 Json without_timings(const Json& j) {
   if (j.is_object()) {
     Json out = Json::object();
@@ -355,6 +356,8 @@ Json without_timings(const Json& j) {
   }
   return j;
 }
+
+namespace {
 
 // Whole-asset (or whole-mesh) stats from parts with the same keys: counts summed, means
 // weighted by faces, maxima and percentiles as maxima, L2 stretch as a face-weighted RMS.

@@ -1,9 +1,11 @@
 // Internal: the parts of the unwrapper (unwrap.cc) that the repack (repack.cc) uses as well: a
-// primitive's triangle list, the free TEXCOORD slots and the material remapping of overwrite mode.
+// primitive's triangle list, the free TEXCOORD slots and the material remapping of overwrite mode;
+// mesh_asset.cc the stats without timings.
 #pragma once
 
 #include <cstdint>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -32,5 +34,9 @@ int first_free_texcoord(const std::map<std::string, int>& attributes, int skip);
 // old TEXCOORD_0 moved to) sample that slot where they sampled TEXCOORD_0 (a material shared with
 // other primitives is cloned).
 void apply_material_remaps(tinygltf::Model* model, const std::map<std::pair<int, int>, int>& moved);
+
+// A copy of j without its "time_ms" objects, at any depth: the stats as the asset's extras keep
+// them (the same input and options give the same bytes on every run).
+nlohmann::json without_timings(const nlohmann::json& j);
 
 }  // namespace unfold::gltf

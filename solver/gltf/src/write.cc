@@ -5,6 +5,7 @@
 // buffers, images, the Draco extension JSON and the mesh extras are handled here.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -76,6 +77,7 @@ Status encode_draco(tinygltf::Model* model, const WriteOptions& options, const T
     // One grid for all primitives of the mesh: a seam between two primitives that a chart
     // crosses stays closed in the decoded file.
     DracoGrids grids;
+    double uv_hi = -std::numeric_limits<double>::infinity();  // the largest UV component
     for (const tinygltf::Primitive& prim : model->meshes[m].primitives) {
       if (!compressed(prim)) continue;
       for (const auto& [name, accessor] : prim.attributes) {
@@ -88,12 +90,18 @@ Status encode_draco(tinygltf::Model* model, const WriteOptions& options, const T
         for (int i = 0; i < data.count; ++i) {
           for (int c = 0; c < data.components && c < 3; ++c) v[c] = data.get(i, c);
           grid.include(v, position ? 3 : 2);
+          if (texcoord) uv_hi = std::max({uv_hi, v[0], v[1]});
         }
       }
     }
+    // UVs inside [0,1]^2 get the unit square as their grid: 0 and 1 are grid points, so that
+    // a corner on the square's side (a disc fitted into it) is not rounded outside.
+    DracoGrid& uvs = grids.texcoord;
+    const bool unit_uvs = uvs.set && uvs.origin[0] >= 0 && uvs.origin[1] >= 0 && uv_hi <= 1;
     for (DracoGrid* g : {&grids.position, &grids.texcoord})
       if (!(g->range > 0) || !std::isfinite(g->range)) g->set = false;  // Draco's own then
       else g->range *= 1 + 0x1p-20f;  // the largest value inside the float range
+    if (unit_uvs) uvs.origin[0] = uvs.origin[1] = 0, uvs.range = 1;
     for (int p = 0; p < int(model->meshes[m].primitives.size()); ++p) {
       tinygltf::Primitive& prim = model->meshes[m].primitives[p];
       if (!compressed(prim)) continue;  // stays uncompressed

@@ -42,6 +42,16 @@ class Asset {
   std::unique_ptr<Impl> impl_;
 };
 
+// A mesh with one UV per vertex (an atlas's mesh split at its seams, or a disc's layout) as an
+// Asset that write_asset writes like any unwrapped one (.gltf / .glb / Draco, the written file's
+// defects measured and restated): one node, one triangle primitive (polygons fanned from their
+// first corner) with POSITION, TEXCOORD_0 (v from the top, as glTF wants) and 32-bit indices,
+// `stats` (timings left out) in the mesh's extras.unfold. With `fit`, the UVs are first scaled
+// into [0,1]^2 keeping their aspect ratio (a disc's layout; an atlas is already packed there).
+// kInvalidArgument when uv does not have one entry per vertex or the mesh has no face.
+StatusOr<Asset> mesh_asset(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
+                           const nlohmann::json& stats, bool fit = false);
+
 // True for the extensions this library reads and writes (".gltf", ".glb", any case).
 bool is_gltf_path(const std::string& path);
 
