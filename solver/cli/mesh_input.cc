@@ -1,4 +1,4 @@
-// Mesh in, mesh out (.obj, .off, .ply -> .obj, .ply; unfold_io; or -> .glb, .gltf through
+// Mesh in, mesh out (.obj, .off, .ply, .stl -> .obj, .ply; unfold_io; or -> .glb, .gltf through
 // unfold_gltf): a disc keeps the disc path (one vt per vertex); anything else becomes an atlas of
 // disc charts (unfold/unwrap_mesh.h).
 #include <string>
@@ -22,9 +22,9 @@ class MeshInput : public InputKind {
       return usage_error("--embed, --draco and --no-draco apply to glTF output only");
     }
     if (args.embed && ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
-    if (ext == ".off") {
-      return usage_error("output '" + *args.output +
-                         "': OFF cannot store texture coordinates (use .obj, .ply, .glb or .gltf)");
+    if (ext == ".off" || ext == ".stl") {
+      return usage_error("output '" + *args.output + "': " + (ext == ".off" ? "OFF" : "STL") +
+                         " cannot store texture coordinates (use .obj, .ply, .glb or .gltf)");
     }
     if (ext != ".obj" && ext != ".ply" && !gltf_output_) {
       return usage_error("output '" + *args.output + "': unknown extension '" + ext +

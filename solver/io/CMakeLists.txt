@@ -1,4 +1,4 @@
-# unfold_io: OBJ / OFF / PLY reading and writing. Depends only on the neutral mesh and Status
+# unfold_io: OBJ / OFF / PLY / STL reading, OBJ / PLY writing. Depends only on the neutral mesh and Status
 # headers (mesh, atlas, status) of unfold_solver; no Eigen, no JSON, no threads.
 add_library(unfold_io
   src/atlas_io.cc
@@ -6,6 +6,7 @@ add_library(unfold_io
   src/obj.cc
   src/off.cc
   src/ply.cc
+  src/stl.cc
   src/text_util.cc
 )
 target_include_directories(unfold_io PUBLIC include PRIVATE src)

@@ -743,12 +743,14 @@ TEST(IoFormat, NamesHintsAndSniffing) {
   EXPECT_EQ(MeshFormatFromName("obj"), MeshFormat::kObj);
   EXPECT_EQ(MeshFormatFromName(".PLY"), MeshFormat::kPly);
   EXPECT_EQ(MeshFormatFromName("/a.b/model.Off"), MeshFormat::kOff);
-  EXPECT_EQ(MeshFormatFromName("model.stl"), std::nullopt);
+  EXPECT_EQ(MeshFormatFromName("model.stl"), MeshFormat::kStl);
+  EXPECT_EQ(MeshFormatFromName("model.3mf"), std::nullopt);
   EXPECT_EQ(MeshFormatFromName("dir.obj/model"), std::nullopt);
   EXPECT_EQ(SniffMeshFormat("ply\nformat ascii 1.0\n"), MeshFormat::kPly);
   EXPECT_EQ(SniffMeshFormat("# c\n\n  COFF\n"), MeshFormat::kOff);
   EXPECT_EQ(SniffMeshFormat("# exported\nmtllib a.mtl\nv 1 2 3\n"), MeshFormat::kObj);
-  EXPECT_EQ(SniffMeshFormat("solid cube\n"), std::nullopt);
+  EXPECT_EQ(SniffMeshFormat("solid cube\n"), MeshFormat::kStl);
+  EXPECT_EQ(SniffMeshFormat("solidity\n"), std::nullopt);
   StatusOr<MeshFile> file = read_mesh_bytes(ReadBytes(MeshPath("quad/box.obj")), "upload.bin");
   ASSERT_TRUE(file.ok()) << file.status().ToString();
   EXPECT_EQ(file->format, MeshFormat::kObj);
@@ -928,6 +930,184 @@ TEST(IoFuzz, TruncatedAndFlippedFilesNeverCrash) {
   }
   EXPECT_GT(reads, 10000);
   EXPECT_GT(ok_reads, 100);  // plenty of harmless mutations still read
+}
+
+// ---- STL ---------------------------------------------------------------------------------------
+
+// `mesh`'s faces (fanned) as binary STL: every triangle with its three corners repeated, as STL
+// stores them, behind an 80-byte header that begins with `header` (binary STL files that start
+// with "solid" exist: the size decides).
+std::string BinaryStl(const PolygonMesh& mesh, const std::string& header = "unfold test") {
+  std::string out = header;
+  out.resize(80, ' ');
+  std::string tris;
+  std::uint32_t count = 0;
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* c = mesh.face_begin(f);
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k, ++count) {
+      float rec[12] = {0, 0, 0};
+      int i = 3;
+      for (int v : {c[0], c[k], c[k + 1]})
+        for (int d = 0; d < 3; ++d) rec[i++] = static_cast<float>(mesh.positions[v][d]);
+      tris.append(reinterpret_cast<const char*>(rec), sizeof rec);
+      tris.append(2, '\0');
+    }
+  }
+  out.append(reinterpret_cast<const char*>(&count), 4);
+  return out + tris;
+}
+
+std::string AsciiStl(const PolygonMesh& mesh) {
+  std::ostringstream out;
+  out.precision(9);
+  out << "solid test\n";
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    const int* c = mesh.face_begin(f);
+    for (int k = 1; k + 1 < mesh.face_size(f); ++k) {
+      out << "  facet normal 0 0 1\n    outer loop\n";
+      for (int v : {c[0], c[k], c[k + 1]}) {
+        const Vec3d p = mesh.positions[v];
+        out << "      vertex " << static_cast<float>(p[0]) << ' ' << static_cast<float>(p[1]) << ' '
+            << static_cast<float>(p[2]) << "\n";
+      }
+      out << "    endloop\n  endfacet\n";
+    }
+  }
+  out << "endsolid test\n";
+  return out.str();
+}
+
+// Binary and ASCII STL of a corpus mesh read back as the same welded surface: as many vertices
+// and triangles as the OBJ (every corner welded back by position), the same triangles with the
+// same winding (positions equal to float precision), sniffed from the bytes alone.
+TEST(StlRead, BinaryAndAsciiWeldBackToTheObjSurface) {
+  StatusOr<MeshFile> obj = read_mesh_file(MeshPath("closed/spot.obj"));
+  ASSERT_TRUE(obj.ok()) << obj.status().ToString();
+  const PolygonMesh& want = obj->mesh;
+  for (const std::string& bytes :
+       {BinaryStl(want), BinaryStl(want, "solid but binary"), AsciiStl(want)}) {
+    ASSERT_EQ(SniffMeshFormat(bytes), MeshFormat::kStl);
+    StatusOr<MeshFile> stl = read_mesh_bytes(bytes, "");
+    ASSERT_TRUE(stl.ok()) << stl.status().ToString();
+    EXPECT_EQ(stl->format, MeshFormat::kStl);
+    const PolygonMesh& got = stl->mesh;
+    ASSERT_EQ(got.num_vertices(), want.num_vertices());
+    ASSERT_EQ(got.num_faces(), want.num_faces());  // spot.obj is all triangles
+    for (std::size_t f = 0; f < got.num_faces(); ++f) {
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& a = got.positions[got.face_begin(f)[k]];
+        const Vec3d& b = want.positions[want.face_begin(f)[k]];
+        for (int d = 0; d < 3; ++d) ASSERT_NEAR(a[d], b[d], 1e-6) << "face " << f;
+      }
+    }
+  }
+  EXPECT_EQ(MeshFormatFromName("part.STL"), MeshFormat::kStl);
+  EXPECT_STREQ(MeshFormatName(MeshFormat::kStl), "stl");
+}
+
+// A triangle whose corners weld into fewer than three vertices is dropped; -0 welds with +0.
+TEST(StlRead, CollapsedTrianglesDroppedAndSignedZeroWelded) {
+  const std::string stl =
+      "solid t\n"
+      "facet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 0 endloop endfacet\n"
+      "facet normal 0 0 1 outer loop vertex 1 0 0 vertex 1 1 0 vertex -0 1 0 endloop endfacet\n"
+      "facet normal 0 0 1 outer loop vertex 1 0 0 vertex 1 0 0 vertex 0 1 0 endloop endfacet\n"
+      "endsolid t\n";
+  StatusOr<MeshFile> file = read_mesh_bytes(stl, "x.stl");
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  EXPECT_EQ(file->mesh.num_vertices(), 4u);
+  EXPECT_EQ(file->mesh.num_faces(), 2u);
+}
+
+// Bad files get a message naming the defect, never a crash.
+TEST(StlRead, DefectsAreNamed) {
+  PolygonMesh quad;
+  quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  quad.add_face({0, 1, 2, 3});
+  const std::string good = BinaryStl(quad);
+  auto error_of = [](const std::string& bytes, const std::string& hint) {
+    StatusOr<MeshFile> file = read_mesh_bytes(bytes, hint);
+    EXPECT_FALSE(file.ok());
+    return file.ok() ? std::string() : std::string(file.status().message());
+  };
+  // Truncated binary: the header's count does not match the size.
+  EXPECT_NE(error_of(good.substr(0, good.size() - 1), "a.stl").find("2 triangles, which take 184 bytes"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(10, '\x01'), "a.stl").find("shorter than its 84-byte header"),
+            std::string::npos);
+  // A count that would need terabytes is refused by the size check before any allocation.
+  std::string huge = good;
+  const std::uint32_t big = 0xFFFFFFFFu;
+  std::memcpy(&huge[80], &big, 4);
+  EXPECT_NE(error_of(huge, "a.stl").find("4294967295 triangles"), std::string::npos);
+  EXPECT_NE(error_of(good.substr(0, 80) + std::string(4, '\0'), "a.stl").find("no triangle"),
+            std::string::npos);
+  // Non-finite coordinates.
+  std::string nan = good;
+  const float q = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(&nan[84 + 12], &q, 4);
+  EXPECT_NE(error_of(nan, "a.stl").find("not finite"), std::string::npos);
+  const std::string head = "solid t\nfacet normal 0 0 1\nouter loop\n";
+  EXPECT_NE(error_of(head + "vertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nvertex 1 1 0\nendloop\n"
+                            "endfacet\nendsolid\n",
+                     "")
+                .find("STL facets are triangles"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "vertex 0 0 zero\n", "").find("bad vertex coordinate 'zero'"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "vertex 0 0 0\n", "").find("expected 'vertex', found the end of the file"),
+            std::string::npos);
+  EXPECT_NE(error_of("solid t\nfacet normal 0 0 1 outer loop vertex 0 0 0 vertex 1 0 0 vertex 0 1 "
+                     "0 endloop endfacet\n",
+                     "")
+                .find("no 'endsolid'"),
+            std::string::npos);
+  EXPECT_NE(error_of("solid t\nendsolid t\n", "").find("no triangle"), std::string::npos);
+  EXPECT_NE(error_of("solid t\nvertex 0 0 0\n", "").find("expected 'facet'"), std::string::npos);
+  // Every 1-byte truncation and flipped byte of the ASCII and binary files reads or fails cleanly.
+  const std::string ascii = AsciiStl(quad);
+  for (const std::string* src : {&good, &ascii}) {
+    for (std::size_t i = 0; i < src->size(); ++i) {
+      (void)read_mesh_bytes(src->substr(0, i), "a.stl");
+      std::string m = *src;
+      m[i] = static_cast<char>(m[i] ^ 0x5a);
+      (void)read_mesh_bytes(m, "a.stl");
+    }
+  }
+  // STL cannot hold UVs: the writers refuse it as they refuse OFF.
+  StatusOr<MeshFile> file = read_mesh_bytes(good, "a.stl");
+  ASSERT_TRUE(file.ok());
+  StatusOr<std::string> enc =
+      encode_mesh(*file, std::vector<Vec2d>(file->mesh.num_vertices(), Vec2d{0, 0}), MeshFormat::kStl);
+  ASSERT_FALSE(enc.ok());
+  EXPECT_NE(std::string(enc.status().message()).find("STL cannot store texture coordinates"),
+            std::string::npos);
+}
+
+// A million-triangle binary STL (50 MB, a grid of 500k vertices) reads and welds; the time is
+// printed, not asserted (the large-meshes bench owns speed).
+TEST(StlRead, MillionTriangleBinary) {
+  if (std::getenv("UNFOLD_SMALL_TESTS") != nullptr) GTEST_SKIP() << "UNFOLD_SMALL_TESTS";
+  const int n = 708;  // 707 x 707 x 2 = 999,698 triangles
+  PolygonMesh grid;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) grid.positions.push_back({i * 0.01, j * 0.01, 0.001 * ((i * j) % 7)});
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i;
+      grid.add_face({a, a + 1, a + n + 1});
+      grid.add_face({a, a + n + 1, a + n});
+    }
+  const std::string bytes = BinaryStl(grid);
+  const auto start = std::chrono::steady_clock::now();
+  StatusOr<MeshFile> file = read_mesh_bytes(bytes, "");
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  EXPECT_EQ(file->mesh.num_faces(), 999698u);
+  EXPECT_EQ(file->mesh.num_vertices(), static_cast<std::size_t>(n) * n);
+  std::printf("binary STL of %zu triangles (%.1f MB) read and welded in %.3f s\n",
+              file->mesh.num_faces(), bytes.size() / 1e6, seconds);
 }
 
 }  // namespace

@@ -146,6 +146,7 @@ request GET "$BASE/v1/openapi.json"
 check "openapi.json" "3.1.0" "$(jq -r .openapi <<<"$BODY")"
 request GET "$BASE/v1/capabilities"
 check "capabilities lists obj" "true" "$(jq '.input_formats | index("obj") != null' <<<"$BODY")"
+check "capabilities: stl in, not out" "true" "$(jq '(.input_formats | index("stl") != null) and (.output_formats | index("stl") == null)' <<<"$BODY")"
 check "capabilities: glb and gltf in and out" "true" "$(jq '[.input_formats, .output_formats] | map(index("glb") != null and index("gltf") != null) | all' <<<"$BODY")"
 
 # Async job: multipart submit, poll, download.
@@ -388,6 +389,50 @@ check "repack of a mesh without vt: says so" true "$(jq '.detail | contains("no 
 request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"keep_stacked": true}'
 expect_problem "keep_stacked without repack" 422
 check "keep_stacked without repack: key" "options.keep_stacked" "$(jq -r .key <<<"$BODY")"
+
+# STL (binary and ASCII, corners welded by position): spot.obj's triangles as STL files, by
+# extension, by media type and sniffed from the bytes; an atlas with a valid glTF result; no STL
+# output (it cannot hold UVs).
+python3 - "$SPOT" "$WORK/spot.stl" "$WORK/spot_ascii.stl" <<'PY'
+import struct, sys
+v, f = [], []
+for line in open(sys.argv[1]):
+    t = line.split()
+    if t and t[0] == "v": v.append(tuple(map(float, t[1:4])))
+    if t and t[0] == "f":
+        i = [int(x.split("/")[0]) - 1 for x in t[1:]]
+        f += [(i[0], i[k], i[k + 1]) for k in range(1, len(i) - 1)]
+with open(sys.argv[2], "wb") as out:
+    out.write(b"solid (a binary STL whose header says solid)".ljust(80) + struct.pack("<I", len(f)))
+    for tri in f:
+        out.write(struct.pack("<3f", 0, 0, 0) + b"".join(struct.pack("<3f", *v[k]) for k in tri) + b"\0\0")
+with open(sys.argv[3], "w") as out:
+    out.write("solid spot\n")
+    for tri in f:
+        out.write("facet normal 0 0 0\nouter loop\n" + "".join("vertex %.9g %.9g %.9g\n" % v[k] for k in tri) + "endloop\nendfacet\n")
+    out.write("endsolid spot\n")
+PY
+SPOT_FACES="$(grep -c '^f ' "$SPOT")"
+submit_and_wait "binary STL" 60 -F "mesh=@$WORK/spot.stl"
+check "binary STL: input format" stl "$(jq -r .input.format <<<"$BODY")"
+check "binary STL: every triangle, an atlas" true "$(jq --argjson n "$SPOT_FACES" '.stats.faces == $n and .stats.charts > 1 and .stats.flipped_faces == 0' <<<"$BODY")"
+check "binary STL: result.formats" '["obj","ply","glb","gltf"]' "$(jq -c .result.formats <<<"$BODY")"
+sid="$JOB_ID"
+request GET "$BASE/v1/jobs/$sid/result?format=glb"
+check "binary STL: glb result" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/spot_stl.glb"; gltf_valid "binary STL -> glb" "$WORK/spot_stl.glb"
+request GET "$BASE/v1/jobs/$sid/result?format=stl"
+check "binary STL: no STL result" true "$([[ $STATUS == 4* ]] && echo true || echo false)"
+request POST "$BASE/v1/jobs" -H "Content-Type: model/stl" --data-binary "@$WORK/spot_ascii.stl"
+check "ASCII STL by media type: 202" 202 "$STATUS"
+check "ASCII STL by media type: input format" stl "$(jq -r .input.format <<<"$BODY")"
+request POST "$BASE/v1/jobs" -H "Content-Type: application/octet-stream" --data-binary "@$WORK/spot.stl"
+check "binary STL sniffed: 202" 202 "$STATUS"
+check "binary STL sniffed: input format" stl "$(jq -r .input.format <<<"$BODY")"
+head -c 1000 "$WORK/spot.stl" >"$WORK/truncated.stl"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/truncated.stl"
+expect_problem "truncated binary STL" 422
+check "truncated binary STL: says why" true "$(jq '.detail | contains("triangles, which take")' <<<"$BODY")"
 
 # Disc assets through the Draco and external-file paths, parameterized.
 if [[ -x "$CLI" ]]; then
@@ -727,6 +772,10 @@ request POST "$BASE/v1/jobs" -F "mesh=@$WORK/broken.obj"
 expect_problem "corrupt mesh" 422
 printf 'solid x\nendsolid x\n' >"$WORK/thing.stl"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/thing.stl"
+expect_problem "STL without triangles" 422
+check "STL without triangles: says so" true "$(jq '.detail | contains("no triangle")' <<<"$BODY")"
+printf 'ISO-10303-21;\n' >"$WORK/thing.step"
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/thing.step"
 expect_problem "unsupported extension" 415
 request POST "$BASE/v1/jobs" -H "Content-Type: image/png" --data-binary "@$CAT"
 expect_problem "unsupported media type" 415

@@ -1,8 +1,9 @@
-// Internal pieces shared by the OBJ / OFF / PLY readers and writers (not installed).
+// Internal pieces shared by the OBJ / OFF / PLY / STL readers and writers (not installed).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,16 @@ namespace unfold::io::internal {
 StatusOr<MeshFile> ReadObj(std::string_view bytes);
 StatusOr<MeshFile> ReadOff(std::string_view bytes);
 StatusOr<MeshFile> ReadPly(std::string_view bytes);
+StatusOr<MeshFile> ReadStl(std::string_view bytes);
+// Binary STL: an 80-byte header, a uint32 triangle count, 50 bytes a triangle (normal, three
+// corners as little-endian float32, a uint16 attribute count).
+constexpr std::size_t kStlBinaryHeaderBytes = 84;
+constexpr std::size_t kStlBinaryTriangleBytes = 50;
+// The triangle count of a binary STL, when the size is exactly what its header's count takes
+// (binary STL has no magic: this is how it is recognised).
+std::optional<std::uint32_t> BinaryStlCount(std::string_view bytes);
+// ASCII STL: the first keyword is "solid" and no NUL byte follows.
+bool LooksLikeAsciiStl(std::string_view bytes);
 // `source` and `uv` have been validated (indices in range, uv.size() == V, all finite).
 // corner_uv (optional): wedge UVs, one index into uv per face corner; else uv is per vertex.
 std::string EncodeObj(const MeshFile& source, const std::vector<Vec2d>& uv,

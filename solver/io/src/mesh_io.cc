@@ -25,6 +25,7 @@ std::optional<MeshFormat> FormatFromExtension(std::string_view ext) {
   if (EqualsIgnoreCase(ext, "obj")) return MeshFormat::kObj;
   if (EqualsIgnoreCase(ext, "off")) return MeshFormat::kOff;
   if (EqualsIgnoreCase(ext, "ply")) return MeshFormat::kPly;
+  if (EqualsIgnoreCase(ext, "stl")) return MeshFormat::kStl;
   return std::nullopt;
 }
 
@@ -73,6 +74,20 @@ bool IsObjKeyword(std::string_view token) {
   return false;
 }
 
+// OFF and STL have no texture coordinates to write.
+Status CanStoreTexcoords(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kOff:
+      return InvalidArgument("OFF cannot store texture coordinates");
+    case MeshFormat::kStl:
+      return InvalidArgument("STL cannot store texture coordinates");
+    case MeshFormat::kObj:
+    case MeshFormat::kPly:
+      break;
+  }
+  return Status::Ok();
+}
+
 std::string Prefixed(const std::string& prefix, const Status& status) {
   return prefix + ": " + status.message();
 }
@@ -87,6 +102,8 @@ const char* MeshFormatName(MeshFormat format) {
       return "off";
     case MeshFormat::kPly:
       return "ply";
+    case MeshFormat::kStl:
+      return "stl";
   }
   return "unknown";
 }
@@ -99,9 +116,11 @@ std::optional<MeshFormat> MeshFormatFromName(std::string_view name) {
 }
 
 std::optional<MeshFormat> SniffMeshFormat(std::string_view bytes) {
+  if (internal::BinaryStlCount(bytes)) return MeshFormat::kStl;
   if (bytes.substr(0, 3) == "ply" && bytes.size() > 3 && (bytes[3] == '\n' || bytes[3] == '\r')) {
     return MeshFormat::kPly;
   }
+  if (internal::LooksLikeAsciiStl(bytes)) return MeshFormat::kStl;
   std::string_view rest = bytes;
   if (rest.substr(0, 3) == "\xEF\xBB\xBF") rest.remove_prefix(3);
   // Skip blank and comment lines; look at the first token of the first statement.
@@ -138,7 +157,7 @@ StatusOr<MeshFile> read_mesh_bytes(const std::string& bytes, const std::string& 
   std::optional<MeshFormat> format = MeshFormatFromName(hint);
   if (!format) format = SniffMeshFormat(bytes);
   if (!format) {
-    std::string what = "unknown mesh format: content is not OBJ, OFF or PLY";
+    std::string what = "unknown mesh format: content is not OBJ, OFF, PLY or STL";
     if (!hint.empty()) what += " and " + internal::Quote(hint) + " names no known format";
     what += " (starts with " + internal::Quote(std::string_view(bytes).substr(0, 16)) + ")";
     return InvalidMesh(what);
@@ -150,6 +169,8 @@ StatusOr<MeshFile> read_mesh_bytes(const std::string& bytes, const std::string& 
       return internal::ReadOff(bytes);
     case MeshFormat::kPly:
       return internal::ReadPly(bytes);
+    case MeshFormat::kStl:
+      return internal::ReadStl(bytes);
   }
   return InvalidMesh("unknown mesh format");
 }
@@ -175,7 +196,7 @@ StatusOr<MeshFile> read_mesh_file(const std::string& path) {
 
 StatusOr<std::string> encode_mesh(const MeshFile& source, const std::vector<Vec2d>& uv,
                                   MeshFormat format) {
-  if (format == MeshFormat::kOff) return InvalidArgument("OFF cannot store texture coordinates");
+  if (Status s = CanStoreTexcoords(format); !s.ok()) return s;
   const PolygonMesh& mesh = source.mesh;
   const std::size_t nv = mesh.num_vertices();
   if (uv.size() != nv) {
@@ -213,9 +234,10 @@ StatusOr<std::string> encode_mesh(const MeshFile& source, const std::vector<Vec2
     case MeshFormat::kPly:
       return internal::EncodePly(source, uv);
     case MeshFormat::kOff:
+    case MeshFormat::kStl:
       break;
   }
-  return InvalidArgument("OFF cannot store texture coordinates");
+  return CanStoreTexcoords(format);
 }
 
 namespace {
@@ -249,7 +271,7 @@ Status write_mesh_file(const MeshFile& source, const std::vector<Vec2d>& uv,
 StatusOr<std::string> encode_mesh_wedges(const MeshFile& source, const std::vector<Vec2d>& uv,
                                          const std::vector<int>& uv_vertex,
                                          const std::vector<int>& corner_uv, MeshFormat format) {
-  if (format == MeshFormat::kOff) return InvalidArgument("OFF cannot store texture coordinates");
+  if (Status s = CanStoreTexcoords(format); !s.ok()) return s;
   const PolygonMesh& mesh = source.mesh;
   const std::size_t nv = mesh.num_vertices();
   if (uv_vertex.size() != uv.size()) {

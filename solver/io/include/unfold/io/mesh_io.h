@@ -25,18 +25,20 @@
 
 namespace unfold::io {
 
-enum class MeshFormat { kObj, kOff, kPly };
+enum class MeshFormat { kObj, kOff, kPly, kStl };  // OFF and STL are read only (no UVs)
 
-// "obj", "off", "ply".
+// "obj", "off", "ply", "stl".
 const char* MeshFormatName(MeshFormat format);
 
 // Format named by a hint: "obj" / "OFF" / ".ply", or a file name or path whose extension is one of
 // those (case-insensitive). nullopt for anything else.
 std::optional<MeshFormat> MeshFormatFromName(std::string_view name_or_extension);
 
-// Format recognised from the content: "ply" magic line, an [ST][C][N][4][n]OFF keyword, or a first
-// statement that is an OBJ keyword (v, vn, vt, f, g, o, s, usemtl, mtllib, ...). Leading '#'
-// comment lines and a UTF-8 BOM are skipped. nullopt when nothing matches.
+// Format recognised from the content: a binary STL (its size exactly what the triangle count after
+// its 80-byte header takes), a "ply" magic line, ASCII STL's "solid" keyword, an
+// [ST][C][N][4][n]OFF keyword, or a first statement that is an OBJ keyword (v, vn, vt, f, g, o,
+// s, usemtl, mtllib, ...). Leading '#' comment lines and a UTF-8 BOM are skipped. nullopt when
+// nothing matches.
 std::optional<MeshFormat> SniffMeshFormat(std::string_view bytes);
 
 // What an OBJ source holds beyond positions and faces, so the writer can reproduce it.
@@ -96,11 +98,13 @@ struct MeshFile {
   PlySource ply;     // filled when format == kPly; defaults otherwise
 };
 
-// Reads a .obj / .off / .ply file (format from the extension, else sniffed from the content).
+// Reads a .obj / .off / .ply / .stl file (format from the extension, else sniffed from the
+// content). STL (binary or ASCII) has its corners welded by exact position into shared vertices
+// and its zero-area triangles (corners at fewer than three distinct positions) dropped.
 // Messages are prefixed with the path.
 StatusOr<MeshFile> read_mesh_file(const std::string& path);
 
-// Reads a mesh held in memory. The hint is a format name ("obj", "off", "ply") or a file name; when
+// Reads a mesh held in memory. The hint is a format name ("obj", "off", "ply", "stl") or a file name; when
 // it names none of those (or is empty) the format is sniffed from the bytes.
 StatusOr<MeshFile> read_mesh_bytes(const std::string& bytes,
                                    const std::string& name_or_format_hint);
@@ -118,7 +122,7 @@ StatusOr<MeshFile> read_mesh_bytes(const std::string& bytes,
 //    `property float s` / `property float t` (the UV, as 32-bit float); face element
 //    `property list uchar int vertex_indices` (uint count when a face has > 255 corners). Encoding
 //    from source.ply.encoding (the source's for PLY input, binary little-endian otherwise).
-//  * kOff: kInvalidArgument "OFF cannot store texture coordinates".
+//  * kOff, kStl: kInvalidArgument "OFF (STL) cannot store texture coordinates".
 StatusOr<std::string> encode_mesh(const MeshFile& source, const std::vector<Vec2d>& uv,
                                   MeshFormat format);
 
