@@ -378,6 +378,13 @@ StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload) {
 // at 4096^2 and 8192^2 rose by 6.3 bytes per texel. 8 leaves room for the PNG.
 constexpr double kPerTexel = 8;
 
+// "bake": the baked images of a job together (count x resolution^2 x 4 bytes; they are kept as
+// PNG once baked), and one decoded input image at a time (RGBA, at most 4096^2 texels).
+constexpr std::size_t kMaxBakeBytes = std::size_t{512} << 20;
+constexpr std::size_t kMaxBakeInputBytes = std::size_t{64} << 20;
+// Per texel of the image being baked: RGBA, the distance and painted masks, the PNG's copy.
+constexpr double kBakePerTexel = 14;
+
 std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options) {
   // Measured peak RSS of unfold (docs/deployment.md, "Limits and hostile clients"): the default preset on a
   // 1M-face disc 4.1 GB, the atlas path 0.72 GB at 1M faces, voxel surfels about as much per
@@ -390,6 +397,10 @@ std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& option
   if (options.atlas_resolution_given || cost.voxel) {
     const double r = options.atlas.packing.resolution;
     bytes += kPerTexel * r * r;
+  }
+  if (options.bake) {
+    const double r = options.atlas.packing.resolution;
+    bytes += kBakePerTexel * r * r + static_cast<double>(kMaxBakeInputBytes);
   }
   return static_cast<std::size_t>(std::min(bytes, 1e18));
 }
@@ -462,6 +473,16 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
       if (!it->is_boolean()) return InvalidArgument("options.overwrite: must be true or false");
       o.overwrite = it->get<bool>();
       doc.erase("overwrite");
+    }
+    if (auto it = doc.find("bake"); it != doc.end()) {
+      if (!it->is_boolean()) return InvalidArgument("options.bake: must be true or false");
+      o.bake = it->get<bool>();
+      doc.erase("bake");
+      if (o.bake && !o.overwrite) {
+        return InvalidArgument(
+            "options.bake: needs \"overwrite\": true (the baked textures follow the new UVs in "
+            "TEXCOORD_0)");
+      }
     }
     if (Status s = take_repack_keys(&doc, &o.repack); !s.ok()) return s;
     o.atlas_resolution_given = doc.contains("packing") && doc["packing"].is_object() &&
@@ -625,6 +646,10 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
   unwrap.atlas = options.atlas;
   unwrap.preset = options.preset;
   unwrap.overwrite = options.overwrite;
+  unwrap.bake = options.bake;
+  unwrap.max_bake_bytes = kMaxBakeBytes;
+  unwrap.max_image_side = 4096;
+  unwrap.max_image_bytes = kMaxBakeInputBytes;
   unwrap.progress = progress;
   StatusOr<nlohmann::json> stats = gltf::unwrap_asset(&*asset, unwrap);
   if (!stats.ok()) return stats.status();

@@ -71,6 +71,9 @@ struct SolveOptions {
   // "overwrite": glTF input only (the CLI's options.overwrite): the new UVs become TEXCOORD_0,
   // the old TEXCOORD_0 moves to the first free set and the textures follow it.
   bool overwrite = false;
+  // "bake": glTF input with "overwrite": true only (the CLI's --bake): the textures follow the
+  // new UVs (gltf::UnwrapOptions::bake), at most kMaxBakeBytes of baked images per job.
+  bool bake = false;
   std::string preset = "abf_like";      // the options' preset, recorded in glTF stats
   // "mode": "repack" and its keys (repack_json.h): the input's UV islands packed again instead of
   // a new parameterization; its packing is the document's "packing".

@@ -25,7 +25,7 @@ void print_usage(std::FILE* to) {
       to,
       "Usage: unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE]"
       " [--quiet]\n"
-      "              [--embed] [--draco | --no-draco]   (glTF output)\n"
+      "              [--embed] [--draco | --no-draco] [--bake]   (glTF output)\n"
       "              [--open-floor]                    (voxel input)\n"
       "              [--repack]                        (OBJ with vt, glTF with UVs)\n"
       "              [--uv-png FILE [--uv-png-color MODE] [--uv-png-size N]]\n"
@@ -60,6 +60,8 @@ void print_usage(std::FILE* to) {
       "                        (singular value ratio 1..4)\n"
       "  --uv-png-size N       the picture's side in pixels, 16..4096 (default 1024)\n"
       "  --embed               .gltf output: buffer and images as data URIs\n"
+      "  --bake                glTF with \"overwrite\": true: textures re-sampled onto the\n"
+      "                        new UVs (the options' \"bake\": true)\n"
       "  --draco, --no-draco   glTF output with or without KHR_draco_mesh_compression\n"
       "                        (default: Draco out when Draco came in)\n"
       "  --preset NAME         %s\n"
@@ -97,6 +99,9 @@ void print_usage(std::FILE* to) {
       "   \"packing\": {\"resolution\": 16..16384, \"padding\": 0..64},   (atlas texels)\n"
       "   \"overwrite\": true|false,  (glTF only: new UVs become TEXCOORD_0, the old set\n"
       "                             moves to a free slot with the materials updated)\n"
+      "   \"bake\": true|false,  (glTF with overwrite: base colour, emissive, occlusion and\n"
+      "                        metallic-roughness textures re-sampled onto the new UVs, one\n"
+      "                        PNG of packing.resolution texels per mesh and texture)\n"
       "   \"mode\": \"unwrap|repack\", and for repack \"keep_stacked\": true|false (coinciding\n"
       "   islands stay stacked), \"repack_scale\": \"common|texel_density\",\n"
       "   \"source_texcoord\": N (glTF: the TEXCOORD_N to repack)}\n"
@@ -167,12 +172,14 @@ int parse_args(int argc, char** argv, Args* args) {
 
     if (slot == nullptr) {
       if (a == "-q" || a == "--quiet" || a == "--embed" || a == "--draco" || a == "--no-draco" ||
-          a == "--open-floor" || a == "--repack") {
+          a == "--open-floor" || a == "--repack" || a == "--bake") {
         if (inline_value) return usage_error("option '" + a + "' takes no value");
         if (a == "--open-floor") {
           args->open_floor = true;
         } else if (a == "--repack") {
           args->repack = true;
+        } else if (a == "--bake") {
+          args->bake = true;
         } else if (a == "--embed") {
           args->embed = true;
         } else if (a == "--draco" || a == "--no-draco") {

@@ -17,6 +17,7 @@ struct Args {
   std::optional<bool> draco;  // --draco / --no-draco
   bool open_floor = false;    // voxel input: drop the surfels on the grid's floor (z = 0, facing -z)
   bool repack = false;        // --repack: the options' "mode": "repack" (repack_input.cc)
+  bool bake = false;          // --bake: the options' "bake": true (glTF, with overwrite)
   // --uv-png FILE: a picture of the result's UV layout (unfold/uvimage/uv_image.h), the same
   // bytes as the service's GET /v1/jobs/{id}/uv.png for the same input and options.
   std::optional<std::string> uv_png, uv_png_color_text, uv_png_size_text;

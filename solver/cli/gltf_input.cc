@@ -25,7 +25,7 @@ class GltfInput : public InputKind {
     }
     if (args.embed && out_ext != ".gltf") return usage_error("--embed needs a .gltf OUTPUT");
     return build_options(args, &unwrap_.parameterize, &unwrap_.atlas, &unwrap_.overwrite,
-                         &unwrap_.preset);
+                         &unwrap_.preset, nullptr, nullptr, &unwrap_.bake);
   }
 
   Status read(const Args& args) override { return keep(gltf::read_asset(args.input), &asset_); }

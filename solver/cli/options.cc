@@ -118,7 +118,7 @@ bool repack_requested(const Args& args) {
 
 int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
                   bool* overwrite, std::string* preset, bool* resolution_given,
-                  RepackRequest* repack) {
+                  RepackRequest* repack, bool* bake) {
   const auto& presets = preset_names();
   if (args.preset && std::find(presets.begin(), presets.end(), *args.preset) == presets.end()) {
     return usage_error("--preset: unknown preset '" + *args.preset + "' (expected one of " +
@@ -152,6 +152,32 @@ int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* 
       *overwrite = it->get<bool>();
       doc.erase(it);
     }
+  }
+  if (doc.is_object() && doc.contains("bake")) {
+    const Json& b = doc["bake"];
+    if (!b.is_boolean()) {
+      complain("options.bake: must be true or false");
+      return kExitUsage;
+    }
+    if (bake == nullptr && b.get<bool>()) {
+      complain("options.bake: applies to glTF input unwrapped with \"overwrite\": true only");
+      return kExitUsage;
+    }
+    if (bake != nullptr) *bake = b.get<bool>();
+    doc.erase("bake");
+  }
+  if (args.bake) {
+    if (bake == nullptr) {
+      complain("--bake: applies to glTF input unwrapped with \"overwrite\": true only");
+      return kExitUsage;
+    }
+    *bake = true;
+  }
+  if (bake != nullptr && *bake && !(overwrite != nullptr && *overwrite)) {
+    complain(std::string(args.bake ? "--bake" : "options.bake") +
+             ": needs \"overwrite\": true in --options (the baked textures follow the new UVs "
+             "in TEXCOORD_0)");
+    return kExitUsage;
   }
   if (preset != nullptr) {
     *preset = "abf_like";

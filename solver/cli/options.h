@@ -15,9 +15,12 @@ namespace unfold::cli {
 // `preset` gets the effective preset name; `resolution_given` (voxel input) whether the
 // document sets packing.resolution. The repack keys (repack_json.h, --repack) are taken out
 // into `repack` (its packing from the document's), or refused for input kinds without it.
+// With `bake` (glTF unwrap), "bake" is taken out too (or --bake), and needs overwrite; without
+// it, --bake or "bake" is refused.
 int build_options(const Args& args, ParameterizeOptions* options, AtlasOptions* atlas,
                   bool* overwrite = nullptr, std::string* preset = nullptr,
-                  bool* resolution_given = nullptr, RepackRequest* repack = nullptr);
+                  bool* resolution_given = nullptr, RepackRequest* repack = nullptr,
+                  bool* bake = nullptr);
 
 // Whether --repack or the options' "mode": "repack" asks for a repack (main.cc picks the input
 // kind by it). Options that cannot be read say no here: build_options reports them.

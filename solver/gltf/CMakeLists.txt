@@ -17,11 +17,12 @@ add_library(unfold_gltf
   src/repack.cc
   src/write.cc
   src/stored_layout.cc
+  src/bake.cc
 )
 target_include_directories(unfold_gltf PUBLIC include PRIVATE src ${TINYGLTF_INCLUDE_DIR})
 target_link_libraries(unfold_gltf
   PUBLIC unfold_solver unfold_json nlohmann_json::nlohmann_json
-  PRIVATE PkgConfig::DRACO meshoptimizer::meshoptimizer unfold_warnings)
+  PRIVATE unfold_uvimage PkgConfig::DRACO meshoptimizer::meshoptimizer unfold_warnings)
 if(UNFOLD_BUILD_FUZZERS)  # coverage for tests/gltf's libFuzzer target
   target_compile_options(unfold_gltf PRIVATE -fsanitize=fuzzer-no-link)
 endif()

@@ -17,6 +17,15 @@ target_compile_definitions(gltf_cli_test PRIVATE
   UNFOLD_GLTF_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(gltf_cli_test unfold)
 
+# "bake": true (texture re-sampling onto the new UVs): the colour check on Duck, BoxTextured and
+# CesiumMilkTruck, wrap modes, image decoding errors.
+find_package(ZLIB REQUIRED)  # bake_test writes PNG headers with their CRC
+unfold_add_test(bake_test SOURCES bake_test.cc gltf_test_util.cc LIBS unfold_gltf unfold_uvimage unfold_solver ZLIB::ZLIB)
+target_include_directories(bake_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
+target_compile_definitions(bake_test PRIVATE
+  UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"
+  UNFOLD_GLTF_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+
 # The fuzz target. Always built as a corpus replayer over the samples (runs in every build,
 # sanitizers included); with clang and UNFOLD_BUILD_FUZZERS=ON also as a libFuzzer binary that
 # ctest runs for a short, fixed time from the same corpus.

@@ -181,6 +181,11 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     return OptionsProblem(InvalidArgument(
         "options.overwrite: applies to glTF input (glb, gltf) only, not " + decoded->format));
   }
+  if (solve.bake && (!decoded->is_gltf() || solve.repack.repack)) {
+    return OptionsProblem(InvalidArgument(
+        "options.bake: applies to glTF input (glb, gltf) unwrapped, not " +
+        (solve.repack.repack ? std::string("repacked") : decoded->format)));
+  }
   if (const Status s = check_repack_input(*decoded, solve); !s.ok()) {
     return s.code() == StatusCode::kInvalidArgument ? OptionsProblem(s) : StatusProblem(s);
   }
@@ -199,7 +204,7 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
                         (std::hash<std::string>()(dump(options_to_json(options)) +
                                                   dump(atlas_options_to_json(solve.atlas)) +
                                                   (solve.open_floor ? "f" : "") +
-                                                  (solve.overwrite ? "o" : "") +
+                                                  (solve.overwrite ? "o" : "") + (solve.bake ? "b" : "") +
                                                   (solve.atlas_resolution_given ? "r" : "") +
                                                   (solve.repack.repack
                                                        ? dump(repack_request_to_json(solve.repack))

@@ -517,6 +517,11 @@ void apply_material_remaps(tinygltf::Model* model,
 }
 
 StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
+  if (options.bake && !options.overwrite) {
+    return InvalidArgument("options.bake: needs \"overwrite\": true (the baked textures follow the new "
+                           "UVs in TEXCOORD_0)");
+  }
+  if (options.bake_gutter < 0) return InvalidArgument("options.bake_gutter: must be >= 0");
   Asset::Impl& impl = asset->impl();
   tinygltf::Model& model = impl.model;
   Json meshes = Json::array();
@@ -647,6 +652,12 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
     }
   }
   if (!moved.empty()) apply_material_remaps(&model, moved);
+  Json bake;
+  if (options.bake) {
+    StatusOr<Json> b = bake_textures(&impl, moved, options);
+    if (!b.ok()) return b.status();
+    bake = std::move(b).value();
+  }
 
   Json stats = aggregate(solved_stats);
   stats["asset"] = {{"meshes", model.meshes.size()},
@@ -656,6 +667,12 @@ StatusOr<Json> unwrap_asset(Asset* asset, const UnwrapOptions& options) {
                     {"draco_input", impl.had_draco},
                     {"preset", options.preset}};
   stats["meshes"] = meshes;
+  if (options.bake) {
+    stats["baked_textures"] = bake["baked_textures"];
+    stats["bake_resolution"] = bake["bake_resolution"];
+    for (const auto& n : bake["notes"]) stats["notes"].push_back(n);
+    stats["bake"] = std::move(bake);
+  }
   return stats;
 }
 

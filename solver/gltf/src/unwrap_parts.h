@@ -33,4 +33,10 @@ int first_free_texcoord(const std::map<std::string, int>& attributes, int skip);
 // other primitives is cloned).
 void apply_material_remaps(tinygltf::Model* model, const std::map<std::pair<int, int>, int>& moved);
 
+// Bake (bake.cc), after apply_material_remaps: the textures that the primitives in `moved`
+// sampled on their old TEXCOORD_0 re-sampled onto the new TEXCOORD_0, materials pointed at them,
+// unused old textures / images / samplers dropped. Returns the "bake" stats object.
+StatusOr<nlohmann::json> bake_textures(Asset::Impl* impl, const std::map<std::pair<int, int>, int>& moved,
+                                       const UnwrapOptions& options);
+
 }  // namespace unfold::gltf

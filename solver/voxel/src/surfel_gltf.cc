@@ -7,6 +7,8 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "unfold/uvimage/raster.h"
+
 namespace unfold::voxel {
 namespace {
 
@@ -55,27 +57,12 @@ Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
       const Vec2d p[3] = {{tc[c[0]][0] * size, tc[c[0]][1] * size},
                           {tc[c[k]][0] * size, tc[c[k]][1] * size},
                           {tc[c[k + 1]][0] * size, tc[c[k + 1]][1] * size}};
-      const double area = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[1][1] - p[0][1]) * (p[2][0] - p[0][0]);
-      if (!(std::abs(area) > 0)) continue;
-      const int x0 = std::max(0, static_cast<int>(std::floor(std::min({p[0][0], p[1][0], p[2][0]}))));
-      const int x1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({p[0][0], p[1][0], p[2][0]}))));
-      const int y0 = std::max(0, static_cast<int>(std::floor(std::min({p[0][1], p[1][1], p[2][1]}))));
-      const int y1 = std::min(size - 1, static_cast<int>(std::ceil(std::max({p[0][1], p[1][1], p[2][1]}))));
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) {
-          const double px = x + 0.5, py = y + 0.5;
-          bool inside = true;
-          for (int e = 0; e < 3 && inside; ++e) {
-            const Vec2d& a = p[e];
-            const Vec2d& b = p[(e + 1) % 3];
-            const double s = (b[0] - a[0]) * (py - a[1]) - (b[1] - a[1]) * (px - a[0]);
-            inside = area > 0 ? s >= 0 : s <= 0;
-          }
-          if (!inside) continue;
-          const std::size_t i = static_cast<std::size_t>(y) * size + x;
-          std::memcpy(&img.rgba[4 * i], colors[f].data(), 4);
-          painted[i] = 1;
-        }
+      uvimage::rasterize_triangle({p[0], p[1], p[2]}, size, size, 0.0,
+                                  [&](int x, int y, double, double, double, double) {
+                                    const std::size_t i = static_cast<std::size_t>(y) * size + x;
+                                    std::memcpy(&img.rgba[4 * i], colors[f].data(), 4);
+                                    painted[i] = 1;
+                                  });
     }
   }
   // Faces smaller than a texel: the texel under the UV centre is the face's own.
@@ -93,26 +80,7 @@ Image bake_face_colors(const PolygonMesh& mesh, const std::vector<Vec2d>& tc,
   }
   // Grow the painted texels `gutter` times into the empty neighbours (edge padding against
   // bleeding).
-  for (int pass = 0; pass < gutter; ++pass) {
-    std::vector<char> next = painted;
-    for (int y = 0; y < size; ++y) {
-      if (stop()) return img;
-      for (int x = 0; x < size; ++x) {
-        const std::size_t i = static_cast<std::size_t>(y) * size + x;
-        if (painted[i]) continue;
-        const int nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
-        for (int k = 0; k < 4; ++k) {
-          if (nx[k] < 0 || ny[k] < 0 || nx[k] >= size || ny[k] >= size) continue;
-          const std::size_t j = static_cast<std::size_t>(ny[k]) * size + nx[k];
-          if (!painted[j]) continue;
-          std::memcpy(&img.rgba[4 * i], &img.rgba[4 * j], 4);
-          next[i] = 1;
-          break;
-        }
-      }
-    }
-    painted.swap(next);
-  }
+  uvimage::dilate_gutter(&img, &painted, gutter, ticker);
   return img;
 }
 

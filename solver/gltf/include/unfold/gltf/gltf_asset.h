@@ -81,6 +81,19 @@ struct UnwrapOptions {
   // false: new UVs go to the first free TEXCOORD_n. true: they become TEXCOORD_0 and the old
   // TEXCOORD_0 moves to a free slot, with the primitive's material texCoord references updated.
   bool overwrite = false;
+  // Needs overwrite. The textures that the re-unwrapped primitives' materials sampled on the old
+  // TEXCOORD_0 (base colour, metallic-roughness, occlusion, emissive) are re-sampled onto the new
+  // layout: one new PNG of atlas.packing.resolution^2 texels per (glTF mesh, old texture), the
+  // materials pointed at it on TEXCOORD_0, unused old images dropped. Normal maps stay on the
+  // old set (kept by overwrite), with a note in the stats. A texture with KHR_texture_transform
+  // is kUnsupported. See unfold/uvimage/texture_bake.h for the sampling.
+  bool bake = false;
+  int bake_gutter = 8;  // texels the baked charts are dilated into the empty space, >= 0
+  // Bounds, checked before anything is allocated: the baked images together (count x
+  // resolution^2 x 4 bytes), and each decoded input image (side, RGBA bytes).
+  std::size_t max_bake_bytes = std::size_t{1} << 30;
+  int max_image_side = 8192;
+  std::size_t max_image_bytes = std::size_t{256} << 20;
   ProgressCallback progress;
 };
 
@@ -91,8 +104,13 @@ struct UnwrapOptions {
 //
 // Returns the stats document: the CLI's keys for the whole asset at the top level, plus
 // "asset" (counts) and "meshes": [{mesh, name, status, reason?, stats?, primitives: [{primitive,
-// mode, status, reason?, texcoord?, stats?}]}]. Errors: kCancelled (progress callback), or
-// kInvalidMesh for accessor data that cannot be read.
+// mode, status, reason?, texcoord?, stats?}]}]; with bake also "baked_textures",
+// "bake_resolution" and "bake": {baked_textures, bake_resolution, dropped_images, images: [{mesh,
+// old_texture, old_image, slots, texture, width, height, png_bytes}], notes}. Errors: kCancelled
+// (progress callback), kInvalidMesh for accessor data that cannot be read or an image that cannot
+// be decoded (or is over the limits), kInvalidArgument for bake without overwrite or over
+// max_bake_bytes, kUnsupported for a baked texture with KHR_texture_transform or without a PNG /
+// JPEG source.
 StatusOr<nlohmann::json> unwrap_asset(Asset* asset, const UnwrapOptions& options);
 
 enum class DracoOutput { kAuto, kOn, kOff };  // kAuto: Draco out when Draco came in
