@@ -24,6 +24,7 @@ FROM debian:bookworm-slim AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libcholmod3 libopenmesh1 libopenblas0-pthread libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
+      libpng16-16 libjpeg62-turbo \
       libhiredis0.14 \
       curl ca-certificates \
  && rm -rf /var/lib/apt/lists/*

@@ -19,6 +19,7 @@ PACKAGES=(
   libeigen3-dev libopenmesh-dev libsuitesparse-dev libopenblas0-serial libopenblas0-pthread
   libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
+  libpng-dev libjpeg62-turbo-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3 python3-jsonschema python3-yaml
   libhiredis-dev redis-server

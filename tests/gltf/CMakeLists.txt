@@ -20,7 +20,8 @@ add_dependencies(gltf_cli_test unfold)
 # "bake": true (texture re-sampling onto the new UVs): the colour check on Duck, BoxTextured and
 # CesiumMilkTruck, wrap modes, image decoding errors.
 find_package(ZLIB REQUIRED)  # bake_test writes PNG headers with their CRC
-unfold_add_test(bake_test SOURCES bake_test.cc gltf_test_util.cc LIBS unfold_gltf unfold_uvimage unfold_solver ZLIB::ZLIB)
+find_package(JPEG REQUIRED)  # and a JPEG to decode
+unfold_add_test(bake_test SOURCES bake_test.cc gltf_test_util.cc LIBS unfold_gltf unfold_uvimage unfold_solver ZLIB::ZLIB JPEG::JPEG)
 target_include_directories(bake_test PRIVATE ${CMAKE_SOURCE_DIR}/solver/gltf/src)
 target_compile_definitions(bake_test PRIVATE
   UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}"

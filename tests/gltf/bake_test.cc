@@ -8,9 +8,11 @@
 //  - errors: bake without overwrite, a corrupt image, an image whose header is over the limits,
 //    a KHR_texture_transform, a bake over the byte budget; the image decoder on bad bytes.
 #include <gtest/gtest.h>
+#include <jpeglib.h>
 #include <zlib.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 #include <random>
@@ -509,6 +511,64 @@ TEST(Bake, CorruptOrOversizedImageIsAClearError) {
     EXPECT_NE(s.status().message().find("bake: image 0"), std::string::npos)
         << s.status().ToString();
   }
+}
+
+// A JPEG written by libjpeg itself (quality 95), decoded back to RGBA close to the pattern.
+std::string encode_jpeg(const Image& img) {
+  jpeg_compress_struct c;
+  jpeg_error_mgr err;
+  c.err = jpeg_std_error(&err);
+  jpeg_create_compress(&c);
+  unsigned char* buf = nullptr;
+  unsigned long size = 0;
+  jpeg_mem_dest(&c, &buf, &size);
+  c.image_width = static_cast<JDIMENSION>(img.width);
+  c.image_height = static_cast<JDIMENSION>(img.height);
+  c.input_components = 4;
+  c.in_color_space = JCS_EXT_RGBA;
+  jpeg_set_defaults(&c);
+  jpeg_set_quality(&c, 95, TRUE);
+  jpeg_start_compress(&c, TRUE);
+  while (c.next_scanline < c.image_height) {
+    JSAMPROW row =
+        const_cast<unsigned char*>(&img.rgba[std::size_t(c.next_scanline) * img.width * 4]);
+    jpeg_write_scanlines(&c, &row, 1);
+  }
+  jpeg_finish_compress(&c);
+  std::string out(reinterpret_cast<char*>(buf), size);
+  jpeg_destroy_compress(&c);
+  std::free(buf);
+  return out;
+}
+
+TEST(ImageDecode, JpegDecodesAndTruncatedJpegIsAnError) {
+  Image flat;
+  flat.width = 32;
+  flat.height = 16;
+  flat.rgba.assign(32 * 16 * 4, 0);
+  for (std::size_t i = 0; i < flat.rgba.size(); i += 4) {
+    flat.rgba[i] = 200;
+    flat.rgba[i + 1] = 120;
+    flat.rgba[i + 2] = 40;
+    flat.rgba[i + 3] = 255;
+  }
+  const std::string jpg = encode_jpeg(flat);
+  StatusOr<Image> back = uvimage::decode_image(jpg);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->width, 32);
+  ASSERT_EQ(back->height, 16);
+  for (std::size_t i = 0; i < back->rgba.size(); ++i) {
+    EXPECT_NEAR(back->rgba[i], flat.rgba[i], 3) << i;
+    if (::testing::Test::HasFailure()) break;
+  }
+  uvimage::DecodeLimits tight;
+  tight.max_side = 16;
+  StatusOr<Image> over = uvimage::decode_image(jpg, tight);
+  ASSERT_FALSE(over.ok());
+  EXPECT_NE(over.status().message().find("exceeds the limit"), std::string::npos);
+  // Cut short: libjpeg warns and pads a truncated scan; a cut header is an error.
+  EXPECT_FALSE(uvimage::decode_image(jpg.substr(0, 30)).ok());
+  (void)uvimage::decode_image(jpg.substr(0, jpg.size() / 2));  // no crash, whatever it returns
 }
 
 TEST(ImageDecode, PngRoundTripAndBadBytes) {

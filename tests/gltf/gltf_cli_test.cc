@@ -145,6 +145,45 @@ TEST(GltfCli, OverwriteOption) {
   EXPECT_NE(r.err.find("options.overwrite"), std::string::npos) << r.err;
 }
 
+// --bake / "bake": true (needs overwrite): the textures follow the new UVs; the .gltf output
+// gets the baked PNG in its .bin, validator clean.
+TEST(GltfCli, BakeOption) {
+  const fs::path dir = temp_dir("cli_bake");
+  const std::string box = sample("BoxTextured/glTF-Binary/BoxTextured.glb").string();
+  CliRun r = run_unfold(box + " -o " + (dir / "out.glb").string() + " --bake", dir);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("--bake: needs \"overwrite\": true"), std::string::npos) << r.err;
+  r = run_unfold(box + " -o " + (dir / "out.glb").string() + " --options '{\"bake\": true}'", dir);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("options.bake"), std::string::npos) << r.err;
+  r = run_unfold(
+      box + " -o " + (dir / "out.glb").string() + " --options '{\"bake\": 1, \"overwrite\": true}'",
+      dir);
+  EXPECT_EQ(r.rc, 2);
+  r = run_unfold(
+      corpus::path("disk/cat_head.obj").string() + " -o " + (dir / "out.obj").string() + " --bake",
+      dir);
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("--bake"), std::string::npos) << r.err;
+  r = run_unfold(
+      box + " -o " + (dir / "out.gltf").string() +
+          " --bake --options '{\"overwrite\": true, \"packing\": {\"resolution\": 256}}'",
+      dir);
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const Json stats = Json::parse(r.out);
+  EXPECT_EQ(stats["baked_textures"], 1);
+  EXPECT_EQ(stats["bake_resolution"], 256);
+  EXPECT_EQ(stats["bake"]["dropped_images"], 1);
+  StatusOr<Asset> back = read_asset((dir / "out.gltf").string());
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->impl().model.images.size(), 1u);
+  EXPECT_EQ(back->impl().model.images[0].mimeType, "image/png");
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const Json v = validate(dir / "out.gltf");
+  EXPECT_EQ(v.value("errors", -1), 0) << v.dump();
+  EXPECT_EQ(v.value("warnings", -1), 0) << v.dump();
+}
+
 TEST(GltfCli, UsageAndBadFiles) {
   const fs::path dir = temp_dir("cli_bad");
   const std::string glb = make_disc_glb();

@@ -353,6 +353,26 @@ for overwrite in true false; do
   check "truck overwrite=$overwrite: glb result" "model/gltf-binary" "$CTYPE"
   cp "$WORK/body" "$WORK/truck_$overwrite.glb"; gltf_valid "truck overwrite=$overwrite" "$WORK/truck_$overwrite.glb"
 done
+# options.bake (needs overwrite): the truck's textures re-sampled onto the new UVs, one PNG of
+# packing.resolution squared texels per glTF mesh and texture, the old image dropped; valid.
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" \
+  -F 'options={"overwrite": true, "bake": true, "packing": {"resolution": 512}}'
+check "truck bake: 202" 202 "$STATUS"
+sid="$(jq -r .id <<<"$BODY")"
+wait_final "$BASE" "$sid" 120
+check "truck bake: succeeded" succeeded "$JOB_STATUS"
+request GET "$BASE/v1/jobs/$sid"
+validate "truck bake job" job
+check "truck bake: textures baked at packing.resolution" true \
+  "$(jq '.stats.baked_textures >= 2 and .stats.bake_resolution == 512 and .stats.bake.dropped_images == 1' <<<"$BODY")"
+request GET "$BASE/v1/jobs/$sid/result"
+check "truck bake: glb result" "model/gltf-binary" "$CTYPE"
+cp "$WORK/body" "$WORK/truck_bake.glb"; gltf_valid "truck bake" "$WORK/truck_bake.glb"
+request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F 'options={"bake": true}'
+expect_problem "bake without overwrite" 422
+check "bake without overwrite: key" "options.bake" "$(jq -r .key <<<"$BODY")"
+request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"bake": true, "overwrite": true}'
+expect_problem "bake on an OBJ" 422
 request POST "$BASE/v1/jobs" -F "mesh=@$CAT" -F 'options={"overwrite": true}'
 expect_problem "overwrite on an OBJ" 422
 check "overwrite on an OBJ: key" "options.overwrite" "$(jq -r .key <<<"$BODY")"

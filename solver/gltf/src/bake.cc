@@ -203,8 +203,8 @@ StatusOr<Json> bake_textures(Asset::Impl* impl, const std::map<std::pair<int, in
   const std::size_t per_image = std::size_t(res) * res * 4;
   if (!jobs.empty() && per_image * jobs.size() > options.max_bake_bytes) {
     return InvalidArgument(
-        "bake: " + std::to_string(jobs.size()) + " baked image(s) of " + std::to_string(res) +
-        " x " + std::to_string(res) + " texels need " +
+        "options.packing.resolution: bake: " + std::to_string(jobs.size()) + " baked image(s) of " +
+        std::to_string(res) + " x " + std::to_string(res) + " texels need " +
         std::to_string((per_image * jobs.size()) >> 20) + " MiB, over the limit of " +
         std::to_string(options.max_bake_bytes >> 20) + " MiB (lower packing.resolution)");
   }
