@@ -420,6 +420,39 @@ TEST(Bake, GutterIsDilatedAndEveryBilinearTexelWritten) {
   }
 }
 
+// A normal map stays on the old set (noted), and keeps its texture and image: only the unused
+// old images are dropped.
+TEST(Bake, NormalMapStaysOnTheOldSetAndKeepsItsImage) {
+  StatusOr<Asset> a = read_asset(sample("BoxTextured/glTF-Binary/BoxTextured.glb").string());
+  ASSERT_TRUE(a.ok());
+  a->impl().model.materials[0].normalTexture.index = 0;  // the colour texture as a "normal map"
+  UnwrapOptions options;
+  options.overwrite = options.bake = true;
+  options.atlas.packing.resolution = 128;
+  StatusOr<Json> s = unwrap_asset(&*a, options);
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ((*s)["baked_textures"], 1);
+  EXPECT_EQ((*s)["bake"]["dropped_images"], 0);
+  bool noted = false;
+  for (const auto& n : (*s)["notes"])
+    noted |= n.get<std::string>().find("normalTexture") != std::string::npos;
+  EXPECT_TRUE(noted) << (*s)["notes"].dump();
+  const tinygltf::Model& m = a->impl().model;
+  ASSERT_EQ(m.images.size(), 2u);
+  ASSERT_EQ(m.textures.size(), 2u);
+  const int slot = (*s)["meshes"][0]["primitives"][0]["old_texcoord_0_moved_to"];
+  const tinygltf::Material& mat = m.materials[m.meshes[0].primitives[0].material];
+  EXPECT_EQ(mat.normalTexture.texCoord, slot);
+  EXPECT_EQ(mat.pbrMetallicRoughness.baseColorTexture.texCoord, 0);
+  EXPECT_NE(mat.normalTexture.index, mat.pbrMetallicRoughness.baseColorTexture.index);
+  EXPECT_EQ(m.textures[mat.normalTexture.index].source, 0);  // the old image
+  const fs::path dir = temp_dir("bake_normal");
+  ASSERT_TRUE(write_asset(*a, (dir / "out.glb").string()).ok());
+  UNFOLD_REQUIRE_NODE_TOOLS();
+  const Json v = validate(dir / "out.glb");
+  EXPECT_EQ(v.value("errors", -1), 0) << v.dump();
+}
+
 // ---- errors ----
 
 TEST(Bake, NeedsOverwrite) {

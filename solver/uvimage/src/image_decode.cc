@@ -7,6 +7,7 @@
 #include <jpeglib.h>
 #include <png.h>
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
@@ -142,7 +143,9 @@ Status decode_jpeg_impl(std::string_view bytes, const DecodeLimits& limits, Imag
                        err.message);
   }
   jpeg_create_decompress(&cinfo);
-  cinfo.mem->max_memory_to_use = 64L << 20;
+  // The decoder's own buffers (a progressive image's coefficients: 2 bytes per sample) within
+  // twice the RGBA budget; over it libjpeg fails cleanly ("backing store not supported").
+  cinfo.mem->max_memory_to_use = static_cast<long>(std::min<std::size_t>(2 * limits.max_bytes, 1UL << 30));
   jpeg_mem_src(&cinfo, reinterpret_cast<const unsigned char*>(bytes.data()),
                static_cast<unsigned long>(bytes.size()));
   jpeg_read_header(&cinfo, TRUE);
