@@ -245,6 +245,10 @@ class BakeColour : public ::testing::TestWithParam<std::string> {};
 TEST_P(BakeColour, NewUvsShowTheOldColours) {
   const fs::path src = sample(GetParam());
   ASSERT_TRUE(fs::exists(src)) << src << " missing (tests/data/gltf)";
+  // The sanitizer phase (Debug) checks the 12-triangle box; the Release suite all three.
+  if (small_tests() && GetParam().rfind("BoxTextured", 0) != 0) {
+    GTEST_SKIP() << "UNFOLD_SMALL_TESTS: the Duck and the truck are checked in the Release suite";
+  }
   StatusOr<Asset> in = read_asset(src.string());
   StatusOr<Asset> work = read_asset(src.string());
   ASSERT_TRUE(in.ok() && work.ok()) << in.status().ToString();
@@ -292,7 +296,7 @@ INSTANTIATE_TEST_SUITE_P(Samples, BakeColour,
 
 // Without bake the same check fails: the textures no longer fit the new UVs.
 TEST(Bake, WithoutBakeTheColoursDoNotMatch) {
-  const fs::path src = sample("Duck/glTF-Binary/Duck.glb");
+  const fs::path src = sample("BoxTextured/glTF-Binary/BoxTextured.glb");
   StatusOr<Asset> in = read_asset(src.string());
   StatusOr<Asset> work = read_asset(src.string());
   ASSERT_TRUE(in.ok() && work.ok());
@@ -306,6 +310,8 @@ TEST(Bake, WithoutBakeTheColoursDoNotMatch) {
     mat.pbrMetallicRoughness.baseColorTexture.texCoord = 0;
   const ColourCheck cc = colour_check(*in, *work, *stats, 2000);
   ASSERT_GT(cc.compared, 0);
+  std::printf("without bake, BoxTextured: mean |diff| RGB %.1f %.1f %.1f (/255)\n", cc.mean[0],
+              cc.mean[1], cc.mean[2]);
   EXPECT_GT(cc.mean[0] + cc.mean[1] + cc.mean[2], 3 * 2.0);
 }
 
@@ -602,6 +608,37 @@ TEST(ImageDecode, JpegDecodesAndTruncatedJpegIsAnError) {
   // Cut short: libjpeg warns and pads a truncated scan; a cut header is an error.
   EXPECT_FALSE(uvimage::decode_image(jpg.substr(0, 30)).ok());
   (void)uvimage::decode_image(jpg.substr(0, jpg.size() / 2));  // no crash, whatever it returns
+}
+
+// Truncated and byte-flipped PNGs and JPEGs (header dimensions included) decode or fail with a
+// Status, never crash (the sanitizer phase runs this too).
+TEST(ImageDecode, MutatedBytesNeverCrash) {
+  StatusOr<Asset> box = read_asset(sample("BoxTextured/glTF-Binary/BoxTextured.glb").string());
+  ASSERT_TRUE(box.ok());
+  const std::string png = image_bytes(*box, 0);
+  StatusOr<Image> decoded = uvimage::decode_image(png);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().ToString();
+  for (const std::string& good : {png, encode_jpeg(*decoded)}) {
+    std::mt19937 rng(7);
+    int failed = 0;
+    for (int i = 0; i < 300; ++i) {
+      std::string b = good;
+      if (i % 3 == 0) {
+        b.resize(rng() % b.size());
+      } else {
+        for (int k = 0; k < 1 + int(rng() % 8); ++k) b[rng() % b.size()] = static_cast<char>(rng());
+        if (i % 3 == 2) b[16 + rng() % 8] = static_cast<char>(rng());
+      }
+      StatusOr<Image> r = uvimage::decode_image(b);
+      if (!r.ok()) {
+        ++failed;
+        EXPECT_FALSE(r.status().message().empty());
+      } else {
+        EXPECT_EQ(r->rgba.size(), std::size_t(r->width) * r->height * 4);
+      }
+    }
+    EXPECT_GT(failed, 0);
+  }
 }
 
 TEST(ImageDecode, PngRoundTripAndBadBytes) {
