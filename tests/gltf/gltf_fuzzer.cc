@@ -30,6 +30,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   if (!asset.ok()) return 0;
   UnwrapOptions options;
   options.parameterize.solver.max_iterations = 3;
+  // About half the inputs also go through the texture bake (images decoded, re-sampled at 64^2).
+  if ((size / 4) % 2 == 1) {
+    options.overwrite = options.bake = true;
+    options.atlas.packing.resolution = 64;
+  }
   (void)unwrap_asset(&*asset, options);
   return 0;
 }
