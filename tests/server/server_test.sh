@@ -355,17 +355,11 @@ for overwrite in true false; do
 done
 # options.bake (needs overwrite): the truck's textures re-sampled onto the new UVs, one PNG of
 # packing.resolution squared texels per glTF mesh and texture, the old image dropped; valid.
-request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" \
+submit_and_wait "truck bake" 120 -F "mesh=@$TRUCK_GLB" \
   -F 'options={"overwrite": true, "bake": true, "packing": {"resolution": 512}}'
-check "truck bake: 202" 202 "$STATUS"
-sid="$(jq -r .id <<<"$BODY")"
-wait_final "$BASE" "$sid" 120
-check "truck bake: succeeded" succeeded "$JOB_STATUS"
-request GET "$BASE/v1/jobs/$sid"
-validate "truck bake job" job
 check "truck bake: textures baked at packing.resolution" true \
   "$(jq '.stats.baked_textures >= 2 and .stats.bake_resolution == 512 and .stats.bake.dropped_images == 1' <<<"$BODY")"
-request GET "$BASE/v1/jobs/$sid/result"
+request GET "$BASE/v1/jobs/$JOB_ID/result"
 check "truck bake: glb result" "model/gltf-binary" "$CTYPE"
 cp "$WORK/body" "$WORK/truck_bake.glb"; gltf_valid "truck bake" "$WORK/truck_bake.glb"
 request POST "$BASE/v1/jobs" -F "mesh=@$TRUCK_GLB" -F 'options={"bake": true}'
