@@ -39,4 +39,10 @@ void apply_material_remaps(tinygltf::Model* model, const std::map<std::pair<int,
 // them (the same input and options give the same bytes on every run).
 nlohmann::json without_timings(const nlohmann::json& j);
 
+// Bake (bake.cc), after apply_material_remaps: the textures that the primitives in `moved`
+// sampled on their old TEXCOORD_0 re-sampled onto the new TEXCOORD_0, materials pointed at them,
+// unused old textures / images / samplers dropped. Returns the "bake" stats object.
+StatusOr<nlohmann::json> bake_textures(Asset::Impl* impl, const std::map<std::pair<int, int>, int>& moved,
+                                       const UnwrapOptions& options);
+
 }  // namespace unfold::gltf
