@@ -235,5 +235,24 @@ TEST(Proposition1, LscmPresetIsCloseToLscmWithPinsFarApart) {
   EXPECT_GT(r->summary.final_energy.conformal, 1e-12);
 }
 
+// Above 8000 face duals the dual points are solved by CHOLMOD's supernodal Cholesky
+// (telescoped.cc), not Eigen's simplicial LDL^T: the square case must still integrate them
+// exactly (H = 0) and the primal positions stay LSCM's.
+TEST(Proposition1, LscmPresetOnADiscOfMoreThan8000FacesKeepsHZero) {
+  const PolygonMesh m = curved_patch(37);  // 6 r^2 = 8214 triangles
+  ASSERT_GT(m.num_faces(), 8000u);
+  const auto [a, b] = boundary_edges(m).front();
+  const Vec3 d = pos(m, b) - pos(m, a);
+  ParameterizeOptions o;
+  ASSERT_TRUE(apply_preset("lscm", &o).ok());
+  o.pins = {{a, {0, 0}}, {b, {d.norm(), 0}}};
+  auto r = parameterize(m, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const auto ref = reference_lscm(m, a, {0, 0}, b, {d.norm(), 0});
+  EXPECT_LT(rel_diff(r->uv, ref), 1e-8);
+  EXPECT_LT(r->summary.final_energy.conformal, 1e-20);
+  EXPECT_EQ(r->metrics.flipped_faces, 0);
+}
+
 }  // namespace
 }  // namespace unfold

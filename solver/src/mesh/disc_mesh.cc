@@ -2,22 +2,17 @@
 // here we check that, and say precisely what is wrong otherwise.
 #include "mesh/disc_mesh.h"
 
+#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <unordered_map>
 
-#include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include "trace.h"
 
 namespace unfold::internal {
 namespace {
 
 using OMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
-
-std::uint64_t edge_key(int a, int b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
-}
 
 double triangle_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
   return 0.5 * (b - a).cross(c - a).norm();
@@ -37,15 +32,16 @@ Status compact_vertices(const PolygonMesh& mesh, FaceMode mode, DiscMesh* out_me
   for (int f = 0; f < nf_in; ++f) {
     const int n = mesh.face_size(f);
     const int* idx = mesh.face_begin(f);
-    if (n < 3) return InvalidMesh("face " + std::to_string(f) + " has " + std::to_string(n) + " corners");
+    if (n < 3)
+      return InvalidMesh("face " + std::to_string(f) + " has " + std::to_string(n) + " corners");
     if (mode == FaceMode::kQuads && n != 4)
-      return InvalidArgument("structure quad needs an all-quad mesh: face " + std::to_string(f) + " has " +
-                             std::to_string(n) + " sides (use structure auto or dual)");
+      return InvalidArgument("structure quad needs an all-quad mesh: face " + std::to_string(f) +
+                             " has " + std::to_string(n) + " sides (use structure auto or dual)");
     for (int k = 0; k < n; ++k) {
       const int v = idx[k];
       if (v < 0 || v >= nv_in)
-        return InvalidMesh("face " + std::to_string(f) + " uses vertex " + std::to_string(v) + " of " +
-                           std::to_string(nv_in));
+        return InvalidMesh("face " + std::to_string(f) + " uses vertex " + std::to_string(v) +
+                           " of " + std::to_string(nv_in));
       for (int l = 0; l < k; ++l)
         if (idx[l] == v)
           return InvalidMesh("face " + std::to_string(f) + " repeats vertex " + std::to_string(v));
@@ -60,7 +56,8 @@ Status compact_vertices(const PolygonMesh& mesh, FaceMode mode, DiscMesh* out_me
     }
   }
   const int isolated = nv_in - static_cast<int>(out.to_input.size());
-  if (isolated > 0) out.notes.push_back("ignored " + std::to_string(isolated) + " isolated vertices");
+  if (isolated > 0)
+    out.notes.push_back("ignored " + std::to_string(isolated) + " isolated vertices");
 
   return Status::Ok();
 }
@@ -68,11 +65,13 @@ Status compact_vertices(const PolygonMesh& mesh, FaceMode mode, DiscMesh* out_me
 // Scale for "zero area": relative to the bounding box, so units do not matter.
 StatusOr<double> zero_area_scale(const DiscMesh& out) {
   Eigen::Vector3d lo = out.X[0], hi = out.X[0];
-  for (const auto& p : out.X) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
+  for (const auto& p : out.X) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
   const double diag = (hi - lo).norm();
   if (!(diag > 0)) return InvalidMesh("all vertices coincide");
   return 1e-14 * diag * diag;
-
 }
 
 // 2. Working faces (triangles or quads), each with its source face.
@@ -80,13 +79,17 @@ Status working_faces(const PolygonMesh& mesh, FaceMode mode, double area_eps, Di
   const int nf_in = static_cast<int>(mesh.num_faces());
   int fanned = 0, split_quads = 0;
   DiscMesh& out = *out_mesh;
+  out.faces.reserve(nf_in);
+  out.face_source.reserve(nf_in);
+  std::vector<int> c;  // the face's corners, reused
   for (int f = 0; f < nf_in; ++f) {
     const int n = mesh.face_size(f);
     const int* idx = mesh.face_begin(f);
-    std::vector<int> c(n);
+    c.resize(n);
     for (int k = 0; k < n; ++k) c[k] = out.from_input[idx[k]];
     double area = 0;
-    for (int k = 1; k + 1 < n; ++k) area += triangle_area(out.X[c[0]], out.X[c[k]], out.X[c[k + 1]]);
+    for (int k = 1; k + 1 < n; ++k)
+      area += triangle_area(out.X[c[0]], out.X[c[k]], out.X[c[k + 1]]);
     if (!(area > area_eps)) return InvalidMesh("face " + std::to_string(f) + " has zero area");
     if (mode == FaceMode::kQuads) {
       out.faces.push_back({c[0], c[1], c[2], c[3]});
@@ -120,44 +123,86 @@ Status working_faces(const PolygonMesh& mesh, FaceMode mode, double area_eps, Di
   }
   out.face_size = mode == FaceMode::kQuads ? 4 : 3;
   for (int f = 0; f < out.num_faces(); ++f) {
-    const auto& c = out.faces[f];
+    const auto& w = out.faces[f];
     for (int k = 1; k + 1 < out.face_size; ++k)
-      if (!(triangle_area(out.X[c[0]], out.X[c[k]], out.X[c[k + 1]]) > area_eps) && out.face_size == 3)
-        return InvalidMesh("face " + std::to_string(out.face_source[f]) + " has a zero-area triangle");
+      if (!(triangle_area(out.X[w[0]], out.X[w[k]], out.X[w[k + 1]]) > area_eps) &&
+          out.face_size == 3)
+        return InvalidMesh("face " + std::to_string(out.face_source[f]) +
+                           " has a zero-area triangle");
   }
   if (split_quads > 0 && mode == FaceMode::kTriangles)
     out.notes.push_back("split " + std::to_string(split_quads) + " quads into triangles");
   if (fanned > 0)
-    out.notes.push_back("fanned " + std::to_string(fanned) + " polygons with more than 4 sides into triangles");
+    out.notes.push_back("fanned " + std::to_string(fanned) +
+                        " polygons with more than 4 sides into triangles");
 
   return Status::Ok();
 }
 
-// 3. Edge manifoldness and orientation, with messages naming the edge.
-Status build_edges(DiscMesh* out_mesh, std::unordered_map<std::uint64_t, int>* edge_index_out) {
+// 3. Edge manifoldness and orientation, with messages naming the edge. Edges are numbered in the
+// order of their first halfedge (face by face, corner by corner). The halfedges are bucketed by
+// their smaller vertex (a counting sort, in halfedge order), so finding an edge's first halfedge
+// scans a vertex's few halfedges instead of hashing (1M faces: 330 -> ... ms, see
+// docs/benchmarks.md).
+Status build_edges(DiscMesh* out_mesh) {
   DiscMesh& out = *out_mesh;
-  std::unordered_map<std::uint64_t, int>& edge_index = *edge_index_out;
-  const int nf = out.num_faces(), fs = out.face_size;
-  edge_index.reserve(static_cast<std::size_t>(nf) * fs);
-  for (int f = 0; f < nf; ++f) {
-    for (int k = 0; k < fs; ++k) {
-      const int a = out.faces[f][k], b = out.faces[f][(k + 1) % fs];
-      auto [it, inserted] = edge_index.emplace(edge_key(a, b), static_cast<int>(out.edges.size()));
-      if (inserted) {
-        out.edges.push_back({a, b, f, -1});
-        continue;
+  const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;
+  const std::size_t nh = static_cast<std::size_t>(nf) * fs;
+  auto ends = [&](std::size_t h, int* a, int* b) {
+    const int f = static_cast<int>(h / fs), k = static_cast<int>(h % fs);
+    *a = out.faces[f][k];
+    *b = out.faces[f][(k + 1) % fs];
+  };
+  std::vector<int> start(static_cast<std::size_t>(nv) + 1, 0);
+  for (std::size_t h = 0; h < nh; ++h) {
+    int a, b;
+    ends(h, &a, &b);
+    ++start[std::min(a, b) + 1];
+  }
+  for (int v = 0; v < nv; ++v) start[v + 1] += start[v];
+  std::vector<int> bucket(nh), fill(start.begin(), start.end() - 1);
+  for (std::size_t h = 0; h < nh; ++h) {
+    int a, b;
+    ends(h, &a, &b);
+    bucket[fill[std::min(a, b)]++] = static_cast<int>(h);
+  }
+  std::vector<int> edge_of(nh, -1);
+  out.edges.reserve(nh / 2 + static_cast<std::size_t>(nv));
+  for (std::size_t h = 0; h < nh; ++h) {
+    int a, b;
+    ends(h, &a, &b);
+    const int f = static_cast<int>(h / fs);
+    // The first halfedge of this edge: the bucket holds halfedges in increasing order.
+    int first = -1;
+    const int lo = std::min(a, b), hi = std::max(a, b);
+    for (int s = start[lo]; s < start[lo + 1]; ++s) {
+      int c, d;
+      ends(bucket[s], &c, &d);
+      if (std::max(c, d) == hi) {
+        first = bucket[s];
+        break;
       }
-      MeshEdge& e = out.edges[it->second];
-      const std::string name = "edge (" + std::to_string(out.to_input[a]) + ", " +
-                               std::to_string(out.to_input[b]) + ")";
-      if (e.right >= 0)
-        return InvalidMesh("non-manifold " + name + ": shared by more than two faces");
-      if (e.i == a)
-        return InvalidMesh("faces " + std::to_string(out.face_source[e.left]) + " and " +
-                           std::to_string(out.face_source[f]) + " have inconsistent orientation across " +
-                           name + " (non-orientable or flipped face)");
-      e.right = f;
     }
+    if (first == static_cast<int>(h)) {
+      edge_of[h] = static_cast<int>(out.edges.size());
+      out.edges.push_back({a, b, f, -1});
+      continue;
+    }
+    const int id = edge_of[first];
+    edge_of[h] = id;
+    MeshEdge& e = out.edges[id];
+    if (e.right < 0 && e.i != a) {  // the common case: the edge's second face, opposite direction
+      e.right = f;
+      continue;
+    }
+    const std::string name =
+        "edge (" + std::to_string(out.to_input[a]) + ", " + std::to_string(out.to_input[b]) + ")";
+    if (e.right >= 0)
+      return InvalidMesh("non-manifold " + name + ": shared by more than two faces");
+    return InvalidMesh("faces " + std::to_string(out.face_source[e.left]) + " and " +
+                       std::to_string(out.face_source[f]) +
+                       " have inconsistent orientation across " + name +
+                       " (non-orientable or flipped face)");
   }
 
   return Status::Ok();
@@ -178,7 +223,8 @@ Status check_vertex_fans(const DiscMesh& out) {
     for (const MeshEdge& e : out.edges) {
       if (e.right < 0) continue;
       for (int v : {e.i, e.j}) {
-        const int a = find_root(parent, corner_of(e.left, v)), b = find_root(parent, corner_of(e.right, v));
+        const int a = find_root(parent, corner_of(e.left, v)),
+                  b = find_root(parent, corner_of(e.right, v));
         if (a != b) parent[a] = b;
       }
     }
@@ -186,7 +232,8 @@ Status check_vertex_fans(const DiscMesh& out) {
     for (int f = 0; f < nf; ++f)
       for (int k = 0; k < fs; ++k) {
         const int v = out.faces[f][k], r = find_root(parent, f * fs + k);
-        if (fan_of[v] < 0) fan_of[v] = r;
+        if (fan_of[v] < 0)
+          fan_of[v] = r;
         else if (fan_of[v] != r)
           return InvalidMesh("non-manifold vertex " + std::to_string(out.to_input[v]) +
                              ": its faces form more than one fan");
@@ -198,18 +245,20 @@ Status check_vertex_fans(const DiscMesh& out) {
 
 // 5. The OpenMesh halfedge model: boundary loops and components (one disc), the boundary loop
 // with the surface on its left.
-Status check_disc_topology(const std::unordered_map<std::uint64_t, int>& edge_index, DiscMesh* out_mesh) {
+Status check_disc_topology(DiscMesh* out_mesh) {
   DiscMesh& out = *out_mesh;
   const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;
   OMesh om;
   om.reserve(nv, out.edges.size(), nf);
-  for (int v = 0; v < nv; ++v) om.add_vertex(OMesh::Point(out.X[v].x(), out.X[v].y(), out.X[v].z()));
+  for (int v = 0; v < nv; ++v)
+    om.add_vertex(OMesh::Point(out.X[v].x(), out.X[v].y(), out.X[v].z()));
   std::vector<OMesh::VertexHandle> fv;
   for (int f = 0; f < nf; ++f) {
     fv.clear();
     for (int k = 0; k < fs; ++k) fv.push_back(om.vertex_handle(out.faces[f][k]));
     if (!om.add_face(fv).is_valid())
-      return InvalidMesh("face " + std::to_string(out.face_source[f]) + " cannot join the halfedge mesh (non-manifold)");
+      return InvalidMesh("face " + std::to_string(out.face_source[f]) +
+                         " cannot join the halfedge mesh (non-manifold)");
   }
   int components = 0;
   {
@@ -240,9 +289,9 @@ Status check_disc_topology(const std::unordered_map<std::uint64_t, int>& edge_in
   }
   const int chi = nv - static_cast<int>(out.edges.size()) + nf;
   if (components != 1 || loops.size() != 1 || chi != 1) {
-    std::string what = "not a topological disc: " + std::to_string(components) + " connected component(s), " +
-                       std::to_string(loops.size()) + " boundary loop(s), Euler characteristic " +
-                       std::to_string(chi);
+    std::string what = "not a topological disc: " + std::to_string(components) +
+                       " connected component(s), " + std::to_string(loops.size()) +
+                       " boundary loop(s), Euler characteristic " + std::to_string(chi);
     if (components == 1) {
       const int genus2 = 2 - chi - static_cast<int>(loops.size());
       if (genus2 >= 0 && genus2 % 2 == 0) what += ", genus " + std::to_string(genus2 / 2);
@@ -255,8 +304,10 @@ Status check_disc_topology(const std::unordered_map<std::uint64_t, int>& edge_in
   {
     // Verify orientation: consecutive boundary vertices must be a face edge i->j (left face).
     const int a = out.boundary[0], b = out.boundary[1 % out.boundary.size()];
-    const MeshEdge& e = out.edges[edge_index.at(edge_key(a, b))];
-    if (e.i != a) std::reverse(out.boundary.begin(), out.boundary.end());
+    const auto e = std::find_if(out.edges.begin(), out.edges.end(), [&](const MeshEdge& m) {
+      return (m.i == a && m.j == b) || (m.i == b && m.j == a);
+    });
+    if (e != out.edges.end() && e->i != a) std::reverse(out.boundary.begin(), out.boundary.end());
   }
   return Status::Ok();
 }
@@ -272,18 +323,28 @@ bool all_quads(const PolygonMesh& mesh) {
 StatusOr<DiscMesh> build_disc_mesh(const PolygonMesh& mesh, FaceMode mode) {
   const int nf_in = static_cast<int>(mesh.num_faces());
   if (nf_in == 0) return InvalidMesh("the mesh has no faces");
-  if (mesh.face_offsets.empty() || mesh.face_offsets.back() != static_cast<int>(mesh.face_indices.size()))
+  if (mesh.face_offsets.empty() ||
+      mesh.face_offsets.back() != static_cast<int>(mesh.face_indices.size()))
     return InvalidMesh("inconsistent face index arrays");
 
   DiscMesh out;
-  if (Status s = compact_vertices(mesh, mode, &out); !s.ok()) return s;
-  StatusOr<double> area_eps = zero_area_scale(out);
-  if (!area_eps.ok()) return area_eps.status();
-  if (Status s = working_faces(mesh, mode, *area_eps, &out); !s.ok()) return s;
-  std::unordered_map<std::uint64_t, int> edge_index;
-  if (Status s = build_edges(&out, &edge_index); !s.ok()) return s;
-  if (Status s = check_vertex_fans(out); !s.ok()) return s;
-  if (Status s = check_disc_topology(edge_index, &out); !s.ok()) return s;
+  {
+    TraceTimer trace("validate faces");
+    if (Status s = compact_vertices(mesh, mode, &out); !s.ok()) return s;
+    StatusOr<double> area_eps = zero_area_scale(out);
+    if (!area_eps.ok()) return area_eps.status();
+    if (Status s = working_faces(mesh, mode, *area_eps, &out); !s.ok()) return s;
+  }
+  {
+    TraceTimer trace("validate edges");
+    if (Status s = build_edges(&out); !s.ok()) return s;
+  }
+  {
+    TraceTimer trace("validate fans");
+    if (Status s = check_vertex_fans(out); !s.ok()) return s;
+  }
+  TraceTimer trace("validate topology");
+  if (Status s = check_disc_topology(&out); !s.ok()) return s;
   return out;
 }
 

@@ -1,12 +1,12 @@
 #include "minimize/telescoped.h"
-#include "minimize/cholmod_settings.h"
-#include "trace.h"
 
-
-#include <Eigen/SparseCore>
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <Eigen/SparseLU>
+
+#include "minimize/cholmod_settings.h"
+#include "trace.h"
 
 namespace unfold::internal {
 namespace {
@@ -23,19 +23,26 @@ enum class Kind { kFixed, kFree, kTied, kOther };
 Kind kind_of(const LeastSquaresProblem& p, int u) {
   if (p.unknown_kind.empty()) return Kind::kOther;
   switch (p.unknown_kind[u]) {
-    case LeastSquaresProblem::UnknownKind::kFree: return Kind::kFree;
-    case LeastSquaresProblem::UnknownKind::kFixed: return Kind::kFixed;
-    case LeastSquaresProblem::UnknownKind::kTied: return Kind::kTied;
-    case LeastSquaresProblem::UnknownKind::kPartlyFixed: return Kind::kOther;
+    case LeastSquaresProblem::UnknownKind::kFree:
+      return Kind::kFree;
+    case LeastSquaresProblem::UnknownKind::kFixed:
+      return Kind::kFixed;
+    case LeastSquaresProblem::UnknownKind::kTied:
+      return Kind::kTied;
+    case LeastSquaresProblem::UnknownKind::kPartlyFixed:
+      return Kind::kOther;
   }
   return Kind::kOther;
 }
 
-cplx fixed_value(const LeastSquaresProblem& p, int u) { return {p.coords[2 * u].constant, p.coords[2 * u + 1].constant}; }
+cplx fixed_value(const LeastSquaresProblem& p, int u) {
+  return {p.coords[2 * u].constant, p.coords[2 * u + 1].constant};
+}
 
 }  // namespace
 
-bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& p) {
+bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
+                                const LeastSquaresProblem& p) {
   if (cs.kind != StructureKind::kDual || cs.num_edge_duals == 0) return false;
   for (int t = 0; t < kNumTerms; ++t)
     if ((t == kTermConformal) != (p.scale[t] != 0)) return false;
@@ -53,8 +60,10 @@ bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& 
   const int first = cs.num_primal + cs.num_face_duals;
   for (int k = 0; k < cs.num_edge_duals; ++k) {
     const Kind kd = kind_of(p, first + k);
-    if (kd == Kind::kFixed) ++fixed_duals;
-    else if (kd == Kind::kTied) ++tied_duals;
+    if (kd == Kind::kFixed)
+      ++fixed_duals;
+    else if (kd == Kind::kTied)
+      ++tied_duals;
     else if (kd == Kind::kFree) {
       ++free_duals;
       const auto& e = cs.edge_dual_ends[k];
@@ -76,8 +85,16 @@ bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& 
 bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen::VectorXcd& rhs,
                             Eigen::VectorXcd* x) {
   auto factor_and_solve = [&](auto& llt) {
-    llt.compute(upper);
+    {
+      TraceTimer t1("primal analyze");
+      llt.analyzePattern(upper);
+    }
+    {
+      TraceTimer t1("primal factorize");
+      llt.factorize(upper);
+    }
     if (llt.info() != Eigen::Success) return false;
+    TraceTimer t1("primal solve");
     *x = llt.solve(rhs);
     return x->allFinite();
   };
@@ -91,7 +108,8 @@ bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen:
   return factor_and_solve(llt);
 }
 
-StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
+StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
+                                                          const ConformalStructure& cs,
                                                           const LeastSquaresProblem& p) {
   const int nv = cs.num_primal, first = cs.num_primal + cs.num_face_duals;
   std::vector<int> row(nv, -1);
@@ -107,8 +125,10 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
   // Adds coef * z_u to the equation of vertex i (constants go to the right-hand side).
   auto add = [&](int i, int u, cplx coef) {
     if (row[i] < 0) return;
-    if (row[u] >= 0) trip.emplace_back(row[i], row[u], coef);
-    else rhs[row[i]] -= coef * z[u];
+    if (row[u] >= 0)
+      trip.emplace_back(row[i], row[u], coef);
+    else
+      rhs[row[i]] -= coef * z[u];
   };
   for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
     const MeshEdge& me = mesh.edges[e];
@@ -122,7 +142,8 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
     // Boundary edge a -> b: + m_e in a's equation, - m_e in b's; m_e = (z_a + z_b) / 2 when tied.
     const int m = cs.edge_dual_of_edge[e];
     const Kind km = kind_of(p, m);
-    for (auto [vert, sign] : {std::pair<int, double>{me.i, 1.0}, std::pair<int, double>{me.j, -1.0}}) {
+    for (auto [vert, sign] :
+         {std::pair<int, double>{me.i, 1.0}, std::pair<int, double>{me.j, -1.0}}) {
       if (row[vert] < 0) continue;
       if (km == Kind::kTied) {
         add(vert, me.i, 0.5 * sign);
@@ -137,7 +158,10 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
   if (n > 0) {
     TraceTimer trace("telescoped primal");
     SpC A(n, n);
-    A.setFromTriplets(trip.begin(), trip.end());
+    {
+      TraceTimer t1("primal assemble");
+      A.setFromTriplets(trip.begin(), trip.end());
+    }
     Eigen::VectorXcd x;
     // With circumcenters every rho is i w (w real, the cotan weights; up to rounding in the
     // hinge unfolding, about 1e-10 relative on face.obj): i A is then a real
@@ -150,7 +174,8 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
     for (const cplx& r : cs.edge_rho) mean_rho += std::abs(r);
     mean_rho /= std::max<std::size_t>(cs.edge_rho.size(), 1);
     bool imaginary = true;
-    for (const cplx& r : cs.edge_rho) imaginary = imaginary && std::abs(r.real()) <= 1e-8 * mean_rho;
+    for (const cplx& r : cs.edge_rho)
+      imaginary = imaginary && std::abs(r.real()) <= 1e-8 * mean_rho;
     bool solved = false;
     if (imaginary) {
       // i A: real part symmetric, imaginary part antisymmetric, i.e. Hermitian: a complex
@@ -159,15 +184,18 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
       // Guard against a numerically indefinite matrix: accept only a true solution.
       solved = solve_hermitian_system(M, cplx(0, 1) * rhs, &x) &&
                (A * x - rhs).norm() <= 1e-8 * (rhs.norm() + 1e-300);
-      if (trace_enabled()) std::fprintf(stderr, "[unfold] telescoped: Cholesky %s\n", solved ? "solved" : "failed");
+      if (trace_enabled())
+        std::fprintf(stderr, "[unfold] telescoped: Cholesky %s\n", solved ? "solved" : "failed");
     }
     if (!solved) {
       Eigen::SparseLU<SpC> lu;
       lu.compute(A);
-      if (lu.info() != Eigen::Success) return SolverFailed("the telescoped conformal system is singular");
+      if (lu.info() != Eigen::Success)
+        return SolverFailed("the telescoped conformal system is singular");
       x = lu.solve(rhs);
     }
-    if (!x.allFinite()) return SolverFailed("the telescoped conformal system produced non-finite values");
+    if (!x.allFinite())
+      return SolverFailed("the telescoped conformal system produced non-finite values");
     for (int v = 0; v < nv; ++v)
       if (row[v] >= 0) z[v] = x[row[v]];
   }
@@ -201,23 +229,69 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, 
     Eigen::VectorXcd atb = Eigen::VectorXcd::Zero(nd);
     for (std::size_t e = 0; e < mesh.edges.size(); ++e) {
       const MeshEdge& me = mesh.edges[e];
-      const int plus = nv + me.left, minus = me.right >= 0 ? nv + me.right : cs.edge_dual_of_edge[e];
+      const int plus = nv + me.left,
+                minus = me.right >= 0 ? nv + me.right : cs.edge_dual_of_edge[e];
       // Residual z_plus - z_minus - t = 0 with t = rho (z_j - z_i).
       cplx b = cs.edge_rho[e] * (z[me.j] - z[me.i]);
       if (col[plus] < 0) b -= z[plus];
       if (col[minus] < 0) b += z[minus];
       const int cp = col[plus], cm = col[minus];
-      if (cp >= 0) { at.emplace_back(cp, cp, 1.0); atb[cp] += b; }
-      if (cm >= 0) { at.emplace_back(cm, cm, 1.0); atb[cm] -= b; }
-      if (cp >= 0 && cm >= 0) { at.emplace_back(cp, cm, -1.0); at.emplace_back(cm, cp, -1.0); }
+      if (cp >= 0) {
+        at.emplace_back(cp, cp, 1.0);
+        atb[cp] += b;
+      }
+      if (cm >= 0) {
+        at.emplace_back(cm, cm, 1.0);
+        atb[cm] -= b;
+      }
+      if (cp >= 0 && cm >= 0) {
+        at.emplace_back(cp, cm, -1.0);
+        at.emplace_back(cm, cp, -1.0);
+      }
     }
     Eigen::SparseMatrix<double> L(nd, nd);
-    L.setFromTriplets(at.begin(), at.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(L);
-    if (ldlt.info() != Eigen::Success) return SolverFailed("the dual-point system is singular");
-    const Eigen::VectorXd re = ldlt.solve(atb.real()), im = ldlt.solve(atb.imag());
+    {
+      TraceTimer t1("duals assemble");
+      L.setFromTriplets(at.begin(), at.end());
+    }
+    Eigen::MatrixXd b(nd, 2), sol;
+    b.col(0) = atb.real();
+    b.col(1) = atb.imag();
+    // Large systems: CHOLMOD's Cholesky factorisation (supernodal, BLAS; its default AMD
+    // ordering: METIS and NESDIS cost more in the analysis than they saved, and a semi-definite
+    // L, which it reports, goes to the LDL^T below). The 1M-face bumpy disc of
+    // bench/large_meshes.sh, 1M dual unknowns: 1.7-2x faster than Eigen's simplicial LDL^T
+    // (UNFOLD_TRACE's "telescoped duals", alternating runs on a loaded machine: 15.3 / 18.3 s ->
+    // 7.8 / 10.8 s), the layout's bytes unchanged (the dual points do not enter it, only the
+    // energy). Small systems, and the fallback: Eigen's simplicial LDL^T, both columns at once.
+    bool solved = false;
+    if (nd >= kSimplicialMaxUnknowns) {
+      Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Upper> llt;
+      configure_cholmod(&llt.cholmod());
+      {
+        TraceTimer t1("duals analyze");
+        llt.analyzePattern(L);
+      }
+      {
+        TraceTimer t1("duals factorize");
+        llt.factorize(L);
+      }
+      if (trace_enabled())
+        std::fprintf(stderr, "[unfold] duals n %d nnz(L) %.0f flops %.3g\n", nd, llt.cholmod().lnz,
+                     llt.cholmod().fl);
+      if (llt.info() == Eigen::Success) {
+        TraceTimer t1("duals solve");
+        sol = llt.solve(b);
+        solved = sol.allFinite();
+      }
+    }
+    if (!solved) {
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(L);
+      if (ldlt.info() != Eigen::Success) return SolverFailed("the dual-point system is singular");
+      sol = ldlt.solve(b);
+    }
     for (int u = nv; u < cs.num_unknowns(); ++u)
-      if (col[u] >= 0) z[u] = cplx(re[col[u]], im[col[u]]);
+      if (col[u] >= 0) z[u] = cplx(sol(col[u], 0), sol(col[u], 1));
   }
   return z;
 }
