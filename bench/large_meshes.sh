@@ -53,6 +53,12 @@ done
 [[ -x /usr/bin/time ]] || { echo "large_meshes.sh: /usr/bin/time missing (scripts/install-deps.sh installs it)" >&2; exit 1; }
 mkdir -p "$MESHES" "$OUT"
 [[ "$SIZES" == none ]] && SIZES=""
+for size in $SIZES; do
+  case "$size" in 100k|400k|1m) ;; *) echo "large_meshes.sh: unknown size '$size' (100k, 400k, 1m)" >&2; exit 2 ;; esac
+done
+for run in $RUNS; do
+  case "$run" in cgal|lscm|default) ;; *) echo "large_meshes.sh: unknown run '$run' (cgal, lscm, default)" >&2; exit 2 ;; esac
+done
 
 grid_of() {  # size -> N of make_bumpy_disc.py (2 N^2 faces)
   case "$1" in
@@ -119,7 +125,7 @@ print("%s\tflips %s, angle %s, area %s%s" % (stages, flips, fmt(angle), fmt(area
 PY
 }
 
-declare -A WALL CGAL_WALL
+declare -A CGAL_WALL
 echo "unfold: $UNFOLD${UNFOLD_BASE:+, base: $UNFOLD_BASE}"
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(date -u +%FT%TZ), $(git -C "$ROOT" rev-parse --short HEAD)"
 echo

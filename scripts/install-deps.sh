@@ -21,6 +21,7 @@ PACKAGES=(
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3 python3-jsonschema python3-yaml
+  time  # /usr/bin/time -v: bench/large_meshes.sh's wall time and peak RSS
   libhiredis-dev redis-server
   clang libclang-rt-14-dev
 )

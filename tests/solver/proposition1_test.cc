@@ -4,13 +4,13 @@
 // corner angles, a sparse LU solve, and LSCM as E_D(u) + E_D(v) - A(u, v) (Desbrun et al.).
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cmath>
-#include <iostream>
-#include <map>
-
 #include <Eigen/Geometry>
 #include <Eigen/SparseLU>
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+#include <map>
 
 #include "test_meshes.h"
 #include "unfold/parameterize.h"
@@ -24,18 +24,23 @@ using Vec3 = Eigen::Vector3d;
 PolygonMesh curved_patch(int radius) {
   std::vector<Vec2d> p;
   PolygonMesh m = testing::hex_patch(radius, &p);
-  testing::map_positions(&m, p, [](double u, double v) { return Vec3d{u, v, 0.12 * (u * u - v * v) + 0.05 * u * v}; });
+  testing::map_positions(&m, p, [](double u, double v) {
+    return Vec3d{u, v, 0.12 * (u * u - v * v) + 0.05 * u * v};
+  });
   return m;
 }
 
-Vec3 pos(const PolygonMesh& m, int v) { return {m.positions[v][0], m.positions[v][1], m.positions[v][2]}; }
+Vec3 pos(const PolygonMesh& m, int v) {
+  return {m.positions[v][0], m.positions[v][1], m.positions[v][2]};
+}
 
 double max_angle(const PolygonMesh& m) {
   double worst = 0;
   for (std::size_t f = 0; f < m.num_faces(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int* c = m.face_begin(f);
-      const Vec3 a = pos(m, c[(k + 1) % 3]) - pos(m, c[k]), b = pos(m, c[(k + 2) % 3]) - pos(m, c[k]);
+      const Vec3 a = pos(m, c[(k + 1) % 3]) - pos(m, c[k]),
+                 b = pos(m, c[(k + 2) % 3]) - pos(m, c[k]);
       worst = std::max(worst, std::acos(a.dot(b) / (a.norm() * b.norm())));
     }
   return worst;
@@ -90,7 +95,10 @@ double rel_diff(const std::vector<Vec2d>& a, const std::vector<Vec2d>& b) {
   double d = 0, lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
   for (std::size_t v = 0; v < a.size(); ++v) {
     d = std::max(d, std::hypot(a[v][0] - b[v][0], a[v][1] - b[v][1]));
-    for (int c = 0; c < 2; ++c) { lo[c] = std::min(lo[c], b[v][c]); hi[c] = std::max(hi[c], b[v][c]); }
+    for (int c = 0; c < 2; ++c) {
+      lo[c] = std::min(lo[c], b[v][c]);
+      hi[c] = std::max(hi[c], b[v][c]);
+    }
   }
   return d / std::hypot(hi[0] - lo[0], hi[1] - lo[1]);
 }
@@ -117,7 +125,8 @@ TEST(Proposition1, HarmonicPresetIsTheCotanHarmonicMap) {
         bv[v] = r->uv[v][1];
       }
     for (const auto& [e, w] : cot_weights(m))
-      for (auto [i, j] : {std::pair<int, int>{e.first, e.second}, std::pair<int, int>{e.second, e.first}})
+      for (auto [i, j] :
+           {std::pair<int, int>{e.first, e.second}, std::pair<int, int>{e.second, e.first}})
         if (!boundary[i]) {
           trip.emplace_back(i, i, w);
           trip.emplace_back(i, j, -w);
@@ -131,11 +140,12 @@ TEST(Proposition1, HarmonicPresetIsTheCotanHarmonicMap) {
     for (int k = 0; k < n; ++k) ref[k] = {u[k], v[k]};
     EXPECT_LT(rel_diff(r->uv, ref), 1e-8) << "radius " << radius;
     // The boundary is the unit circle by arc length: walking the loop with the surface on the
-    // left from any vertex b_0, b_k sits at angle arg(b_0) + 2 pi s_k / length (counter-clockwise, so
-    // no reflection), s_k the 3D arc length from b_0. The interior oracle above takes its
+    // left from any vertex b_0, b_k sits at angle arg(b_0) + 2 pi s_k / length (counter-clockwise,
+    // so no reflection), s_k the 3D arc length from b_0. The interior oracle above takes its
     // boundary from the solver, so only this pins the boundary down.
     const std::vector<int> loop = boundary_loop(m);
-    ASSERT_EQ(static_cast<int>(loop.size()), static_cast<int>(std::count(boundary.begin(), boundary.end(), 1)));
+    ASSERT_EQ(static_cast<int>(loop.size()),
+              static_cast<int>(std::count(boundary.begin(), boundary.end(), 1)));
     std::vector<double> s(loop.size() + 1, 0.0);
     for (std::size_t k = 0; k < loop.size(); ++k)
       s[k + 1] = s[k] + (pos(m, loop[(k + 1) % loop.size()]) - pos(m, loop[k])).norm();
@@ -149,11 +159,13 @@ TEST(Proposition1, HarmonicPresetIsTheCotanHarmonicMap) {
       worst = std::max(worst, angle_gap(got, 2 * M_PI * s[k] / length));
       spread = std::max(spread, angle_gap(2 * M_PI * k / loop.size(), 2 * M_PI * s[k] / length));
     }
-    std::cout << "harmonic boundary, radius " << radius << ": " << loop.size() << " vertices, worst angle gap "
-              << worst << " rad (uniform spacing would be off by " << spread << ")\n";
+    std::cout << "harmonic boundary, radius " << radius << ": " << loop.size()
+              << " vertices, worst angle gap " << worst << " rad (uniform spacing would be off by "
+              << spread << ")\n";
     // Measured: 8.9e-16 at both radii; uniform spacing is off by 9.5e-3 (radius 4), 9.4e-3 (6).
     EXPECT_LT(worst, 1e-12) << "radius " << radius << ": boundary not placed by arc length";
-    EXPECT_GT(spread, 1e-3) << "the patch's boundary edges must differ in length for this check to bite";
+    EXPECT_GT(spread, 1e-3)
+        << "the patch's boundary edges must differ in length for this check to bite";
   }
 }
 
@@ -165,19 +177,27 @@ std::vector<Vec2d> reference_lscm(const PolygonMesh& m, int a, Vec2d ua, int b, 
     // E_D(u) = 1/2 sum_e w_e (u_i - u_j)^2
     for (int c = 0; c < 2; ++c) {
       const int i = c * n + e.first, j = c * n + e.second;
-      Q(i, i) += w; Q(j, j) += w; Q(i, j) -= w; Q(j, i) -= w;
+      Q(i, i) += w;
+      Q(j, j) += w;
+      Q(i, j) -= w;
+      Q(j, i) -= w;
     }
   }
   // A(u, v) = 1/2 sum over boundary edges i->j of (u_i v_j - u_j v_i).
   for (const auto& [i, j] : boundary_edges(m)) {
-    Q(i, n + j) -= 0.5; Q(n + j, i) -= 0.5;
-    Q(j, n + i) += 0.5; Q(n + i, j) += 0.5;
+    Q(i, n + j) -= 0.5;
+    Q(n + j, i) -= 0.5;
+    Q(j, n + i) += 0.5;
+    Q(n + i, j) += 0.5;
   }
   std::vector<int> free;
   for (int k = 0; k < 2 * n; ++k)
     if (k % n != a && k % n != b) free.push_back(k);
   Eigen::VectorXd fixed = Eigen::VectorXd::Zero(2 * n);
-  fixed[a] = ua[0]; fixed[n + a] = ua[1]; fixed[b] = ub[0]; fixed[n + b] = ub[1];
+  fixed[a] = ua[0];
+  fixed[n + a] = ua[1];
+  fixed[b] = ub[0];
+  fixed[n + b] = ub[1];
   const Eigen::VectorXd rhs_full = -Q * fixed;
   Eigen::MatrixXd Qf(free.size(), free.size());
   Eigen::VectorXd rhs(free.size());
@@ -217,7 +237,11 @@ TEST(Proposition1, LscmPresetIsCloseToLscmWithPinsFarApart) {
   for (const auto& [i, unused_i] : edges)
     for (const auto& [j, unused_j] : edges) {
       const double dd = (pos(m, i) - pos(m, j)).norm();
-      if (dd > best) { best = dd; a = i; b = j; }
+      if (dd > best) {
+        best = dd;
+        a = i;
+        b = j;
+      }
     }
   ParameterizeOptions o;
   ASSERT_TRUE(apply_preset("lscm", &o).ok());
@@ -235,12 +259,15 @@ TEST(Proposition1, LscmPresetIsCloseToLscmWithPinsFarApart) {
   EXPECT_GT(r->summary.final_energy.conformal, 1e-12);
 }
 
-// Above 8000 face duals the dual points are solved by CHOLMOD's supernodal Cholesky
-// (telescoped.cc), not Eigen's simplicial LDL^T: the square case must still integrate them
-// exactly (H = 0) and the primal positions stay LSCM's.
-TEST(Proposition1, LscmPresetOnADiscOfMoreThan8000FacesKeepsHZero) {
-  const PolygonMesh m = curved_patch(37);  // 6 r^2 = 8214 triangles
-  ASSERT_GT(m.num_faces(), 8000u);
+// From 50000 dual points on they are solved by CHOLMOD's supernodal Cholesky (telescoped.cc),
+// not Eigen's simplicial LDL^T: the square case must still integrate them exactly (H = 0: a
+// wrong dual solve leaves H > 0). No dense reference_lscm here (25k vertices); skipped with
+// UNFOLD_SMALL_TESTS=1 (sanitizers).
+TEST(Proposition1, LscmPresetOnADiscOfMoreThan50kFacesKeepsHZero) {
+  const char* small = std::getenv("UNFOLD_SMALL_TESTS");
+  if (small != nullptr && small[0] == '1') GTEST_SKIP() << "UNFOLD_SMALL_TESTS=1: a 50k-face disc";
+  const PolygonMesh m = curved_patch(92);  // 6 r^2 = 50784 triangles
+  ASSERT_GT(m.num_faces(), 50000u);
   const auto [a, b] = boundary_edges(m).front();
   const Vec3 d = pos(m, b) - pos(m, a);
   ParameterizeOptions o;
@@ -248,9 +275,11 @@ TEST(Proposition1, LscmPresetOnADiscOfMoreThan8000FacesKeepsHZero) {
   o.pins = {{a, {0, 0}}, {b, {d.norm(), 0}}};
   auto r = parameterize(m, o);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
-  const auto ref = reference_lscm(m, a, {0, 0}, b, {d.norm(), 0});
-  EXPECT_LT(rel_diff(r->uv, ref), 1e-8);
-  EXPECT_LT(r->summary.final_energy.conformal, 1e-20);
+  EXPECT_EQ(r->summary.algorithm, "telescoped");
+  std::cout << "lscm preset, " << m.num_faces() << " faces, pins at one boundary edge: H "
+            << r->summary.final_energy.conformal << "\n";
+  // Measured 2.3e-21 on 8k faces (rounding); with the pins far apart H is above 1e-12.
+  EXPECT_LT(r->summary.final_energy.conformal, 1e-16);
   EXPECT_EQ(r->metrics.flipped_faces, 0);
 }
 

@@ -142,8 +142,8 @@ Status working_faces(const PolygonMesh& mesh, FaceMode mode, double area_eps, Di
 // 3. Edge manifoldness and orientation, with messages naming the edge. Edges are numbered in the
 // order of their first halfedge (face by face, corner by corner). The halfedges are bucketed by
 // their smaller vertex (a counting sort, in halfedge order), so finding an edge's first halfedge
-// scans a vertex's few halfedges instead of hashing (1M faces: 330 -> ... ms, see
-// docs/benchmarks.md).
+// scans a vertex's few halfedges instead of hashing (the 1M-face disc of
+// bench/large_meshes.sh, UNFOLD_TRACE's "validate edges": 330-420 -> 210 ms on a loaded machine).
 Status build_edges(DiscMesh* out_mesh) {
   DiscMesh& out = *out_mesh;
   const int nv = out.num_vertices(), nf = out.num_faces(), fs = out.face_size;

@@ -18,6 +18,12 @@ namespace {
 // 26.0 -> 23.2 ms; face.obj, 17k vertices, 155 -> 159 ms: CHOLMOD there).
 constexpr int kSimplicialMaxUnknowns = 8000;
 
+// From this many dual-point unknowns (real) on, CHOLMOD's supernodal Cholesky solves the dual
+// points instead of Eigen's simplicial LDL^T (the numbers at the solve). Real systems stay
+// simplicial longer than the complex primal one; below it, every disc of ../shared/meshes/disk
+// (at most 52k faces) keeps the solver it had.
+constexpr int kDualCholmodMinUnknowns = 50000;
+
 enum class Kind { kFixed, kFree, kTied, kOther };
 
 Kind kind_of(const LeastSquaresProblem& p, int u) {
@@ -265,7 +271,7 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
     // 7.8 / 10.8 s), the layout's bytes unchanged (the dual points do not enter it, only the
     // energy). Small systems, and the fallback: Eigen's simplicial LDL^T, both columns at once.
     bool solved = false;
-    if (nd >= kSimplicialMaxUnknowns) {
+    if (nd >= kDualCholmodMinUnknowns) {
       Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Upper> llt;
       configure_cholmod(&llt.cholmod());
       {
