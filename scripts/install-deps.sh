@@ -22,6 +22,7 @@ PACKAGES=(
   libpng-dev libjpeg62-turbo-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3 python3-jsonschema python3-yaml
+  time  # /usr/bin/time -v: bench/large_meshes.sh's wall time and peak RSS
   libhiredis-dev redis-server
   clang libclang-rt-14-dev
 )
