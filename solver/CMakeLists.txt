@@ -29,6 +29,7 @@ add_library(unfold_solver
   src/parameterize.cc
   src/mesh/repair.cc
   src/atlas/charts.cc
+  src/atlas/cut_for_packing.cc
   src/atlas/flatten_chart.cc
   src/atlas/chart_flattening.cc
   src/atlas/pack.cc

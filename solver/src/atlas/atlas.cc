@@ -20,6 +20,7 @@
 
 #include "atlas/chart_flattening.h"
 #include "atlas/charts.h"
+#include "atlas/cut_for_packing.h"
 #include "atlas/flatten_chart.h"
 #include "atlas/pack.h"
 #include "mesh/repair.h"
@@ -104,6 +105,16 @@ constexpr std::size_t kLargeMeshCharts = 80;
 
 double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
+
+// Irregular charts (see cut_irregular_charts): only atlases of at most kIrregularMaxCharts
+// charts are searched (the closed meshes of few large charts; the engine's 1,205 charts would
+// pay a trial packing per cut), up to kMaxIrregularCuts cuts, each kept when a packing of the
+// charts with it is denser by kIrregularCutGain per chart it adds; per round the kIrregularTries charts whose cut
+// saves the most rectangle area are tried.
+constexpr std::size_t kIrregularMaxCharts = 48;
+constexpr int kMaxIrregularCuts = 8;
+constexpr int kIrregularTries = 3;
+constexpr double kIrregularCutGain = 0.015;
 
 // A trial packing that failed is dropped, one that was cancelled ends the atlas.
 bool is_cancelled(const StatusOr<internal::PackResult>& packed) {
@@ -567,6 +578,73 @@ StatusOr<int> cut_and_pack_strips(const RepairedMesh& r, const ChartGrower& grow
   }
   return strip_pieces;
 }
+
+// Charts that fill little of their rectangle (C shapes, Ls, rings: the torus' annulus sectors)
+// cut along a straight line of their layout into pieces that fill theirs better
+// (cut_for_packing.h), each cut kept when the atlas then packs denser. Few charts only
+// (kIrregularMaxCharts), and at most 16 are packed as the last, dense packing packs them (a cut
+// judged by the trial packing's greedy gains there and loses in the dense one, or the other way
+// round): *packed_out is then that dense packing. Returns the number of charts added.
+StatusOr<int> cut_irregular_charts(const RepairedMesh& r, const ChartGrower& grower, const AtlasOptions& atlas_options,
+                                   const ProgressCallback& progress, ChartFlattening* flattening,
+                                   std::vector<ChartLayout>* done_out, internal::PackResult* packed_out) {
+  std::vector<ChartLayout>& done = *done_out;
+  internal::PackResult& packed = *packed_out;
+  const ChartOptions& co = atlas_options.charts;
+  if (done.size() > kIrregularMaxCharts) return 0;
+  auto search_for = [&](std::size_t) -> internal::PackSearch {
+    return {packed.texels_per_unit, 0, 8, kTrialPrecision};
+  };
+  auto pack_layouts = [&](const std::vector<ChartLayout>& charts) {
+    return pack_chart_layouts(r, charts, atlas_options.packing, search_for(charts.size()), progress);
+  };
+  // The best cut per chart, by its first face and size (charts are kept or replaced whole).
+  std::map<std::pair<int, std::size_t>, internal::RectangularCut> cuts;
+  std::set<std::pair<int, std::size_t>> rejected;
+  auto key = [](const ChartLayout& c) { return std::make_pair(c.faces.front(), c.faces.size()); };
+  int added = 0;
+  for (int round = 0; round < kMaxIrregularCuts; ++round) {
+    std::vector<std::pair<double, int>> candidates;  // (rectangle area saved, chart)
+    for (std::size_t i = 0; i < done.size(); ++i) {
+      if (done[i].faces.empty() || rejected.count(key(done[i]))) continue;
+      auto it = cuts.find(key(done[i]));
+      if (it == cuts.end()) it = cuts.emplace(key(done[i]), internal::best_rectangular_cut(r, done[i])).first;
+      const internal::RectangularCut& cut = it->second;
+      if (cut.pieces.empty()) continue;
+      if (co.max_charts > 0 && flattening->total + static_cast<int>(cut.pieces.size()) - 1 > co.max_charts) continue;
+      candidates.push_back({cut.chart_rect_area - cut.rect_area, static_cast<int>(i)});
+    }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const auto& a, const auto& b) { return a.first > b.first; });
+    bool kept = false;
+    for (int t = 0; t < kIrregularTries && t < static_cast<int>(candidates.size()) && !kept; ++t) {
+      const int i = candidates[t].second;
+      const internal::RectangularCut& cut = cuts.at(key(done[i]));
+      std::vector<ChartLayout> trial;
+      for (std::size_t j = 0; j < done.size(); ++j)
+        if (static_cast<int>(j) != i) trial.push_back(done[j]);
+      for (ChartLayout& piece : internal::cut_layouts(r, grower.face_areas(), done[i], cut)) trial.push_back(std::move(piece));
+      StatusOr<internal::PackResult> repacked = pack_layouts(trial);
+      if (is_cancelled(repacked)) return repacked.status();
+      if (internal::trace_enabled())
+        std::fprintf(stderr, "[unfold] irregular chart %d (%zu faces, rectangle %.3g -> %.3g in %zu pieces): efficiency %.3f -> %.3f\n",
+                     i, done[i].faces.size(), cut.chart_rect_area, cut.rect_area, cut.pieces.size(), packed.efficiency,
+                     repacked.ok() ? repacked->efficiency : 0.0);
+      const int more = static_cast<int>(cut.pieces.size()) - 1;
+      if (repacked.ok() && repacked->efficiency > packed.efficiency * (1 + kIrregularCutGain * more)) {
+        done = std::move(trial);
+        packed = std::move(repacked).value();
+        flattening->total += more;
+        added += more;
+        kept = true;
+      } else {
+        rejected.insert(key(done[i]));
+      }
+    }
+    if (!kept) break;
+  }
+  return added;
+}
 }  // namespace
 
 StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOptions& options,
@@ -653,6 +731,9 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     if (!pieces.ok()) return pieces.status();
     strip_pieces = *pieces;
   }
+  StatusOr<int> irregular_or = cut_irregular_charts(r, grower, atlas_options, progress, &flattening, &done, &*packed);
+  if (!irregular_or.ok()) return irregular_or.status();
+  const int irregular_pieces = *irregular_or;
   // The charts settled, a last, denser packing from the scale found: twice the candidate
   // columns, and charts that do not fit go first and the packing is tried again.
   {
@@ -681,6 +762,7 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
                           " splits for distortion, " +
                           std::to_string(flattening.split_invalid) + " for folds or failures, " + std::to_string(split_packing) +
                           " for packing, " + std::to_string(strip_pieces) + " strip pieces, " +
+                          std::to_string(irregular_pieces) + " pieces of irregular charts, " +
                           std::to_string(tally.planar) + " single faces laid flat, " +
                           std::to_string(tally.projected) + " planar charts projected; " +
                           std::to_string(merges.cut_merges + second.cut_merges) + " merges along one of several shared runs)");

@@ -19,10 +19,8 @@ namespace {
 constexpr int kEmpty = std::numeric_limits<int>::max();
 constexpr int kFar = 1 << 29;  // a row below which nothing lies: floor - kFar is never the max
 constexpr std::size_t kBitmapMaxCharts = 4000;
-// Up to this many charts (a closed mesh in a few large pieces, where the shapes decide and the
-// search is cheap), the bitmap packer then tries every candidate column, and each chart also
-// turned by kFewChartTurns - 1 angles in between its quarter turns.
-constexpr std::size_t kFewCharts = 16;
+// Up to kFewCharts (pack.h), the bitmap packer then tries every candidate column, and each chart
+// also turned by kFewChartTurns - 1 angles in between its quarter turns.
 constexpr int kFewChartTurns = 4;
 constexpr int kEveryColumn = 1 << 20;  // as PackSearch::columns: a candidate at every column
 

@@ -57,6 +57,11 @@ ChartAxis chart_axis(const std::vector<Vec2d>& uv);
 // UVs is in the atlas, at their scale.
 double packed_extent(const std::vector<Vec2d>& uv);
 
+// Up to this many charts (a closed mesh in a few large pieces, where the shapes decide and the
+// search is cheap), a dense packing (PackSearch::retries > 0) also tries every candidate column
+// and more orientations at scales above the one found.
+constexpr std::size_t kFewCharts = 16;
+
 // How hard pack_charts searches.
 struct PackSearch {
   // The texels_per_unit of an earlier packing of nearly the same charts (0: none): the search for
