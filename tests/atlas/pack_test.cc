@@ -8,13 +8,18 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "../corpus.h"
+#include "atlas/charts.h"
+#include "atlas/cut_for_packing.h"
 #include "atlas/pack.h"
+#include "mesh/repair.h"
 #include "unfold/atlas.h"
 #include "unfold/io/mesh_io.h"
 
@@ -199,12 +204,13 @@ TEST(Packing, TexelDensitySpreadOfAHandBuiltCase) {
 
 // The packing efficiency of the closed meshes of tests/data at the default options, against the
 // figures measured when this floor was set (x 0.98: a tripwire for a regression of the packer,
-// not a benchmark; the packer before them gave 0.508, 0.535, 0.617, 0.568, 0.637, 0.394).
+// not a benchmark; the packer before them gave 0.508, 0.535, 0.617, 0.568, 0.637, 0.394, and
+// before irregular charts were cut for packing 0.528, 0.535, 0.618, 0.592, 0.637, 0.401).
 // Charts and gaps are checked on the same atlases by atlas_test.
 TEST(Packing, EfficiencyDoesNotRegressOnClosedMeshes) {
   const std::map<std::string, double> measured = {
-      {"bob_small.ply", 0.5284}, {"double-torus.obj", 0.5347}, {"fox.ply", 0.6182},
-      {"icosphere.obj", 0.5915}, {"spot.obj", 0.6371},         {"torus.obj", 0.4006},
+      {"bob_small.ply", 0.5983}, {"double-torus.obj", 0.5347}, {"fox.ply", 0.6182},
+      {"icosphere.obj", 0.7481}, {"spot.obj", 0.6778},         {"torus.obj", 0.5037},
   };
   ParameterizeOptions options;
   ASSERT_TRUE(apply_preset("abf_like", &options).ok());
@@ -217,6 +223,149 @@ TEST(Packing, EfficiencyDoesNotRegressOnClosedMeshes) {
                 atlas->packing_efficiency, atlas->texel_density_spread, atlas->charts);
     EXPECT_GE(atlas->packing_efficiency, 0.98 * floor) << name;
     EXPECT_GE(atlas->texel_density_spread, 1.0) << name;
+  }
+}
+
+bool small_tests() {
+  const char* v = std::getenv("UNFOLD_SMALL_TESTS");
+  return v != nullptr && std::string(v) != "" && std::string(v) != "0";
+}
+
+// The smallest bounding box over 1/4 degree turns: the minimum-area rectangle to 1e-4, found
+// without the packer's rotating calipers.
+double brute_force_rect_area(const std::vector<Vec2d>& p) {
+  double best = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 360; ++k) {
+    const double t = M_PI * k / 720, c = std::cos(t), s = std::sin(t);
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (const Vec2d& q : p) {
+      const double x = c * q[0] + s * q[1], y = -s * q[0] + c * q[1];
+      lo[0] = std::min(lo[0], x), hi[0] = std::max(hi[0], x), lo[1] = std::min(lo[1], y), hi[1] = std::max(hi[1], y);
+    }
+    best = std::min(best, (hi[0] - lo[0]) * (hi[1] - lo[1]));
+  }
+  return best;
+}
+
+// A flat chart of the plane z = 0 laid out as it lies (its UVs its x, y): a grid of `ni` x `nj`
+// quads, each two triangles, at the points at(i, j).
+struct FlatChart {
+  internal::RepairedMesh r;
+  internal::ChartLayout layout;
+};
+template <typename At>
+FlatChart flat_chart(int ni, int nj, const At& at) {
+  PolygonMesh m;
+  for (int j = 0; j <= nj; ++j)
+    for (int i = 0; i <= ni; ++i) {
+      const Vec2d p = at(i, j);
+      m.positions.push_back({p[0], p[1], 0});
+    }
+  auto v = [&](int i, int j) { return j * (ni + 1) + i; };
+  for (int j = 0; j < nj; ++j)
+    for (int i = 0; i < ni; ++i) {
+      m.add_face({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      m.add_face({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  StatusOr<internal::RepairedMesh> r = internal::repair_mesh(m);
+  EXPECT_TRUE(r.ok()) << r.status().ToString();
+  FlatChart out{std::move(r).value(), {}};
+  const PolygonMesh& rm = out.r.mesh;
+  for (std::size_t f = 0; f < rm.num_faces(); ++f) out.layout.faces.push_back(static_cast<int>(f));
+  out.layout.corners = rm.face_indices;
+  for (std::size_t k = 0; k < rm.positions.size(); ++k) {
+    out.layout.vertices.push_back(static_cast<int>(k));
+    out.layout.uv.push_back({rm.positions[k][0], rm.positions[k][1]});
+  }
+  return out;
+}
+
+// A half annulus (radii 1 and 2: it fills 0.59 of its 4 x 2 rectangle) is cut into pieces that
+// are discs, cover it once, keep its layout (moved and scaled to their 3D area only) and whose
+// rectangles, measured here without the packer's calipers, add up to less; a rectangle is not cut.
+TEST(CutForPacking, HalfAnnulusIsCutRectangleIsNot) {
+  FlatChart half = flat_chart(48, 4, [](int i, int j) {
+    const double t = M_PI * i / 48, rho = 1 + 0.25 * j;
+    return Vec2d{rho * std::cos(t), rho * std::sin(t)};
+  });
+  const internal::ChartLayout& c = half.layout;
+  EXPECT_NEAR(internal::rectangularity(half.r, c), 0.5 * M_PI * 3 / 8, 0.01);
+  const internal::RectangularCut cut = internal::best_rectangular_cut(half.r, c);
+  ASSERT_GE(cut.pieces.size(), 2u);
+  EXPECT_NEAR(cut.chart_rect_area, brute_force_rect_area(c.uv), 1e-3);
+  internal::ChartGrower grower(half.r);
+  std::vector<int> covered(c.faces.size(), 0);
+  double pieces_rect = 0;
+  const std::vector<internal::ChartLayout> layouts = internal::cut_layouts(half.r, grower.face_areas(), c, cut);
+  ASSERT_EQ(layouts.size(), cut.pieces.size());
+  for (std::size_t p = 0; p < cut.pieces.size(); ++p) {
+    std::vector<int> faces;
+    for (int i : cut.pieces[p]) ++covered[i], faces.push_back(c.faces[i]);
+    EXPECT_TRUE(grower.is_disc(faces)) << "piece " << p;
+    const internal::ChartLayout& l = layouts[p];
+    EXPECT_EQ(l.faces, faces);
+    pieces_rect += brute_force_rect_area(l.uv);
+    // Its layout: the chart's, scaled by one factor (1 here: flat, laid out at its own size).
+    double uv_area = 0;
+    for (std::size_t f = 0; f < l.faces.size(); ++f) {
+      const Vec2d &a = l.uv[l.corners[3 * f]], &b = l.uv[l.corners[3 * f + 1]], &d = l.uv[l.corners[3 * f + 2]];
+      uv_area += 0.5 * std::abs(orient(a, b, d));
+      for (int k = 0; k < 3; ++k) {
+        const Vec3d& x = half.r.mesh.positions[l.vertices[l.corners[3 * f + k]]];
+        EXPECT_NEAR(l.uv[l.corners[3 * f + k]][0], x[0], 1e-9);
+        EXPECT_NEAR(l.uv[l.corners[3 * f + k]][1], x[1], 1e-9);
+      }
+    }
+    EXPECT_NEAR(uv_area, l.area_3d, 1e-9);
+  }
+  for (int n : covered) EXPECT_EQ(n, 1);
+  EXPECT_NEAR(pieces_rect, cut.rect_area, 1e-3 * cut.chart_rect_area);
+  EXPECT_LT(pieces_rect, 0.9 * cut.chart_rect_area);
+
+  FlatChart plate = flat_chart(16, 4, [](int i, int j) { return Vec2d{0.5 * i, 0.25 * j}; });
+  EXPECT_NEAR(internal::rectangularity(plate.r, plate.layout), 1.0, 1e-9);
+  EXPECT_TRUE(internal::best_rectangular_cut(plate.r, plate.layout).pieces.empty());
+}
+
+// bench/atlas_vs_xatlas.sh's settings (padding 1, xatlas' resolution on the mesh) on the closed
+// meshes of few large, irregular charts where the packing stayed below xatlas': it must now
+// reach xatlas' efficiency (there, measured on its written files; 0.345, 0.520 and 0.549 before
+// the irregular charts were cut), recomputed here from the atlas' UVs, with fewer charts than it.
+TEST(Packing, IrregularChartsAreCutToPackAtLeastAsXatlas) {
+  struct Case {
+    const char* name;
+    int resolution;
+    double xatlas_efficiency;
+    int xatlas_charts;
+  };
+  const Case cases[] = {{"torus.obj", 1379, 0.415, 13}, {"bob_small.ply", 1174, 0.572, 15},
+                        {"double-torus.obj", 1174, 0.573, 20}};
+  ParameterizeOptions options;
+  ASSERT_TRUE(apply_preset("abf_like", &options).ok());
+  for (const Case& k : cases) {
+    StatusOr<io::MeshFile> file = io::read_mesh_file((corpus::in_repo_root() / "closed" / k.name).string());
+    ASSERT_TRUE(file.ok()) << file.status().ToString();
+    if (small_tests() && file->mesh.num_faces() > 3000) continue;  // (sanitizers: bob_small only)
+    AtlasOptions atlas_options;
+    atlas_options.packing.padding = 1;
+    atlas_options.packing.resolution = k.resolution;
+    StatusOr<Atlas> atlas = parameterize_atlas(file->mesh, options, atlas_options);
+    ASSERT_TRUE(atlas.ok()) << k.name << ": " << atlas.status().ToString();
+    const PolygonMesh& m = file->mesh;
+    double uv_area = 0;
+    for (std::size_t f = 0; f < m.num_faces(); ++f) {
+      const int* c = atlas->corner_uv.data() + m.face_offsets[f];
+      for (int j = 1; j + 1 < m.face_size(f); ++j)
+        uv_area += 0.5 * std::abs(orient(atlas->uv[c[0]], atlas->uv[c[j]], atlas->uv[c[j + 1]]));
+    }
+    std::printf("%s: packing efficiency %.4f (recomputed %.4f), %d charts\n", k.name, atlas->packing_efficiency,
+                uv_area, atlas->charts);
+    EXPECT_NEAR(uv_area, atlas->packing_efficiency, 1e-3) << k.name;
+    EXPECT_GE(uv_area, k.xatlas_efficiency) << k.name;
+    EXPECT_LT(atlas->charts, k.xatlas_charts) << k.name;
+    EXPECT_EQ(atlas->metrics.overlapping_faces, 0) << k.name;
+    EXPECT_EQ(atlas->metrics.flipped_faces, 0) << k.name;
+    EXPECT_LT(atlas->texel_density_spread, 1.01) << k.name;
   }
 }
 

@@ -115,6 +115,9 @@ constexpr std::size_t kIrregularMaxCharts = 48;
 constexpr int kMaxIrregularCuts = 8;
 constexpr int kIrregularTries = 3;
 constexpr double kIrregularCutGain = 0.015;
+// Only cuts that save at least this fraction of the charts' summed rectangle areas are tried
+// (2CylinderEngine, 29 meshes: the stage took 3.1 s of 13 s with none, 62 trial packings).
+constexpr double kIrregularMinSaving = 0.02;
 
 // A trial packing that failed is dropped, one that was cancelled ends the atlas.
 bool is_cancelled(const StatusOr<internal::PackResult>& packed) {
@@ -605,10 +608,16 @@ StatusOr<int> cut_irregular_charts(const RepairedMesh& r, const ChartGrower& gro
   int added = 0;
   for (int round = 0; round < kMaxIrregularCuts; ++round) {
     std::vector<std::pair<double, int>> candidates;  // (rectangle area saved, chart)
+    internal::RectangularCutOptions cut_options;
+    for (const ChartLayout& c : done) {
+      const internal::ChartAxis ax = internal::chart_axis(c.uv);
+      cut_options.min_saving += kIrregularMinSaving * ax.length * ax.width;
+    }
     for (std::size_t i = 0; i < done.size(); ++i) {
       if (done[i].faces.empty() || rejected.count(key(done[i]))) continue;
       auto it = cuts.find(key(done[i]));
-      if (it == cuts.end()) it = cuts.emplace(key(done[i]), internal::best_rectangular_cut(r, done[i])).first;
+      if (it == cuts.end()) it = cuts.emplace(key(done[i]), internal::best_rectangular_cut(r, done[i], cut_options)).first;
+      if (!it->second.pieces.empty() && it->second.chart_rect_area - it->second.rect_area < cut_options.min_saving) continue;
       const internal::RectangularCut& cut = it->second;
       if (cut.pieces.empty()) continue;
       if (co.max_charts > 0 && flattening->total + static_cast<int>(cut.pieces.size()) - 1 > co.max_charts) continue;
@@ -731,7 +740,10 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     if (!pieces.ok()) return pieces.status();
     strip_pieces = *pieces;
   }
-  StatusOr<int> irregular_or = cut_irregular_charts(r, grower, atlas_options, progress, &flattening, &done, &*packed);
+  StatusOr<int> irregular_or = [&] {
+    internal::TraceTimer irregular_timer("irregular charts");
+    return cut_irregular_charts(r, grower, atlas_options, progress, &flattening, &done, &*packed);
+  }();
   if (!irregular_or.ok()) return irregular_or.status();
   const int irregular_pieces = *irregular_or;
   // The charts settled, a last, denser packing from the scale found: twice the candidate

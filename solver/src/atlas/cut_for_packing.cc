@@ -120,9 +120,11 @@ RectangularCut best_rectangular_cut(const RepairedMesh& r, const ChartLayout& c,
   const ChartAxis whole = chart_axis(c.uv);
   best.chart_rect_area = whole.length * whole.width;
   if (!(best.chart_rect_area > 0) || !(lf.total_area > 0) ||
-      lf.total_area >= options.max_rectangularity * best.chart_rect_area)
+      lf.total_area >= options.max_rectangularity * best.chart_rect_area ||
+      best.chart_rect_area - lf.total_area < options.min_saving)
     return best;
-  best.rect_area = options.max_rect_fraction * best.chart_rect_area;
+  best.rect_area = std::min(options.max_rect_fraction * best.chart_rect_area,
+                            best.chart_rect_area - options.min_saving);
   std::vector<int> order(nf), side(nf), component(nf), stack;
   std::vector<double> proj(nf);
   std::vector<char> seen(c.vertices.size(), 0);

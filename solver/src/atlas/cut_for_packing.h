@@ -27,6 +27,9 @@ struct RectangularCutOptions {
   double min_piece_fraction = 0.05;
   // Charts of fewer faces are left as they are.
   int min_faces = 8;
+  // Only cuts that save at least this much rectangle area (the chart's UV units squared); a
+  // chart whose rectangle exceeds its area by less is not searched (no cut can save more).
+  double min_saving = 0;
 };
 
 struct RectangularCut {
