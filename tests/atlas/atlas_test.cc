@@ -612,6 +612,10 @@ TEST(AtlasPacking, SmallChartsFillARingsHole) {
   AtlasOptions options;
   options.packing.resolution = 256;
   options.packing.padding = 1;
+  // (max_charts keeps the ring whole, the packer's holes being what is tested: the atlas would
+  // otherwise cut it into arcs for packing, cut_irregular_charts, which fills the atlas better
+  // still, efficiency 0.461 -> 0.665 with the ring in 5 pieces.)
+  options.charts.max_charts = 1 + kSquares;
   StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
   ASSERT_TRUE(a.ok()) << a.status().ToString();
   expect_valid_atlas(m, *a, options, "ring and squares");

@@ -584,10 +584,11 @@ StatusOr<int> cut_and_pack_strips(const RepairedMesh& r, const ChartGrower& grow
 
 // Charts that fill little of their rectangle (C shapes, Ls, rings: the torus' annulus sectors)
 // cut along a straight line of their layout into pieces that fill theirs better
-// (cut_for_packing.h), each cut kept when the atlas then packs denser. Few charts only
-// (kIrregularMaxCharts), and at most 16 are packed as the last, dense packing packs them (a cut
-// judged by the trial packing's greedy gains there and loses in the dense one, or the other way
-// round): *packed_out is then that dense packing. Returns the number of charts added.
+// (cut_for_packing.h), each cut kept when the atlas then packs denser (the trial packings'
+// search, not the last dense one's: judged by dense packings, torus, fandisk, bob_small and
+// double-torus ended at 0.646, 0.709, 0.672, 0.582 against 0.594, 0.727, 0.665, 0.596, in
+// 15.8 s against 10.1 s for the four, in one loaded bench run each). Few charts only
+// (kIrregularMaxCharts). Returns the number of charts added.
 StatusOr<int> cut_irregular_charts(const RepairedMesh& r, const ChartGrower& grower, const AtlasOptions& atlas_options,
                                    const ProgressCallback& progress, ChartFlattening* flattening,
                                    std::vector<ChartLayout>* done_out, internal::PackResult* packed_out) {
@@ -595,11 +596,9 @@ StatusOr<int> cut_irregular_charts(const RepairedMesh& r, const ChartGrower& gro
   internal::PackResult& packed = *packed_out;
   const ChartOptions& co = atlas_options.charts;
   if (done.size() > kIrregularMaxCharts) return 0;
-  auto search_for = [&](std::size_t) -> internal::PackSearch {
-    return {packed.texels_per_unit, 0, 8, kTrialPrecision};
-  };
   auto pack_layouts = [&](const std::vector<ChartLayout>& charts) {
-    return pack_chart_layouts(r, charts, atlas_options.packing, search_for(charts.size()), progress);
+    return pack_chart_layouts(r, charts, atlas_options.packing, {packed.texels_per_unit, 0, 8, kTrialPrecision},
+                              progress);
   };
   // The best cut per chart, by its first face and size (charts are kept or replaced whole).
   std::map<std::pair<int, std::size_t>, internal::RectangularCut> cuts;
