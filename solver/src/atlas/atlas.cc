@@ -109,8 +109,8 @@ double ms_since(Clock::time_point t) { return std::chrono::duration<double, std:
 // Irregular charts (see cut_irregular_charts): only atlases of at most kIrregularMaxCharts
 // charts are searched (the closed meshes of few large charts; the engine's 1,205 charts would
 // pay a trial packing per cut), up to kMaxIrregularCuts cuts, each kept when a packing of the
-// charts with it is denser by kIrregularCutGain per chart it adds; per round the kIrregularTries charts whose cut
-// saves the most rectangle area are tried.
+// charts with it is denser by kIrregularCutGain per chart it adds; per round the
+// kIrregularTries charts whose cut saves the most rectangle area are tried.
 constexpr std::size_t kIrregularMaxCharts = 48;
 constexpr int kMaxIrregularCuts = 8;
 constexpr int kIrregularTries = 3;
@@ -739,12 +739,15 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
     if (!pieces.ok()) return pieces.status();
     strip_pieces = *pieces;
   }
-  StatusOr<int> irregular_or = [&] {
+  // (Not on digital surfaces, as strips: their charts are judged and scaled on the projected
+  // surfels, while a piece would be scaled to its staircase's area.)
+  int irregular_pieces = 0;
+  if (!digital) {
     internal::TraceTimer irregular_timer("irregular charts");
-    return cut_irregular_charts(r, grower, atlas_options, progress, &flattening, &done, &*packed);
-  }();
-  if (!irregular_or.ok()) return irregular_or.status();
-  const int irregular_pieces = *irregular_or;
+    StatusOr<int> pieces = cut_irregular_charts(r, grower, atlas_options, progress, &flattening, &done, &*packed);
+    if (!pieces.ok()) return pieces.status();
+    irregular_pieces = *pieces;
+  }
   // The charts settled, a last, denser packing from the scale found: twice the candidate
   // columns, and charts that do not fit go first and the packing is tried again.
   {
