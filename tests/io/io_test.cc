@@ -343,6 +343,18 @@ TEST(ObjRead, ForwardReferencesAreAccepted) {
   EXPECT_EQ(file->mesh.num_faces(), 1u);
 }
 
+// trimesh's test models write faces "f 1// 2// 3// 4// 5//": empty texture and normal references
+// (issue 23's real-file case), read as plain vertex references.
+TEST(ObjRead, EmptyTextureAndNormalReferences) {
+  StatusOr<MeshFile> file = ReadText(
+      "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0.5 1.5 0\nv 0 1 0\nf 1// 2// 3// 4// 5//\n", "obj");
+  ASSERT_TRUE(file.ok()) << file.status().ToString();
+  ASSERT_EQ(file->mesh.num_faces(), 1u);
+  EXPECT_EQ(file->mesh.face_size(0), 5);
+  EXPECT_TRUE(file->obj.corner_normals.empty());
+  EXPECT_TRUE(file->obj.corner_texcoords.empty());
+}
+
 TEST(ObjRead, DegenerateFacesAreNotTheReadersJob) {
   StatusOr<MeshFile> file = ReadText("v 0 0 0\nv 1 0 0\nf 1 2 2\nf 1 1 1\n", "obj");
   ASSERT_TRUE(file.ok()) << file.status().ToString();
@@ -789,6 +801,7 @@ TEST(IoMalformed, ClearErrors) {
   ExpectError(ReadText("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x3\n", "obj"), kBad,
               {"line 4", "bad vertex reference", "'x3'"});
   ExpectError(ReadText("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/ 2 3\n", "obj"), kBad, {"'1/'"});
+  ExpectError(ReadText("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/2/ 2 3\n", "obj"), kBad, {"'1/2/'"});
   ExpectError(ReadText("v 0 0 0\nv 1 0 0\nv 0 1 0\n", "obj"), kBad, {"no faces"});
   ExpectError(ReadText("v 0 0 0\nf 99999999999 1 1\n", "obj"), kBad, {"out of range"});
 

@@ -140,9 +140,10 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
       while (true) {
         const std::string_view token = NextToken(&rest);
         if (token.empty() || token[0] == '#') break;
-        // v, v/vt, v//vn, v/vt/vn
+        // v, v/vt, v//vn, v/vt/vn; v// (empty texture and normal references, as trimesh's
+        // test models write them) is read as v.
         std::string_view vs = token, ts, ns;
-        bool has_t = false, has_n = false;
+        bool has_t = false, has_n = false, empty_refs = false;
         const std::size_t s1 = token.find('/');
         if (s1 != std::string_view::npos) {
           vs = token.substr(0, s1);
@@ -152,12 +153,13 @@ StatusOr<MeshFile> ReadObj(std::string_view data) {
           has_t = !ts.empty();
           if (s2 != std::string_view::npos) {
             ns = after.substr(s2 + 1);
-            has_n = true;
+            has_n = !(ts.empty() && ns.empty());
+            empty_refs = !has_n;
           }
         }
         std::int64_t vi = 0, ti = 0, ni = 0;
         if (!ParseInt64(vs, &vi) || (has_t && !ParseInt64(ts, &ti)) ||
-            (has_n && !ParseInt64(ns, &ni)) || (s1 != std::string_view::npos && !has_t && !has_n)) {
+            (has_n && !ParseInt64(ns, &ni)) || (s1 != std::string_view::npos && !has_t && !has_n && !empty_refs)) {
           return MeshError(At(first_line) + "face " + std::to_string(face_id) +
                            ": bad vertex reference " + Quote(token) +
                            " (expected v, v/vt, v//vn or v/vt/vn)");
