@@ -405,7 +405,8 @@ TEST(OffRead, Variants) {
 TEST(OffRead, UnsupportedVariants) {
   ExpectError(ReadText("4OFF\n1 1 0\n0 0 0 0\n3 0 0 0\n", "off"), StatusCode::kUnsupported,
               {"4OFF"});
-  ExpectError(ReadText("OFF BINARY\n", "off"), StatusCode::kUnsupported, {"binary"});
+  ExpectError(ReadText("OFF BINARY\n", "off"), StatusCode::kInvalidMesh, {"binary OFF", "truncated counts"});
+  ExpectError(ReadText("NOFF BINARY\n", "off"), StatusCode::kUnsupported, {"binary NOFF"});
   ExpectError(ReadText("nOFF\n2\n1 1 0\n0 0\n3 0 0 0\n", "off"), StatusCode::kUnsupported,
               {"dimension 2"});
 }
@@ -943,6 +944,71 @@ TEST(IoFuzz, TruncatedAndFlippedFilesNeverCrash) {
   }
   EXPECT_GT(reads, 10000);
   EXPECT_GT(ok_reads, 100);  // plenty of harmless mutations still read
+}
+
+// ---- binary OFF --------------------------------------------------------------------------------
+
+// "OFF BINARY" as PMP writes it (pmp::write_off with use_binary: native little-endian uint32
+// counts and indices, float coordinates, no colour counts; issue 23's real-file case, refused
+// before as "NUL byte at byte offset 13") and as Geomview specifies it (big-endian, each face
+// followed by a colour count and its floats): both read as the text OFF of the same mesh.
+std::string BinaryOff(const PolygonMesh& mesh, bool geomview) {
+  std::string out = "OFF BINARY\n";
+  auto word = [&](std::uint32_t w) {
+    for (int k = 0; k < 4; ++k) {
+      const int shift = geomview ? 8 * (3 - k) : 8 * k;
+      out.push_back(static_cast<char>((w >> shift) & 0xff));
+    }
+  };
+  auto scalar = [&](double x) {
+    const float f = static_cast<float>(x);
+    std::uint32_t w = 0;
+    std::memcpy(&w, &f, 4);
+    word(w);
+  };
+  word(static_cast<std::uint32_t>(mesh.num_vertices()));
+  word(static_cast<std::uint32_t>(mesh.num_faces()));
+  word(0);
+  for (const Vec3d& p : mesh.positions)
+    for (int d = 0; d < 3; ++d) scalar(p[d]);
+  for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+    word(static_cast<std::uint32_t>(mesh.face_size(f)));
+    for (int k = 0; k < mesh.face_size(f); ++k) word(static_cast<std::uint32_t>(mesh.face_begin(f)[k]));
+    if (geomview) {
+      word(f % 2 ? 3 : 0);  // an RGB colour on every other face
+      if (f % 2)
+        for (double c : {0.5, 0.25, 1.0}) scalar(c);
+    }
+  }
+  return out;
+}
+
+TEST(OffRead, BinaryPmpAndGeomviewLayouts) {
+  StatusOr<MeshFile> text = read_mesh_file(MeshPath("quad/hole_capsule.off"));
+  ASSERT_TRUE(text.ok()) << text.status().ToString();
+  for (const bool geomview : {false, true}) {
+    const std::string bytes = BinaryOff(text->mesh, geomview);
+    StatusOr<MeshFile> file = read_mesh_bytes(bytes, "");
+    ASSERT_TRUE(file.ok()) << (geomview ? "geomview: " : "pmp: ") << file.status().ToString();
+    EXPECT_EQ(file->format, MeshFormat::kOff);
+    EXPECT_EQ(file->mesh.face_indices, text->mesh.face_indices);
+    EXPECT_EQ(file->mesh.face_offsets, text->mesh.face_offsets);
+    ASSERT_EQ(file->mesh.num_vertices(), text->mesh.num_vertices());
+    for (std::size_t v = 0; v < file->mesh.num_vertices(); ++v)
+      for (int d = 0; d < 3; ++d)
+        ASSERT_NEAR(file->mesh.positions[v][d], text->mesh.positions[v][d], 1e-6);
+    // Truncated or with a face index out of range: an error naming binary OFF, no crash.
+    StatusOr<MeshFile> cut = read_mesh_bytes(bytes.substr(0, bytes.size() - 3), "a.off");
+    ASSERT_FALSE(cut.ok());
+    EXPECT_NE(std::string(cut.status().message()).find("binary OFF"), std::string::npos);
+    for (std::size_t i = 11; i < bytes.size(); i += 7) {
+      std::string m = bytes;
+      m[i] = static_cast<char>(m[i] ^ 0xff);
+      (void)read_mesh_bytes(m, "a.off");
+    }
+  }
+  EXPECT_EQ(read_mesh_bytes("COFF BINARY\n" + std::string(12, '\0'), "a.off").status().code(),
+            StatusCode::kUnsupported);
 }
 
 // ---- STL ---------------------------------------------------------------------------------------

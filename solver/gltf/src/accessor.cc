@@ -238,6 +238,16 @@ void recompute_bounds(tinygltf::Model* model, int index) {
   bounds_of(data, &a.minValues, &a.maxValues);
 }
 
+AccessorData make_accessor_data(std::size_t count, int components, int component_type) {
+  AccessorData d;
+  d.count = static_cast<int>(count);
+  d.components = components;
+  d.component_type = component_type;
+  d.component_size = component_byte_size(component_type);
+  d.bytes.assign(count * static_cast<std::size_t>(components * d.component_size), 0);
+  return d;
+}
+
 int add_accessor(tinygltf::Model* model, const AccessorData& data, int type, bool vertex_attribute,
                  bool with_bounds) {
   const int element = data.element_size();

@@ -38,18 +38,8 @@ StatusOr<Asset> mesh_asset(const PolygonMesh& mesh, const std::vector<Vec2d>& uv
   model.asset.version = "2.0";
   model.asset.generator = "unfold";
 
-  AccessorData positions;
-  positions.count = static_cast<int>(n);
-  positions.components = 3;
-  positions.component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  positions.component_size = 4;
-  positions.bytes.resize(n * 12);
-  AccessorData texcoords;
-  texcoords.count = static_cast<int>(n);
-  texcoords.components = 2;
-  texcoords.component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  texcoords.component_size = 4;
-  texcoords.bytes.resize(n * 8);
+  AccessorData positions = make_accessor_data(n, 3, TINYGLTF_COMPONENT_TYPE_FLOAT);
+  AccessorData texcoords = make_accessor_data(n, 2, TINYGLTF_COMPONENT_TYPE_FLOAT);
   for (std::size_t v = 0; v < n; ++v) {
     const float p[3] = {static_cast<float>(mesh.positions[v][0]),
                         static_cast<float>(mesh.positions[v][1]),
@@ -65,12 +55,8 @@ StatusOr<Asset> mesh_asset(const PolygonMesh& mesh, const std::vector<Vec2d>& uv
     for (int k = 1; k + 1 < mesh.face_size(f); ++k)
       for (int v : {c[0], c[k], c[k + 1]}) corners.push_back(static_cast<uint32_t>(v));
   }
-  AccessorData indices;
-  indices.count = static_cast<int>(corners.size());
-  indices.components = 1;
-  indices.component_type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-  indices.component_size = 4;
-  indices.bytes.resize(corners.size() * 4);
+  AccessorData indices =
+      make_accessor_data(corners.size(), 1, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT);
   std::memcpy(indices.bytes.data(), corners.data(), indices.bytes.size());
 
   tinygltf::Primitive prim;

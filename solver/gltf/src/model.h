@@ -51,6 +51,10 @@ struct AccessorData {
 int component_count(int type);          // TINYGLTF_TYPE_* -> 1..16, 0 when unknown
 int component_byte_size(int component_type);  // 0 when unknown
 
+// `count` zeroed elements of `components` values of `component_type` (TINYGLTF_COMPONENT_TYPE_*),
+// to fill in before add_accessor.
+AccessorData make_accessor_data(std::size_t count, int components, int component_type);
+
 // Reads accessor `index`, checking every index and byte range. `what` names it in errors
 // ("mesh 0 primitive 1 POSITION").
 Status read_accessor(const tinygltf::Model& model, int index, const std::string& what,

@@ -33,12 +33,8 @@ int write_texcoords(tinygltf::Model* model, int m, const Member& member, const R
                     bool overwrite, int* moved_from0) {
   tinygltf::Primitive& prim = model->meshes[m].primitives[member.prim.index];
   *moved_from0 = -1;
-  AccessorData uv;
-  uv.count = member.texcoord.count;
-  uv.components = 2;
-  uv.component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  uv.component_size = 4;
-  uv.bytes.resize(static_cast<std::size_t>(uv.count) * 8);
+  AccessorData uv = make_accessor_data(static_cast<std::size_t>(member.texcoord.count), 2,
+                                       TINYGLTF_COMPONENT_TYPE_FLOAT);
   for (int v = 0; v < uv.count; ++v) {
     // A vertex no triangle uses keeps its old UV (it is never drawn).
     const int w = member.weld[v];

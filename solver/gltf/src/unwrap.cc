@@ -286,12 +286,7 @@ StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
   }
 
   const int slot = overwrite ? 0 : first_free_texcoord(old.attributes, -1);
-  AccessorData uv;
-  uv.count = static_cast<int>(xref.size());
-  uv.components = 2;
-  uv.component_type = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  uv.component_size = 4;
-  uv.bytes.resize(xref.size() * 8);
+  AccessorData uv = make_accessor_data(xref.size(), 2, TINYGLTF_COMPONENT_TYPE_FLOAT);
   for (std::size_t i = 0; i < xref.size(); ++i) {
     const Vec2d& t = surface.texcoord[solver_vertex[i]];
     const float f[2] = {static_cast<float>(t[0]), static_cast<float>(t[1])};
@@ -300,13 +295,10 @@ StatusOr<int> write_back(tinygltf::Model* model, int m, const TrianglePrim& tp,
   attributes["TEXCOORD_" + std::to_string(slot)] =
       add_accessor(model, uv, TINYGLTF_TYPE_VEC2, true, true);
 
-  AccessorData idx;
-  idx.count = static_cast<int>(indices.size());
-  idx.components = 1;
   const bool wide = xref.size() > 65535;  // 65535 itself is the primitive-restart value
-  idx.component_type = wide ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
-  idx.component_size = wide ? 4 : 2;
-  idx.bytes.resize(indices.size() * idx.component_size);
+  AccessorData idx = make_accessor_data(
+      indices.size(), 1,
+      wide ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT : TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
   for (std::size_t i = 0; i < indices.size(); ++i) {
     if (wide) {
       std::memcpy(idx.bytes.data() + i * 4, &indices[i], 4);

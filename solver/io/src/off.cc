@@ -1,8 +1,10 @@
-// OFF reader (OFF, COFF, NOFF, NCOFF, STOFF, nOFF with dimension 3; '#' comments anywhere).
+// OFF reader (OFF, COFF, NOFF, NCOFF, STOFF, nOFF with dimension 3; '#' comments anywhere), and
+// binary OFF ("OFF BINARY": Geomview's big-endian layout and PMP's little-endian one).
 #include <climits>
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "io_internal.h"
 
@@ -16,9 +18,152 @@ bool ParseCount(std::string_view token, std::int64_t* out) {
   return ParseInt64(token, out) && *out >= 0 && *out <= INT_MAX;
 }
 
+// ---- binary OFF ----
+
+// One way a binary OFF body may be laid out. Geomview's: big-endian 32-bit counts, float
+// coordinates, each face's index list followed by a colour count and that many floats. PMP's
+// (pmp::write_off with use_binary): native (little-endian) 32-bit counts and indices, float or
+// double coordinates, no colour count.
+struct BinaryOffLayout {
+  bool big_endian = false;
+  int scalar_bytes = 4;
+  bool face_colors = false;
+};
+
+class Words {
+ public:
+  Words(std::string_view data, bool big_endian) : data_(data), big_(big_endian) {}
+  bool u32(std::uint32_t* out) {
+    if (data_.size() - pos_ < 4) return false;
+    unsigned char b[4];
+    std::memcpy(b, data_.data() + pos_, 4);
+    pos_ += 4;
+    *out = big_ ? (std::uint32_t{b[0]} << 24 | std::uint32_t{b[1]} << 16 |
+                   std::uint32_t{b[2]} << 8 | b[3])
+                : (std::uint32_t{b[3]} << 24 | std::uint32_t{b[2]} << 16 |
+                   std::uint32_t{b[1]} << 8 | b[0]);
+    return true;
+  }
+  bool scalar(int bytes, double* out) {
+    if (bytes == 4) {
+      std::uint32_t w = 0;
+      if (!u32(&w)) return false;
+      float f = 0;
+      std::memcpy(&f, &w, 4);
+      *out = f;
+      return true;
+    }
+    std::uint32_t hi = 0, lo = 0;
+    if (!(big_ ? u32(&hi) && u32(&lo) : u32(&lo) && u32(&hi))) return false;
+    const std::uint64_t w = std::uint64_t{hi} << 32 | lo;
+    std::memcpy(out, &w, 8);
+    return true;
+  }
+  std::size_t remaining() const { return data_.size() - pos_; }
+
+ private:
+  std::string_view data_;
+  std::size_t pos_ = 0;
+  bool big_;
+};
+
+// The mesh when `body` reads as `layout` to its very end (trailing blanks allowed) with every
+// count and index in range; else why not.
+StatusOr<MeshFile> ReadBinaryOffAs(std::string_view body, const BinaryOffLayout& layout) {
+  Words in(body, layout.big_endian);
+  std::uint32_t nv = 0, nf = 0, ne = 0;
+  if (!in.u32(&nv) || !in.u32(&nf) || !in.u32(&ne)) return MeshError("truncated counts");
+  // Each vertex takes 3 scalars, each face at least 4 words: refuse counts the data cannot hold
+  // before reserving anything.
+  if (std::uint64_t{nv} * 3 * layout.scalar_bytes + std::uint64_t{nf} * 16 > in.remaining()) {
+    return MeshError("the counts (" + std::to_string(nv) + " vertices, " + std::to_string(nf) +
+                     " faces) need more bytes than follow");
+  }
+  if (nf == 0) return MeshError("no faces (the header says 0)");
+  MeshFile file;
+  file.format = MeshFormat::kOff;
+  PolygonMesh& mesh = file.mesh;
+  mesh.positions.reserve(nv);
+  for (std::uint32_t v = 0; v < nv; ++v) {
+    double c[3];
+    for (double& x : c)
+      if (!in.scalar(layout.scalar_bytes, &x)) return MeshError("truncated vertices");
+    if (!std::isfinite(c[0]) || !std::isfinite(c[1]) || !std::isfinite(c[2])) {
+      return MeshError("vertex " + std::to_string(v) + " has a non-finite coordinate");
+    }
+    mesh.positions.push_back({c[0], c[1], c[2]});
+  }
+  std::vector<int> face;
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    std::uint32_t size = 0;
+    if (!in.u32(&size)) return MeshError("truncated: the data ends after " + std::to_string(f) + " faces");
+    if (size < 3 || std::uint64_t{size} * 4 > in.remaining()) {
+      return MeshError("face " + std::to_string(f) + " claims " + std::to_string(size) + " vertices");
+    }
+    face.clear();
+    for (std::uint32_t k = 0; k < size; ++k) {
+      std::uint32_t index = 0;
+      in.u32(&index);
+      if (index >= nv) {
+        return MeshError("face " + std::to_string(f) + ": vertex index " + std::to_string(index) +
+                         " out of range (" + std::to_string(nv) + " vertices)");
+      }
+      face.push_back(static_cast<int>(index));
+    }
+    if (layout.face_colors) {
+      std::uint32_t colors = 0;
+      if (!in.u32(&colors) || colors > 4 || std::uint64_t{colors} * 4 > in.remaining()) {
+        return MeshError("face " + std::to_string(f) + ": bad colour count");
+      }
+      for (std::uint32_t k = 0; k < colors; ++k) {
+        double ignored = 0;
+        in.scalar(4, &ignored);
+      }
+    }
+    mesh.add_face(face);
+  }
+  const std::string_view rest = body.substr(body.size() - in.remaining());
+  for (char c : rest)
+    if (!IsBlank(c) && c != '\n' && c != '\0') {
+      return MeshError(std::to_string(rest.size()) + " bytes after the last face");
+    }
+  return file;
+}
+
+// "OFF BINARY": the first layout that reads the whole body (Geomview's big-endian one first).
+StatusOr<MeshFile> ReadBinaryOff(std::string_view body) {
+  static constexpr BinaryOffLayout kLayouts[] = {
+      {true, 4, true}, {false, 4, false}, {false, 8, false}, {false, 4, true}, {true, 4, false}};
+  std::string why;
+  for (const BinaryOffLayout& layout : kLayouts) {
+    StatusOr<MeshFile> file = ReadBinaryOffAs(body, layout);
+    if (file.ok()) return file;
+    if (why.empty()) why = std::string(file.status().message());
+  }
+  return MeshError("binary OFF: the data reads as neither Geomview's layout (big-endian, face "
+                   "colour counts) nor PMP's (little-endian, float or double coordinates): " +
+                   why);
+}
+
 }  // namespace
 
 StatusOr<MeshFile> ReadOff(std::string_view data) {
+  {
+    // "[prefixes]OFF BINARY" on the first line: the rest is binary.
+    const std::size_t bom = data.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
+    const std::size_t nl = data.find('\n', bom);
+    std::string_view first = data.substr(bom, nl == std::string_view::npos ? data.size() - bom : nl - bom);
+    std::string_view keyword = NextToken(&first);
+    const std::string_view binary = NextToken(&first);
+    bool four_d = false, n_dim = false;
+    if (binary == "BINARY" && nl != std::string_view::npos && OffKeyword(keyword, &four_d, &n_dim)) {
+      if (four_d || n_dim || keyword != "OFF") {
+        return Unsupported("line 1: binary " + std::string(keyword) +
+                           " is not supported (only plain OFF BINARY)");
+      }
+      return ReadBinaryOff(data.substr(nl + 1));
+    }
+  }
   if (std::memchr(data.data(), '\0', data.size()) != nullptr) {
     const std::size_t at = static_cast<std::size_t>(
         static_cast<const char*>(std::memchr(data.data(), '\0', data.size())) - data.data());
@@ -42,7 +187,9 @@ StatusOr<MeshFile> ReadOff(std::string_view data) {
   if (OffKeyword(token, &four_d, &n_dim)) {
     if (four_d) return Unsupported(At(header_line) + "4OFF (4-D vertices) is not supported");
     const std::string_view next = cur.TokenOnLine();
-    if (next == "BINARY") return Unsupported(At(header_line) + "binary OFF is not supported");
+    if (next == "BINARY") {
+      return MeshError(At(header_line) + "'BINARY' must be followed by a line break");
+    }
     if (n_dim) {
       std::string_view dim = next.empty() ? cur.Token() : next;
       std::int64_t d = 0;
