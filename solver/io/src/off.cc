@@ -96,9 +96,11 @@ StatusOr<MeshFile> ReadBinaryOffAs(std::string_view body, const BinaryOffLayout&
   std::vector<int> face;
   for (std::uint32_t f = 0; f < nf; ++f) {
     std::uint32_t size = 0;
-    if (!in.u32(&size)) return MeshError("truncated: the data ends after " + std::to_string(f) + " faces");
+    if (!in.u32(&size))
+      return MeshError("truncated: the data ends after " + std::to_string(f) + " faces");
     if (size < 3 || std::uint64_t{size} * 4 > in.remaining()) {
-      return MeshError("face " + std::to_string(f) + " claims " + std::to_string(size) + " vertices");
+      return MeshError("face " + std::to_string(f) + " claims " + std::to_string(size) +
+                       " vertices");
     }
     face.clear();
     for (std::uint32_t k = 0; k < size; ++k) {
@@ -140,9 +142,10 @@ StatusOr<MeshFile> ReadBinaryOff(std::string_view body) {
     if (file.ok()) return file;
     if (why.empty()) why = std::string(file.status().message());
   }
-  return MeshError("binary OFF: the data reads as neither Geomview's layout (big-endian, face "
-                   "colour counts) nor PMP's (little-endian, float or double coordinates): " +
-                   why);
+  return MeshError(
+      "binary OFF: the data reads as neither Geomview's layout (big-endian, face "
+      "colour counts) nor PMP's (little-endian, float or double coordinates): " +
+      why);
 }
 
 }  // namespace
@@ -152,11 +155,13 @@ StatusOr<MeshFile> ReadOff(std::string_view data) {
     // "[prefixes]OFF BINARY" on the first line: the rest is binary.
     const std::size_t bom = data.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
     const std::size_t nl = data.find('\n', bom);
-    std::string_view first = data.substr(bom, nl == std::string_view::npos ? data.size() - bom : nl - bom);
+    std::string_view first =
+        data.substr(bom, nl == std::string_view::npos ? data.size() - bom : nl - bom);
     std::string_view keyword = NextToken(&first);
     const std::string_view binary = NextToken(&first);
     bool four_d = false, n_dim = false;
-    if (binary == "BINARY" && nl != std::string_view::npos && OffKeyword(keyword, &four_d, &n_dim)) {
+    if (binary == "BINARY" && nl != std::string_view::npos &&
+        OffKeyword(keyword, &four_d, &n_dim)) {
       if (four_d || n_dim || keyword != "OFF") {
         return Unsupported("line 1: binary " + std::string(keyword) +
                            " is not supported (only plain OFF BINARY)");
