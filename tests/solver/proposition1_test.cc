@@ -213,17 +213,28 @@ std::vector<Vec2d> reference_lscm(const PolygonMesh& m, int a, Vec2d ua, int b, 
   return out;
 }
 
+// The lscm preset with its two pins at the ends of the first boundary edge of m, the edge laid
+// along u at its 3D length (the square case of Proposition 1: H is 0 exactly).
+struct EdgePinnedLscm {
+  int a = 0, b = 0;
+  double length = 0;
+  StatusOr<Parameterization> result;
+};
+EdgePinnedLscm lscm_pinned_at_a_boundary_edge(const PolygonMesh& m) {
+  const auto [a, b] = boundary_edges(m).front();
+  const double length = (pos(m, b) - pos(m, a)).norm();
+  ParameterizeOptions o;
+  EXPECT_TRUE(apply_preset("lscm", &o).ok());
+  o.pins = {{a, {0, 0}}, {b, {length, 0}}};
+  return {a, b, length, parameterize(m, o)};
+}
+
 TEST(Proposition1, LscmPresetIsLscmWhenPinsAreTheEndsOfOneBoundaryEdge) {
   const PolygonMesh m = curved_patch(6);
   ASSERT_LT(max_angle(m), M_PI / 2);
-  const auto [a, b] = boundary_edges(m).front();
-  const Vec3 d = pos(m, b) - pos(m, a);
-  ParameterizeOptions o;
-  ASSERT_TRUE(apply_preset("lscm", &o).ok());
-  o.pins = {{a, {0, 0}}, {b, {d.norm(), 0}}};
-  auto r = parameterize(m, o);
+  const auto [a, b, length, r] = lscm_pinned_at_a_boundary_edge(m);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
-  const auto ref = reference_lscm(m, a, {0, 0}, b, {d.norm(), 0});
+  const auto ref = reference_lscm(m, a, {0, 0}, b, {length, 0});
   EXPECT_LT(rel_diff(r->uv, ref), 1e-8);
   EXPECT_LT(r->summary.final_energy.conformal, 1e-20);  // the square case: H = 0 exactly
 }
@@ -268,12 +279,7 @@ TEST(Proposition1, LscmPresetOnADiscOfMoreThan50kFacesKeepsHZero) {
   if (small != nullptr && small[0] == '1') GTEST_SKIP() << "UNFOLD_SMALL_TESTS=1: a 50k-face disc";
   const PolygonMesh m = curved_patch(92);  // 6 r^2 = 50784 triangles
   ASSERT_GT(m.num_faces(), 50000u);
-  const auto [a, b] = boundary_edges(m).front();
-  const Vec3 d = pos(m, b) - pos(m, a);
-  ParameterizeOptions o;
-  ASSERT_TRUE(apply_preset("lscm", &o).ok());
-  o.pins = {{a, {0, 0}}, {b, {d.norm(), 0}}};
-  auto r = parameterize(m, o);
+  const StatusOr<Parameterization> r = lscm_pinned_at_a_boundary_edge(m).result;
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->summary.algorithm, "telescoped");
   std::cout << "lscm preset, " << m.num_faces() << " faces, pins at one boundary edge: H "
