@@ -491,15 +491,25 @@ TEST(AtlasCancel, StopAtAnyReportGivesCancelled) {
   EXPECT_TRUE(stages.count(Stage::kCharting));
   EXPECT_TRUE(stages.count(Stage::kPacking));
   ASSERT_GT(total, 3);
+  int stopped = 0;
   for (int k = 0; k < 24; ++k) {
-    // The stop: report n, up to 90% of them (the ~50 ms ones of the long loops vary from run to run).
+    // The stop: report n, up to 90% of them. The ~50 ms reports of the long loops vary from run
+    // to run (under a sanitizer on a loaded machine a run made fewer than 153 of a first run's
+    // 195), so a run that ended before its n-th report never saw the stop: it is not counted,
+    // and most stops must have been seen.
     const int n = 1 + static_cast<int>(static_cast<long>(total * 9 / 10) * k / 23);
     int calls = 0;
     StatusOr<Atlas> a = parameterize_atlas(closed->mesh, default_options(), AtlasOptions{},
                                            [&](const Progress&) { return ++calls < n; });
+    if (calls < n) {
+      ASSERT_TRUE(a.ok()) << "no stop at report " << n << " (" << calls << " reports): " << a.status().ToString();
+      continue;
+    }
+    ++stopped;
     ASSERT_FALSE(a.ok()) << "stop at report " << n << " of " << total;
     EXPECT_EQ(a.status().code(), StatusCode::kCancelled) << n << ": " << a.status().ToString();
   }
+  EXPECT_GE(stopped, 20) << "of 24 stops, " << stopped << " came before the atlas ended";
 }
 
 // Packing at 16384 texels with a 64-texel gutter (what a request may ask for) takes tens of
