@@ -11,3 +11,6 @@ add_library(unfold_io
 )
 target_include_directories(unfold_io PUBLIC include PRIVATE src)
 target_link_libraries(unfold_io PUBLIC unfold_solver unfold_warnings)
+if(UNFOLD_BUILD_FUZZERS)  # coverage and sanitizers for tests/io's libFuzzer target over the readers
+  target_compile_options(unfold_io PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+endif()

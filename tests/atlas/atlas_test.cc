@@ -204,6 +204,51 @@ bool mentions(const std::vector<std::string>& lines, const std::string& what) {
   return std::any_of(lines.begin(), lines.end(), [&](const std::string& l) { return l.find(what) != std::string::npos; });
 }
 
+// A hex grid written cell by cell (libigl's cube_40k.obj is the 20^3 one): every cell's six
+// outward quads, so each inner wall is there twice, wound both ways, and four walls meet at every
+// inner edge. The repair keeps one copy of each wall, joins the quads that continue each other
+// straight across the non-manifold edges, and the walls become planar sheets (one chart each)
+// beside the outer box, instead of thousands of single quads.
+PolygonMesh hex_grid_cells(int n) {
+  PolygonMesh m;
+  for (int k = 0; k <= n; ++k)
+    for (int j = 0; j <= n; ++j)
+      for (int i = 0; i <= n; ++i) m.positions.push_back({double(i), double(j), double(k)});
+  auto v = [n](int i, int j, int k) { return i + (n + 1) * (j + (n + 1) * k); };
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        auto c = [&](int a, int b, int d) { return v(i + a, j + b, k + d); };
+        m.add_face({c(0, 0, 0), c(0, 0, 1), c(0, 1, 1), c(0, 1, 0)});  // -x
+        m.add_face({c(1, 0, 0), c(1, 1, 0), c(1, 1, 1), c(1, 0, 1)});  // +x
+        m.add_face({c(0, 0, 0), c(1, 0, 0), c(1, 0, 1), c(0, 0, 1)});  // -y
+        m.add_face({c(0, 1, 0), c(0, 1, 1), c(1, 1, 1), c(1, 1, 0)});  // +y
+        m.add_face({c(0, 0, 0), c(0, 1, 0), c(1, 1, 0), c(1, 0, 0)});  // -z
+        m.add_face({c(0, 0, 1), c(1, 0, 1), c(1, 1, 1), c(0, 1, 1)});  // +z
+      }
+  return m;
+}
+
+TEST(AtlasRepair, HexGridWallsBecomeSheetsJoinedAcrossNonManifoldEdges) {
+  const int n = 5;
+  const PolygonMesh m = hex_grid_cells(n);
+  AtlasOptions options;
+  StatusOr<Atlas> a = parameterize_atlas(m, default_options(), options);
+  ASSERT_TRUE(a.ok()) << a.status().ToString();
+  const int inner_walls = 3 * (n - 1) * n * n;
+  EXPECT_TRUE(mentions(a->repairs, "dropped " + std::to_string(inner_walls) + " duplicate faces"))
+      << ::testing::PrintToString(a->repairs);
+  EXPECT_TRUE(mentions(a->repairs, "pairs of faces continuing each other kept joined"))
+      << ::testing::PrintToString(a->repairs);
+  // 3 (n - 1) inner sheets, and the box (a closed surface) in a few charts.
+  EXPECT_GE(a->charts, 3 * (n - 1) + 1);
+  EXPECT_LE(a->charts, 3 * (n - 1) + 8) << ::testing::PrintToString(a->repairs);
+  EXPECT_EQ(a->metrics.flipped_faces, 0);
+  // Each dropped copy shares its wall's texels: one use, not an overlap.
+  EXPECT_EQ(a->metrics.overlapping_faces, 0);
+  expect_valid_atlas(m, *a, options, "hex grid");
+}
+
 TEST(AtlasRepair, ReportsWhatItChanged) {
   StatusOr<Atlas> a = atlas_of("bad/hourglass_ico.obj");  // two spheres pinched at one vertex
   ASSERT_TRUE(a.ok()) << a.status().ToString();

@@ -160,6 +160,39 @@ TEST(LayoutDefects, DoubleSidedCopyWithTheSameUvsIsOneUseOfItsTexels) {
   EXPECT_EQ(d.inconsistent_winding_faces, 2);
 }
 
+// A 2 x 2 sheet of quads, each written a second time starting from its next corner (the copy a
+// hex grid's doubled walls leave): the copy fans along the other diagonal, so its triangles are
+// not the original's, yet it is the same polygon with the same texels: one use, not an overlap;
+// written the same way round (or the other way round, a back face), never a flip.
+TEST(LayoutDefects, PolygonCopyFannedFromAnotherCornerIsOneUseOfItsTexels) {
+  for (const bool back : {false, true}) {
+    Layout l;
+    for (int j = 0; j <= 2; ++j)
+      for (int i = 0; i <= 2; ++i) l.vertex({double(i), double(j), 0}, {0.25 * i, 0.25 * j});
+    auto id = [](int i, int j) { return j * 3 + i; };
+    for (int j = 0; j < 2; ++j)
+      for (int i = 0; i < 2; ++i)
+        l.mesh.add_face({id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+    for (int f = 0; f < 4; ++f) {
+      const int* c = l.mesh.face_begin(f);
+      std::vector<int> copy = {c[1], c[2], c[3], c[0]};
+      if (back) copy = {c[1], c[0], c[3], c[2]};
+      l.mesh.add_face(copy);
+    }
+    const LayoutDefects d = measure_layout_defects(l.mesh, l.uv);
+    EXPECT_EQ(d.overlapping_faces, 0) << (back ? "back copies" : "front copies");
+    EXPECT_EQ(d.flipped_faces, 0) << (back ? "back copies" : "front copies");
+    EXPECT_EQ(d.inconsistent_winding_faces, back ? 4 : 0);
+  }
+  // A different quad on the same four corners (a bow tie) is not a copy: it overlaps.
+  Layout l;
+  const int a = l.vertex({0, 0, 0}, {0, 0}), b = l.vertex({1, 0, 0}, {1, 0});
+  const int c = l.vertex({1, 1, 0}, {1, 1}), e = l.vertex({0, 1, 0}, {0, 1});
+  l.mesh.add_face({a, b, c, e});
+  l.mesh.add_face({a, c, b, e});
+  EXPECT_GT(measure_layout_defects(l.mesh, l.uv).overlapping_faces, 0);
+}
+
 TEST(RoundToStoredGrid, NudgesASliverTheGridWouldCollapse) {
   Layout l;
   // 1e-8 high: every corner rounds onto v = 0.25 (the grid is 2^-24, 6e-8).

@@ -23,7 +23,8 @@ struct LayoutDefects {
   // winding, disagrees with the majority of its island, or whose UV area is exactly zero.
   int flipped_faces = 0;
   // Faces with a triangle whose UV interior meets another face's (shared edges and vertices do
-  // not count; the same triangle written twice with the same UVs, a double-sided copy, neither).
+  // not count; the same triangle or polygon written twice with the same UVs, a double-sided
+  // copy, neither).
   int overlapping_faces = 0;
   // Faces the file winds against their surface neighbours: on each surface piece (triangles
   // joined by 3D edges that two triangles share, or by UV edges), the faces of the minority

@@ -685,10 +685,11 @@ StatusOr<Atlas> parameterize_atlas(const PolygonMesh& mesh, const ParameterizeOp
   // one staircase direction, and every layout of the smooth shape would look distorted against
   // the staircase (most charts ended as single surfels).
   // (As in parameterize: auto with boundary dual points on edge midpoints, the lscm preset,
-  // takes the dual structure.)
+  // takes the dual structure. Sheets the repair joined across non-manifold edges, such as the
+  // walls of a hex grid, bound no voxel object: their charts are not judged by its normals.)
   const bool digital = options.structure == Structure::kDigital ||
                        (options.structure == Structure::kAuto && options.boundary_dual != BoundaryDual::kMidpoint &&
-                        digital::is_digital_surface(r.mesh));
+                        r.sheet_joins == 0 && digital::is_digital_surface(r.mesh));
   if (digital) {
     if (Status st = prepare_digital_charts(mesh, r, options, &chart_options, &grower); !st.ok()) return st;
   }

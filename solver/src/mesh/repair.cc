@@ -1,9 +1,11 @@
 // Topology repair before charting (atlas.h, stage 1). The paper maps discs (§3) of a manifold
 // surface; real assets are polygon soups with pinched vertices, fins, flipped or doubled faces.
-// Order: clean faces (repeated corners, zero area, duplicates) -> orient each component by a
-// breadth-first walk over the edges shared by exactly two faces -> glue the edges whose two faces
-// now agree -> split every vertex into its fans of glued corners (this also splits non-manifold
-// edges, whose faces are not glued) -> check, detaching any face that still breaks manifoldness.
+// Order: clean faces (repeated corners, zero area, duplicates) -> pair the faces across each edge
+// (an edge of more than two faces pairs those that continue each other straightest:
+// pair_half_edges) -> orient each component by a breadth-first walk over the pairs -> glue the
+// pairs whose two faces now agree -> split every vertex into its fans of glued corners (this
+// splits the non-manifold edges between their pairs) -> check, detaching any face that still
+// breaks manifoldness.
 #include "mesh/repair.h"
 
 #include <algorithm>
@@ -60,6 +62,78 @@ std::vector<int> corner_faces(const PolygonMesh& m) {
   return cf;
 }
 
+// The partner of each half-edge across its edge, or -1. An edge of two faces pairs them; an
+// edge of more faces (a fin, crossing sheets, the walls of a hex grid) pairs them two by two in
+// the order of straightest continuation: among the pairs the input winds consistently (the edge
+// runs opposite ways in the two faces), the one whose faces leave the edge in the most nearly
+// opposite directions first (each face's direction: from the edge to its centroid, orthogonal
+// to the edge), then the next among the rest, while they meet at more than a right angle; the
+// others stay alone there. (A voxel object's surfels meet four at an edge only where two voxels
+// touch along it, at right angles: they stay split, as before.) `flipped` (per face, or null)
+// are the faces reversed since the input, so the same pairs come out before and after the
+// reorientation; ties go to the lower face. *joined counts the pairs made at such edges.
+std::vector<int> pair_half_edges(const PolygonMesh& m, const std::vector<int>& cf,
+                                 const EdgeGroups& groups, const std::vector<char>* flipped,
+                                 int* non_manifold_edges, int* joined) {
+  std::vector<int> partner(m.face_indices.size(), -1);
+  *non_manifold_edges = 0;
+  *joined = 0;
+  auto reversed = [&](int c) { return flipped != nullptr && (*flipped)[cf[c]] != 0; };
+  std::vector<Vec3d> away;
+  std::vector<std::pair<double, std::array<int, 2>>> candidates;
+  for (std::size_t g = 0; g + 1 < groups.start.size(); ++g) {
+    const int lo = groups.start[g], n = groups.start[g + 1] - lo;
+    if (n == 2) {
+      const int a = groups.sorted[lo].second, b = groups.sorted[lo + 1].second;
+      partner[a] = b;
+      partner[b] = a;
+    }
+    if (n <= 2) continue;
+    ++*non_manifold_edges;
+    const std::uint64_t key = groups.sorted[lo].first;
+    const Vec3d& p0 = m.positions[static_cast<int>(key >> 32)];
+    const Vec3d& p1 = m.positions[static_cast<int>(key & 0xffffffffu)];
+    Vec3d axis = sub(p1, p0);
+    const double len = norm(axis);
+    for (double& x : axis) x /= len;
+    away.assign(n, Vec3d{0, 0, 0});
+    for (int i = 0; i < n; ++i) {
+      const int f = cf[groups.sorted[lo + i].second];
+      Vec3d centroid{0, 0, 0};
+      for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c)
+        for (int d = 0; d < 3; ++d) centroid[d] += m.positions[m.face_indices[c]][d];
+      Vec3d w = sub(centroid,
+                    Vec3d{p0[0] * m.face_size(f), p0[1] * m.face_size(f), p0[2] * m.face_size(f)});
+      const double along = w[0] * axis[0] + w[1] * axis[1] + w[2] * axis[2];
+      for (int d = 0; d < 3; ++d) w[d] -= along * axis[d];
+      const double wl = norm(w);
+      if (wl > 0)
+        for (double& x : w) x /= wl;
+      away[i] = w;
+    }
+    candidates.clear();
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        const int a = groups.sorted[lo + i].second, b = groups.sorted[lo + j].second;
+        const bool same_direction =
+            (m.face_indices[a] == m.face_indices[b]) != (reversed(a) != reversed(b));
+        const double cosine =
+            away[i][0] * away[j][0] + away[i][1] * away[j][1] + away[i][2] * away[j][2];
+        if (!same_direction && cosine < 0) candidates.push_back({cosine, {i, j}});
+      }
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (const auto& [cosine, ij] : candidates) {
+      const int a = groups.sorted[lo + ij[0]].second, b = groups.sorted[lo + ij[1]].second;
+      if (partner[a] >= 0 || partner[b] >= 0) continue;
+      partner[a] = b;
+      partner[b] = a;
+      ++*joined;
+    }
+  }
+  return partner;
+}
+
 constexpr double kNeedle = 1e-12;
 
 std::string plural(int n, const char* what) {
@@ -90,7 +164,6 @@ StatusOr<double> zero_area_scale(const PolygonMesh& in, ProgressTicker* ticker) 
   }
   const double diag = norm(sub(hi, lo));
   return 1e-12 * diag * diag;
-
 }
 
 // 1. Clean faces: consecutive repeated corners collapse; faces left with a repeated vertex,
@@ -169,19 +242,12 @@ Status orient_faces(const std::vector<int>& cf, ProgressTicker* ticker, Repaired
   PolygonMesh& m = out.mesh;
   const int nf = static_cast<int>(m.num_faces());
   auto head = [&](int c) { return m.face_indices[c]; };
-  EdgeGroups groups = group_edges(m, cf);
-  const int ne = static_cast<int>(groups.start.size()) - 1;
-  std::vector<std::array<int, 2>> pair_of_edge(ne, {-1, -1});  // the two half-edges, if exactly two
-  std::vector<int> group_of(m.face_indices.size());
-  for (int e = 0; e < ne; ++e) {
-    for (int i = groups.start[e]; i < groups.start[e + 1]; ++i) group_of[groups.sorted[i].second] = e;
-    if (groups.start[e + 1] - groups.start[e] == 2)
-      pair_of_edge[e] = {groups.sorted[groups.start[e]].second, groups.sorted[groups.start[e] + 1].second};
-  }
+  int non_manifold_edges = 0, joined = 0;
+  const std::vector<int> partner =
+      pair_half_edges(m, cf, group_edges(m, cf), nullptr, &non_manifold_edges, &joined);
+  out.sheet_joins = joined;
   std::vector<char> flip(nf, 0);
   std::vector<int> component(nf, -1);
-  int non_manifold_edges = 0;
-  for (int e = 0; e < ne; ++e) non_manifold_edges += groups.start[e + 1] - groups.start[e] > 2;
   int flipped = 0, non_orientable = 0, num_components = 0;
   {
     std::vector<int> members;
@@ -199,12 +265,11 @@ Status orient_faces(const std::vector<int>& cf, ProgressTicker* ticker, Repaired
         if (stop()) return Cancelled("cancelled while repairing");
         members.push_back(f);
         for (int c = m.face_offsets[f]; c < m.face_offsets[f + 1]; ++c) {
-          const auto& pr = pair_of_edge[group_of[c]];
-          if (pr[0] < 0) {
+          const int o = partner[c];
+          if (o < 0) {
             closed = false;
             continue;
           }
-          const int o = pr[0] == c ? pr[1] : pr[0];
           const int g = cf[o];
           const bool same_direction = head(c) == head(o);
           const char want = static_cast<char>(flip[f] ^ (same_direction ? 1 : 0));
@@ -257,8 +322,10 @@ Status orient_faces(const std::vector<int>& cf, ProgressTicker* ticker, Repaired
     out.repairs.push_back("cut " + plural(non_orientable / 2 + non_orientable % 2, "edge") +
                           " where the surface is not orientable");
   if (non_manifold_edges > 0)
-    out.repairs.push_back("split " + plural(non_manifold_edges, "non-manifold edge") +
-                          " (more than two faces)");
+    out.repairs.push_back(
+        "split " + plural(non_manifold_edges, "non-manifold edge") + " (more than two faces" +
+        (joined > 0 ? "; " + plural(joined, "pair") + " of faces continuing each other kept joined)"
+                    : ")"));
 
   return Status::Ok();
 }
@@ -271,16 +338,18 @@ void glue_into_fans(const PolygonMesh& in, const std::vector<int>& cf, RepairedM
   const int nf = static_cast<int>(m.num_faces());
   auto head = [&](int c) { return m.face_indices[c]; };
   auto tail = [&](int c) { return m.face_indices[next_corner(m, cf, c)]; };
-  EdgeGroups groups = group_edges(m, cf);  // corner order changed with the flips
+  int non_manifold_edges = 0, joined = 0;  // counted by orient_faces
+  // Corner order changed with the flips: the half-edges are found again, the pairs are the same.
+  const std::vector<int> partner =
+      pair_half_edges(m, cf, group_edges(m, cf), &out.reversed, &non_manifold_edges, &joined);
   std::vector<char> detached(nf, 0);
   int detached_count = 0, split_vertices = 0;
   for (int round = 0;; ++round) {
     const int nc = static_cast<int>(m.face_indices.size());
     out.opposite.assign(nc, -1);
-    for (std::size_t g = 0; g + 1 < groups.start.size(); ++g) {
-      if (groups.start[g + 1] - groups.start[g] != 2) continue;
-      const int a = groups.sorted[groups.start[g]].second, b = groups.sorted[groups.start[g] + 1].second;
-      if (detached[cf[a]] || detached[cf[b]] || head(a) != tail(b)) continue;
+    for (int a = 0; a < nc; ++a) {
+      const int b = partner[a];
+      if (b < a || detached[cf[a]] || detached[cf[b]] || head(a) != tail(b)) continue;
       out.opposite[a] = b;
       out.opposite[b] = a;
     }

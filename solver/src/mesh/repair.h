@@ -23,6 +23,9 @@ struct RepairedMesh {
   std::vector<int> corner_face;       // repaired corner -> repaired face
   std::vector<int> duplicate_of;      // input face -> input face it duplicates, or -1
   std::vector<char> reversed;         // repaired face: its corners run opposite to the input's
+  // Pairs of faces kept joined across edges of more than two faces (sheets that cross or meet:
+  // pair_half_edges in repair.cc); a voxel object's surfel mesh has none.
+  int sheet_joins = 0;
   std::vector<std::string> repairs;   // one line per kind of change, empty when none was needed
 };
 

@@ -124,6 +124,58 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
   }
   const std::vector<int> uv_id = ids_of(uv_key);
 
+  // The same triangle written twice (a double-sided copy, same corners).
+  std::vector<std::array<int, 3>> corners(nt);
+  for (std::size_t t = 0; t < nt; ++t) {
+    corners[t] = {uv_id[tris[t].v[0]], uv_id[tris[t].v[1]], uv_id[tris[t].v[2]]};
+    std::sort(corners[t].begin(), corners[t].end());
+  }
+  const std::vector<int> same = ids_of(corners);
+  // The same polygon written twice (a quad's copy fans from another corner: other triangles,
+  // the same texels): its triangles and the first copy's share one twin id for the overlap test,
+  // and its winding is linked to the first copy's as for a triangle.
+  std::vector<int> twin = same;
+  std::vector<std::array<int, 3>> copy_links;  // (first copy's triangle, copy's triangle, parity)
+  {
+    std::vector<int> first_tri(mesh.num_faces(), -1), tri_count(mesh.num_faces(), 0);
+    for (std::size_t t = 0; t < nt; ++t) {
+      if (first_tri[tris[t].face] < 0) first_tri[tris[t].face] = static_cast<int>(t);
+      ++tri_count[tris[t].face];
+    }
+    std::vector<std::vector<int>> keys;
+    std::vector<int> polygon_faces;
+    for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
+      if (mesh.face_size(f) <= 3 || first_tri[f] < 0) continue;
+      std::vector<int> key;
+      for (int c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c)
+        key.push_back(uv_id[mesh.face_indices[c]]);
+      std::sort(key.begin(), key.end());
+      keys.push_back(std::move(key));
+      polygon_faces.push_back(static_cast<int>(f));
+    }
+    const std::vector<int> polygon_id = ids_of(keys);
+    std::vector<int> first_face(keys.size(), -1);
+    auto corner_id = [&](int f, int k) { return uv_id[mesh.face_begin(f)[k]]; };
+    for (std::size_t i = 0; i < polygon_faces.size(); ++i) {
+      const int f = polygon_faces[i];
+      int& g = first_face[polygon_id[i]];
+      if (g < 0) {
+        g = f;
+        continue;
+      }
+      const int n = mesh.face_size(f);
+      int k = 0;
+      while (k < n && corner_id(f, k) != corner_id(g, 0)) ++k;
+      if (k == n || mesh.face_size(g) != n) continue;
+      const bool same_order = corner_id(f, (k + 1) % n) == corner_id(g, 1);
+      if (!same_order && corner_id(f, (k + n - 1) % n) != corner_id(g, 1))
+        continue;  // another polygon
+      copy_links.push_back({first_tri[g], first_tri[f], same_order ? 0 : 1});
+      for (int face : {f, g})
+        for (int t = first_tri[face]; t < first_tri[face] + tri_count[face]; ++t)
+          twin[t] = static_cast<int>(nt) + polygon_id[i];
+    }
+  }
   // Pass 1: the winding graph (parity 0: the shared edge runs opposite ways, consistent) and
   // the UV islands. UV links (shared UV edges, double-sided copies) decide the winding within an
   // island before 3D links join islands: a surface that cannot be oriented (a Moebius strip, cut
@@ -137,27 +189,29 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
     adjacent[a].push_back({b, parity, uv_link});
     adjacent[b].push_back({a, parity, uv_link});
   };
-  auto link_sides = [&](const Side& a, const Side& b, bool uv_link) { link(a.tri, b.tri, a.forward == b.forward ? 1 : 0, uv_link); };
+  // Triangles of two faces that are copies of one triangle or polygon.
+  auto copies = [&](int a, int b) { return twin[a] == twin[b] && tris[a].face != tris[b].face; };
+  auto link_sides = [&](const Side& a, const Side& b, bool uv_link) {
+    link(a.tri, b.tri, a.forward == b.forward ? 1 : 0, uv_link);
+  };
   std::vector<int> island(nt);
   std::iota(island.begin(), island.end(), 0);
   const std::vector<Side> uv_sides = sides_of(tris, uv_id);
   for_each_edge(uv_sides, [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b + 1; k < e; ++k) island[find(island, uv_sides[k].tri)] = find(island, uv_sides[b].tri);
-    if (e - b == 2) link_sides(uv_sides[b], uv_sides[b + 1], true);
+    for (std::size_t k = b + 1; k < e; ++k)
+      island[find(island, uv_sides[k].tri)] = find(island, uv_sides[b].tri);
+    if (e - b == 2 && !copies(uv_sides[b].tri, uv_sides[b + 1].tri))
+      link_sides(uv_sides[b], uv_sides[b + 1], true);
   });
   const std::vector<Side> pos_sides = sides_of(tris, pos_id);
   for_each_edge(pos_sides, [&](std::size_t b, std::size_t e) {
-    if (e - b == 2 && pos_sides[b].tri != pos_sides[b + 1].tri) link_sides(pos_sides[b], pos_sides[b + 1], false);
+    if (e - b == 2 && pos_sides[b].tri != pos_sides[b + 1].tri &&
+        !copies(pos_sides[b].tri, pos_sides[b + 1].tri))
+      link_sides(pos_sides[b], pos_sides[b + 1], false);
   });
-  // The same triangle written twice (a double-sided copy, same corners): the copy's winding
-  // against the original's, so that a back face sharing its front's texels is wound against it,
-  // not flipped.
-  std::vector<std::array<int, 3>> corners(nt);
-  for (std::size_t t = 0; t < nt; ++t) {
-    corners[t] = {uv_id[tris[t].v[0]], uv_id[tris[t].v[1]], uv_id[tris[t].v[2]]};
-    std::sort(corners[t].begin(), corners[t].end());
-  }
-  const std::vector<int> same = ids_of(corners);
+  // A copy's winding against the original's, so that a back face sharing its front's texels is
+  // wound against it, not flipped (their shared sides above are not links: a copy's side runs
+  // the way of the original's, whatever their windings).
   {
     std::vector<int> first(nt, -1);
     for (std::size_t t = 0; t < nt; ++t) {
@@ -175,6 +229,7 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
       link(f, static_cast<int>(t), same_order ? 0 : 1, true);
     }
   }
+  for (const auto& [a, b, parity] : copy_links) link(a, b, parity, true);
   // A 0-1 breadth-first walk: UV links at the front of the queue, 3D links at the back; a
   // triangle takes the winding of the first entry popped for it.
   std::vector<int> winding(nt, 0);  // +1 / -1 relative to the piece's first triangle
@@ -229,10 +284,13 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
     if (island[t] == static_cast<int>(t)) ++out.islands;
   }
 
-  // Pass 3: overlaps; the same triangle written twice (same corners) is one use of its texels.
+  // Pass 3: overlaps; the same triangle or polygon written twice (same corners) is one use of
+  // its texels.
   std::vector<internal::OverlapTriangle> ot(nt);
-  for (std::size_t t = 0; t < nt; ++t) ot[t] = {{tris[t].v[0], tris[t].v[1], tris[t].v[2]}, tris[t].face, same[t]};
-  const std::vector<char> overlapping = internal::overlapping_faces(mesh.num_faces(), ot, uv, 0, true);
+  for (std::size_t t = 0; t < nt; ++t)
+    ot[t] = {{tris[t].v[0], tris[t].v[1], tris[t].v[2]}, tris[t].face, twin[t]};
+  const std::vector<char> overlapping =
+      internal::overlapping_faces(mesh.num_faces(), ot, uv, 0, true);
 
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
     out.flipped_faces += flipped[f];
