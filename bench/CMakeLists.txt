@@ -16,3 +16,8 @@ target_link_libraries(cgal_parameterize PRIVATE unfold_solver unfold_platform CG
 # process (as cgal_parameterize calls CGAL), the best call's stats JSON as one line.
 add_executable(unfold_parameterize unfold_parameterize.cc)
 target_link_libraries(unfold_parameterize PRIVATE unfold_json unfold_io unfold_solver unfold_platform unfold_warnings)
+
+# layout_measure FILE.obj: the metrics of an OBJ's UV layout, read by its own small parser, as one
+# JSON line (bench/layout_vs_bff.sh measures every tool's output with it).
+add_executable(layout_measure layout_measure.cc)
+target_link_libraries(layout_measure PRIVATE unfold_solver unfold_warnings)
