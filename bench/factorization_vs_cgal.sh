@@ -30,8 +30,11 @@ echo "|---|---:|---:|---:|---:|"
 for mesh in "${MESHES[@]}"; do
   trace="$(UNFOLD_TRACE=1 "$HARNESS" "$mesh" --preset abf_like --reps 5 --tune-allocator 2>&1 >/dev/null)"
   # The last call's lines: from its last "complex n"/"real n" line on.
-  last="$(awk '/\[unfold\] (complex|real) n /{buf=""} {buf=buf $0 "\n"} END{printf "%s", buf}' <<<"$trace")"
-  unknowns="$(grep -m1 -oE '(complex|real) n [0-9]+' <<<"$last" | awk '{print $3 " " $1}')"
+  last="$(awk '/\[unfold\] (complex|real|two-level) n /{buf=""} {buf=buf $0 "\n"} END{printf "%s", buf}' <<<"$trace")"
+  # The two-level preconditioner (the default from 4,000 vertices): its line names the whole
+  # system's complex unknowns and the coarse (primal) ones it factorises.
+  unknowns="$(grep -m1 -oE '(complex|real) n [0-9]+|two-level n [0-9]+ coarse [0-9]+' <<<"$last" |
+              awk '$1 == "two-level" {print $3 " complex, two-level: " $5 " factorised"; next} {print $3 " " $1}')"
   fact="$(grep -m1 -E '\] (complex )?factorize ' <<<"$last" | awk '{print $(NF-1)}')"
   cgal="$("$CGAL_TOOL" "$mesh" --method lscm --reps 5 --min-time-ms 1000 --tune-allocator |
           python3 -c 'import json,sys; print("%.2f" % json.load(sys.stdin)["time_ms"])')"

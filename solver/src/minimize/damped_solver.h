@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -45,7 +46,8 @@ class DampedSolver {
  public:
   // z: the start, where the share of the real residuals decides for the complex preconditioner.
   DampedSolver(const LeastSquaresProblem& p, const std::vector<cplx>& z) : p_(p) {
-    configure_cholmod(&llt_.cholmod());  // a matrix that is not positive definite is reported by info()
+    configure_cholmod(
+        &llt_.cholmod());  // a matrix that is not positive definite is reported by info()
     if (p.num_dofs >= kCompactComplexMinDofs) {
       const double share = real_residual_share(p, z);
       // Boundary vertices per sqrt(triangle): about 2.3 for a round disc of regular triangles.
@@ -54,10 +56,19 @@ class DampedSolver {
               ? p.boundary_vertices / std::sqrt(static_cast<double>(p.flip_triangles.size()))
               : std::numeric_limits<double>::infinity();
       if (trace_enabled())
-        std::fprintf(stderr, "[unfold] real residual share %.4f, boundary ratio %.2f\n", share, boundary_ratio);
+        std::fprintf(stderr, "[unfold] real residual share %.4f, boundary ratio %.2f\n", share,
+                     boundary_ratio);
       const bool large = p.num_dofs >= kComplexMinDofs && share < kComplexMaxRealShare;
-      const bool compact = boundary_ratio <= kCompactBoundaryRatio && share < kCompactComplexMaxRealShare;
-      if (large || compact) complex_ = std::make_unique<ComplexPreconditioner>(p);
+      const bool compact =
+          boundary_ratio <= kCompactBoundaryRatio && share < kCompactComplexMaxRealShare;
+      if (large || compact) {
+        // The two-level preconditioner from kTwoLevelMinPrimal primal unknowns on (below, the
+        // whole system's factorisation costs little and its CG steps are fewer).
+        int primal = 0;
+        for (const auto& d : p.dual_prediction) primal += d.n == 0;
+        const bool two_level = two_level_enabled() && primal >= kTwoLevelMinPrimal;
+        complex_ = std::make_unique<ComplexPreconditioner>(p, two_level);
+      }
     }
   }
 
@@ -80,8 +91,10 @@ class DampedSolver {
     return ne_->jtj().selfadjointView<Eigen::Upper>() * v;
   }
 
-  // At the last evaluate()'s iterate (g its gradient, with its model); `point` numbers the iterates.
-  bool solve(int point, const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g, Eigen::VectorXd* dx) {
+  // At the last evaluate()'s iterate (g its gradient, with its model); `point` numbers the
+  // iterates.
+  bool solve(int point, const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g,
+             Eigen::VectorXd* dx) {
     auto apply_damped = [&](const Eigen::VectorXd& v) -> Eigen::VectorXd {
       return apply(v) + lambda * D.cwiseProduct(v);
     };
@@ -95,7 +108,13 @@ class DampedSolver {
           complex_point_ = point;
           if (!complex_ok_) break;
         }
-        if (pcg(apply_damped, precondition, g, kMaxComplexCg, dx)) return true;
+        // The two-level preconditioner: its factorisation is cheap, so a kept one that is slow
+        // (from another iterate or damping) is replaced sooner; a fresh one gets more steps.
+        const bool two_level = complex_->two_level();
+        const int slow_check = !two_level ? 5 : complex_point_ == point ? -1 : kTwoLevelSlowCheck;
+        if (pcg(apply_damped, precondition, g, two_level ? kMaxTwoLevelCg : kMaxComplexCg, dx,
+                slow_check))
+          return true;
         if (complex_point_ == point) {
           // Fresh and still too slow: the real residuals (C, L, or A at a high weight)
           // dominate J^T J here; the real factorisation from now on.
@@ -113,13 +132,18 @@ class DampedSolver {
     if (!analyzed_) {
       TraceTimer t("analyze pattern");
       llt_.analyzePattern(H);
-      if (trace_enabled()) std::fprintf(stderr, "[unfold] real n %d nnz(L) %.0f flops %.3g ordering %d\n", int(H.rows()), llt_.cholmod().lnz, llt_.cholmod().fl, llt_.cholmod().method[llt_.cholmod().selected].ordering);
+      if (trace_enabled())
+        std::fprintf(stderr, "[unfold] real n %d nnz(L) %.0f flops %.3g ordering %d\n",
+                     int(H.rows()), llt_.cholmod().lnz, llt_.cholmod().fl,
+                     llt_.cholmod().method[llt_.cholmod().selected].ordering);
       analyzed_ = true;
     }
     if (factored_) {
       TraceTimer t("cg");
-      if (pcg(apply_damped, [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g,
-              kMaxCg, dx))
+      if (pcg(
+              apply_damped,
+              [&](const Eigen::VectorXd& r) -> Eigen::VectorXd { return llt_.solve(r); }, g, kMaxCg,
+              dx))
         return true;
     }
     TraceTimer t("factorize");
@@ -133,6 +157,28 @@ class DampedSolver {
     return dx->allFinite();
   }
   int factorizations() const { return factorizations_; }
+  // True while the two-level preconditioner serves.
+  bool two_level() const { return complex_ && complex_ok_ && complex_->two_level(); }
+  // From now on the complex preconditioner factorises the whole system (the path before the
+  // two-level one): called where the flip barrier cuts a step, whose path along the barrier
+  // depends on the inexact steps' directions (camelhead.off with the two-level steps ended
+  // at another point of the barrier, angle error 0.030 against 0.025).
+  void use_full_preconditioner() {
+    if (!two_level()) return;
+    complex_ = std::make_unique<ComplexPreconditioner>(p_, false);
+    complex_point_ = -1;
+    Eigen::VectorXd grad;  // the same as the last evaluate()'s: the real model on the new pattern
+    complex_->assemble_real(z_, eval_newton_, &grad, &diagonal_);
+  }
+  // The two-level preconditioner unless the environment sets UNFOLD_FULL_PRECONDITIONER=1 (the
+  // earlier path, kept for comparisons: bench/README.md).
+  static bool two_level_enabled() {
+    static const bool enabled = [] {
+      const char* v = std::getenv("UNFOLD_FULL_PRECONDITIONER");
+      return !(v && v[0] == '1');
+    }();
+    return enabled;
+  }
   // Inexact Newton forcing term: CG's relative residual target for the next solves (clamped).
   void set_forcing(double eta) { forcing_ = std::clamp(eta, kMinForcing, kMaxForcing); }
   double forcing() const { return forcing_; }
@@ -156,7 +202,8 @@ class DampedSolver {
   // Preconditioned conjugate gradients from zero. False when it converges too slowly to beat
   // a fresh factorisation.
   template <typename Apply, typename Precondition>
-  bool pcg(const Apply& A, const Precondition& M, const Eigen::VectorXd& g, int max_it, Eigen::VectorXd* dx) const {
+  bool pcg(const Apply& A, const Precondition& M, const Eigen::VectorXd& g, int max_it,
+           Eigen::VectorXd* dx, int slow_check = 5) const {
     const double tol = forcing_;
     Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = M(r), p = z;
     double rz = r.dot(z);
@@ -166,7 +213,10 @@ class DampedSolver {
     for (int k = 0; k < max_it; ++k) {
       const Eigen::VectorXd Ap = A(p);
       const double pAp = p.dot(Ap);
-      if (!(pAp > 0)) return false;
+      if (!(pAp > 0)) {
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: pAp %g at step %d\n", pAp, k);
+        return false;
+      }
       const double a = rz / pAp;
       x += a * p;
       r -= a * Ap;
@@ -182,13 +232,15 @@ class DampedSolver {
       model_decrease += step_decrease;
       const double ratio = k > 0 ? step_decrease / previous_step_decrease : 1.0;
       previous_step_decrease = step_decrease;
-      const double left = ratio < 1 ? step_decrease * ratio / (1 - ratio) : std::numeric_limits<double>::infinity();
+      const double left =
+          ratio < 1 ? step_decrease * ratio / (1 - ratio) : std::numeric_limits<double>::infinity();
       if (rn <= tol * r0 || left <= tol * tol * model_decrease) {
         if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: %d iterations\n", k + 1);
         *dx = x;
         return dx->allFinite();
       }
-      if (k == 5 && rn > std::sqrt(tol) * r0) break;  // too slow to beat a fresh factorisation
+      if (k == slow_check && rn > std::sqrt(tol) * r0)
+        break;  // too slow to beat a fresh factorisation
       z = M(r);
       const double rz_new = r.dot(z);
       p = z + (rz_new / rz) * p;
@@ -198,7 +250,8 @@ class DampedSolver {
     return false;
   }
 
-  static constexpr int kComplexMinDofs = 50000;  // below: the real factorisation is faster (measured)
+  static constexpr int kComplexMinDofs =
+      50000;  // below: the real factorisation is faster (measured)
   // Above this share of trace(J^T J) from real residuals, CG with the complex preconditioner
   // stalled and fell back to the real factorisation (charts of a bumpy torus: 0.0156-0.016,
   // 0.3 s lost per chart), below it converged (face.obj 0.0093, camelhead 0.0057).
@@ -215,13 +268,19 @@ class DampedSolver {
   static constexpr double kCompactComplexMaxRealShare = 0.025;
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
+  static constexpr int kMaxTwoLevelCg = 200;
+  static constexpr int kTwoLevelSlowCheck = 11;
+  // Measured (one process each, default preset, the shared discs, load 8-10 on 2 cores): solve
+  // ms full / two-level: snail (870 primal) 15 / 47, hemisphere (2k) 38 / 32, lilium (3.3k)
+  // 72 / 79, spothead (4.5k) 249 / 133, face.obj (17k) 1147 / 709.
+  static constexpr int kTwoLevelMinPrimal = 4000;
   double forcing_ = kMaxForcing;
   const LeastSquaresProblem& p_;
-  std::vector<cplx> z_;          // the last evaluate()'s iterate
-  bool eval_newton_ = false;     // ... and its model
+  std::vector<cplx> z_;       // the last evaluate()'s iterate
+  bool eval_newton_ = false;  // ... and its model
   Eigen::VectorXd diagonal_;
   std::unique_ptr<NormalEquations> ne_;
-  bool ne_fresh_ = false;        // ne_ holds the model at z_
+  bool ne_fresh_ = false;  // ne_ holds the model at z_
   std::unique_ptr<ComplexPreconditioner> complex_;
   bool complex_ok_ = true;
   int complex_point_ = -1;
