@@ -66,7 +66,13 @@ class DampedSolver {
         // whole system's factorisation costs little and its CG steps are fewer).
         int primal = 0;
         for (const auto& d : p.dual_prediction) primal += d.n == 0;
-        const bool two_level = two_level_enabled() && primal >= kTwoLevelMinPrimal;
+        // Only for H and A (abf_like, authalic): with the boundary terms (conformal_natural's L'
+        // and B) the inexact steps led face.obj and spothead.obj into the flip barrier instead
+        // of the minimum.
+        bool h_and_a = true;
+        for (int t = 0; t < kNumTerms; ++t)
+          if (t != kTermConformal && t != kTermArea && p.scale[t] != 0) h_and_a = false;
+        const bool two_level = two_level_enabled() && h_and_a && primal >= kTwoLevelMinPrimal;
         complex_ = std::make_unique<ComplexPreconditioner>(p, two_level);
       }
     }

@@ -37,9 +37,11 @@ class TwoLevelPreconditioner {
   using RSpMat = Eigen::SparseMatrix<double>;
 
   struct Options {
-    int sweeps =
-        1;  // Gauss-Seidel sweeps over the dual variables before and after the coarse solve
-    bool sparsify = true;  // S's entries outside `keep` moved onto the diagonal (see factorize)
+    // Gauss-Seidel sweeps over the dual variables before and after the coarse solve.
+    int sweeps = 1;
+    // S rerouted onto the kept pattern (sparsify()); false: S as it is, with the fill of the
+    // pairs of faces (face.obj: 1.94e8 flops against 4.17e7, CG steps 2-20 against 3-13).
+    bool sparsify = true;
   };
 
   // q: the m x nc coarse space (real weights), dual[k]: whether variable k is a dual point's;
@@ -55,6 +57,14 @@ class TwoLevelPreconditioner {
     llt_.cholmod().supernodal = CHOLMOD_SUPERNODAL;
     for (int k = 0; k < static_cast<int>(dual_.size()); ++k)
       if (dual_[k]) dual_list_.push_back(k);
+    qc_ = q_.cast<std::complex<double>>();
+    qtc_ = qt_.cast<std::complex<double>>();
+    adjacency_.resize(q_.cols());
+    for (const auto& [i, j] : keep_) {
+      adjacency_[i].push_back(j);
+      adjacency_[j].push_back(i);
+    }
+    for (auto& a : adjacency_) std::sort(a.begin(), a.end());
   }
 
   int coarse_size() const { return static_cast<int>(q_.cols()); }
@@ -64,8 +74,8 @@ class TwoLevelPreconditioner {
     {
       TraceTimer t("two-level coarse matrix");
       m_ = upper.selfadjointView<Eigen::Upper>();
-      const CSpMat mq = m_ * q_.cast<std::complex<double>>();
-      const CSpMat s = qt_.cast<std::complex<double>>() * mq;
+      const CSpMat mq = m_ * qc_;
+      const CSpMat s = qtc_ * mq;
       s_ = s.triangularView<Eigen::Upper>();
       s_.makeCompressed();
       if (options_.sparsify) sparsify();
@@ -107,11 +117,11 @@ class TwoLevelPreconditioner {
     Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
     for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
     const Eigen::VectorXcd r = b - m_ * x;
-    const Eigen::VectorXcd rc = qt_.cast<std::complex<double>>() * r;
+    const Eigen::VectorXcd rc = qtc_ * r;
     const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
                                     ? Eigen::VectorXcd(simplicial_.solve(rc))
                                     : Eigen::VectorXcd(llt_.solve(rc));
-    x += q_.cast<std::complex<double>>() * xc;
+    x += qc_ * xc;
     for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
     if (trace_enabled() && !x.allFinite())
       std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
@@ -130,12 +140,7 @@ class TwoLevelPreconditioner {
   // diagonals by its modulus (also positive semi-definite).
   void sparsify() {
     const int n = static_cast<int>(s_.rows());
-    std::vector<std::vector<int>> adj(n);
-    for (const auto& [i, j] : keep_) {
-      adj[i].push_back(j);
-      adj[j].push_back(i);
-    }
-    for (auto& a : adj) std::sort(a.begin(), a.end());
+    const std::vector<std::vector<int>>& adj = adjacency_;
     std::vector<Eigen::Triplet<std::complex<double>>> t;
     std::vector<double> extra(n, 0.0);
     std::vector<int> common;
@@ -191,6 +196,8 @@ class TwoLevelPreconditioner {
   }
 
   RSpMat q_, qt_;
+  CSpMat qc_, qtc_;                          // the same, complex
+  std::vector<std::vector<int>> adjacency_;  // of keep_, per coarse variable, sorted
   std::vector<char> dual_;
   std::vector<int> dual_list_;
   std::vector<std::pair<int, int>> keep_;
