@@ -14,10 +14,8 @@ Eigen::VectorXd CoordinateSetup::apply(const std::vector<cplx>& z0, LeastSquares
   p->coords.assign(2 * n, CoordMap{});
   p->unknown_kind.assign(n, LeastSquaresProblem::UnknownKind::kFree);
   for (int u = 0; u < n; ++u) {
-    if (is_tied(u))
-      p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kTied;
-    else if (is_fixed(u))
-      p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kFixed;
+    if (is_tied(u)) p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kTied;
+    else if (is_fixed(u)) p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kFixed;
     else if (kind_[2 * u] == kFixed || kind_[2 * u + 1] == kFixed)
       p->unknown_kind[u] = LeastSquaresProblem::UnknownKind::kPartlyFixed;
   }
@@ -53,9 +51,8 @@ Eigen::VectorXd CoordinateSetup::apply(const std::vector<cplx>& z0, LeastSquares
   return Eigen::Map<const Eigen::VectorXd>(x0.data(), static_cast<Eigen::Index>(x0.size()));
 }
 
-StatusOr<DiscSetup> make_disc_setup(const PolygonMesh& input, const ParameterizeOptions& options,
-                                    const DiscMesh& mesh, const ConformalStructure& cs,
-                                    StructureKind kind, bool digital) {
+StatusOr<DiscSetup> make_disc_setup(const PolygonMesh& input, const ParameterizeOptions& options, const DiscMesh& mesh,
+                                    const ConformalStructure& cs, StructureKind kind, bool digital) {
   DiscSetup s(input, options, mesh, cs);
   s.digital = digital;
   const EnergyWeights& w = options.weights;
@@ -71,26 +68,21 @@ StatusOr<DiscSetup> make_disc_setup(const PolygonMesh& input, const Parameterize
     const Pin& pin = options.pins[k];
     const std::string name = "pins[" + std::to_string(k) + "].vertex";
     if (pin.vertex >= static_cast<int>(input.num_vertices()))
-      return InvalidArgument(name + ": vertex " + std::to_string(pin.vertex) +
-                             " does not exist (the mesh has " +
+      return InvalidArgument(name + ": vertex " + std::to_string(pin.vertex) + " does not exist (the mesh has " +
                              std::to_string(input.num_vertices()) + ")");
     const int c = mesh.from_input[pin.vertex];
-    if (c < 0)
-      return InvalidArgument(name + ": vertex " + std::to_string(pin.vertex) +
-                             " is not used by any face");
+    if (c < 0) return InvalidArgument(name + ": vertex " + std::to_string(pin.vertex) + " is not used by any face");
     if (options.boundary == BoundaryMode::kFixedCircle && s.on_boundary[c])
       return InvalidArgument(name + ": boundary vertex " + std::to_string(pin.vertex) +
                              " cannot be pinned with boundary fixed_circle");
     s.pins.emplace_back(c, cplx(pin.uv[0], pin.uv[1]));
   }
   s.midpoint = kind == StructureKind::kDual && options.boundary_dual == BoundaryDual::kMidpoint;
-  if (kind == StructureKind::kDual && options.boundary == BoundaryMode::kFree && !s.midpoint &&
-      !s.metric && w.boundary_angle == 0 && w.circle == 0)
+  if (kind == StructureKind::kDual && options.boundary == BoundaryMode::kFree && !s.midpoint && !s.metric &&
+      w.boundary_angle == 0 && w.circle == 0)
     return InvalidArgument(
-        "weights: with a free boundary and free boundary dual points, the conformal term alone is "
-        "rank-deficient "
-        "(method.md §3): add boundary_length, boundary_angle, area or edge_length, or set "
-        "boundary_dual_points to "
+        "weights: with a free boundary and free boundary dual points, the conformal term alone is rank-deficient "
+        "(method.md §3): add boundary_length, boundary_angle, area or edge_length, or set boundary_dual_points to "
         "midpoint (preset lscm)");
   return s;
 }
@@ -102,11 +94,9 @@ void add_boundary_facts(DiscSetup* s) {
   // pinned (as LSCM does); the result is then scaled to the 3D area.
   s->far_pair = far_boundary_pair(mesh);
   s->auto_pins = {mesh.boundary[s->far_pair.first], mesh.boundary[s->far_pair.second]};
-  s->use_auto_pins =
-      s->options.boundary == BoundaryMode::kFree && !s->scale_fixed && s->pins.size() < 2;
-  const double radius = (s->options.boundary != BoundaryMode::kRiemann && s->metric)
-                            ? std::sqrt(s->area3d / M_PI)
-                            : 1.0;
+  s->use_auto_pins = s->options.boundary == BoundaryMode::kFree && !s->scale_fixed && s->pins.size() < 2;
+  const double radius =
+      (s->options.boundary != BoundaryMode::kRiemann && s->metric) ? std::sqrt(s->area3d / M_PI) : 1.0;
   s->circle = circle_boundary(mesh, radius);
 }
 
@@ -123,8 +113,7 @@ void match_area(const DiscSetup& s, std::vector<cplx>* layout) {
 }
 
 // Free boundary: the pins, else the automatic pins (scale-free energies), else the rigid motion.
-void fix_free_boundary_gauge(const DiscSetup& s, std::vector<cplx>& layout,
-                             CoordinateSetup* setup) {
+void fix_free_boundary_gauge(const DiscSetup& s, std::vector<cplx>& layout, CoordinateSetup* setup) {
   const auto& pins = s.pins;
   if (pins.size() >= 2) {
     for (const auto& [v, zz] : pins) setup->fix(v, zz);
@@ -158,21 +147,14 @@ Status fix_riemann_pair(const DiscSetup& s, std::vector<cplx>& layout, Coordinat
     double best = 1e300;
     for (int k = 0; k < s.nb; ++k) {
       const double d = std::abs(std::abs(std::arg(s.circle[k])) - M_PI);
-      if (d < best) {
-        best = d;
-        half = k;
-      }
+      if (d < best) { best = d; half = k; }
     }
     fixed.emplace_back(s.mesh.boundary[0], s.circle[0]);
     fixed.emplace_back(s.mesh.boundary[half], s.circle[half]);
   } else if (fixed.size() == 1) {
-    return InvalidArgument(
-        "pins: boundary riemann needs two pinned points (or none for the default pair)");
+    return InvalidArgument("pins: boundary riemann needs two pinned points (or none for the default pair)");
   }
-  for (const auto& [v, zz] : fixed) {
-    setup->fix(v, zz);
-    layout[v] = zz;
-  }
+  for (const auto& [v, zz] : fixed) { setup->fix(v, zz); layout[v] = zz; }
   return Status::Ok();
 }
 
@@ -210,10 +192,7 @@ StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cpl
       if (Status st = fix_riemann_pair(s, layout, &setup); !st.ok()) return st;
       break;
     case BoundaryMode::kFixedCircle:
-      for (int k = 0; k < s.nb; ++k) {
-        setup.fix(mesh.boundary[k], s.circle[k]);
-        layout[mesh.boundary[k]] = s.circle[k];
-      }
+      for (int k = 0; k < s.nb; ++k) { setup.fix(mesh.boundary[k], s.circle[k]); layout[mesh.boundary[k]] = s.circle[k]; }
       for (const auto& [v, zz] : s.pins) setup.fix(v, zz);
       if (cs.num_edge_duals > 0) fixed_edge_dual = cs.num_primal + cs.num_face_duals;
       break;
@@ -221,11 +200,9 @@ StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cpl
   std::vector<cplx> z0 = extend_to_duals(mesh, cs, layout);
   if (fixed_edge_dual >= 0) setup.fix(fixed_edge_dual, z0[fixed_edge_dual]);
   if (s.midpoint) tie_edge_duals_to_midpoints(s, fixed_edge_dual, &setup);
-  add_energy_blocks(
-      cs, s.options.weights, [&](int u) { return setup.is_fixed(u); }, problem);
+  add_energy_blocks(cs, s.options.weights, [&](int u) { return setup.is_fixed(u); }, problem);
   problem->boundary_vertices = s.nb;
-  if (cs.kind == StructureKind::kDual && cs.num_face_duals == mesh.num_faces() &&
-      mesh.face_size == 3) {
+  if (cs.kind == StructureKind::kDual && cs.num_face_duals == mesh.num_faces() && mesh.face_size == 3) {
     problem->dual_prediction.assign(cs.num_unknowns(), {});
     for (int f = 0; f < cs.num_face_duals; ++f) {
       auto& d = problem->dual_prediction[cs.num_primal + f];
@@ -244,19 +221,16 @@ StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cpl
   }
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 1; k + 1 < mesh.face_size; ++k)
-      problem->flip_triangles.push_back(
-          {mesh.corner(f, 0), mesh.corner(f, k), mesh.corner(f, k + 1)});
+      problem->flip_triangles.push_back({mesh.corner(f, 0), mesh.corner(f, k), mesh.corner(f, k + 1)});
   return setup.apply(z0, problem);
 }
 
-std::vector<cplx> extend_to_duals(const DiscMesh& mesh, const ConformalStructure& cs,
-                                  const std::vector<cplx>& uv) {
+std::vector<cplx> extend_to_duals(const DiscMesh& mesh, const ConformalStructure& cs, const std::vector<cplx>& uv) {
   std::vector<cplx> z(cs.num_unknowns());
   std::copy(uv.begin(), uv.end(), z.begin());
   for (int f = 0; f < cs.num_face_duals; ++f) {
     const auto& w = cs.dual_barycentric[f];
-    z[cs.num_primal + f] =
-        w[0] * uv[mesh.corner(f, 0)] + w[1] * uv[mesh.corner(f, 1)] + w[2] * uv[mesh.corner(f, 2)];
+    z[cs.num_primal + f] = w[0] * uv[mesh.corner(f, 0)] + w[1] * uv[mesh.corner(f, 1)] + w[2] * uv[mesh.corner(f, 2)];
   }
   for (int k = 0; k < cs.num_edge_duals; ++k) {
     const auto& e = cs.edge_dual_ends[k];
@@ -269,8 +243,7 @@ double uv_area(const DiscMesh& mesh, const std::vector<cplx>& uv) {
   double a = 0;
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 1; k + 1 < mesh.face_size; ++k) {
-      const cplx p = uv[mesh.corner(f, k)] - uv[mesh.corner(f, 0)],
-                 q = uv[mesh.corner(f, k + 1)] - uv[mesh.corner(f, 0)];
+      const cplx p = uv[mesh.corner(f, k)] - uv[mesh.corner(f, 0)], q = uv[mesh.corner(f, k + 1)] - uv[mesh.corner(f, 0)];
       a += 0.5 * (p.real() * q.imag() - p.imag() * q.real());
     }
   return a;

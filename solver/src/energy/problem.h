@@ -4,12 +4,13 @@
 // derivatives are in residuals.h (one header per type); the terms that add them, in terms.cc.
 #pragma once
 
-#include <Eigen/Core>
-#include <Eigen/SparseCore>
 #include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
 
 #include "structure/conformal_structure.h"
 #include "unfold/parameterize.h"
@@ -17,12 +18,7 @@
 namespace unfold::internal {
 
 enum Term {
-  kTermConformal = 0,
-  kTermCircle,
-  kTermBoundaryLength,
-  kTermEdgeLength,
-  kTermArea,
-  kTermBoundaryAngle,
+  kTermConformal = 0, kTermCircle, kTermBoundaryLength, kTermEdgeLength, kTermArea, kTermBoundaryAngle,
   kTermBarrier,  // injectivity safeguard only (not a paper term): area barrier a_3d / a_uv - 1
   kNumTerms
 };
@@ -30,9 +26,9 @@ enum Term {
 // One line per residual type; each has its header (linear.h, area.h, ...) and its line in
 // residuals.h's visit_block.
 enum class BlockType : std::uint8_t {
-  kLinear,   // sum_k coef_k z_k                         (H, B): 2 rows
-  kArea,     // Im(conj(z1 - z0)(z2 - z0)) - target      (A):    1 row
-  kCircle,   // |z0|^2 - 1                               (C):    1 row
+  kLinear,  // sum_k coef_k z_k                         (H, B): 2 rows
+  kArea,    // Im(conj(z1 - z0)(z2 - z0)) - target      (A):    1 row
+  kCircle,  // |z0|^2 - 1                               (C):    1 row
   kLength,   // |z0 - z1|^2 - target                     (L, L'): 1 row
   kBarrier,  // target / Im(conj(z1 - z0)(z2 - z0)) - 1  (safeguard): 1 row, infinite at a flip
 };
@@ -56,10 +52,10 @@ struct CoordMap {
 };
 
 struct LeastSquaresProblem {
-  int num_unknowns = 0;  // complex unknowns z
+  int num_unknowns = 0;                 // complex unknowns z
   std::vector<Block> blocks;
   std::array<double, kNumTerms> scale{};  // weight / normaliser per term
-  std::vector<CoordMap> coords;           // 2 * num_unknowns
+  std::vector<CoordMap> coords;         // 2 * num_unknowns
   // Per unknown, how `coords` came about: free, fixed, or tied to the midpoint of two vertices.
   enum class UnknownKind : std::uint8_t { kFree, kFixed, kTied, kPartlyFixed };
   std::vector<UnknownKind> unknown_kind;
@@ -74,7 +70,7 @@ struct LeastSquaresProblem {
   // Dual structure only (else empty): per unknown, the dual point predicted from primal unknowns
   // (a face dual: its face's corners with its barycentric weights; a boundary-edge dual: its
   // edge's ends, 1/2 each; n = 0 for a primal unknown). The two-level preconditioner's coarse
-  // space (complex_preconditioner.h): primal steps with the dual points following them.
+  // space (two_level_preconditioner.h): primal steps with the dual points following them.
   struct DualPrediction {
     int n = 0;
     std::array<int, 3> var{};
@@ -95,11 +91,10 @@ void add_energy_blocks(const ConformalStructure& cs, const EnergyWeights& w,
                        const std::function<bool(int)>& is_fixed, LeastSquaresProblem* problem);
 
 // E(z) = sum_t scale_t sum r^2 and its gradient with respect to the free variables.
-double energy_and_gradient(const LeastSquaresProblem& p, const std::vector<cplx>& z,
-                           Eigen::VectorXd* grad);
+double energy_and_gradient(const LeastSquaresProblem& p, const std::vector<cplx>& z, Eigen::VectorXd* grad);
 // Scaled residuals and their Jacobian w.r.t. the free variables (rows in block order).
-void residuals_and_jacobian(const LeastSquaresProblem& p, const std::vector<cplx>& z,
-                            Eigen::VectorXd* res, Eigen::SparseMatrix<double>* jac);
+void residuals_and_jacobian(const LeastSquaresProblem& p, const std::vector<cplx>& z, Eigen::VectorXd* res,
+                            Eigen::SparseMatrix<double>* jac);
 
 // Signed doubled area of the triangle (0, a, b): Im(conj(a) b).
 inline double cross(cplx a, cplx b) { return a.real() * b.imag() - a.imag() * b.real(); }

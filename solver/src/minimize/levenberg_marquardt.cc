@@ -39,9 +39,9 @@ constexpr double kFirstShrink = 0.2;
 // tight_forcing when the solver's was looser (the path along the barrier bends with the
 // direction, so it gets the accurate solve of the blocked steps). False when that solve fails.
 bool bound_by_flip_barrier(const LeastSquaresProblem& p, const std::vector<cplx>& z, int point,
-                           const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g,
-                           double tight_forcing, DampedSolver* solver_out, Eigen::VectorXd* dx_out,
-                           std::vector<cplx>* dz_out, double* alpha_out) {
+                           const Eigen::VectorXd& D, double lambda, const Eigen::VectorXd& g, double tight_forcing,
+                           DampedSolver* solver_out, Eigen::VectorXd* dx_out, std::vector<cplx>* dz_out,
+                           double* alpha_out) {
   DampedSolver& solver = *solver_out;
   Eigen::VectorXd& dx = *dx_out;
   std::vector<cplx>& dz = *dz_out;
@@ -72,9 +72,8 @@ Eigen::VectorXd step_keeping_boundary_simple(const LeastSquaresProblem& p, const
   std::vector<cplx>& z_new = *z_new_out;
   Eigen::VectorXd x_new = x + alpha * dx;
   p.to_z(x_new, &z_new);
-  for (int tries = 0;
-       !p.boundary_loop.empty() && tries < 30 && polyline_self_intersects(z_new, p.boundary_loop);
-       ++tries) {
+  for (int tries = 0; !p.boundary_loop.empty() && tries < 30 &&
+                      polyline_self_intersects(z_new, p.boundary_loop); ++tries) {
     alpha *= 0.5;
     x_new = x + alpha * dx;
     p.to_z(x_new, &z_new);
@@ -85,8 +84,7 @@ Eigen::VectorXd step_keeping_boundary_simple(const LeastSquaresProblem& p, const
 }  // namespace
 
 StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p, Eigen::VectorXd* x,
-                                                   const MinimizeOptions& opt,
-                                                   const ProgressCallback& progress) {
+                                                   const MinimizeOptions& opt, const ProgressCallback& progress) {
   const auto t0 = Clock::now();
   MinimizeResult result;
   result.algorithm = "gauss_newton";
@@ -153,13 +151,11 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         newton = false;
         energy = solver.evaluate(z, &g, false);
         marquardt_scaling();
-        if (trace_enabled())
-          std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] newton: not positive definite, gauss-newton\n");
         continue;
       }
       if (solved && barrier)
-        solved = bound_by_flip_barrier(p, z, point, D, lambda, g, tight_forcing, &solver, &dx, &dz,
-                                       &alpha);
+        solved = bound_by_flip_barrier(p, z, point, D, lambda, g, tight_forcing, &solver, &dx, &dz, &alpha);
       else if (solved)
         alpha = 1;
       if (solved) {
@@ -194,8 +190,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
         result.newton_from = it;
         energy = solver.evaluate(z, &g, true);
         marquardt_scaling();
-        if (trace_enabled())
-          std::fprintf(stderr, "[unfold] step rejected: newton from iteration %d\n", it);
+        if (trace_enabled()) std::fprintf(stderr, "[unfold] step rejected: newton from iteration %d\n", it);
         continue;
       }
       lambda *= nu;
@@ -209,9 +204,7 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     }
     result.records.push_back({it, e_new, alpha, lambda});
     if (trace_enabled())
-      std::fprintf(stderr,
-                   "[unfold] iteration %d: E %.10g (relative decrease %.2e), step %.3g, lambda "
-                   "%.2e, gain %.3f\n",
+      std::fprintf(stderr, "[unfold] iteration %d: E %.10g (relative decrease %.2e), step %.3g, lambda %.2e, gain %.3f\n",
                    it, e_new, (energy - e_new) / energy, alpha, lambda, gain);
     const double decrease = energy - e_new;
     fresh = false;
@@ -227,21 +220,17 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     // whose decrease the quadratic model predicted (gain ratio >= kTrustedGain): a small decrease
     // the model overestimated 50-fold says the model is off, not that the minimum is near (a
     // torus strip "converged" there at an energy 6% above its minimum).
-    const double moved =
-        alpha * dx.lpNorm<Eigen::Infinity>() / std::max(x->lpNorm<Eigen::Infinity>(), 1e-300);
+    const double moved = alpha * dx.lpNorm<Eigen::Infinity>() / std::max(x->lpNorm<Eigen::Infinity>(), 1e-300);
     const double rel_decrease = decrease / (energy + decrease);
-    const double q =
-        previous_full_step_decrease > 0 ? rel_decrease / previous_full_step_decrease : 1.0;
+    const double q = previous_full_step_decrease > 0 ? rel_decrease / previous_full_step_decrease : 1.0;
     const bool trusted = gain >= kTrustedGain;
     if (alpha == 1 && (moved <= 1e-2 * opt.tolerance ||
-                       (trusted && (rel_decrease <= opt.tolerance ||
-                                    (q <= 0.1 && q * rel_decrease <= opt.tolerance))))) {
+                       (trusted && (rel_decrease <= opt.tolerance || (q <= 0.1 && q * rel_decrease <= opt.tolerance))))) {
       result.termination = Termination::kConverged;
       break;
     }
-    if (newton_possible && !newton && !newton_tried && alpha == 1 &&
-        previous_full_step_decrease > 0 && q > kNewtonSwitchRatio &&
-        rel_decrease > kNewtonMinDecrease * opt.tolerance) {
+    if (newton_possible && !newton && !newton_tried && alpha == 1 && previous_full_step_decrease > 0 &&
+        q > kNewtonSwitchRatio && rel_decrease > kNewtonMinDecrease * opt.tolerance) {
       newton = true;
       newton_tried = true;  // once: an indefinite Hessian turns it off for good
       result.newton_from = it + 1;
@@ -253,19 +242,15 @@ StatusOr<MinimizeResult> solve_levenberg_marquardt(const LeastSquaresProblem& p,
     // predicted from q) leaves about the tolerance (the convergence tests above judge the
     // decrease). Steps the flip barrier cuts keep the accuracy of the earlier rule, about as
     // accurate as the decrease is small: the barrier's path depends on the directions.
-    tight_forcing =
-        std::clamp(0.1 * rel_decrease, DampedSolver::kMinForcing, DampedSolver::kMaxForcing);
-    const double next_decrease = alpha == 1 && q < 1
-                                     ? q * rel_decrease
-                                     : (alpha == 1 && it == 1 ? kFirstShrink : 1.0) * rel_decrease;
-    solver.set_forcing(alpha < 1 ? tight_forcing
-                                 : std::sqrt(opt.tolerance / std::max(next_decrease, 1e-300)));
+    tight_forcing = std::clamp(0.1 * rel_decrease, DampedSolver::kMinForcing, DampedSolver::kMaxForcing);
+    const double next_decrease =
+        alpha == 1 && q < 1 ? q * rel_decrease : (alpha == 1 && it == 1 ? kFirstShrink : 1.0) * rel_decrease;
+    solver.set_forcing(alpha < 1 ? tight_forcing : std::sqrt(opt.tolerance / std::max(next_decrease, 1e-300)));
     // Pressing against the flip barrier: the minimum of E lies beyond a fold. Stop once the
     // barrier has cut kBlockedSteps steps in a row that each lowered E by less than 0.1%.
     // Two blocked steps in a row below the tolerance are enough.
     blocked = (alpha < 1 && decrease <= 1e-3 * (energy + decrease)) ? blocked + 1 : 0;
-    blocked_below_tolerance =
-        (alpha < 1 && rel_decrease <= opt.tolerance) ? blocked_below_tolerance + 1 : 0;
+    blocked_below_tolerance = (alpha < 1 && rel_decrease <= opt.tolerance) ? blocked_below_tolerance + 1 : 0;
     if (blocked >= kBlockedSteps || blocked_below_tolerance >= 2) {
       result.termination = Termination::kFlipBarrier;
       break;
