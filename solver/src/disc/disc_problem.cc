@@ -202,6 +202,23 @@ StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cpl
   if (s.midpoint) tie_edge_duals_to_midpoints(s, fixed_edge_dual, &setup);
   add_energy_blocks(cs, s.options.weights, [&](int u) { return setup.is_fixed(u); }, problem);
   problem->boundary_vertices = s.nb;
+  if (cs.kind == StructureKind::kDual && cs.num_face_duals == mesh.num_faces() && mesh.face_size == 3) {
+    problem->dual_prediction.assign(cs.num_unknowns(), {});
+    for (int f = 0; f < cs.num_face_duals; ++f) {
+      auto& d = problem->dual_prediction[cs.num_primal + f];
+      d.n = 3;
+      for (int k = 0; k < 3; ++k) {
+        d.var[k] = mesh.corner(f, k);
+        d.w[k] = cs.dual_barycentric[f][k];
+      }
+    }
+    for (int k = 0; k < cs.num_edge_duals; ++k) {
+      auto& d = problem->dual_prediction[cs.num_primal + cs.num_face_duals + k];
+      d.n = 2;
+      d.var = {cs.edge_dual_ends[k][0], cs.edge_dual_ends[k][1], 0};
+      d.w = {0.5, 0.5, 0};
+    }
+  }
   for (int f = 0; f < mesh.num_faces(); ++f)
     for (int k = 1; k + 1 < mesh.face_size; ++k)
       problem->flip_triangles.push_back({mesh.corner(f, 0), mesh.corner(f, k), mesh.corner(f, k + 1)});

@@ -67,6 +67,16 @@ struct LeastSquaresProblem {
   // Boundary vertices of the disc (0: unknown). With the number of flip triangles it says how
   // long the boundary is for the area, which decides for the complex preconditioner.
   int boundary_vertices = 0;
+  // Dual structure only (else empty): per unknown, the dual point predicted from primal unknowns
+  // (a face dual: its face's corners with its barycentric weights; a boundary-edge dual: its
+  // edge's ends, 1/2 each; n = 0 for a primal unknown). The two-level preconditioner's coarse
+  // space (two_level_preconditioner.h): primal steps with the dual points following them.
+  struct DualPrediction {
+    int n = 0;
+    std::array<int, 3> var{};
+    std::array<double, 3> w{};
+  };
+  std::vector<DualPrediction> dual_prediction;
 
   bool is_linear() const;
   void to_z(const Eigen::VectorXd& x, std::vector<cplx>* z) const;

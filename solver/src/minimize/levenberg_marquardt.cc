@@ -49,8 +49,11 @@ bool bound_by_flip_barrier(const LeastSquaresProblem& p, const std::vector<cplx>
   bool solved = true;
   step_to_dz(p, dx, &dz);
   alpha = flip_free_step(p, z, dz);
-  if (alpha < 1 && solver.forcing() > tight_forcing) {
-    solver.set_forcing(tight_forcing);
+  // Cut with the two-level preconditioner: the whole system's from now on, and this step again.
+  const bool switched = alpha < 1 && solver.two_level();
+  if (switched) solver.use_full_preconditioner();
+  if (alpha < 1 && (solver.forcing() > tight_forcing || switched)) {
+    solver.set_forcing(std::min(solver.forcing(), tight_forcing));
     solved = solver.solve(point, D, lambda, g, &dx);
     if (solved) {
       step_to_dz(p, dx, &dz);
