@@ -43,7 +43,7 @@ if(UNFOLD_SANITIZE)
 endif()
 
 add_subdirectory(solver)
-foreach(part solver/io solver/json solver/uvimage solver/gltf solver/voxel solver/platform solver/cli server)
+foreach(part solver/scene solver/assimp solver/io solver/json solver/uvimage solver/gltf solver/voxel solver/platform solver/cli server)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -13,8 +13,12 @@ add_executable(unfold
   repack_input.cc
 )
 find_package(Threads REQUIRED)
-target_link_libraries(unfold PRIVATE unfold_gltf unfold_json unfold_io unfold_voxel unfold_uvimage unfold_solver unfold_platform
+target_link_libraries(unfold PRIVATE unfold_gltf unfold_scene unfold_json unfold_io unfold_voxel unfold_uvimage unfold_solver unfold_platform
                       Threads::Threads unfold_warnings)
 # Chart tasks solve side by side: a thread-safe BLAS (solver/platform).
 unfold_link_thread_safe_blas(unfold)
 target_compile_definitions(unfold PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")
+# The assimp formats' decoder child runs from beside the executable (decode_sandbox.h).
+if(TARGET unfold-decode)
+  add_dependencies(unfold unfold-decode)
+endif()

@@ -1,8 +1,10 @@
-// unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--threads N] [--quiet]
+// unfold INPUT -o OUTPUT [--preset NAME] [--options JSON|@FILE] [--stats FILE] [--threads N]
+// [--quiet]
 //        [--embed] [--draco | --no-draco] [--open-floor]
 //
 // Reads a mesh (unfold_io, or unfold_gltf for .gltf / .glb assets, or unfold_voxel for .vox /
-// .vol volumes, whose boundary surfels are the mesh), parameterizes it
+// .vol volumes, whose boundary surfels are the mesh, or the unfold-decode child process for
+// FBX, COLLADA, 3DS and the rest of assimp's formats), parameterizes it
 // (unfold_solver) with options from JSON (unfold_json), writes the mesh with texture
 // coordinates and prints the stats JSON. A glTF asset that was read is written even when some
 // of its primitives could not be parameterized (they pass through, the stats say why).
@@ -23,6 +25,7 @@
 #include "report.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/platform/allocator.h"
+#include "unfold/scene/assimp_formats.h"
 #include "unfold/voxel/voxel_io.h"
 
 namespace unfold::cli {
@@ -35,6 +38,8 @@ std::unique_ptr<InputKind> input_kind(const Args& args) {
   if (repack_requested(args)) return repack_input();
   if (voxel::is_voxel_path(args.input)) return voxel_input();
   if (gltf::is_gltf_path(args.input)) return gltf_input();
+  // The native readers first (mesh_input: OBJ, OFF, PLY, STL), assimp for what they do not read.
+  if (scene::assimp_format_for_path(args.input) != nullptr) return assimp_input();
   return mesh_input();
 }
 

@@ -45,10 +45,12 @@ class InputKind {
 int run_input(InputKind& kind, const Args& args);
 
 // The input kinds (mesh_input.cc, gltf_input.cc, voxel_input.cc); main.cc picks one.
-std::unique_ptr<InputKind> mesh_input();   // .obj, .off, .ply (unfold_io)
-std::unique_ptr<InputKind> gltf_input();   // .gltf, .glb (unfold_gltf)
-std::unique_ptr<InputKind> voxel_input();  // .vox, .vol (unfold_voxel)
-std::unique_ptr<InputKind> repack_input(); // --repack: .obj with vt, .gltf, .glb
+std::unique_ptr<InputKind> mesh_input();  // .obj, .off, .ply (unfold_io)
+std::unique_ptr<InputKind> gltf_input();  // .gltf, .glb (unfold_gltf)
+// .fbx, .dae, .3ds, ... (scene::assimp_formats(): the unfold-decode child, then as glTF)
+std::unique_ptr<InputKind> assimp_input();
+std::unique_ptr<InputKind> voxel_input();   // .vox, .vol (unfold_voxel)
+std::unique_ptr<InputKind> repack_input();  // --repack: .obj with vt, .gltf, .glb
 
 // Helpers of more than one kind.
 // The value of `result` into *out, else its status.

@@ -19,10 +19,11 @@ add_library(unfold_gltf
   src/stored_layout.cc
   src/mesh_asset.cc
   src/bake.cc
+  src/scene_asset.cc
 )
 target_include_directories(unfold_gltf PUBLIC include PRIVATE src ${TINYGLTF_INCLUDE_DIR})
 target_link_libraries(unfold_gltf
-  PUBLIC unfold_solver unfold_json nlohmann_json::nlohmann_json
+  PUBLIC unfold_solver unfold_json unfold_scene nlohmann_json::nlohmann_json
   PRIVATE unfold_uvimage PkgConfig::DRACO meshoptimizer::meshoptimizer unfold_warnings)
 if(UNFOLD_BUILD_FUZZERS)  # coverage for tests/gltf's libFuzzer target
   target_compile_options(unfold_gltf PRIVATE -fsanitize=fuzzer-no-link)
