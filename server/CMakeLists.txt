@@ -166,6 +166,10 @@ else()
   add_executable(unfold-server src/main.cc src/alloc_counter_malloc.cc)
 endif()
 target_link_libraries(unfold-server PRIVATE unfold_http unfold_warnings)
+# The assimp formats' decoder child, found beside unfold-server (unfold/scene/decode_sandbox.h).
+if(TARGET unfold-decode)
+  add_dependencies(unfold-server unfold-decode)
+endif()
 # A thread-safe BLAS for the solver pool (solver/platform/blas_threads.h).
 unfold_link_thread_safe_blas(unfold-server)
 target_compile_definitions(unfold-server PRIVATE UNFOLD_VERSION="${PROJECT_VERSION}")

@@ -1,15 +1,15 @@
 #include "config.h"
 
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <functional>
 #include <map>
-#include <algorithm>
-#include <cctype>
 #include <thread>
-
-#include <unistd.h>
 
 namespace unfold::service {
 namespace {
@@ -126,23 +126,41 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
        [c](const std::string& n, const std::string& v) {
          return parse_number(n, v, 0, &c->max_job_memory_mb);
        }},
-      {"decode-slots", [c](const std::string& n,
-                           const std::string& v) { return parse_int(n, v, 0, 1024, &c->decode_slots); }},
+      {"decode-slots",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 0, 1024, &c->decode_slots);
+       }},
+      {"decoder",
+       [c](const std::string& n, const std::string& v) {
+         if (v.empty()) return InvalidArgument(n + ": expected the unfold-decode executable");
+         c->decoder = v;
+         return Status::Ok();
+       }},
+      {"decoder-timeout-s",
+       [c](const std::string& n, const std::string& v) {
+         Status s = parse_number(n, v, 0.1, &c->decoder_timeout_s);
+         if (s.ok() && c->decoder_timeout_s > 3600) return InvalidArgument(n + ": at most 3600");
+         return s;
+       }},
+      {"decoder-memory-mb",
+       [c](const std::string& n, const std::string& v) {
+         return parse_number(n, v, 64, &c->decoder_memory_mb);
+       }},
       {"redis",
        [c](const std::string& n, const std::string& v) {
          if (v.rfind("redis://", 0) != 0) {
-           return InvalidArgument(n + ": expected redis://[:password@]host:port[/db], got '" +
-                                  v + "'");
+           return InvalidArgument(n + ": expected redis://[:password@]host:port[/db], got '" + v +
+                                  "'");
          }
          c->redis_url = v;
          return Status::Ok();
        }},
       {"redis-prefix",
        [c](const std::string& n, const std::string& v) {
-         const bool ok = !v.empty() && v.size() <= 64 &&
-                         std::all_of(v.begin(), v.end(), [](unsigned char ch) {
-                           return std::isalnum(ch) || ch == '-' || ch == '_' || ch == '.';
-                         });
+         const bool ok =
+             !v.empty() && v.size() <= 64 && std::all_of(v.begin(), v.end(), [](unsigned char ch) {
+               return std::isalnum(ch) || ch == '-' || ch == '_' || ch == '.';
+             });
          if (!ok) return InvalidArgument(n + ": expected 1-64 of [A-Za-z0-9._-], got '" + v + "'");
          c->redis_prefix = v;
          return Status::Ok();
@@ -161,14 +179,15 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
          if (s.ok() && c->claim_timeout_s < 0.5) return InvalidArgument(n + ": must be >= 0.5");
          return s;
        }},
-      {"max-attempts", [c](const std::string& n,
-                           const std::string& v) { return parse_int(n, v, 1, 100, &c->max_attempts); }},
+      {"max-attempts",
+       [c](const std::string& n, const std::string& v) {
+         return parse_int(n, v, 1, 100, &c->max_attempts);
+       }},
       {"replica-name",
        [c](const std::string& n, const std::string& v) {
          const bool ok = !v.empty() && v.size() <= 100 &&
-                         std::all_of(v.begin(), v.end(), [](unsigned char ch) {
-                           return std::isgraph(ch) != 0;
-                         });
+                         std::all_of(v.begin(), v.end(),
+                                     [](unsigned char ch) { return std::isgraph(ch) != 0; });
          if (!ok) return InvalidArgument(n + ": expected 1-100 printable characters, no spaces");
          c->replica_name = v;
          return Status::Ok();
@@ -188,7 +207,8 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
       {"header-timeout-s",
        [c](const std::string& n, const std::string& v) {
          Status s = parse_number(n, v, 0, &c->connections.header_timeout_s);
-         if (s.ok() && c->connections.header_timeout_s <= 0) return InvalidArgument(n + ": must be > 0");
+         if (s.ok() && c->connections.header_timeout_s <= 0)
+           return InvalidArgument(n + ": must be > 0");
          return s;
        }},
       {"keep-alive-s",
@@ -217,7 +237,8 @@ std::map<std::string, Setter> setters(ServerConfig* c) {
       {"io-timeout-s",
        [c](const std::string& n, const std::string& v) {
          Status s = parse_number(n, v, 0, &c->connections.io_timeout_s);
-         if (s.ok() && c->connections.io_timeout_s <= 0) return InvalidArgument(n + ": must be > 0");
+         if (s.ok() && c->connections.io_timeout_s <= 0)
+           return InvalidArgument(n + ": must be > 0");
          return s;
        }},
   };
@@ -276,13 +297,15 @@ nlohmann::json ServerConfig::ToJson() const {
           {"max_jobs_kept", max_jobs_kept},
           {"max_results_mb", max_results_mb},
           {"shutdown_grace_s", shutdown_grace_s},
-          {"concurrent_solves", concurrent_solves < 0    ? nlohmann::json("auto")
-                                : nlohmann::json(concurrent_solves == 1)},
+          {"concurrent_solves",
+           concurrent_solves < 0 ? nlohmann::json("auto") : nlohmann::json(concurrent_solves == 1)},
           {"data_dir", data_dir},
           {"token", token.empty() ? "" : "set"},
           {"cors_origins", cors_origins},
           {"max_job_memory_mb", static_cast<double>(max_job_memory_bytes()) / (1024.0 * 1024.0)},
           {"decode_slots", decode_slot_count()},
+          {"decoder",
+           {{"path", decoder}, {"timeout_s", decoder_timeout_s}, {"memory_mb", decoder_memory_mb}}},
           {"connections", connections.ToJson()},
           {"redis", redis_url.empty() ? nlohmann::json(nullptr)
                                       : nlohmann::json({{"url", redacted_redis_url(redis_url)},
@@ -302,7 +325,8 @@ std::string usage() {
          "                     [--max-upload-mb MB] [--max-faces N] [--job-timeout-s S]\n"
          "                     [--result-ttl-s S] [--max-jobs-kept N] [--max-results-mb MB]\n"
          "                     [--shutdown-grace-s S]\n"
-         "                     [--concurrent-solves auto|0|1] [--token TOKEN] [--cors-origins LIST]\n"
+         "                     [--concurrent-solves auto|0|1] [--token TOKEN] [--cors-origins "
+         "LIST]\n"
          "                     [--max-job-memory-mb MB] [--decode-slots N] [connection flags]\n"
          "\n"
          "Serves the UV parameterization over HTTP (API v1, see GET /v1/openapi.json).\n"
@@ -345,6 +369,11 @@ std::string usage() {
          "  --max-job-memory-mb MB estimated memory one job may take, else 413 (default 0 =\n"
          "                         half the machine's memory)\n"
          "  --decode-slots N       uploads decoded at once (default 0 = --workers)\n"
+         "  --decoder PATH         the assimp formats' decoder child (default unfold-decode\n"
+         "                         beside unfold-server)\n"
+         "  --decoder-timeout-s S  its wall-clock limit per upload (default 60)\n"
+         "  --decoder-memory-mb MB its address-space limit (default 2048, at most the job\n"
+         "                         memory budget)\n"
          "\n"
          "Connections (slow and hostile clients):\n"
          "  --http-threads N       request threads (default 64); a connection waiting for its\n"
@@ -392,11 +421,13 @@ Status parse_config(int argc, char** argv, ServerConfig* config, bool* help) {
     if (Status s = it->second("--" + name, value); !s.ok()) return s;
   }
   if (!config->redis_url.empty() && !config->data_dir.empty()) {
-    return InvalidArgument("--data-dir and --redis exclude each other: with --redis the jobs "
-                           "live in Redis (run it with AOF for durability)");
+    return InvalidArgument(
+        "--data-dir and --redis exclude each other: with --redis the jobs "
+        "live in Redis (run it with AOF for durability)");
   }
   if (config->redis_url.empty() && config->role != "all") {
-    return InvalidArgument("--role " + config->role + " needs --redis (replicas share a queue "
+    return InvalidArgument("--role " + config->role +
+                           " needs --redis (replicas share a queue "
                            "there)");
   }
   return Status::Ok();

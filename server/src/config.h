@@ -13,8 +13,8 @@ namespace unfold::service {
 
 // What one client connection may cost (http_server.h enforces it). Flags in parentheses.
 struct ConnectionLimits {
-  int threads = 64;                      // request threads (--http-threads)
-  int max_connections = 1024;            // open in all; more get 503 (--max-connections)
+  int threads = 64;            // request threads (--http-threads)
+  int max_connections = 1024;  // open in all; more get 503 (--max-connections)
   // Per client address; more get 429 (--max-connections-per-client). Generous: behind a
   // reverse proxy or a NAT every client shares one address, and a waiting connection holds no
   // thread, only a descriptor.
@@ -43,10 +43,12 @@ struct ServerConfig {
   int max_jobs_kept = 1000;      // --max-jobs-kept / UNFOLD_MAX_JOBS_KEPT: oldest finished evicted
   double max_results_mb = 1024;  // --max-results-mb / UNFOLD_MAX_RESULTS_MB: results kept, in all
   double shutdown_grace_s = 10;  // --shutdown-grace-s / UNFOLD_SHUTDOWN_GRACE_S
-  // Whether solves run side by side on the workers (see unfold/platform/blas_threads.h): -1 = auto (yes when
-  // the loaded BLAS is thread-safe, else one solve at a time), 0 = one at a time, 1 = always.
+  // Whether solves run side by side on the workers (see unfold/platform/blas_threads.h): -1 = auto
+  // (yes when the loaded BLAS is thread-safe, else one solve at a time), 0 = one at a time, 1 =
+  // always.
   int concurrent_solves = -1;  // --concurrent-solves / UNFOLD_CONCURRENT_SOLVES (auto | 0 | 1)
-  std::string data_dir;  // --data-dir / UNFOLD_DATA_DIR: jobs and results survive restarts (job_store.h)
+  std::string
+      data_dir;  // --data-dir / UNFOLD_DATA_DIR: jobs and results survive restarts (job_store.h)
   std::string token;                      // --token / UNFOLD_TOKEN: bearer token on /v1/* when set
   std::vector<std::string> cors_origins;  // --cors-origins / UNFOLD_CORS_ORIGINS: comma list or *
   // --max-job-memory-mb / UNFOLD_MAX_JOB_MEMORY_MB: the estimated memory of one job (jobs.h,
@@ -55,11 +57,17 @@ struct ServerConfig {
   // --decode-slots / UNFOLD_DECODE_SLOTS: uploads decoded at once on the request threads
   // (0 = the number of workers); the others wait for a slot.
   int decode_slots = 0;
+  // The assimp formats' decoder child (unfold/scene/decode_sandbox.h, docs/formats.md):
+  std::string decoder;              // --decoder / UNFOLD_DECODER: its path ("" = unfold-decode
+                                    // beside unfold-server)
+  double decoder_timeout_s = 60;    // --decoder-timeout-s: wall clock per upload, then killed
+  double decoder_memory_mb = 2048;  // --decoder-memory-mb: its address-space limit (RLIMIT_AS);
+                                    // never above max_job_memory_bytes()
   ConnectionLimits connections;
 
   // Replicas on Redis Streams (redis_jobs.h, docs/deployment.md "Replicas on Redis"). An empty
   // URL keeps everything in this process (the default).
-  std::string redis_url;              // --redis / UNFOLD_REDIS_URL: redis://[:password@]host:port[/db]
+  std::string redis_url;  // --redis / UNFOLD_REDIS_URL: redis://[:password@]host:port[/db]
   std::string redis_prefix = "unfold";  // --redis-prefix / UNFOLD_REDIS_PREFIX: key names' prefix
   std::string role = "all";  // --role / UNFOLD_ROLE: all | api (HTTP, enqueues) | worker (solves)
   double claim_timeout_s = 30;  // --claim-timeout-s: a job idle this long is taken over

@@ -7,20 +7,23 @@
 #include <pthread.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <thread>
 
-#include "unfold/platform/allocator.h"
-#include "unfold/platform/blas_threads.h"
 #include "config.h"
 #include "http_api.h"
 #include "job_store.h"
 #include "jobs.h"
 #include "log.h"
+#include "mesh_codec.h"
 #include "redis_jobs.h"
 #include "service_metrics.h"
+#include "unfold/platform/allocator.h"
+#include "unfold/platform/blas_threads.h"
 
 namespace {
 
@@ -44,6 +47,20 @@ int run(int argc, char** argv) {
   if (help) {
     std::fputs(usage().c_str(), stdout);
     return 0;
+  }
+  {
+    // The assimp formats' decoder child: its memory within one job's budget.
+    unfold::scene::DecoderOptions decoder;
+    decoder.decoder_path = config.decoder;
+    decoder.timeout_seconds = config.decoder_timeout_s;
+    decoder.max_cpu_seconds = static_cast<int>(std::ceil(config.decoder_timeout_s));
+    decoder.max_address_space =
+        std::min(static_cast<std::size_t>(config.decoder_memory_mb * 1024 * 1024),
+                 config.max_job_memory_bytes());
+    decoder.max_output_bytes = std::min(decoder.max_address_space, std::size_t{1} << 30);
+    decoder.limits.max_triangles = 4 * static_cast<std::size_t>(config.max_faces);
+    decoder.limits.max_vertices = 12 * static_cast<std::size_t>(config.max_faces);
+    unfold::service::configure_decoder(decoder);
   }
 
   // Before any solver thread exists: malloc keeps the memory one job frees for the next
@@ -71,7 +88,8 @@ int run(int argc, char** argv) {
   if (config.redis_url.empty()) {
     service = std::make_unique<LocalJobService>(config, &metrics, std::move(store));
   } else {
-    unfold::StatusOr<std::unique_ptr<RedisJobService>> redis = RedisJobService::Open(config, &metrics);
+    unfold::StatusOr<std::unique_ptr<RedisJobService>> redis =
+        RedisJobService::Open(config, &metrics);
     if (!redis.ok()) {
       std::fprintf(stderr, "unfold-server: --redis: %s\n", redis.status().message().c_str());
       return 2;

@@ -10,9 +10,11 @@
 #include <string_view>
 
 #include "unfold/gltf/gltf_repack.h"
+#include "unfold/gltf/scene_asset.h"
 #include "unfold/io/atlas_io.h"
 #include "unfold/json/atlas_json.h"
 #include "unfold/json/options_json.h"
+#include "unfold/scene/assimp_formats.h"
 #include "unfold/unwrap_mesh.h"
 #include "unfold/voxel/voxel_unwrap.h"
 
@@ -100,8 +102,9 @@ StatusOr<const FormatInfo*> detect(const MeshUpload& upload) {
 // (OBJ / PLY conventions: v up). kInvalidArgument when nothing was parameterized.
 Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Vec2d>* uv) {
   StatusOr<std::vector<gltf::UnwrappedPrimitive>> prims =
-      solved.stats.value("mode", "") == "repack" ? gltf::repacked_primitives(*solved.asset, solved.stats)
-                                                 : gltf::unwrapped_primitives(*solved.asset, solved.stats);
+      solved.stats.value("mode", "") == "repack"
+          ? gltf::repacked_primitives(*solved.asset, solved.stats)
+          : gltf::unwrapped_primitives(*solved.asset, solved.stats);
   if (!prims.ok()) return prims.status();
   if (prims->empty()) {
     return InvalidArgument(
@@ -112,11 +115,12 @@ Status gltf_as_mesh(const SolvedMesh& solved, io::MeshFile* file, std::vector<Ve
   for (const auto& prim : *prims) {
     const int base = static_cast<int>(file->mesh.positions.size());
     for (std::size_t i = 0; i < prim.positions.size(); ++i) {
-      file->mesh.positions.push_back({prim.positions[i][0], prim.positions[i][1],
-                                      prim.positions[i][2]});
+      file->mesh.positions.push_back(
+          {prim.positions[i][0], prim.positions[i][1], prim.positions[i][2]});
       uv->push_back({prim.texcoords[i][0], 1.0 - prim.texcoords[i][1]});
     }
-    for (const auto& t : prim.triangles) file->mesh.add_face({base + t[0], base + t[1], base + t[2]});
+    for (const auto& t : prim.triangles)
+      file->mesh.add_face({base + t[0], base + t[1], base + t[2]});
   }
   return Status::Ok();
 }
@@ -194,8 +198,31 @@ const std::vector<FormatInfo>& known_formats() {
       {"vox", {".vox"}, {"model/vnd.magicavoxel", "model/x-vox"}, true, false},
       {"vol", {".vol"}, {"model/x-vol"}, true, false},
   };
-  return formats;
+  static const std::vector<FormatInfo> all = [] {
+    std::vector<FormatInfo> out = formats;
+    for (const scene::AssimpFormat& f : scene::assimp_formats()) {
+      out.push_back({f.name, {f.extension}, f.media_types, true, false});
+    }
+    return out;
+  }();
+  return all;
 }
+
+bool is_assimp_format(const std::string& name) {
+  for (const scene::AssimpFormat& f : scene::assimp_formats()) {
+    if (f.name == name) return true;
+  }
+  return false;
+}
+
+namespace {
+scene::DecoderOptions& decoder_options() {
+  static scene::DecoderOptions options;
+  return options;
+}
+}  // namespace
+
+void configure_decoder(const scene::DecoderOptions& options) { decoder_options() = options; }
 
 namespace {
 
@@ -281,9 +308,9 @@ constexpr std::size_t kMaxBakeInputBytes = std::size_t{64} << 20;
 constexpr double kBakePerTexel = 14;
 
 std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options) {
-  // Measured peak RSS of unfold (docs/deployment.md, "Limits and hostile clients"): the default preset on a
-  // 1M-face disc 4.1 GB, the atlas path 0.72 GB at 1M faces, voxel surfels about as much per
-  // face as the default preset; the process itself ~40 MB. The fit takes the largest.
+  // Measured peak RSS of unfold (docs/deployment.md, "Limits and hostile clients"): the default
+  // preset on a 1M-face disc 4.1 GB, the atlas path 0.72 GB at 1M faces, voxel surfels about as
+  // much per face as the default preset; the process itself ~40 MB. The fit takes the largest.
   constexpr double kBase = 48.0 * 1024 * 1024;
   constexpr double kPerFace = 4400;
   constexpr double kPerUploadByte = 4;  // the upload, its decoded copy, the encoded result
@@ -313,8 +340,8 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
   decoded.format = *format;
   if (is_gltf_format(decoded.format)) {
     // A .gltf's external files come as further parts.
-    auto files = std::make_shared<const gltf::FileMap>(upload.resources.begin(),
-                                                       upload.resources.end());
+    auto files =
+        std::make_shared<const gltf::FileMap>(upload.resources.begin(), upload.resources.end());
     StatusOr<gltf::Asset> asset = gltf::read_asset_from_memory(upload.bytes, *files);
     if (!asset.ok()) {
       const Status& s = asset.status();
@@ -328,6 +355,27 @@ StatusOr<DecodedMesh> decode_request_mesh(const MeshUpload& upload) {
     if (decoded.faces == 0) return InvalidMesh(decoded.format + ": the asset has no triangles");
     decoded.gltf_bytes = std::make_shared<const std::string>(upload.bytes);
     decoded.gltf_files = std::move(files);
+    return decoded;
+  }
+  if (is_assimp_format(decoded.format)) {
+    // Out of this process: the decoder child, its scene validated, converted to a GLB that
+    // every later stage reads as glTF input (external textures are never read here).
+    StatusOr<scene::Scene> scene =
+        scene::decode_in_sandbox(upload.bytes, decoded.format, decoder_options());
+    if (!scene.ok()) {
+      // A decoder that cannot be started is the server's fault (500), anything else the file's.
+      return scene.status();
+    }
+    StatusOr<gltf::Asset> asset = gltf::scene_asset(*scene, {}, &decoded.conversion);
+    if (!asset.ok()) return prefixed(decoded.format, asset.status());
+    decoded.conversion["format"] = decoded.format;
+    StatusOr<std::string> glb = gltf::write_asset_to_memory(*asset, true);
+    if (!glb.ok()) return prefixed(decoded.format, glb.status());
+    decoded.faces = asset->num_triangles();
+    decoded.vertices = asset->num_vertices();
+    decoded.gltf_texcoord_sets = gltf::triangle_texcoord_sets(*asset);
+    decoded.gltf_bytes = std::make_shared<const std::string>(std::move(glb).value());
+    decoded.gltf_files = std::make_shared<const gltf::FileMap>();
     return decoded;
   }
   if (is_voxel_format(decoded.format)) {
@@ -410,7 +458,8 @@ StatusOr<std::string> result_format(const DecodedMesh& input, const std::string&
   if (requested.empty()) {
     if (input.is_voxel()) return std::string("glb");
     const FormatInfo* own = by_name(input.format);
-    return own != nullptr && own->output ? input.format : std::string("obj");
+    if (own != nullptr && own->output) return input.format;
+    return std::string(is_assimp_format(input.format) ? "glb" : "obj");
   }
   const std::vector<std::string>& names = output_names(input);
   const FormatInfo* f = by_name(lower(requested));
@@ -436,24 +485,30 @@ Status check_repack_input(const DecodedMesh& input, const SolveOptions& options)
     const std::vector<int>& sets = input.gltf_texcoord_sets;
     if (std::find(sets.begin(), sets.end(), options.repack.source_texcoord) == sets.end()) {
       return InvalidMesh(input.format + ": no triangle primitive has TEXCOORD_" +
-                         std::to_string(options.repack.source_texcoord) + ": no texture coordinates to repack");
+                         std::to_string(options.repack.source_texcoord) +
+                         ": no texture coordinates to repack");
     }
     return Status::Ok();
   }
   if (options.repack.source_texcoord != 0) {
-    return InvalidArgument("options.source_texcoord: applies to glTF input only, not " + input.format);
+    return InvalidArgument("options.source_texcoord: applies to glTF input only, not " +
+                           input.format);
   }
   if (input.is_voxel() || input.file->format != io::MeshFormat::kObj) {
-    return InvalidMesh(input.format + ": no texture coordinates to repack (repack reads OBJ vt and glTF TEXCOORD_n)");
+    return InvalidMesh(
+        input.format +
+        ": no texture coordinates to repack (repack reads OBJ vt and glTF TEXCOORD_n)");
   }
   const io::ObjSource& obj = input.file->obj;
   for (std::size_t c = 0; c < obj.corner_texcoords.size(); ++c) {
     const int t = obj.corner_texcoords[c];
     if (t < 0 || static_cast<std::size_t>(t) >= obj.texcoords.size()) {
-      return InvalidMesh("obj: face corner " + std::to_string(c) + " names no texture coordinate: nothing to repack");
+      return InvalidMesh("obj: face corner " + std::to_string(c) +
+                         " names no texture coordinate: nothing to repack");
     }
   }
-  if (obj.corner_texcoords.empty()) return InvalidMesh("obj: no face names a vt: no texture coordinates to repack");
+  if (obj.corner_texcoords.empty())
+    return InvalidMesh("obj: no face names a vt: no texture coordinates to repack");
   return Status::Ok();
 }
 
@@ -467,8 +522,8 @@ StatusOr<SolvedMesh> repack_mesh(const DecodedMesh& input, const SolveOptions& o
   SolvedMesh solved;
   if (!input.is_gltf()) {
     const io::MeshFile& file = *input.file;
-    StatusOr<Repack> repack =
-        repack_uvs(file.mesh, file.obj.texcoords, file.obj.corner_texcoords, options.repack.options, progress);
+    StatusOr<Repack> repack = repack_uvs(file.mesh, file.obj.texcoords, file.obj.corner_texcoords,
+                                         options.repack.options, progress);
     if (!repack.ok()) return repack.status();
     const Atlas atlas = repacked_atlas(file.mesh, file.obj.corner_texcoords, *repack);
     solved.stats = repack_stats_to_json(*repack, options.repack.options, file.mesh.num_faces());
@@ -484,6 +539,7 @@ StatusOr<SolvedMesh> repack_mesh(const DecodedMesh& input, const SolveOptions& o
   repack.progress = progress;
   StatusOr<nlohmann::json> stats = gltf::repack_asset(&*asset, repack);
   if (!stats.ok()) return stats.status();
+  if (!input.conversion.is_null()) (*stats)["converted"] = input.conversion;
   solved.parameterized_primitives = (*stats)["asset"].value("repacked_primitives", 0);
   solved.stats = std::move(stats).value();
   solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
@@ -550,6 +606,7 @@ StatusOr<SolvedMesh> solve_mesh(const DecodedMesh& input, const SolveOptions& op
   unwrap.progress = progress;
   StatusOr<nlohmann::json> stats = gltf::unwrap_asset(&*asset, unwrap);
   if (!stats.ok()) return stats.status();
+  if (!input.conversion.is_null()) (*stats)["converted"] = input.conversion;
   solved.parameterized_primitives = (*stats)["asset"].value("parameterized_primitives", 0);
   solved.stats = std::move(stats).value();
   solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
@@ -581,8 +638,8 @@ StatusOr<SolvedMesh> solved_from_result(const DecodedMesh& input, const EncodedA
   if (!asset.ok()) return asset.status();
   solved.asset = std::make_shared<const gltf::Asset>(std::move(asset).value());
   if (stats.contains("asset") && stats["asset"].is_object()) {
-    solved.parameterized_primitives =
-        stats["asset"].value("parameterized_primitives", stats["asset"].value("repacked_primitives", 0));
+    solved.parameterized_primitives = stats["asset"].value(
+        "parameterized_primitives", stats["asset"].value("repacked_primitives", 0));
   }
   return solved;
 }
@@ -617,7 +674,8 @@ StatusOr<EncodedAsset> encode_result(const DecodedMesh& input, const SolvedMesh&
       bytes = std::move(written).value();
     }
   } else if (gltf_out) {
-    StatusOr<std::string> written = mesh_as_gltf(input.file->mesh, solved.uv, solved.stats, glb, true);
+    StatusOr<std::string> written =
+        mesh_as_gltf(input.file->mesh, solved.uv, solved.stats, glb, true);
     if (!written.ok()) return written.status();
     bytes = std::move(written).value();
   } else {

@@ -23,6 +23,7 @@
 #include "unfold/json/repack_json.h"
 #include "unfold/mesh.h"
 #include "unfold/parameterize.h"
+#include "unfold/scene/decode_sandbox.h"
 #include "unfold/status.h"
 #include "unfold/voxel/voxel_io.h"
 
@@ -35,8 +36,15 @@ struct FormatInfo {
   bool input = false;                    // decode_request_mesh reads it
   bool output = false;                   // encode_result writes it
 };
-// Every format the service knows of (inputs and outputs flagged).
+// Every format the service knows of (inputs and outputs flagged): the native ones, then the
+// assimp formats (scene::assimp_formats(), inputs only, decoded by the sandboxed child).
 const std::vector<FormatInfo>& known_formats();
+// True for the formats decoded by the assimp child.
+bool is_assimp_format(const std::string& name);
+
+// How the assimp formats' decoder child runs (path, limits); set once at start, before any
+// request (main.cc, from ServerConfig). Defaults: DecoderOptions' own.
+void configure_decoder(const scene::DecoderOptions& options);
 
 struct MeshUpload {
   std::string bytes;
@@ -57,6 +65,9 @@ struct DecodedMesh {
   std::size_t vertices = 0;  // vertices (glTF: POSITION counts; voxels: surfel corners)
   // glTF: the n of the TEXCOORD_n sets some triangle primitive has (what a repack can read).
   std::vector<int> gltf_texcoord_sets;
+  // An assimp format: gltf_bytes hold the converted asset (GLB) and this what the conversion
+  // kept and dropped (gltf::scene_asset's account), put into the stats as "converted".
+  nlohmann::json conversion;
   bool is_gltf() const { return gltf_bytes != nullptr; }
   bool is_voxel() const { return voxel != nullptr; }
 };
@@ -74,7 +85,7 @@ struct SolveOptions {
   // "bake": glTF input with "overwrite": true only (the CLI's --bake): the textures follow the
   // new UVs (gltf::UnwrapOptions::bake), at most kMaxBakeBytes of baked images per job.
   bool bake = false;
-  std::string preset = "abf_like";      // the options' preset, recorded in glTF stats
+  std::string preset = "abf_like";  // the options' preset, recorded in glTF stats
   // "mode": "repack" and its keys (repack_json.h): the input's UV islands packed again instead of
   // a new parameterization; its packing is the document's "packing".
   RepackRequest repack;
@@ -106,8 +117,9 @@ struct MeshCost {
 StatusOr<MeshCost> probe_request_mesh(const MeshUpload& upload);
 
 // The peak memory a job is expected to take, in bytes. A model fitted to peak RSS measured on
-// this service (docs/deployment.md, "Limits and hostile clients"): per face of the solve, per upload byte,
-// and per texel of a requested packing resolution (the atlas' raster and voxel textures).
+// this service (docs/deployment.md, "Limits and hostile clients"): per face of the solve, per
+// upload byte, and per texel of a requested packing resolution (the atlas' raster and voxel
+// textures).
 std::size_t estimate_job_memory(const MeshCost& cost, const SolveOptions& options);
 // The part of it that the packing resolution alone takes (its raster and texture), for a
 // requested resolution; 0 when none was requested.
@@ -130,13 +142,13 @@ struct EncodedAsset {
 
 // A succeeded solve, enough to encode the result in every output format.
 struct SolvedMesh {
-  std::vector<Vec2d> uv;                      // OBJ / OFF / PLY disc: one per mesh vertex
-  std::shared_ptr<const gltf::Asset> asset;   // glTF input: the asset with the new UVs
+  std::vector<Vec2d> uv;                     // OBJ / OFF / PLY disc: one per mesh vertex
+  std::shared_ptr<const gltf::Asset> asset;  // glTF input: the asset with the new UVs
   // An atlas of an OBJ / OFF / PLY mesh, or voxel input: the result in every output format of
   // the input, encoded by solve_mesh (by format name).
   std::map<std::string, EncodedAsset> encoded;
   nlohmann::json stats;  // stats_to_json, atlas_stats_to_json, or unwrap_asset's document
-  int parameterized_primitives = 0;           // glTF input
+  int parameterized_primitives = 0;  // glTF input
   std::size_t encoded_bytes() const;
 };
 
