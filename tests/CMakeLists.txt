@@ -13,7 +13,7 @@ function(unfold_add_test name)
 endfunction()
 
 # One folder per area; each folder's CMakeLists.txt calls unfold_add_test.
-foreach(area solver io json gltf cli metrics server atlas digital uvimage web)
+foreach(area solver io json scene gltf cli metrics server atlas digital uvimage web)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

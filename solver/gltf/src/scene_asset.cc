@@ -2,6 +2,7 @@
 #include "unfold/gltf/scene_asset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,77 @@ std::string sniff_image(const std::string& b) {
       static_cast<unsigned char>(b[1]) == 0xd8 && static_cast<unsigned char>(b[2]) == 0xff)
     return "image/jpeg";
   return "";
+}
+
+// A column-major 4x4 as glTF's translation / rotation (unit quaternion) / scale, which the
+// validator always accepts (a matrix must decompose to TRS exactly, and assimp's often carry
+// float noise or shear). Returns the largest difference between the matrix and the recomposed
+// TRS, relative to the matrix's largest linear entry: shear and projective rows show there.
+double decompose_trs(const std::array<float, 16>& m, tinygltf::Node* node) {
+  double c[3][3];
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) c[j][i] = m[4 * j + i];
+  auto dot = [](const double* a, const double* b) {
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  };
+  const double det = c[0][0] * (c[1][1] * c[2][2] - c[1][2] * c[2][1]) -
+                     c[1][0] * (c[0][1] * c[2][2] - c[0][2] * c[2][1]) +
+                     c[2][0] * (c[0][1] * c[1][2] - c[0][2] * c[1][1]);
+  double scale[3];
+  for (int j = 0; j < 3; ++j) scale[j] = std::sqrt(dot(c[j], c[j]));
+  if (det < 0) scale[0] = -scale[0];
+  // Rotation: the columns over their scales, made orthonormal (Gram-Schmidt, right-handed).
+  double r[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  if (scale[0] != 0 && scale[1] != 0 && scale[2] != 0) {
+    for (int i = 0; i < 3; ++i) r[0][i] = c[0][i] / scale[0];
+    const double d01 = dot(r[0], c[1]);
+    for (int i = 0; i < 3; ++i) r[1][i] = c[1][i] - d01 * r[0][i];
+    const double n1 = std::sqrt(dot(r[1], r[1]));
+    if (n1 > 0) {
+      for (int i = 0; i < 3; ++i) r[1][i] /= n1;
+      r[2][0] = r[0][1] * r[1][2] - r[0][2] * r[1][1];
+      r[2][1] = r[0][2] * r[1][0] - r[0][0] * r[1][2];
+      r[2][2] = r[0][0] * r[1][1] - r[0][1] * r[1][0];
+    } else {
+      for (int j = 0; j < 3; ++j)
+        for (int i = 0; i < 3; ++i) r[j][i] = i == j ? 1 : 0;
+    }
+  }
+  // Quaternion of r (columns r[j]; element (row i, column j) = r[j][i]).
+  const double m00 = r[0][0], m11 = r[1][1], m22 = r[2][2];
+  double q[4];  // x y z w
+  const double tr = m00 + m11 + m22;
+  if (tr > 0) {
+    const double s = std::sqrt(tr + 1) * 2;
+    q[3] = 0.25 * s, q[0] = (r[1][2] - r[2][1]) / s, q[1] = (r[2][0] - r[0][2]) / s,
+    q[2] = (r[0][1] - r[1][0]) / s;
+  } else if (m00 > m11 && m00 > m22) {
+    const double s = std::sqrt(1 + m00 - m11 - m22) * 2;
+    q[3] = (r[1][2] - r[2][1]) / s, q[0] = 0.25 * s, q[1] = (r[1][0] + r[0][1]) / s,
+    q[2] = (r[2][0] + r[0][2]) / s;
+  } else if (m11 > m22) {
+    const double s = std::sqrt(1 + m11 - m00 - m22) * 2;
+    q[3] = (r[2][0] - r[0][2]) / s, q[0] = (r[1][0] + r[0][1]) / s, q[1] = 0.25 * s,
+    q[2] = (r[2][1] + r[1][2]) / s;
+  } else {
+    const double s = std::sqrt(1 + m22 - m00 - m11) * 2;
+    q[3] = (r[0][1] - r[1][0]) / s, q[0] = (r[2][0] + r[0][2]) / s, q[1] = (r[2][1] + r[1][2]) / s,
+    q[2] = 0.25 * s;
+  }
+  const double qn = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  for (double& v : q) v /= qn;
+  node->translation = {m[12], m[13], m[14]};
+  node->rotation = {q[0], q[1], q[2], q[3]};
+  node->scale = {scale[0], scale[1], scale[2]};
+  double largest = 0, diff = 0;
+  for (int j = 0; j < 3; ++j)
+    for (int i = 0; i < 3; ++i) {
+      largest = std::max(largest, std::abs(c[j][i]));
+      diff = std::max(diff, std::abs(c[j][i] - r[j][i] * scale[j]));
+    }
+  for (int i = 0; i < 3; ++i) diff = std::max(diff, std::abs(double{m[4 * i + 3]}));
+  diff = std::max(diff, std::abs(double{m[15]} - 1));
+  return largest > 0 ? diff / largest : diff;
 }
 
 int add_floats(tinygltf::Model* model, const std::vector<float>& v, int components, int type,
@@ -231,8 +303,13 @@ class Builder {
     for (std::size_t i = 0; i < n; ++i) {
       const scene::Node& src = in_.nodes[i];
       tinygltf::Node node;
-      node.name = src.name;
-      if (src.matrix != kIdentity) node.matrix.assign(src.matrix.begin(), src.matrix.end());
+      // tinygltf writes a node with nothing in it as null: every node gets a name.
+      node.name = src.name.empty() ? "node_" + std::to_string(i) : src.name;
+      if (src.matrix != kIdentity && decompose_trs(src.matrix, &node) > 1e-4) {
+        note(
+            "node matrices with shear or a projective row were replaced by their translation, "
+            "rotation and scale");
+      }
       model_.nodes.push_back(std::move(node));
     }
     std::vector<int> roots;
@@ -253,6 +330,7 @@ class Builder {
         for (int m : meshes) {
           tinygltf::Node child;
           child.mesh = m;
+          child.name = model_.meshes[static_cast<std::size_t>(m)].name;
           model_.nodes[i].children.push_back(static_cast<int>(model_.nodes.size()));
           model_.nodes.push_back(std::move(child));
         }
@@ -264,6 +342,7 @@ class Builder {
       if (used[m]) continue;
       tinygltf::Node node;
       node.mesh = static_cast<int>(m);
+      node.name = "unplaced_mesh_" + std::to_string(m);
       roots.push_back(static_cast<int>(model_.nodes.size()));
       model_.nodes.push_back(std::move(node));
     }
