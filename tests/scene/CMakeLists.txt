@@ -25,3 +25,11 @@ if(UNFOLD_BUILD_FUZZERS)
                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds)
   set_tests_properties(scene_fuzzer PROPERTIES TIMEOUT 300)
 endif()
+
+if(TARGET unfold-decode)
+  set(UNFOLD_NODE_MODULES "${CMAKE_SOURCE_DIR}/tools/node/node_modules" CACHE PATH
+      "node_modules with gltf-validator and @gltf-transform (scripts/install-node-tools.sh)")
+  unfold_add_test(assimp_models_test SOURCES assimp_models_test.cc LIBS unfold_scene nlohmann_json::nlohmann_json)
+  target_compile_definitions(assimp_models_test PRIVATE UNFOLD_NODE_MODULES="${UNFOLD_NODE_MODULES}")
+  add_dependencies(assimp_models_test unfold unfold-decode)
+endif()
