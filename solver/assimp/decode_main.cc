@@ -56,7 +56,7 @@ bool set_limit(int resource, rlim_t soft, rlim_t hard) {
 // "unfold-decode-test-fault: NAME" says (so one server can be made to fail one job and not the
 // next). Only the environment of whoever starts the server (or the CLI) sets it: the sandbox
 // passes this one variable through and a client can never reach it.
-void test_fault(const std::string& input) {
+void test_fault(const std::string& input, [[maybe_unused]] unsigned long long address_space) {
   const char* env = std::getenv("UNFOLD_DECODE_TEST_FAULT");
   if (env == nullptr || *env == '\0') return;
   std::string fault = env;
@@ -75,10 +75,17 @@ void test_fault(const std::string& input) {
   if (fault == "alloc") {
     // Without bound, touching every page (the address-space limit stops it with bad_alloc).
     std::vector<char*> blocks;
+    std::size_t total = 0;
     while (true) {
+#ifdef UNFOLD_DECODE_ASAN
+      // A sanitizer build runs without RLIMIT_AS (see run()): the hook stops itself at the
+      // limit instead, as bad_alloc would, so that sanitizer test runs cannot exhaust the host.
+      if (total + (64 << 20) > address_space) throw std::bad_alloc();
+#endif
       char* p = new char[64 << 20];
       std::memset(p, 1, 64 << 20);
       blocks.push_back(p);
+      total += 64 << 20;
     }
   }
 }
@@ -123,8 +130,6 @@ int run(int argc, char** argv) {
   // AddressSanitizer reserves terabytes of shadow memory: a sanitizer build cannot run under an
   // address-space limit (its tests of the memory limit are skipped).
   limited = limited && set_limit(RLIMIT_AS, address_space, address_space);
-#else
-  (void)address_space;
 #endif
   if (!limited)
     return fail(DecoderExit::kDecoderSetupFailed,
@@ -142,7 +147,7 @@ int run(int argc, char** argv) {
       return fail(DecoderExit::kDecoderSetupFailed, "cannot read stdin");
     }
   }
-  test_fault(input);
+  test_fault(input, address_space);
   if (input.empty()) return fail(DecoderExit::kDecoderImportFailed, "the file is empty");
 
   unfold::StatusOr<unfold::scene::Scene> scene = unfold::assimp::import_scene(input, format);

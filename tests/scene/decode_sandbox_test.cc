@@ -16,14 +16,6 @@
 
 #include "unfold/scene/assimp_formats.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define UNFOLD_TEST_ASAN 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define UNFOLD_TEST_ASAN 1
-#endif
-#endif
-
 namespace unfold::scene {
 namespace {
 
@@ -90,9 +82,8 @@ TEST_F(DecodeSandbox, AbortAndCrashAreKillsBySignal) {
 }
 
 TEST_F(DecodeSandbox, UnboundedAllocationHitsTheMemoryLimit) {
-#ifdef UNFOLD_TEST_ASAN
-  GTEST_SKIP() << "an ASan build of unfold-decode runs without RLIMIT_AS (its shadow memory)";
-#endif
+  // (An ASan build of unfold-decode cannot run under RLIMIT_AS: its hook stops itself at the
+  // limit, decode_main.cc. This Release-build test is the one that shows RLIMIT_AS at work.)
   setenv("UNFOLD_DECODE_TEST_FAULT", "alloc", 1);
   DecoderOptions o = options();
   o.max_address_space = std::size_t{256} << 20;

@@ -788,8 +788,8 @@ printf 'solid x\nendsolid x\n' >"$WORK/thing.stl"
 request POST "$BASE/v1/jobs" -F "mesh=@$WORK/thing.stl"
 expect_problem "STL without triangles" 422
 check "STL without triangles: says so" true "$(jq '.detail | contains("no triangle")' <<<"$BODY")"
-printf 'ISO-10303-21;\n' >"$WORK/thing.step"
-request POST "$BASE/v1/jobs" -F "mesh=@$WORK/thing.step"
+printf 'ACIS sat\n' >"$WORK/thing.sat"  # ACIS: read neither natively nor by assimp
+request POST "$BASE/v1/jobs" -F "mesh=@$WORK/thing.sat"
 expect_problem "unsupported extension" 415
 request POST "$BASE/v1/jobs" -H "Content-Type: image/png" --data-binary "@$CAT"
 expect_problem "unsupported media type" 415
@@ -978,6 +978,50 @@ kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
 mkdir -p "$WORK/ro" && chmod 500 "$WORK/ro"
 if [[ "$(id -u)" != 0 ]]; then
   "$BIN" --port 0 --data-dir "$WORK/ro/data" >/dev/null 2>&1; check "unwritable --data-dir exits 2" 2 "$?"
+fi
+
+# ---------------------------------------------------------------- assimp formats, decoder sandbox
+# FBX and COLLADA through the sandboxed decoder child (unfold-decode beside the server binary);
+# its test hook (UNFOLD_DECODE_TEST_FAULT=marker: an upload whose first line names a fault) makes
+# it abort, allocate without bound or hang; each is a 422 naming the format, and the server and
+# the next job are fine.
+if [[ -x "$(dirname "$BIN")/unfold-decode" ]]; then
+  UNFOLD_DECODE_TEST_FAULT=marker start_server "$WORK/assimp.log" --workers 1 \
+    --decoder-timeout-s 2 --decoder-memory-mb 512
+  BASE="http://127.0.0.1:$PORT"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/assimp/box.fbx"
+  check "fbx: 200" 200 "$STATUS"
+  check "fbx: glb by default" model/gltf-binary "$CTYPE"
+  cp "$WORK/body" "$WORK/box_fbx.glb"
+  gltf_valid "fbx result" "$WORK/box_fbx.glb"
+  request POST "$BASE/v1/parameterize?format=obj" -F "mesh=@$MESHES/assimp/cube_triangulate.dae"
+  check "dae as obj: 200" 200 "$STATUS"
+  check "dae as obj: has vt" 1 "$([[ $(grep -c '^vt ' "$WORK/body") -gt 0 ]] && echo 1)"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/assimp/cube_triangulate.dae;type=model/vnd.collada+xml;filename=upload.bin"
+  check "dae by media type: 200" 200 "$STATUS"
+  submit_and_wait "dae job" 30 -F "mesh=@$MESHES/assimp/cube_triangulate.dae"
+  check "dae job: dropped cameras in the stats" 2 "$(jq -r .stats.converted.dropped.cameras <<<"$BODY")"
+  request GET "$BASE/v1/capabilities"
+  check "capabilities list fbx as an input" true "$(jq -r '[.formats[] | select(.name == "fbx")][0].input' <<<"$BODY")"
+  declare -A FAULT_DETAIL=(
+    [abort]="the FBX decoder failed: killed by signal 6 (SIGABRT)"
+    [alloc]="the FBX decoder failed: exceeded its memory limit of 512 MiB"
+    [hang]="the FBX decoder failed: timed out after 2 s")
+  for fault in abort alloc hang; do
+    printf 'unfold-decode-test-fault: %s\n' "$fault" >"$WORK/fault_$fault.fbx"
+    request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/fault_$fault.fbx"
+    expect_problem "decoder $fault" 422
+    check "decoder $fault: invalid-mesh" "urn:unfold:problem:invalid-mesh" "$(jq -r .type <<<"$BODY")"
+    check "decoder $fault: detail" "${FAULT_DETAIL[$fault]}" "$(jq -r .detail <<<"$BODY")"
+  done
+  request GET "$BASE/healthz"; check "server alive after decoder failures" 200 "$STATUS"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/assimp/box.fbx"
+  check "next fbx job fine" 200 "$STATUS"
+  request POST "$BASE/v1/parameterize" -F "mesh=@$CAT"
+  check "next obj job fine" 200 "$STATUS"
+  kill -TERM "$SERVER_PID"; wait "$SERVER_PID"
+else
+  echo "# unfold-decode not built (no assimp): assimp formats not tested"
 fi
 
 if ((FAILURES > 0)); then
