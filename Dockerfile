@@ -15,20 +15,22 @@ RUN scripts/install-deps.sh \
 COPY . .
 RUN npm ci --prefix server/web --no-audit --no-fund
 RUN cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DUNFOLD_BUILD_TESTS=OFF \
- && cmake --build build -j2 --target unfold-server unfold
+ && cmake --build build -j2 --target unfold-server unfold unfold-decode
 
 FROM debian:bookworm-slim AS runtime
 # Runtime libraries only: SuiteSparse (CHOLMOD), OpenMesh, cpp-httplib, Draco and meshoptimizer
-# (glTF) and what they pull in; openblas-pthread, which unfold-server links for its pool of
+# (glTF), assimp (for unfold-decode only) and what they pull in; openblas-pthread, which unfold-server links for its pool of
 # concurrent solver threads (server/src/blas_threads.h).
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libcholmod3 libopenmesh1 libopenblas0-pthread libcpp-httplib0.11 libdraco7 libmeshoptimizer2d \
       libpng16-16 libjpeg62-turbo \
       libhiredis0.14 \
+      libassimp5 \
       curl ca-certificates \
  && rm -rf /var/lib/apt/lists/*
-COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /usr/local/bin/
+# unfold-decode beside unfold-server: the sandboxed assimp decoder child (docs/formats.md).
+COPY --from=build /src/build/bin/unfold-server /src/build/bin/unfold /src/build/bin/unfold-decode /usr/local/bin/
 USER 10001:10001
 EXPOSE 8080
 HEALTHCHECK --interval=30s --timeout=3s --start-period=5s --retries=3 \

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (+ ASan/UBSan) in build-fuzz/ and runs each for a
 # short, fixed time (UNFOLD_FUZZ_SECONDS, default 30): the glTF / Draco / meshopt decoders (from
-# the special glTF samples) and the service's request path with no socket (from
+# the special glTF samples), the neutral scene message the assimp decoder child returns (from
+# tests/scene/fuzz_seeds) and the service's request path with no socket (from
 # tests/server/fuzz_seeds). BUILD_DIR and JOBS can be overridden from the environment.
 set -euo pipefail
 
@@ -16,5 +17,5 @@ cd "$ROOT"
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang \
   -DCMAKE_CXX_COMPILER=clang++ -DUNFOLD_BUILD_FUZZERS=ON -DUNFOLD_WERROR=OFF \
   -DUNFOLD_FUZZ_SECONDS="$FUZZ_SECONDS"
-cmake --build "$BUILD_DIR" -j"$JOBS" --target gltf_fuzzer request_fuzzer
-ctest --test-dir "$BUILD_DIR" --output-on-failure -R '^(gltf_fuzzer|request_fuzzer)$'
+cmake --build "$BUILD_DIR" -j"$JOBS" --target gltf_fuzzer request_fuzzer scene_fuzzer
+ctest --test-dir "$BUILD_DIR" --output-on-failure -R '^(gltf_fuzzer|request_fuzzer|scene_fuzzer)$'

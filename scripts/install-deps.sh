@@ -20,6 +20,9 @@ PACKAGES=(
   libcgal-dev
   nlohmann-json3-dev libtinygltf-dev libdraco-dev libcpp-httplib-dev libmeshoptimizer-dev zlib1g-dev
   libpng-dev libjpeg62-turbo-dev
+  # FBX, COLLADA, 3DS, ... through the unfold-decode child (solver/assimp); the test models for
+  # tests/scene's assimp_models_test and scripts/assimp_sweep.py (/usr/share/assimp/models).
+  libassimp-dev assimp-testmodels
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   curl jq python3 python3-jsonschema python3-yaml
   time  # /usr/bin/time -v: bench/large_meshes.sh's wall time and peak RSS

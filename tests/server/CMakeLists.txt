@@ -36,6 +36,9 @@ if(TARGET unfold-server AND Python3_Interpreter_FOUND)
   # Sanitizer builds load libasan / libubsan, which the image has no use for: the library check
   # is done on the Release binaries only.
   set(UNFOLD_LINT_BINARIES $<TARGET_FILE:unfold-server> $<TARGET_FILE:unfold>)
+  if(TARGET unfold-decode)
+    list(APPEND UNFOLD_LINT_BINARIES $<TARGET_FILE:unfold-decode>)
+  endif()
   if(UNFOLD_SANITIZE)
     set(UNFOLD_LINT_BINARIES)
   endif()
