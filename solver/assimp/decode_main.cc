@@ -36,6 +36,12 @@
 #endif
 #endif
 
+#ifdef UNFOLD_DECODE_ASAN
+// LeakSanitizer's exit-time scan opens /proc files, which RLIMIT_NOFILE 3 forbids here (the
+// process ends right after writing its answer; leaks do not outlive it).
+extern "C" const char* __asan_default_options() { return "detect_leaks=0"; }
+#endif
+
 namespace {
 
 using unfold::scene::DecoderExit;
