@@ -10,5 +10,11 @@ endif()
 add_library(unfold_assimp STATIC src/assimp_import.cc)
 target_include_directories(unfold_assimp PUBLIC include)
 target_link_libraries(unfold_assimp PUBLIC unfold_scene PRIVATE assimp::assimp unfold_warnings)
+if(UNFOLD_SANITIZE)
+  # UBSan's vptr check cannot see the dynamic type of assimp's classes (their type info lives in
+  # the uninstrumented libassimp): "IOSystem.hpp:241: ... object has invalid vptr" on our own
+  # IOSystem subclass, a false positive. The other checks stay on.
+  target_compile_options(unfold_assimp PRIVATE -fno-sanitize=vptr)
+endif()
 add_executable(unfold-decode decode_main.cc)
 target_link_libraries(unfold-decode PRIVATE unfold_assimp unfold_scene unfold_warnings)

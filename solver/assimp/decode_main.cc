@@ -38,8 +38,10 @@
 
 #ifdef UNFOLD_DECODE_ASAN
 // LeakSanitizer's exit-time scan opens /proc files, which RLIMIT_NOFILE 3 forbids here (the
-// process ends right after writing its answer; leaks do not outlive it).
-extern "C" const char* __asan_default_options() { return "detect_leaks=0"; }
+// process ends right after writing its answer; leaks do not outlive it). A SIGSEGV kills the
+// child as in a Release build (the parent names the signal) instead of becoming ASan's exit 1;
+// ASan's own findings (overflows, use after free) still end it with their report on stderr.
+extern "C" const char* __asan_default_options() { return "detect_leaks=0:handle_segv=0"; }
 #endif
 
 namespace {
