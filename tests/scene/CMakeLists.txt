@@ -1,6 +1,7 @@
 # The neutral scene message and the decoder sandbox (solver/scene), the assimp formats through
 # the CLI (assimp_models_test: Debian's assimp-testmodels, skipped when not installed).
 unfold_add_test(scene_message_test SOURCES scene_message_test.cc LIBS unfold_scene)
+unfold_add_test(scene_asset_test SOURCES scene_asset_test.cc LIBS unfold_gltf unfold_scene)
 if(TARGET unfold-decode)
   unfold_add_test(decode_sandbox_test SOURCES decode_sandbox_test.cc LIBS unfold_scene)
   add_dependencies(decode_sandbox_test unfold-decode)
