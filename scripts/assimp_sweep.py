@@ -31,10 +31,11 @@ def routed_extensions():
     return {"." + e for e in re.findall(r'"([0-9a-z]+)"', body)}
 
 
-def reason_of(stderr):
+def reason_of(stderr, path):
     line = stderr.strip().splitlines()[-1] if stderr.strip() else "no message"
     line = re.sub(r"^unfold: (invalid_mesh: )?", "", line)
-    line = re.sub(r"^/\S*: ", "", line)  # the input's path
+    if line.startswith(path + ": "):
+        line = line[len(path) + 2:]
     line = re.sub(r"^the \S+ decoder could not read the file: ", "", line)
     line = re.sub(r"^the \S+ file: ", "", line)
     # Group by the message's start (numbers removed).
@@ -97,7 +98,7 @@ def main():
                 else:
                     failures.append(entry)
             elif code == 3:
-                reason = reason_of(r.stderr)
+                reason = reason_of(r.stderr, f)
                 entry["reason"] = r.stderr.strip()[-300:]
                 row["refused"][reason] += 1
             else:

@@ -76,13 +76,12 @@ std::size_t decoded_triangles(const fs::path& file) {
   return scene.ok() ? scene->num_triangles() : 0;
 }
 
-// Files whose layout has flipped or overlapping triangles from the unwrapper itself, not from
-// the conversion: assimp's own glTF export of the same file (`assimp export F out.glb -fglb2`)
-// through unfold's native glTF path gives the same counts (Cinema4D.dae: 42 flipped, 166
-// overlapping both ways). Listed so that the rest must stay at zero; docs/formats.md names them.
-const std::set<std::string> kKnownLayoutDefects = {"BLEND/HUMAN.blend", "Collada/Cinema4D.dae",
-                                                   "IQM/mrfixit.iqm", "X/BCN_Epileptic.X",
-                                                   "XGL/BCN_Epileptic.zgl"};
+// A file whose layout has flipped and overlapping triangles from the unwrapper itself, not from
+// the conversion: assimp's own glTF export of it (`assimp export F out.glb -fglb2`) through
+// unfold's native glTF path gives the same counts (42 flipped, 166 overlapping both ways).
+// Listed so that every other file must stay at zero; docs/formats.md lists the larger files
+// (not run here) that have such defects.
+const std::set<std::string> kKnownLayoutDefects = {"Collada/Cinema4D.dae"};
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
