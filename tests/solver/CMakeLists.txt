@@ -4,7 +4,8 @@ unfold_add_test(energy_gradient_test SOURCES energy_gradient_test.cc LIBS ${solv
 unfold_add_test(proposition1_test SOURCES proposition1_test.cc LIBS ${solver_test_libs})
 unfold_add_test(known_maps_test SOURCES known_maps_test.cc LIBS ${solver_test_libs})
 unfold_add_test(disk_meshes_test SOURCES disk_meshes_test.cc LIBS ${solver_test_libs})
-foreach(t energy_gradient_test proposition1_test known_maps_test disk_meshes_test)
+unfold_add_test(telescoped_test SOURCES telescoped_test.cc LIBS ${solver_test_libs})
+foreach(t energy_gradient_test proposition1_test known_maps_test disk_meshes_test telescoped_test)
   target_include_directories(${t} PRIVATE ${CMAKE_SOURCE_DIR}/solver/src)
 endforeach()
 # The executables' malloc settings (unfold_platform).
