@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "metrics/uv_overlaps.h"
+#include "trace.h"
 
 namespace unfold {
 namespace {
@@ -82,7 +83,6 @@ std::vector<Tri> triangulate(const PolygonMesh& mesh, std::size_t num_positions,
   return tris;
 }
 
-
 // Singular values s1 >= s2 >= 0 of the 2x2 matrix [[a, b], [c, d]].
 void singular_values_2x2(double a, double b, double c, double d, double* s1, double* s2) {
   const double e = 0.5 * (a + d), f = 0.5 * (a - d), g = 0.5 * (c + b), h = 0.5 * (c - b);
@@ -94,13 +94,14 @@ void singular_values_2x2(double a, double b, double c, double d, double* s1, dou
 }
 
 // The overlap test (uv_overlaps.cc) on the triangles of the metrics.
-int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris, const std::vector<Vec2d>& uv,
-                   double uv_rounding) {
+int count_overlaps(const PolygonMesh& mesh, const std::vector<Tri>& tris,
+                   const std::vector<Vec2d>& uv, double uv_rounding) {
   std::vector<internal::OverlapTriangle> ot;
   ot.reserve(tris.size());
   for (const Tri& t : tris) ot.push_back({{t.v[0], t.v[1], t.v[2]}, t.face});
   int count = 0;
-  for (char o : internal::overlapping_faces(mesh.num_faces(), ot, uv, uv_rounding, false)) count += o;
+  for (char o : internal::overlapping_faces(mesh.num_faces(), ot, uv, uv_rounding, false))
+    count += o;
   return count;
 }
 
@@ -149,7 +150,10 @@ Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, d
     if (std::isfinite(s2)) total_uv += std::fabs(area_uv[t]);
   }
   for (char f : flipped) m.flipped_faces += f;
-  m.overlapping_faces = count_overlaps(mesh, tris, uv, uv_rounding);
+  {
+    internal::TraceTimer t1("metrics overlaps");
+    m.overlapping_faces = count_overlaps(mesh, tris, uv, uv_rounding);
+  }
 
   // UV areas are multiplied by `scale`, UV lengths by `lscale` = sqrt(scale).
   const double scale = total_uv > 0 && total3 > 0 ? total3 / total_uv : 1.0;
@@ -243,7 +247,25 @@ Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, d
       edges.push_back((static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b));
     }
   }
-  std::sort(edges.begin(), edges.end());
+  // Sorted by a least-significant-digit radix sort (16-bit digits; the order std::sort gave,
+  // so the same sums), a third of std::sort's time on the 3M edges of the 1M-face disc.
+  {
+    std::vector<std::uint64_t> buffer(edges.size());
+    std::vector<std::size_t> count(std::size_t{1} << 16);
+    for (int shift = 0; shift < 64 && !edges.empty(); shift += 16) {
+      std::fill(count.begin(), count.end(), 0);
+      for (std::uint64_t e : edges) ++count[(e >> shift) & 0xffff];
+      if (count[(edges.front() >> shift) & 0xffff] == edges.size()) continue;  // one digit
+      std::size_t sum = 0;
+      for (std::size_t& c : count) {
+        const std::size_t here = c;
+        c = sum;
+        sum += here;
+      }
+      for (std::uint64_t e : edges) buffer[count[(e >> shift) & 0xffff]++] = e;
+      edges.swap(buffer);
+    }
+  }
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   double length_sum = 0;
   std::size_t nedges = 0;

@@ -20,7 +20,9 @@ constexpr double kTouchEps = 1e-9;
 
 Vec2d sub2(const Vec2d& a, const Vec2d& b) { return {a[0] - b[0], a[1] - b[1]}; }
 double cross2(const Vec2d& a, const Vec2d& b) { return a[0] * b[1] - a[1] * b[0]; }
-double norm2(const Vec2d& a) { return std::hypot(a[0], a[1]); }
+// sqrt, not std::hypot (several times slower, and called per edge test): the lengths only scale
+// tolerances, and UV coordinates do not overflow their squares.
+double norm2(const Vec2d& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1]); }
 bool finite2(const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); }
 double signed_area2(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
   return (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
@@ -75,7 +77,6 @@ bool interiors_overlap_exactly(const UvTri& s, const UvTri& t) {
   }
   return true;
 }
-
 
 // The broad phase over `ts` (boxes inflated by `margin`): calls hit(s, t) for every pair whose
 // boxes overlap with positive extent, once, unless skip(s, t).
@@ -141,9 +142,27 @@ void for_each_close_pair(std::vector<UvTri> ts, double margin, Skip skip, Hit hi
       for (std::uint64_t x = x0; x <= x1; ++x)
         entries.push_back(Entry{pack(l, x, y), static_cast<std::uint32_t>(i)});
   }
-  std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) {
-    return a.key != b.key ? a.key < b.key : a.tri < b.tri;
-  });
+  // In (key, tri) order: the entries were made in tri order, so a stable sort by key alone,
+  // here a least-significant-digit radix sort (16-bit digits, a digit that every key shares
+  // skipped). On the 1M-face disc of bench/large_meshes.sh std::sort with a comparator took
+  // about 0.3 s of the overlap test's 1.0 s, the radix sort 0.06 s (UNFOLD_TRACE, loaded machine).
+  {
+    std::vector<Entry> buffer(entries.size());
+    std::vector<std::size_t> count(std::size_t{1} << 16);
+    for (int shift = 0; shift < 64; shift += 16) {
+      std::fill(count.begin(), count.end(), 0);
+      for (const Entry& e : entries) ++count[(e.key >> shift) & 0xffff];
+      if (count[(entries.front().key >> shift) & 0xffff] == entries.size()) continue;  // one digit
+      std::size_t sum = 0;
+      for (std::size_t& c : count) {
+        const std::size_t here = c;
+        c = sum;
+        sum += here;
+      }
+      for (const Entry& e : entries) buffer[count[(e.key >> shift) & 0xffff]++] = e;
+      entries.swap(buffer);
+    }
+  }
 
   // Cells in CSR order plus an open-addressing hash table key -> cell.
   std::vector<std::uint64_t> cell_key;
@@ -219,7 +238,8 @@ void for_each_close_pair(std::vector<UvTri> ts, double margin, Skip skip, Hit hi
 }
 
 // The triangles of `tris` with an interior, counter-clockwise, with their boxes.
-std::vector<UvTri> uv_triangles(const std::vector<OverlapTriangle>& tris, const std::vector<Vec2d>& uv, bool exact) {
+std::vector<UvTri> uv_triangles(const std::vector<OverlapTriangle>& tris,
+                                const std::vector<Vec2d>& uv, bool exact) {
   std::vector<UvTri> ts;
   ts.reserve(tris.size());
   for (std::size_t i = 0; i < tris.size(); ++i) {
@@ -231,7 +251,8 @@ std::vector<UvTri> uv_triangles(const std::vector<OverlapTriangle>& tris, const 
     u.size = std::max(
         {norm2(sub2(u.p[1], u.p[0])), norm2(sub2(u.p[2], u.p[1])), norm2(sub2(u.p[0], u.p[2]))});
     const int sign = exact ? orient2d_sign(u.p[0], u.p[1], u.p[2]) : (a2 > 0) - (a2 < 0);
-    if (sign == 0 || (!exact && !(std::fabs(a2) > kDegenerateUv * u.size * u.size))) continue;  // no interior
+    if (sign == 0 || (!exact && !(std::fabs(a2) > kDegenerateUv * u.size * u.size)))
+      continue;  // no interior
     if (sign < 0) std::swap(u.p[1], u.p[2]);
     for (int d = 0; d < 2; ++d) {
       u.lo[d] = std::min({u.p[0][d], u.p[1][d], u.p[2][d]});
@@ -265,7 +286,8 @@ std::vector<char> overlapping_faces(std::size_t num_faces, const std::vector<Ove
   for_each_close_pair(
       uv_triangles(tris, uv, exact), 0,
       [&](const UvTri& s, const UvTri& t) {
-        return s.face == t.face || (s.twin >= 0 && s.twin == t.twin) || (overlapping[s.face] && overlapping[t.face]);
+        return s.face == t.face || (s.twin >= 0 && s.twin == t.twin) ||
+               (overlapping[s.face] && overlapping[t.face]);
       },
       [&](const UvTri& s, const UvTri& t) {
         if (exact ? interiors_overlap_exactly(s, t) : interiors_overlap(s, t, uv_rounding)) {
@@ -276,12 +298,14 @@ std::vector<char> overlapping_faces(std::size_t num_faces, const std::vector<Ove
   return overlapping;
 }
 
-std::vector<std::pair<int, int>> close_pairs(const std::vector<OverlapTriangle>& tris, const std::vector<Vec2d>& uv,
-                                             double margin) {
+std::vector<std::pair<int, int>> close_pairs(const std::vector<OverlapTriangle>& tris,
+                                             const std::vector<Vec2d>& uv, double margin) {
   std::vector<std::pair<int, int>> out;
   for_each_close_pair(
       uv_triangles(tris, uv, true), margin,
-      [&](const UvTri& s, const UvTri& t) { return s.face == t.face || (s.twin >= 0 && s.twin == t.twin); },
+      [&](const UvTri& s, const UvTri& t) {
+        return s.face == t.face || (s.twin >= 0 && s.twin == t.twin);
+      },
       [&](const UvTri& s, const UvTri& t) {
         for (int i = 0; i < 3; ++i) {
           if (separates_by(s.p[i], s.p[(i + 1) % 3], t.p, margin)) return;
