@@ -52,6 +52,9 @@ struct JobState {
   int iteration = 0;
   double energy = 0;
   double fraction = 0;
+  // An atlas's counts (Progress::charts_done ..; 0 for a single disc).
+  int charts_done = 0, charts_queued = 0;
+  long long faces_done = 0, faces_total = 0;
   Clock::time_point created, started, finished;
   std::optional<Problem> error;                // failed / canceled
   nlohmann::json stats;                        // succeeded: stats_to_json / unwrap stats

@@ -118,7 +118,17 @@ void JobRunner::run(Job& job) {
           s.energy = p.energy;
         }
         double f = stage_fraction(p.stage);
-        if (p.stage == Stage::kSolving) {
+        const double faces = progress_fraction(p);
+        if (faces >= 0) {
+          // An atlas: its charts' faces laid out, from charting (0.05) to the metrics (0.88);
+          // a chart's iterations say nothing of the job.
+          f = stage_fraction(Stage::kCharting) +
+              (stage_fraction(Stage::kMetrics) - stage_fraction(Stage::kCharting)) * faces;
+          s.charts_done = p.charts_done;
+          s.charts_queued = p.charts_queued;
+          s.faces_done = p.faces_done;
+          s.faces_total = p.faces_total;
+        } else if (p.stage == Stage::kSolving) {
           f += 0.75 * std::min(1.0, static_cast<double>(p.iteration) / max_iterations);
         }
         s.fraction = std::max(s.fraction, f);

@@ -211,10 +211,20 @@ nlohmann::json JobService::job_json(const Job& job, const JobState& s) const {
         {"vertices", job.input().mesh.vertices}}},
       {"links", {{"self", self}, {"result", self + "/result"}, {"stats", self + "/stats"}}}};
   doc["stage"] = s.status == JobStatus::kRunning ? json(s.stage) : json(nullptr);
-  doc["progress"] = {{"fraction", s.status == JobStatus::kSucceeded ? 1.0 : s.fraction},
+  const double fraction = s.status == JobStatus::kSucceeded ? 1.0 : s.fraction;
+  // The time left at the pace so far (the CLI's progress line): running jobs only.
+  double eta = -1;
+  if (s.status == JobStatus::kRunning && s.started != Clock::time_point{})
+    eta = estimate_seconds_left(fraction, std::chrono::duration<double>(Clock::now() - s.started).count());
+  doc["progress"] = {{"fraction", fraction},
+                     {"eta_s", eta >= 0 ? json(eta) : json(nullptr)},
                      {"iteration", s.iteration},
                      {"energy", s.energy},
-                     {"max_iterations", job.input().options.parameterize.solver.max_iterations}};
+                     {"max_iterations", job.input().options.parameterize.solver.max_iterations},
+                     {"charts_done", s.charts_done},
+                     {"charts_queued", s.charts_queued},
+                     {"faces_done", s.faces_done},
+                     {"faces_total", s.faces_total}};
   if (s.status == JobStatus::kQueued) {
     const int pos = queue_position(job);
     doc["queue_position"] = pos < 0 ? json(nullptr) : json(pos);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
 
@@ -152,7 +153,8 @@ redis.call('XADD', KEYS[3], 'MAXLEN', '~', '64', '*', 'v', v)
 return 'run'
 )lua";
 
-// PROGRESS KEYS record events   ARGV stage iteration energy fraction attempt
+// PROGRESS KEYS record events   ARGV stage iteration energy fraction attempt charts_done
+//          charts_queued faces_done faces_total
 // -> {status, cancel}: the cancel field ("" = none) for the worker to act on; "stale" when the
 // job is another attempt's now.
 const char* kProgress = R"lua(
@@ -160,7 +162,8 @@ local st = redis.call('HGET', KEYS[1], 'status')
 if st ~= 'running' then return {st or 'gone', ''} end
 if redis.call('HGET', KEYS[1], 'attempts') ~= ARGV[5] then return {'stale', ''} end
 redis.call('HSET', KEYS[1], 'stage', ARGV[1], 'iteration', ARGV[2], 'energy', ARGV[3],
-  'fraction', ARGV[4])
+  'fraction', ARGV[4], 'charts_done', ARGV[6], 'charts_queued', ARGV[7], 'faces_done', ARGV[8],
+  'faces_total', ARGV[9])
 local v = redis.call('HINCRBY', KEYS[1], 'version', 1)
 redis.call('XADD', KEYS[2], 'MAXLEN', '~', '64', '*', 'v', v)
 return {'running', redis.call('HGET', KEYS[1], 'cancel') or ''}
@@ -303,6 +306,10 @@ std::shared_ptr<Job> snapshot(const std::string& id, const RedisReply& hash) {
     s.iteration = static_cast<int>(hash.field("iteration") ? hash.field("iteration")->as_int() : 0);
     s.energy = std::strtod(field_text(hash, "energy").c_str(), nullptr);
     s.fraction = std::strtod(field_text(hash, "fraction").c_str(), nullptr);
+    s.charts_done = std::atoi(field_text(hash, "charts_done").c_str());
+    s.charts_queued = std::atoi(field_text(hash, "charts_queued").c_str());
+    s.faces_done = std::atoll(field_text(hash, "faces_done").c_str());
+    s.faces_total = std::atoll(field_text(hash, "faces_total").c_str());
     s.attempts = static_cast<int>(hash.field("attempts") ? hash.field("attempts")->as_int() : 0);
     s.created = from_ms(hash.field("created_ms") ? hash.field("created_ms")->as_int() : 0);
     if (const RedisReply* r = hash.field("started_ms")) s.started = from_ms(r->as_int());
@@ -1077,7 +1084,9 @@ void RedisJobService::keeper_loop() {
         if (s.status == JobStatus::kRunning && s.version != r->pushed) {
           commands.push_back(eval(kProgress, {job_key(id), job_key(id, "events")},
                                   {s.stage, std::to_string(s.iteration), num(s.energy),
-                                   num(s.fraction), std::to_string(s.attempts)}));
+                                   num(s.fraction), std::to_string(s.attempts), std::to_string(s.charts_done),
+                                   std::to_string(s.charts_queued), std::to_string(s.faces_done),
+                                   std::to_string(s.faces_total)}));
           r->pushed = s.version;
         } else {
           commands.push_back({"PING"});

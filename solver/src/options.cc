@@ -27,6 +27,17 @@ const char* StageName(Stage stage) {
   return "unknown";
 }
 
+double progress_fraction(const Progress& p) {
+  if (p.faces_total <= 0) return -1;
+  return std::clamp(static_cast<double>(p.faces_done) / static_cast<double>(p.faces_total), 0.0, 1.0);
+}
+
+double estimate_seconds_left(double fraction, double elapsed_s) {
+  if (!(fraction >= kMinFractionForEstimate) || !(elapsed_s >= 0)) return -1;
+  if (fraction >= 1) return 0;
+  return elapsed_s * (1 - fraction) / fraction;
+}
+
 bool ProgressTicker::begin() { return cancelled_ ? false : report(true); }
 
 bool ProgressTicker::report(bool now) {

@@ -810,5 +810,64 @@ TEST(AtlasTasks, SameAtlasWhateverOrderOrThreads) {
   EXPECT_EQ(b.status().code(), StatusCode::kSolverFailed) << b.status().ToString();
 }
 
+// The job's progress counts (Progress::charts_done .. faces_total, what the CLI's progress line
+// and the service's job progress show): on an atlas, serially and on two threads, the fraction
+// of faces laid out never decreases, reaches 1, and the charts done never pass those queued.
+TEST(AtlasProgress, FractionOfFacesIsMonotoneAndReachesOne) {
+  StatusOr<io::MeshFile> f = read_corpus("closed/double-torus.obj");
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  std::vector<TaskRunner> runners = {TaskRunner{}};
+  if (platform::configure_blas().thread_safe) {
+    runners.push_back([](const std::vector<std::function<void()>>& tasks) {
+      std::atomic<std::size_t> next{0};
+      auto work = [&] {
+        for (std::size_t i = next++; i < tasks.size(); i = next++) tasks[i]();
+      };
+      std::thread helper(work);
+      work();
+      helper.join();
+    });
+  }
+  for (std::size_t k = 0; k < runners.size(); ++k) {
+    SCOPED_TRACE("runner " + std::to_string(k));
+    double last = -1;
+    int counted = 0, decreases = 0, overtaken = 0;
+    long long faces_total = 0;
+    AtlasOptions options;
+    options.run_tasks = runners[k];
+    StatusOr<Atlas> a = parameterize_atlas(f->mesh, default_options(), options, [&](const Progress& p) {
+      const double fraction = progress_fraction(p);
+      if (fraction < 0) return true;  // no counts: the stages before and after the charts
+      ++counted;
+      if (fraction < last) ++decreases;
+      if (p.charts_done > p.charts_queued) ++overtaken;
+      last = fraction;
+      faces_total = p.faces_total;
+      return true;
+    });
+    ASSERT_TRUE(a.ok()) << a.status().ToString();
+    EXPECT_GT(counted, 2);
+    EXPECT_EQ(decreases, 0);
+    EXPECT_EQ(overtaken, 0);
+    EXPECT_EQ(last, 1.0);
+    EXPECT_EQ(faces_total, static_cast<long long>(f->mesh.num_faces()));
+  }
+}
+
+// The arithmetic behind the estimate of the time left.
+TEST(AtlasProgress, FractionAndEstimate) {
+  Progress p;
+  EXPECT_EQ(progress_fraction(p), -1);  // no counts
+  p.faces_total = 200;
+  p.faces_done = 50;
+  EXPECT_DOUBLE_EQ(progress_fraction(p), 0.25);
+  p.faces_done = 300;  // never above 1
+  EXPECT_DOUBLE_EQ(progress_fraction(p), 1.0);
+  EXPECT_DOUBLE_EQ(estimate_seconds_left(0.25, 10), 30);  // 10 s for a quarter: 30 s to go
+  EXPECT_DOUBLE_EQ(estimate_seconds_left(1, 10), 0);
+  EXPECT_EQ(estimate_seconds_left(kMinFractionForEstimate / 2, 10), -1);  // too early to say
+  EXPECT_EQ(estimate_seconds_left(-1, 10), -1);                           // unknown fraction
+}
+
 }  // namespace
 }  // namespace unfold

@@ -175,6 +175,10 @@ check "stats: termination" "true" "$(jq 'has("termination") and has("qc_mean")' 
 validate "stats" stats
 request GET "$BASE/v1/jobs/$ID/events"
 check "events: final job event" "true" "$(grep '^data: ' "$WORK/body" | tail -1 | cut -c7- | jq '.status == "succeeded"')"
+# Every event carries the job's progress: a fraction in [0, 1], the estimate of the time left
+# (null once finished) and the atlas counts; the final one at fraction 1.
+check "events: progress fraction and eta_s" "true" "$(grep '^data: ' "$WORK/body" | cut -c7- | jq -s 'length > 0 and all(.[]; (.progress.fraction | type == "number" and . >= 0 and . <= 1) and (.progress | has("eta_s") and has("faces_done") and has("faces_total") and has("charts_done") and has("charts_queued")))')"
+check "events: final fraction 1" "1" "$(grep '^data: ' "$WORK/body" | tail -1 | cut -c7- | jq '.progress.fraction')"
 
 # Raw body with a Content-Type and options in the query; OFF input gives an OBJ result.
 request POST "$BASE/v1/jobs?options=%7B%22preset%22%3A%22lscm%22%7D" \

@@ -133,7 +133,19 @@ struct Progress {
   Stage stage = Stage::kValidating;
   int iteration = 0;
   double energy = 0;
+  // The whole job, filled by an atlas while it lays out charts (0 elsewhere): charts laid out
+  // of the charts queued so far (the waves' real solves, splits and merges included), and the
+  // mesh faces that have a layout of all of them (what progress_fraction reads).
+  int charts_done = 0, charts_queued = 0;
+  long long faces_done = 0, faces_total = 0;
 };
+// The fraction of the job done, faces_done / faces_total in [0, 1]; -1 when the report does not
+// say (no face counts: a single disc, the stages before and after the charts).
+double progress_fraction(const Progress& p);
+// Seconds left at the pace so far, elapsed_s * (1 - fraction) / fraction; -1 (no estimate yet)
+// below kMinFractionForEstimate or for an unknown fraction.
+constexpr double kMinFractionForEstimate = 0.01;
+double estimate_seconds_left(double fraction, double elapsed_s);
 // Called at every stage change and minimiser iteration, and every ~50 ms inside the long loops
 // of the other stages (ProgressTicker); return false to cancel.
 using ProgressCallback = std::function<bool(const Progress&)>;

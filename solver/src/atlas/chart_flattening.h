@@ -32,14 +32,17 @@ class ChartFlattening {
   };
 
   // screen_options: the lscm preset; total: the charts so far (the merge forest's roots).
-  ChartFlattening(const RepairedMesh& r, ChartGrower& grower, bool digital, const ParameterizeOptions& chart_options,
+  ChartFlattening(const RepairedMesh& r, ChartGrower& grower, bool digital,
+                  const ParameterizeOptions& chart_options,
                   const ParameterizeOptions& screen_options, const AtlasOptions& atlas_options,
                   const ProgressCallback& progress, int total);
 
   // Whether charts are screened (not on digital surfaces: the lscm preset takes the dual
   // structure, which sees the staircase).
   bool screen() const { return screen_; }
-  const ParameterizeOptions& options_for(bool screening) const { return screening ? screen_options_ : chart_options_; }
+  const ParameterizeOptions& options_for(bool screening) const {
+    return screening ? screen_options_ : chart_options_;
+  }
   // Lays out charts one at a time (the second round's merges).
   Flattener& serial_flattener() { return *serial_flattener_; }
 
@@ -59,6 +62,10 @@ class ChartFlattening {
  private:
   bool chart_tick();
   void run_tasks(const std::vector<std::function<void()>>& tasks);
+  // The job's counts (Progress::charts_done ..) added to a report; under progress_mutex_.
+  Progress with_counts(Progress p) const;
+  // A chart's final layout: counted, and its faces marked laid out; under progress_mutex_.
+  void count_done(const std::vector<int>& faces);
 
   const RepairedMesh& r_;
   ChartGrower& grower_;
@@ -72,6 +79,12 @@ class ChartFlattening {
   // One flattener (its scratch arrays span the mesh) per chart laid out at a time; progress
   // reports from charts laid out side by side reach the caller one at a time.
   std::mutex progress_mutex_;
+  // The job's counts for the reports (under progress_mutex_): charts laid out, charts of the
+  // current wave and the queue not laid out yet, faces laid out (each once) of all of them.
+  int charts_done_ = 0, charts_outstanding_ = 0;
+  long long faces_done_ = 0;
+  std::vector<char> face_laid_out_;
+  ProgressCallback counted_progress_;  // the caller's, with the counts (progress_mutex_ held)
   ProgressCallback serial_progress_;
   FlattenerPool flatteners_;  // the charts laid out as tasks
   // Single faces and planar charts are laid out without a solve (and without a report): the
