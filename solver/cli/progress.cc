@@ -42,10 +42,13 @@ std::string format_progress_line(const Progress& p, const Progress& last, double
   const Progress& counts = p.faces_total > 0 ? p : last;
   if (counts.faces_total > 0) {
     const double f = progress_fraction(counts);
-    std::snprintf(line, sizeof line, "unfold: %s  charts %d/%d  faces %.1f%%  elapsed %s  left %s",
+    // Once every face has its layout (packing, the atlas's metrics) the pace of the charts says
+    // nothing of the time left: no estimate then.
+    const std::string left =
+        f < 1 ? "  left " + format_duration(estimate_seconds_left(f, elapsed_s)) : "";
+    std::snprintf(line, sizeof line, "unfold: %s  charts %d/%d  faces %.1f%%  elapsed %s%s",
                   StageName(p.stage), counts.charts_done, counts.charts_queued, 100 * f,
-                  format_duration(elapsed_s).c_str(),
-                  format_duration(estimate_seconds_left(f, elapsed_s)).c_str());
+                  format_duration(elapsed_s).c_str(), left.c_str());
   } else if (p.stage == Stage::kSolving) {
     std::snprintf(line, sizeof line, "unfold: %s  iteration %d  energy %.9g", StageName(p.stage),
                   p.iteration, p.energy);

@@ -814,7 +814,7 @@ TEST(AtlasTasks, SameAtlasWhateverOrderOrThreads) {
 // and the service's job progress show): on an atlas, serially and on two threads, the fraction
 // of faces laid out never decreases, reaches 1, and the charts done never pass those queued.
 TEST(AtlasProgress, FractionOfFacesIsMonotoneAndReachesOne) {
-  StatusOr<io::MeshFile> f = read_corpus("closed/double-torus.obj");
+  StatusOr<io::MeshFile> f = read_corpus("closed/bob_small.ply");
   ASSERT_TRUE(f.ok()) << f.status().ToString();
   std::vector<TaskRunner> runners = {TaskRunner{}};
   if (platform::configure_blas().thread_safe) {

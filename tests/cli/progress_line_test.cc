@@ -24,6 +24,12 @@ TEST(ProgressLine, AtlasLineHasStageChartsFractionElapsedAndLeft) {
   stage_only.stage = Stage::kStructure;
   EXPECT_EQ(format_progress_line(stage_only, p, 12),
             "unfold: structure  charts 120/383  faces 25.0%  elapsed 0:12  left 0:36");
+  // All faces laid out (packing after the charts): no estimate.
+  p.stage = Stage::kPacking;
+  p.faces_done = 1000;
+  EXPECT_EQ(format_progress_line(p, Progress{}, 20),
+            "unfold: packing  charts 120/383  faces 100.0%  elapsed 0:20");
+  p.stage = Stage::kSolving;
   // Below 1% no estimate yet.
   p.faces_done = 5;
   EXPECT_EQ(format_progress_line(p, Progress{}, 3),

@@ -289,8 +289,9 @@ bool integrate_dual_points(const DiscMesh& mesh, const ConformalStructure& cs,
   auto reset_reached = [&] {
     for (int u = 0; u < nd; ++u) reached[u] = known[nv + u] ? 1 : 2;
   };
-  // An exact integration closes to rounding: about 1e-13 of the largest target on the 1M disc
-  // (BFS depth about 700); a residual of a pinned vertex's star is of the order of the targets.
+  // An exact integration closes to rounding: a largest residual of 7e-15 against targets up to
+  // 3e-3 on the 1M disc of bench/large_meshes.sh (UNFOLD_TRACE), 2e-12 of them; the residual a
+  // pinned vertex's star leaves is of the order of the targets (9e-7 there).
   const double tolerance = 1e-9 * target_max;
   reset_reached();
   integrate(target);

@@ -28,8 +28,9 @@ bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen:
 // circumcenters these are the cotan harmonic map and exactly LSCM.
 bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem);
 
-// Solves that system for the primal vertices, then the dual points by least squares on H
-// with the primal vertices fixed; returns every unknown, or an error when singular.
+// Solves that system for the primal vertices, then the dual points by least squares on H with
+// the primal vertices fixed (integrated along the dual graph, with a potential's gradient where
+// the pins leave a residual: telescoped.cc); returns every unknown, or an error when singular.
 StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
                                                           const LeastSquaresProblem& problem);
 
