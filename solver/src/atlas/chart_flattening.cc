@@ -151,10 +151,7 @@ Status ChartFlattening::flatten_all(std::deque<Todo> todo, const internal::Chart
     std::vector<std::optional<StatusOr<ChartLayout>>> layouts(wave.size());
     // Charts whose layout a task already counted as final (the same verdict as below).
     std::vector<char> counted(wave.size(), 0);
-    {
-      std::lock_guard<std::mutex> lock(progress_mutex_);
-      charts_outstanding_ = static_cast<int>(wave.size());
-    }
+
     // Largest charts first, so that side by side no large chart starts last.
     std::vector<std::size_t> order;
     for (std::size_t i = 0; i < wave.size(); ++i)
@@ -163,6 +160,11 @@ Status ChartFlattening::flatten_all(std::deque<Todo> todo, const internal::Chart
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
       return wave[a].chart.faces.size() > wave[b].chart.faces.size();
     });
+    {
+      // The charts this wave lays out (a known layout was counted when it was laid out).
+      std::lock_guard<std::mutex> lock(progress_mutex_);
+      charts_outstanding_ = static_cast<int>(order.size());
+    }
     std::vector<std::function<void()>> tasks;
     for (std::size_t i : order) {
       const bool screening = screens(wave[i]);
@@ -194,11 +196,7 @@ Status ChartFlattening::flatten_all(std::deque<Todo> todo, const internal::Chart
         auto it = known != nullptr ? known->find(item.node) : decltype(known->end()){};
         if (known == nullptr || it == known->end())
           return SolverFailed("AtlasOptions::run_tasks returned before running every task");
-        {
-          std::lock_guard<std::mutex> lock(progress_mutex_);
-          count_done(item.chart.faces);
-        }
-        done->push_back(std::move(it->second));
+        done->push_back(std::move(it->second));  // counted when it was laid out
         known->erase(it);
         continue;
       }
