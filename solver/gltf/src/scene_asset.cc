@@ -245,7 +245,10 @@ class Builder {
       auto [it, fresh] = min_sets.emplace(m.material, m.uv_sets.size());
       if (!fresh) it->second = std::min(it->second, m.uv_sets.size());
     }
-    for (const auto& [src, sets] : min_sets) {
+    for (const auto& entry : min_sets) {
+      // Named copies, not a structured binding: the lambda below captures them (C++17).
+      const auto src = entry.first;
+      const auto sets = entry.second;
       const scene::Material& mat = in_.materials[static_cast<std::size_t>(src)];
       tinygltf::Material out;
       out.name = mat.name;
