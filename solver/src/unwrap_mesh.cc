@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <utility>
 
 namespace unfold {
@@ -10,6 +11,17 @@ namespace {
 bool all_finite(const std::vector<Vec2d>& uv) {
   return std::all_of(uv.begin(), uv.end(),
                      [](const Vec2d& p) { return std::isfinite(p[0]) && std::isfinite(p[1]); });
+}
+
+// A chart whose 95th percentile of sigma1 / sigma2 passes this has collapsed: its thinnest
+// triangles round to zero or flip once stored as 32-bit floats (a disc the flip barrier held in
+// a degenerate layout). The corpus discs stay below 15 (camel_b's safeguarded layout: 12).
+constexpr double kCollapsedStretch = 1000;
+
+// Only where the caller asked for an injective free-boundary layout of the whole surface: with
+// prevent_flips off the folds are accepted, pins and the circle boundaries pin the one chart.
+bool folds_fall_back_to_atlas(const ParameterizeOptions& options) {
+  return options.solver.prevent_flips && options.pins.empty() && options.boundary == BoundaryMode::kFree;
 }
 
 }  // namespace
@@ -22,6 +34,31 @@ StatusOr<MeshUnwrap> unwrap_mesh(const PolygonMesh& mesh, const ParameterizeOpti
   if (result.ok()) {
     if (result->uv.size() != mesh.num_vertices() || !all_finite(result->uv)) {
       return SolverFailed("the solver returned invalid texture coordinates");
+    }
+    const int defects = result->metrics.flipped_faces + result->metrics.overlapping_faces;
+    const bool collapsed = result->metrics.qc_p95 > kCollapsedStretch;
+    if ((defects > 0 || collapsed) && folds_fall_back_to_atlas(options)) {
+      // The injectivity safeguard could not keep this disc's one chart unfolded: the atlas cuts
+      // it into charts that do not fold (each checked, split where it folds), if it does better.
+      StatusOr<Atlas> atlas = parameterize_atlas(mesh, options, atlas_options, progress);
+      if (!atlas.ok() && atlas.status().code() == StatusCode::kCancelled) return atlas.status();
+      const int atlas_defects =
+          atlas.ok() ? atlas->metrics.flipped_faces + atlas->metrics.overlapping_faces : 0;
+      if (atlas.ok() && all_finite(atlas->uv) &&
+          (atlas_defects < defects || (collapsed && atlas_defects == 0 &&
+                                       atlas->metrics.qc_p95 <= kCollapsedStretch))) {
+        atlas->summary.notes.insert(
+            atlas->summary.notes.begin(),
+            collapsed ? "the disc's single chart collapsed (5% of its triangles stretched more than " +
+                            std::to_string(static_cast<int>(kCollapsedStretch)) +
+                            ":1): laid out as an atlas instead"
+                      : "the disc's single chart folded (" +
+                            std::to_string(result->metrics.flipped_faces) + " flipped, " +
+                            std::to_string(result->metrics.overlapping_faces) +
+                            " overlapping faces): laid out as an atlas instead");
+        out.atlas = std::move(atlas).value();
+        return out;
+      }
     }
     out.disc = std::move(result).value();
     return out;

@@ -19,6 +19,7 @@
 #include "unfold/json/options_json.h"
 #include "unfold/layout_defects.h"
 #include "unfold/metrics.h"
+#include "unfold/unwrap_mesh.h"
 
 namespace unfold::gltf {
 namespace {
@@ -131,17 +132,13 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
       out->faces[k].push_back(f);
     }
   }
-  StatusOr<Parameterization> result =
-      parameterize(out->mesh, options.parameterize, options.progress);
-  if (!result.ok() && (result.status().code() == StatusCode::kNotADisc ||
-                       result.status().code() == StatusCode::kInvalidMesh)) {
-    // Not a disc: an atlas of disc charts; seams split the output vertices below.
-    StatusOr<Atlas> atlas =
-        parameterize_atlas(out->mesh, options.parameterize, options.atlas, options.progress);
-    if (!atlas.ok()) {
-      return atlas.status().code() == StatusCode::kCancelled ? atlas.status() : result.status();
-    }
-    out->atlas = std::move(atlas).value();
+  // A disc keeps its one chart; a mesh that is not one (or a disc whose chart folds) becomes an
+  // atlas of disc charts, as for OBJ input (unwrap_mesh.h); seams split the output vertices below.
+  StatusOr<MeshUnwrap> unwrapped =
+      unwrap_mesh(out->mesh, options.parameterize, options.atlas, options.progress);
+  if (!unwrapped.ok()) return unwrapped.status();
+  if (unwrapped->atlas) {
+    out->atlas = std::move(*unwrapped->atlas);
     const Atlas& a = *out->atlas;
     out->result.summary = a.summary;
     out->result.metrics = a.metrics;
@@ -166,8 +163,7 @@ Status solve_surface(const std::vector<const TrianglePrim*>& members,
     }
     return Status::Ok();
   }
-  if (!result.ok()) return result.status();
-  out->result = std::move(result).value();
+  out->result = std::move(*unwrapped->disc);
   const auto& uv = out->result.uv;
   if (uv.size() != out->mesh.num_vertices()) {
     return SolverFailed("the solver returned the wrong number of texture coordinates");

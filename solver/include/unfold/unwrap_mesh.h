@@ -1,7 +1,10 @@
 // One polygon mesh, disc or not, to UVs: the path the CLI (OBJ / OFF / PLY input) and the server
 // share. A disc keeps the disc path (parameterize(): one UV per vertex); a mesh that is not one
 // (kNotADisc, or kInvalidMesh for input the atlas's repair may fix) becomes an atlas of disc
-// charts (parameterize_atlas(): wedge UVs, one per chart corner).
+// charts (parameterize_atlas(): wedge UVs, one per chart corner). A disc whose layout still
+// folds (flipped or overlapping faces) or collapses (5% of its triangles stretched more than
+// 1000:1) although the options ask for an injective free-boundary layout (prevent_flips, no
+// pins) becomes the atlas too, when the atlas does better; its summary's first note says so. The glTF unwrapper takes the same path for each mesh.
 // No HTTP, JSON or threads in here.
 #pragma once
 
