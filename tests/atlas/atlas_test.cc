@@ -488,6 +488,49 @@ TEST(AtlasIo, AtlasWriterWritesTheRepairedOrientation) {
   EXPECT_FALSE(io::encode_mesh_atlas(f, *a, io::MeshFormat::kOff).ok());
 }
 
+// A deep cup (a tube closed at one end: a disc, like a leg): its conformal map shrinks the
+// closed end exponentially, e^-(2 pi depth / circumference), far below what 32-bit texture
+// coordinates resolve, so the one chart collapses there; unwrap_mesh lays it out as an atlas
+// instead (when the options ask for an injective layout), without flips or overlaps.
+PolygonMesh deep_cup(int around, int rings, double depth) {
+  PolygonMesh m;
+  m.positions.push_back({0, 0, -depth});  // the bottom's centre
+  for (int r = 0; r <= rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const double a = 2 * M_PI * k / around;
+      m.positions.push_back({std::cos(a), std::sin(a), -depth + depth * r / rings});
+    }
+  auto v = [around](int r, int k) { return 1 + r * around + (k % around); };
+  for (int k = 0; k < around; ++k) m.add_face({0, v(0, k + 1), v(0, k)});
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      m.add_face({v(r, k), v(r, k + 1), v(r + 1, k + 1)});
+      m.add_face({v(r, k), v(r + 1, k + 1), v(r + 1, k)});
+    }
+  return m;
+}
+
+TEST(UnwrapMesh, ADiscWhoseOneChartCollapsesBecomesAnAtlas) {
+  const PolygonMesh cup = deep_cup(12, 30, 20.0);
+  // The disc path itself: a valid layout in doubles, its bottom below 32-bit resolution.
+  StatusOr<Parameterization> disc = parameterize(cup, default_options());
+  ASSERT_TRUE(disc.ok()) << disc.status().ToString();
+  StatusOr<MeshUnwrap> u = unwrap_mesh(cup, default_options(), AtlasOptions{});
+  ASSERT_TRUE(u.ok()) << u.status().ToString();
+  ASSERT_TRUE(u->atlas.has_value()) << "the collapsed disc kept its one chart";
+  EXPECT_GT(u->atlas->charts, 1);
+  EXPECT_EQ(u->atlas->metrics.flipped_faces, 0);
+  EXPECT_EQ(u->atlas->metrics.overlapping_faces, 0);
+  ASSERT_FALSE(u->atlas->summary.notes.empty());
+  EXPECT_NE(u->atlas->summary.notes.front().find("collapsed"), std::string::npos) << u->atlas->summary.notes.front();
+  // Folds accepted (prevent_flips off): the one chart stays, as asked.
+  ParameterizeOptions accept = default_options();
+  accept.solver.prevent_flips = false;
+  StatusOr<MeshUnwrap> kept = unwrap_mesh(cup, accept, AtlasOptions{});
+  ASSERT_TRUE(kept.ok()) << kept.status().ToString();
+  EXPECT_TRUE(kept->disc.has_value());
+}
+
 TEST(UnwrapMesh, DiscsKeepTheDiscPathOtherMeshesGetTheAtlas) {
   StatusOr<io::MeshFile> disc = read_corpus("disk/cat_head.obj");
   ASSERT_TRUE(disc.ok());

@@ -76,13 +76,6 @@ std::size_t decoded_triangles(const fs::path& file) {
   return scene.ok() ? scene->num_triangles() : 0;
 }
 
-// A file whose layout has flipped and overlapping triangles from the unwrapper itself, not from
-// the conversion: assimp's own glTF export of it (`assimp export F out.glb -fglb2`) through
-// unfold's native glTF path gives the same counts (42 flipped, 166 overlapping both ways).
-// Listed so that every other file must stay at zero; docs/formats.md lists the larger files
-// (not run here) that have such defects.
-const std::set<std::string> kKnownLayoutDefects = {"Collada/Cinema4D.dae"};
-
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream ss;
@@ -170,10 +163,10 @@ TEST_P(AssimpModels, ConvertOrRefuseClearly) {
     EXPECT_EQ(stats["asset"]["parameterized_primitives"], stats["asset"]["primitives"]) << rel;
     ASSERT_TRUE(stats.contains("converted")) << rel;
     EXPECT_TRUE(stats["converted"]["dropped"].is_object()) << rel;
-    if (!kKnownLayoutDefects.count(rel)) {
-      EXPECT_EQ(stats.value("flipped_faces", -1), 0) << rel;
-      EXPECT_EQ(stats.value("overlapping_faces", -1), 0) << rel;
-    }
+    // Every converted file without flips or overlaps (Collada/Cinema4D.dae, whose one-chart
+    // disc layouts collapsed, becomes an atlas: unwrap_mesh.h).
+    EXPECT_EQ(stats.value("flipped_faces", -1), 0) << rel;
+    EXPECT_EQ(stats.value("overlapping_faces", -1), 0) << rel;
     written.push_back(glb.string());
     name_of[glb.string()] = rel;
   }

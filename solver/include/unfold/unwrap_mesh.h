@@ -3,7 +3,7 @@
 // (kNotADisc, or kInvalidMesh for input the atlas's repair may fix) becomes an atlas of disc
 // charts (parameterize_atlas(): wedge UVs, one per chart corner). A disc whose layout still
 // folds (flipped or overlapping faces) or collapses (5% of its triangles stretched more than
-// 1000:1) although the options ask for an injective free-boundary layout (prevent_flips, no
+// 1000:1, or 1% of them too small for 32-bit texture coordinates) although the options ask for an injective free-boundary layout (prevent_flips, no
 // pins) becomes the atlas too, when the atlas does better; its summary's first note says so. The glTF unwrapper takes the same path for each mesh.
 // No HTTP, JSON or threads in here.
 #pragma once
