@@ -178,8 +178,10 @@ Status encode_voxels(const voxel::VoxelModel& model, const voxel::VoxelUnwrap& u
 
 }  // namespace
 
+// The format tables are never destroyed (built once on first use, then leaked): a worker that
+// still encodes a result while the process exits must not read a destroyed table.
 const std::vector<FormatInfo>& known_formats() {
-  static const std::vector<FormatInfo> formats = {
+  static const std::vector<FormatInfo>& formats = *new std::vector<FormatInfo>{
       {"obj", {".obj"}, {"model/obj", "application/x-tgif", "text/x-obj"}, true, true},
       {"ply",
        {".ply"},
@@ -198,13 +200,13 @@ const std::vector<FormatInfo>& known_formats() {
       {"vox", {".vox"}, {"model/vnd.magicavoxel", "model/x-vox"}, true, false},
       {"vol", {".vol"}, {"model/x-vol"}, true, false},
   };
-  static const std::vector<FormatInfo> all = [] {
+  static const std::vector<FormatInfo>& all = *new std::vector<FormatInfo>([] {
     std::vector<FormatInfo> out = formats;
     for (const scene::AssimpFormat& f : scene::assimp_formats()) {
       out.push_back({f.name, {f.extension}, f.media_types, true, false});
     }
     return out;
-  }();
+  }());
   return all;
 }
 
@@ -441,15 +443,15 @@ Status parse_solve_options(const nlohmann::json& doc_in, SolveOptions* out) {
 }
 
 const std::vector<std::string>& result_formats(const std::string& input_format) {
-  static const std::vector<std::string> none;
-  static const std::vector<std::string> voxel = {"glb", "obj", "ply"};
-  static const std::vector<std::string> mesh = [] {
+  static const std::vector<std::string>& none = *new std::vector<std::string>();
+  static const std::vector<std::string>& voxel = *new std::vector<std::string>{"glb", "obj", "ply"};
+  static const std::vector<std::string>& mesh = *new std::vector<std::string>([] {
     std::vector<std::string> names;
     for (const auto& k : known_formats()) {
       if (k.output) names.push_back(k.name);
     }
     return names;
-  }();
+  }());
   if (input_format == "vox" || input_format == "vol") return voxel;
   return by_name(input_format) != nullptr ? mesh : none;
 }

@@ -9,6 +9,7 @@
 // line (the seeds in tests/server/fuzz_seeds, in every build, sanitizers included).
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -16,6 +17,7 @@
 #include "job_store.h"
 #include "jobs.h"
 #include "log.h"
+#include "mesh_codec.h"
 #include "service_metrics.h"
 
 namespace {
@@ -41,7 +43,7 @@ struct Service {
 };
 
 // One server for the whole run, as in production. libFuzzer ends the process from inside its
-// loop, so there it is never destroyed; the replayer stops it (workers joined) before main
+// loop: an atexit handler stops it there; the replayer stops it (workers joined) before main
 // returns, so that no worker still runs while the statics it uses are destroyed.
 Service*& service_instance() {
   static Service* service = nullptr;
@@ -52,7 +54,20 @@ Service*& service_instance() {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   Service*& service = service_instance();
-  if (service == nullptr) service = new Service();
+  if (service == nullptr) {
+    service = new Service();
+#ifdef UNFOLD_LIBFUZZER
+    // libFuzzer ends the process with exit() from inside its loop: stop the worker (joined)
+    // before the statics a running job uses are destroyed. The tables it reads are built first,
+    // so that they are destroyed after this handler runs (and they are never destroyed anyway).
+    (void)unfold::service::known_formats();
+    (void)unfold::service::result_formats("obj");
+    std::atexit([] {
+      delete service_instance();
+      service_instance() = nullptr;
+    });
+#endif
+  }
   const std::string request(reinterpret_cast<const char*>(data), size);
   const std::string response = service->api->serve_bytes(request);
   // Every answer is an HTTP response; never a 5xx other than 503 (queue) / 504 (job timeout).

@@ -9,7 +9,8 @@ namespace unfold::scene {
 const std::vector<AssimpFormat>& assimp_formats() {
   // From `assimp listext` of Debian's assimp-utils 5.2.5, less obj / off / ply / stl / gltf / glb
   // (native readers) and xml.
-  static const std::vector<AssimpFormat> formats = [] {
+  // Never destroyed (leaked on purpose): a job still running while the process exits reads it.
+  static const std::vector<AssimpFormat>& formats = *new std::vector<AssimpFormat>([] {
     const char* const extensions[] = {
         "3d",     "3ds", "3mf",   "ac",  "ac3d",    "acc",       "amf",     "ase",     "ask",
         "assbin", "b3d", "blend", "bsp", "bvh",     "cob",       "csm",     "dae",     "dxf",
@@ -37,7 +38,7 @@ const std::vector<AssimpFormat>& assimp_formats() {
     add_type("dxf", {"image/vnd.dxf"});
     add_type("x", {"model/x-directx"});
     return out;
-  }();
+  }());
   return formats;
 }
 
