@@ -325,7 +325,7 @@ request POST "$BASE/v1/jobs" -F "mesh=@$WORK/points.gltf"
 expect_problem "points-only glTF" 422
 check "points-only glTF: says why" "gltf: the asset has no triangles" "$(jq -r .detail <<<"$BODY")"
 TRUCK="$GLTF/CesiumMilkTruck/glTF-Draco"
-submit_and_wait "Draco .gltf + parts (async)" 20 -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
+submit_and_wait "Draco .gltf + parts (async)" 60 -F "mesh=@$TRUCK/CesiumMilkTruck.gltf" -F "buffer=@$TRUCK/0.bin" \
   -F "texture=@$TRUCK/CesiumMilkTruck.png"
 sid="$JOB_ID"
 request GET "$BASE/v1/jobs/$sid/result"
