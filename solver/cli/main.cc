@@ -25,6 +25,7 @@
 #include "report.h"
 #include "unfold/gltf/gltf_asset.h"
 #include "unfold/platform/allocator.h"
+#include "unfold/platform/blas_threads.h"
 #include "unfold/scene/assimp_formats.h"
 #include "unfold/voxel/voxel_io.h"
 
@@ -46,6 +47,8 @@ std::unique_ptr<InputKind> input_kind(const Args& args) {
 int run(int argc, char** argv) {
   // One factorisation after another (and chart after chart) reuse freed memory (allocator.h).
   platform::configure_allocator();
+  // One BLAS thread and no OpenMP team, also for a disc (the atlas's task runner does it too).
+  platform::configure_blas();
   Args args;
   if (const int code = parse_args(argc, argv, &args); code >= 0) return code;
   return run_input(*input_kind(args), args);

@@ -7,6 +7,7 @@ int openblas_get_parallel(void) __attribute__((weak));
 void openblas_set_num_threads(int) __attribute__((weak));
 char* openblas_get_config(void) __attribute__((weak));
 void omp_set_num_threads(int) __attribute__((weak));
+void omp_set_max_active_levels(int) __attribute__((weak));
 }
 
 namespace unfold::platform {
@@ -15,7 +16,21 @@ nlohmann::json BlasInfo::ToJson() const {
   return {{"blas", name}, {"thread_safe", thread_safe}, {"config", config}};
 }
 
+// CHOLMOD's supernodal factorisation (Debian's SuiteSparse 5.12) opens its OpenMP regions with
+// num_threads(CHOLMOD_OMP_NUM_THREADS), a constant 4 compiled in, which omp_set_num_threads
+// does not lower: every solve ran a team of 4 threads on this 2-core machine, per solving
+// thread, handing each supernode's assembly to them and back (105k voluntary context switches
+// and 3.4 s of system time in the lscm preset on the 1M disc of bench/large_meshes.sh). No active
+// parallel level at all (max-active-levels 0, process-wide) runs every region on the calling
+// thread, with the same results (the 1M disc's output compared with cmp): 10.2 -> 7.7 s wall,
+// system time 3.4 -> 2.3 s (docs/benchmarks.md, Large meshes).
+void serial_openmp() {
+  if (omp_set_max_active_levels != nullptr) omp_set_max_active_levels(0);
+  if (omp_set_num_threads != nullptr) omp_set_num_threads(1);
+}
+
 BlasInfo configure_blas() {
+  serial_openmp();
   BlasInfo info;
   if (openblas_get_parallel == nullptr) {
     // Not OpenBLAS: reference BLAS and the others keep no shared state between calls.
@@ -42,8 +57,6 @@ BlasInfo configure_blas() {
   return info;
 }
 
-void configure_solver_thread() {
-  if (omp_set_num_threads != nullptr) omp_set_num_threads(1);
-}
+void configure_solver_thread() { serial_openmp(); }
 
 }  // namespace unfold::platform

@@ -21,11 +21,12 @@ struct BlasInfo {
 };
 
 // Detects the loaded BLAS and, for a threaded OpenBLAS, sets one BLAS thread per call (the
-// solver threads run solves side by side). Call once at start, before any solve.
+// solver threads run solves side by side); runs OpenMP regions (CHOLMOD's) on the calling thread.
+// Call once at start, before any solve.
 BlasInfo configure_blas();
 
-// In each solver thread before its first solve: one OpenMP thread (CHOLMOD's OpenMP regions),
-// so N workers use N cores, not N x cores.
+// In each solver thread before its first solve: no OpenMP team (CHOLMOD's OpenMP regions on
+// the calling thread), so N workers use N cores, not N x 4 threads.
 void configure_solver_thread();
 
 }  // namespace unfold::platform
