@@ -41,6 +41,10 @@ struct LayoutDefects {
 LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
                                      std::vector<char>* face_defect = nullptr);
 
+// measure_layout_defects(mesh, uv).inconsistent_winding_faces without the UV passes (islands,
+// flips, overlaps): how the faces are wound, which the UVs only join.
+int count_inconsistent_winding_faces(const PolygonMesh& mesh, const std::vector<Vec2d>& uv);
+
 // The metrics of a layout as stored: compute_metrics, with flipped_faces and overlapping_faces
 // those of measure_layout_defects (what a reader of the file counts). *defects gets the rest.
 Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,

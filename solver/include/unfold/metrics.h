@@ -28,7 +28,11 @@ struct Metrics {
 // coordinate error of the UVs as stored (0 for doubles; 2^-24 for 32-bit floats in [0,1]): two
 // triangles that penetrate each other by no more than a few times that touch (a vertex of one on
 // an edge of the other, across a chart's boundary, rounded either way), they do not overlap.
-Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding = 0);
+// overlaps kSkip leaves overlapping_faces 0, for a caller that counts them on the stored UVs
+// (measure_layout_defects), saving the broad phase (0.5 s on a 1M-face atlas).
+enum class Overlaps { kCount, kSkip };
+Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding = 0,
+                        Overlaps overlaps = Overlaps::kCount);
 
 // Number of faces whose UV triangles overlap the interior of another face's triangle
 // (triangles sharing a vertex are tested for interior overlap only). Grid broad phase.

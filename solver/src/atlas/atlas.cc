@@ -315,11 +315,15 @@ void measure_as_stored(const PolygonMesh& mesh, Atlas* atlas_out) {
   };
   const PolygonMesh as_written = written(true);
   atlas.quantization_fixes = round_to_stored_grid(as_written, &atlas.uv);
-  atlas.metrics = compute_metrics(split_mesh(mesh, atlas), atlas.uv);
+  // Flips and overlaps those of the file, counted once.
+  atlas.metrics = compute_metrics(split_mesh(mesh, atlas), atlas.uv, 0, Overlaps::kSkip);
   const LayoutDefects defects = measure_layout_defects(as_written, atlas.uv);
   atlas.metrics.flipped_faces = defects.flipped_faces;
   atlas.metrics.overlapping_faces = defects.overlapping_faces;
-  atlas.input_inconsistent_winding_faces = measure_layout_defects(written(false), atlas.uv).inconsistent_winding_faces;
+  // The input's winding: the file's, unless the repair reversed faces.
+  const bool reversed = std::any_of(atlas.face_reversed.begin(), atlas.face_reversed.end(), [](char r) { return r != 0; });
+  atlas.input_inconsistent_winding_faces =
+      reversed ? count_inconsistent_winding_faces(written(false), atlas.uv) : defects.inconsistent_winding_faces;
 }
 
 // Seams: edges whose two faces lie in different charts, or cut within one, by 3D length.

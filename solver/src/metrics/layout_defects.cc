@@ -57,10 +57,12 @@ struct Side {
   int lo, hi;
   bool forward;  // a < b
   int tri;
-  bool operator<(const Side& o) const { return std::tie(lo, hi, tri) < std::tie(o.lo, o.hi, o.tri); }
 };
 
-std::vector<Side> sides_of(const std::vector<Tri>& tris, const std::vector<int>& id) {
+// The triangles' sides sorted by (lo, hi, tri): two stable counting sorts, by hi then by lo,
+// of the sides in triangle order (ids are below num_ids; a comparison sort of the 3M sides of a
+// 1M-face atlas took 0.3-0.5 s).
+std::vector<Side> sides_of(const std::vector<Tri>& tris, const std::vector<int>& id, int num_ids) {
   std::vector<Side> sides;
   sides.reserve(3 * tris.size());
   for (std::size_t t = 0; t < tris.size(); ++t)
@@ -68,7 +70,16 @@ std::vector<Side> sides_of(const std::vector<Tri>& tris, const std::vector<int>&
       const int a = id[tris[t].v[k]], b = id[tris[t].v[(k + 1) % 3]];
       sides.push_back({std::min(a, b), std::max(a, b), a < b, static_cast<int>(t)});
     }
-  std::sort(sides.begin(), sides.end());
+  std::vector<Side> sorted(sides.size());
+  std::vector<std::size_t> start(static_cast<std::size_t>(num_ids) + 1);
+  for (int pass = 0; pass < 2; ++pass) {
+    auto key = [pass](const Side& side) { return static_cast<std::size_t>(pass == 0 ? side.hi : side.lo); };
+    std::fill(start.begin(), start.end(), 0);
+    for (const Side& side : sides) ++start[key(side) + 1];
+    for (std::size_t i = 1; i < start.size(); ++i) start[i] += start[i - 1];
+    for (const Side& side : sides) sorted[start[key(side)]++] = side;
+    sides.swap(sorted);
+  }
   return sides;
 }
 
@@ -82,15 +93,20 @@ void for_each_edge(const std::vector<Side>& sides, F f) {
   }
 }
 
-}  // namespace
-
-LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
-                                     std::vector<char>* face_defect) {
-  LayoutDefects out;
-  out.faces = static_cast<int>(mesh.num_faces());
-  const std::size_t nv = std::min(mesh.num_vertices(), uv.size());
+// Pass 1's results: the triangles, their twin ids for the overlap test, the UV islands'
+// union-find and each triangle's winding against its piece's majority.
+struct Winding {
   std::vector<Tri> tris;
-  std::vector<char> flipped(mesh.num_faces(), 0);
+  std::vector<int> twin;
+  std::vector<int> island;
+  std::vector<int> winding;         // +1 / -1
+  std::vector<char> inconsistent;   // per face
+};
+
+Winding wind(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
+  Winding result;
+  const std::size_t nv = std::min(mesh.num_vertices(), uv.size());
+  std::vector<Tri>& tris = result.tris;
   for (std::size_t f = 0; f < mesh.num_faces(); ++f) {
     const int n = mesh.face_size(f);
     const int* idx = mesh.face_begin(f);
@@ -134,7 +150,8 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
   // The same polygon written twice (a quad's copy fans from another corner: other triangles,
   // the same texels): its triangles and the first copy's share one twin id for the overlap test,
   // and its winding is linked to the first copy's as for a triangle.
-  std::vector<int> twin = same;
+  std::vector<int>& twin = result.twin;
+  twin = same;
   std::vector<std::array<int, 3>> copy_links;  // (first copy's triangle, copy's triangle, parity)
   {
     std::vector<int> first_tri(mesh.num_faces(), -1), tri_count(mesh.num_faces(), 0);
@@ -184,26 +201,33 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
     int tri, parity;
     bool uv;
   };
-  std::vector<std::vector<Link>> adjacent(nt);
-  auto link = [&](int a, int b, int parity, bool uv_link) {
-    adjacent[a].push_back({b, parity, uv_link});
-    adjacent[b].push_back({a, parity, uv_link});
+  // The links in the order made, then each triangle's in that order (CSR: one vector per
+  // triangle cost 0.25 s of allocations on a 1M-face atlas).
+  struct LinkMade {
+    int a, b, parity;
+    bool uv;
   };
+  std::vector<LinkMade> links;
+  links.reserve(3 * nt);
+  auto link = [&](int a, int b, int parity, bool uv_link) { links.push_back({a, b, parity, uv_link}); };
   // Triangles of two faces that are copies of one triangle or polygon.
   auto copies = [&](int a, int b) { return twin[a] == twin[b] && tris[a].face != tris[b].face; };
   auto link_sides = [&](const Side& a, const Side& b, bool uv_link) {
     link(a.tri, b.tri, a.forward == b.forward ? 1 : 0, uv_link);
   };
-  std::vector<int> island(nt);
+  std::vector<int>& island = result.island;
+  island.resize(nt);
   std::iota(island.begin(), island.end(), 0);
-  const std::vector<Side> uv_sides = sides_of(tris, uv_id);
+  const int num_uv_ids = uv_id.empty() ? 0 : *std::max_element(uv_id.begin(), uv_id.end()) + 1;
+  const std::vector<Side> uv_sides = sides_of(tris, uv_id, num_uv_ids);
   for_each_edge(uv_sides, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b + 1; k < e; ++k)
       island[find(island, uv_sides[k].tri)] = find(island, uv_sides[b].tri);
     if (e - b == 2 && !copies(uv_sides[b].tri, uv_sides[b + 1].tri))
       link_sides(uv_sides[b], uv_sides[b + 1], true);
   });
-  const std::vector<Side> pos_sides = sides_of(tris, pos_id);
+  const int num_pos_ids = pos_id.empty() ? 0 : *std::max_element(pos_id.begin(), pos_id.end()) + 1;
+  const std::vector<Side> pos_sides = sides_of(tris, pos_id, num_pos_ids);
   for_each_edge(pos_sides, [&](std::size_t b, std::size_t e) {
     if (e - b == 2 && pos_sides[b].tri != pos_sides[b + 1].tri &&
         !copies(pos_sides[b].tri, pos_sides[b + 1].tri))
@@ -230,9 +254,25 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
     }
   }
   for (const auto& [a, b, parity] : copy_links) link(a, b, parity, true);
+  std::vector<std::size_t> adjacent_start(nt + 1, 0);
+  for (const LinkMade& l : links) {
+    ++adjacent_start[l.a + 1];
+    ++adjacent_start[l.b + 1];
+  }
+  for (std::size_t t = 0; t < nt; ++t) adjacent_start[t + 1] += adjacent_start[t];
+  std::vector<Link> adjacent(adjacent_start[nt]);
+  {
+    std::vector<std::size_t> fill(adjacent_start.begin(), adjacent_start.end() - 1);
+    for (const LinkMade& l : links) {
+      adjacent[fill[l.a]++] = {l.b, l.parity, l.uv};
+      adjacent[fill[l.b]++] = {l.a, l.parity, l.uv};
+    }
+  }
+  links = {};
   // A 0-1 breadth-first walk: UV links at the front of the queue, 3D links at the back; a
   // triangle takes the winding of the first entry popped for it.
-  std::vector<int> winding(nt, 0);  // +1 / -1 relative to the piece's first triangle
+  std::vector<int>& winding = result.winding;  // +1 / -1 relative to the piece's first triangle
+  winding.assign(nt, 0);
   std::vector<int> piece(nt, -1);
   std::vector<std::array<int, 2>> piece_count;  // triangles of winding +1, -1
   std::deque<std::pair<int, int>> queue;        // (triangle, winding)
@@ -248,7 +288,8 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
       piece[t] = p;
       winding[t] = w;
       ++piece_count[p][w > 0 ? 0 : 1];
-      for (const Link& l : adjacent[t]) {
+      for (std::size_t k = adjacent_start[t]; k < adjacent_start[t + 1]; ++k) {
+        const Link& l = adjacent[k];
         if (piece[l.tri] >= 0) continue;
         const std::pair<int, int> next{l.tri, l.parity ? -w : w};
         if (l.uv) queue.push_front(next);
@@ -256,12 +297,35 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
       }
     }
   }
-  std::vector<char> inconsistent(mesh.num_faces(), 0);
+  std::vector<char>& inconsistent = result.inconsistent;
+  inconsistent.assign(mesh.num_faces(), 0);
   for (std::size_t t = 0; t < nt; ++t) {
     // Each piece's majority is its winding (a tie keeps the first triangle's).
     if (piece_count[piece[t]][1] > piece_count[piece[t]][0]) winding[t] = -winding[t];
     if (winding[t] < 0) inconsistent[tris[t].face] = 1;
   }
+  return result;
+}
+
+}  // namespace
+
+int count_inconsistent_winding_faces(const PolygonMesh& mesh, const std::vector<Vec2d>& uv) {
+  const Winding w = wind(mesh, uv);
+  return static_cast<int>(std::count(w.inconsistent.begin(), w.inconsistent.end(), 1));
+}
+
+LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<Vec2d>& uv,
+                                     std::vector<char>* face_defect) {
+  LayoutDefects out;
+  out.faces = static_cast<int>(mesh.num_faces());
+  Winding w = wind(mesh, uv);
+  const std::vector<Tri>& tris = w.tris;
+  const std::size_t nt = tris.size();
+  std::vector<int>& island = w.island;
+  const std::vector<int>& winding = w.winding;
+  const std::vector<int>& twin = w.twin;
+  const std::vector<char>& inconsistent = w.inconsistent;
+  std::vector<char> flipped(mesh.num_faces(), 0);
 
   // Pass 2: orientation against the island's majority.
   std::vector<int> sigma(nt);
@@ -306,7 +370,7 @@ LayoutDefects measure_layout_defects(const PolygonMesh& mesh, const std::vector<
 }
 
 Metrics metrics_as_stored(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, LayoutDefects* defects) {
-  Metrics m = compute_metrics(mesh, uv);
+  Metrics m = compute_metrics(mesh, uv, 0, Overlaps::kSkip);
   const LayoutDefects d = measure_layout_defects(mesh, uv);
   m.flipped_faces = d.flipped_faces;
   m.overlapping_faces = d.overlapping_faces;

@@ -113,7 +113,8 @@ int count_overlapping_faces(const PolygonMesh& mesh, const std::vector<Vec2d>& u
   return count_overlaps(mesh, tris, uv, 0);
 }
 
-Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding) {
+Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, double uv_rounding,
+                        Overlaps overlaps) {
   Metrics m;
   m.faces = static_cast<int>(mesh.num_faces());
   {
@@ -150,7 +151,7 @@ Metrics compute_metrics(const PolygonMesh& mesh, const std::vector<Vec2d>& uv, d
     if (std::isfinite(s2)) total_uv += std::fabs(area_uv[t]);
   }
   for (char f : flipped) m.flipped_faces += f;
-  {
+  if (overlaps == Overlaps::kCount) {
     internal::TraceTimer t1("metrics overlaps");
     m.overlapping_faces = count_overlaps(mesh, tris, uv, uv_rounding);
   }

@@ -101,9 +101,14 @@ int round_to_stored_grid(const PolygonMesh& split, std::vector<Vec2d>* uv_out) {
     const int* v = split.face_begin(f);
     for (int k = 1; k + 1 < split.face_size(f); ++k) tris.push_back({{v[0], v[k], v[k + 1]}, static_cast<int>(f)});
   }
+  // Up to 4 rounds, while a round moves a corner: a round that moves none would find the same
+  // pairs again (pairs with no corner to move: their corners keep the clearance, the edges come
+  // close elsewhere; the 1M-face torus atlas of bench/large_meshes.sh has 52,395 of them, and
+  // each of its rounds took 0.75 s).
   for (int round = 0; round < 4; ++round) {
     const std::vector<std::pair<int, int>> close = close_pairs(tris, uv, kClearance);
     if (close.empty()) break;
+    const int fixes_before = fixes;
     for (const auto& [i, j] : close)
       for (const auto& [mover, other] : {std::pair<int, int>{i, j}, std::pair<int, int>{j, i}}) {
         Vec2d t[3];
@@ -126,6 +131,7 @@ int round_to_stored_grid(const PolygonMesh& split, std::vector<Vec2d>* uv_out) {
           }
         }
       }
+    if (fixes == fixes_before) break;
   }
   return fixes;
 }
