@@ -120,6 +120,7 @@ TEST(LayoutDefects, FaceWoundAgainstItsNeighboursIsNotAFlipWhenItsTexelsContinue
   EXPECT_EQ(d.inconsistent_winding_faces, 1);
   EXPECT_EQ(d.flipped_faces, 0);
   EXPECT_EQ(d.overlapping_faces, 0);
+  EXPECT_EQ(count_inconsistent_winding_faces(l.mesh, l.uv), 1);  // the winding pass alone
   // Mirroring its texels instead (its UV triangle turned over the shared diagonal) is a flip.
   Layout g = grid(3);
   const int* f7 = g.mesh.face_begin(7);  // (i, j), (i+1, j+1), (i, j+1) of cell 3
@@ -128,6 +129,7 @@ TEST(LayoutDefects, FaceWoundAgainstItsNeighboursIsNotAFlipWhenItsTexelsContinue
   d = measure_layout_defects(g.mesh, g.uv);
   EXPECT_GE(d.flipped_faces, 1);
   EXPECT_EQ(d.inconsistent_winding_faces, 0);
+  EXPECT_EQ(count_inconsistent_winding_faces(g.mesh, g.uv), 0);
 }
 
 TEST(LayoutDefects, ZeroAreaUvTriangleIsFlippedAndOverlapsNothing) {
