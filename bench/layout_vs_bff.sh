@@ -14,8 +14,10 @@
 # Environment: BUILD (bench build with layout_measure and cgal_parameterize, default
 # build-bench: bench/run_bench.sh builds it), UNFOLD (default build/bin/unfold), UNFOLD_BASE (an
 # older unfold CLI, timed in the same run: the issue judges time against 4f0ae5f's), OPTIONS
-# (unfold --options JSON, default '{}': the default preset), RUNS (unfold runs per mesh, the
-# fastest kept, default 3), BLENDER (default blender; "-" skips it), MESH_DIR.
+# (unfold --options JSON, default '{}': the default preset), BASE_OPTIONS (the options of the
+# UNFOLD_BASE runs, default OPTIONS; UNFOLD_BASE=build/bin/unfold BASE_OPTIONS='{}' times a
+# variant against the default preset in the same run), RUNS (unfold runs per mesh, the fastest
+# kept, default 3), BLENDER (default blender; "-" skips it), MESH_DIR.
 set -uo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,6 +27,7 @@ BUILD="${BUILD:-$ROOT/build-bench}"
 UNFOLD="${UNFOLD:-$ROOT/build/bin/unfold}"
 UNFOLD_BASE="${UNFOLD_BASE:-}"
 OPTIONS="${OPTIONS:-{\}}"
+BASE_OPTIONS="${BASE_OPTIONS:-$OPTIONS}"
 RUNS="${RUNS:-3}"
 BLENDER="${BLENDER:-blender}"
 MESH_DIR="${MESH_DIR:-$ROOT/../shared/meshes/disk}"
@@ -60,11 +63,11 @@ trap 'rm -rf "$WORK"' EXIT
 json() { python3 -c "import json,sys; d=json.loads(sys.argv[1]); print(d.get(sys.argv[2], 'nan'))" "$1" "$2"; }
 fmt() { python3 -c "import sys; print('%.4f / %.3f' % (float(sys.argv[1]), float(sys.argv[2])))" "$1" "$2"; }
 # Best wall time of RUNS runs of an unfold CLI; the last run's output stays in $3.
-time_unfold() {  # CLI MESH OUT.obj
+time_unfold() {  # CLI MESH OUT.obj OPTIONS
   local best="" t0 t1 dt
   for ((r = 0; r < RUNS; ++r)); do
     t0=$(date +%s.%N)
-    "$1" "$2" -o "$3" --quiet --options "$OPTIONS" >/dev/null 2>"$WORK/err" || { echo "error"; return; }
+    "$1" "$2" -o "$3" --quiet --options "$4" >/dev/null 2>"$WORK/err" || { echo "error"; return; }
     t1=$(date +%s.%N)
     dt=$(echo "$t1 - $t0" | bc)
     if [[ -z "$best" ]] || (($(echo "$dt < $best" | bc))); then best=$dt; fi
@@ -72,16 +75,16 @@ time_unfold() {  # CLI MESH OUT.obj
   printf '%.3f' "$best"
 }
 
-echo "Options: $OPTIONS; unfold: $UNFOLD${UNFOLD_BASE:+; base: $UNFOLD_BASE}; load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "Options: $OPTIONS; unfold: $UNFOLD${UNFOLD_BASE:+; base: $UNFOLD_BASE, options $BASE_OPTIONS}; load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
 printf '| disc | BFF (ref) angle / area / s | ABF++ (ref) angle / area / s | Blender ABF++ here angle / area / UV step s | CGAL LSCM angle / area / ms | Unfold angle / area / wall s | base wall s | Unfold flips, overlaps, >10:1 | ahead of BFF and ABF++ |\n'
 printf '|---|---|---|---|---|---|---|---|---|\n'
 for mesh in "${meshes[@]}"; do
   name="$(basename "${mesh%.*}")"
   # Unfold
-  t_unfold=$(time_unfold "$UNFOLD" "$mesh" "$WORK/$name.unfold.obj")
+  t_unfold=$(time_unfold "$UNFOLD" "$mesh" "$WORK/$name.unfold.obj" "$OPTIONS")
   t_base="-"
-  [[ -z "$UNFOLD_BASE" ]] || t_base=$(time_unfold "$UNFOLD_BASE" "$mesh" "$WORK/$name.base.obj")
+  [[ -z "$UNFOLD_BASE" ]] || t_base=$(time_unfold "$UNFOLD_BASE" "$mesh" "$WORK/$name.base.obj" "$BASE_OPTIONS")
   u=$("$MEASURE" "$WORK/$name.unfold.obj" 2>/dev/null || echo '{}')
   # CGAL LSCM
   c=$("$CGAL" "$mesh" --method lscm --reps 3 --uv-out "$WORK/$name.cgal.obj" 2>/dev/null || echo '{}')

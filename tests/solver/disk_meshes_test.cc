@@ -318,7 +318,7 @@ const StatusOr<io::MeshFile>& load(const std::string& path) {
 // "-". The measured E / e_min - 1 of the default solves at that commit: at most 6.3e-4 (snail
 // abf_like) for every row with "-" (0 for the linear solves, which are exact minima), and in the
 // rows with their own slack:
-//   camel_b, cat_head, face / conformal_natural: 0.049, 0.039, 0.0060 (flip barriers: the
+//   cat_head, face / conformal_natural: 0.039, 0.0060 (flip barriers: the
 //     tight solve slides further along the barrier);
 //   snail / riemann 0.0018, woody / riemann 0.17, alligator / riemann 20 ("converged" at 138
 //     of the tight solve's 2201 iterations), spothead / riemann 646 ("converged" after 6
@@ -326,6 +326,10 @@ const StatusOr<io::MeshFile>& load(const std::string& path) {
 //     there and the relative-decrease test stops early);
 //   maze / riemann: slack 0, the tight solve ends higher (max_iterations, E 6.95e-3 against
 //     the default's 9.0e-4), so it only bounds the default from above.
+// camel_b abf_like and conformal_natural: re-recorded on branch layout22 (issue 22), where the
+//   injectivity safeguard also descends with the boundary dual points tied to their edges'
+//   midpoints and keeps the lower E (abf_like 95093.9 -> 25792.4, its tight solve 25829.4;
+//   conformal_natural 3162.3 -> 2645.33, tight 2645.33).
 // riemann on camel_b (decided here): the minimum of E = H + C with two boundary points fixed
 // folds on this long, thin disc: the tight solve converges in 417 iterations to E 1.673e-5
 // with 1031 flipped faces. riemann makes no injectivity promise (only abf_like does), so on
@@ -351,9 +355,9 @@ alligator.obj   conformal_natural  converged       9.423822706e-16     -       i
 alligator.obj   harmonic           linear_solve    1.746192306e-25     -       injective
 alligator.obj   lscm               linear_solve    2.191080299e-22     -       injective
 alligator.obj   riemann            converged       3.047058454e-07     25      folds
-camel_b.obj     abf_like           flip_barrier    95093.90217         -       injective
+camel_b.obj     abf_like           flip_barrier    25829.43561         -       injective
 camel_b.obj     authalic           flip_barrier    11789.09363         -       injective
-camel_b.obj     conformal_natural  flip_barrier    3162.285929         0.06    injective
+camel_b.obj     conformal_natural  flip_barrier    2645.331011         -       injective
 camel_b.obj     harmonic           linear_solve    1.719529675e-26     -       injective
 camel_b.obj     lscm               linear_solve    0.3675603714        -       folds
 camel_b.obj     riemann            max_iterations  1.67290392e-05      1.5     folds

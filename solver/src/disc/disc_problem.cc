@@ -177,10 +177,10 @@ void tie_edge_duals_to_midpoints(const DiscSetup& s, int fixed_edge_dual, Coordi
 }  // namespace
 
 StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cplx> layout,
-                                             LeastSquaresProblem* problem) {
+                                             LeastSquaresProblem* problem, const std::vector<cplx>* duals) {
   const DiscMesh& mesh = s.mesh;
   const ConformalStructure& cs = s.cs;
-  match_area(s, &layout);
+  if (duals == nullptr) match_area(s, &layout);
   CoordinateSetup setup(cs.num_unknowns());
   int fixed_edge_dual = -1;
   for (const auto& [v, zz] : s.pins) layout[v] = zz;  // pins start where they end
@@ -198,6 +198,8 @@ StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cpl
       break;
   }
   std::vector<cplx> z0 = extend_to_duals(mesh, cs, layout);
+  if (duals != nullptr && duals->size() == z0.size())
+    std::copy(duals->begin() + cs.num_primal, duals->end(), z0.begin() + cs.num_primal);
   if (fixed_edge_dual >= 0) setup.fix(fixed_edge_dual, z0[fixed_edge_dual]);
   if (s.midpoint) tie_edge_duals_to_midpoints(s, fixed_edge_dual, &setup);
   add_energy_blocks(cs, s.options.weights, [&](int u) { return setup.is_fixed(u); }, problem);

@@ -73,8 +73,12 @@ StatusOr<DiscSetup> make_disc_setup(const PolygonMesh& input, const Parameterize
 void add_boundary_facts(DiscSetup* s);
 
 // The problem for a start layout: constraints of the boundary mode, pins and gauge, then the
-// energy blocks and the flip triangles; returns the starting x.
-StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cplx> layout, LeastSquaresProblem* problem);
+// energy blocks and the flip triangles; returns the starting x. The layout is scaled to the 3D
+// area where the energy is metric and nothing pins the scale, and its dual points start from
+// extend_to_duals; when `duals` is given (all unknowns, as to_z writes them) the problem
+// continues from there instead: the layout as it is, the dual points from its dual entries.
+StatusOr<Eigen::VectorXd> build_disc_problem(const DiscSetup& s, std::vector<cplx> layout, LeastSquaresProblem* problem,
+                                             const std::vector<cplx>* duals = nullptr);
 
 // Quad-mesh layout from a primal layout: dual points at the same barycentric combination of
 // their face's UV corners, boundary-edge dual points at their edge's UV midpoint.
