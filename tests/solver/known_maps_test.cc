@@ -225,6 +225,30 @@ TEST(KnownMaps, LargeResidualStripReachesItsMinimum) {
   EXPECT_EQ(fast->metrics.flipped_faces, 0);
 }
 
+// Enneper's surface over the square [-3, 3]^2: the default energy's minimum folds (the area term
+// spreads the corners over each other), so the injectivity safeguard restarts from a Tutte
+// embedding. Its descent with free boundary dual points alone stops at E 200.0, angle error
+// 0.0925 (measured at ee5317c); the second descent, boundary dual points first tied to their
+// edges' midpoints, reaches E 189.76, 0.0876, and is the one kept (issue 22: on camel_b E
+// 95,093 -> 25,792). The bound sits between the two.
+TEST(KnownMaps, SafeguardKeepsTheLowerDescentWithTiedBoundaryDuals) {
+  std::vector<Vec2d> params;
+  PolygonMesh m = testing::grid(20, 20, 6, 6, &params);
+  testing::map_positions(&m, params, [](double u, double v) { return testing::enneper(u - 3, v - 3); });
+  ParameterizeOptions o;
+  ASSERT_TRUE(apply_preset("abf_like", &o).ok());
+  auto r = parameterize(m, o);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->summary.initialization, "tutte_safeguard");
+  bool tied = false;
+  for (const std::string& n : r->summary.notes) tied = tied || n.find("first at their edges' midpoints") != std::string::npos;
+  EXPECT_TRUE(tied) << "the tied descent was not kept";
+  EXPECT_LT(r->summary.final_energy.total, 195.0);
+  EXPECT_LT(r->metrics.angle_error_mean_rad, 0.09);
+  EXPECT_EQ(r->metrics.flipped_faces, 0);
+  EXPECT_EQ(r->metrics.overlapping_faces, 0);
+}
+
 // The Remark 6 per-triangle structure and native quads also map planar meshes to themselves.
 TEST(KnownMaps, TriangleAndQuadStructuresOnPlanarMeshes) {
   std::vector<Vec2d> params;
