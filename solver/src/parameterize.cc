@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "digital/surfel_normals.h"
 #include "disc/disc_problem.h"
@@ -31,9 +32,12 @@ double ms_since(Clock::time_point t) {
 
 const char* structure_name(StructureKind k) {
   switch (k) {
-    case StructureKind::kDual: return "dual";
-    case StructureKind::kTriangle: return "triangle";
-    case StructureKind::kQuad: return "quad";
+    case StructureKind::kDual:
+      return "dual";
+    case StructureKind::kTriangle:
+      return "triangle";
+    case StructureKind::kQuad:
+      return "quad";
   }
   return "unknown";
 }
@@ -56,21 +60,32 @@ StructureChoice choose_structure(const PolygonMesh& input, const ParameterizeOpt
       c.digital = digital::is_digital_surface(input);
       c.kind = all_quads(input) ? StructureKind::kQuad : StructureKind::kDual;
       break;
-    case Structure::kDual: c.kind = StructureKind::kDual; break;
-    case Structure::kTriangle: c.kind = StructureKind::kTriangle; break;
-    case Structure::kQuad: c.kind = StructureKind::kQuad; break;
-    case Structure::kDigital: c.kind = StructureKind::kQuad; c.digital = true; break;
+    case Structure::kDual:
+      c.kind = StructureKind::kDual;
+      break;
+    case Structure::kTriangle:
+      c.kind = StructureKind::kTriangle;
+      break;
+    case Structure::kQuad:
+      c.kind = StructureKind::kQuad;
+      break;
+    case Structure::kDigital:
+      c.kind = StructureKind::kQuad;
+      c.digital = true;
+      break;
   }
   return c;
 }
 
 // Stage "validate": the working mesh (a disc).
 StatusOr<DiscMesh> validate(const PolygonMesh& input, const StructureChoice& choice) {
-  return build_disc_mesh(input, choice.kind == StructureKind::kQuad ? FaceMode::kQuads : FaceMode::kTriangles);
+  return build_disc_mesh(
+      input, choice.kind == StructureKind::kQuad ? FaceMode::kQuads : FaceMode::kTriangles);
 }
 
 // Stage "structure": quads and rho (§1-2), or the digital structure on the surfel normals.
-StatusOr<ConformalStructure> build_structure(const PolygonMesh& input, const ParameterizeOptions& options,
+StatusOr<ConformalStructure> build_structure(const PolygonMesh& input,
+                                             const ParameterizeOptions& options,
                                              const DiscMesh& mesh, const StructureChoice& choice,
                                              std::vector<std::string>* notes) {
   if (!choice.digital) return build_conformal_structure(mesh, choice.kind, options.dual_point);
@@ -101,25 +116,55 @@ MinimizeOptions minimize_options(const SolverOptions& o) {
   return mo;
 }
 
+template <class T>
+void release(std::vector<T>* v) {
+  std::vector<T>().swap(*v);
+}
+
+// Before the telescoped solve (its factorisations are the run's peak of memory): what it and
+// the stages after it do not read. It reads the mesh, the structure's rho and boundary-edge
+// duals, the problem's unknown kinds and scales, and the fixed unknowns' values from the start's
+// layout z (not from the coordinate map); the final energy reads the problem's blocks (copies of
+// the structure's H residuals); the metrics, the input mesh. At 1M faces the released vectors
+// held about 0.5 GB (docs/benchmarks.md, Large meshes).
+void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p,
+                                  Eigen::VectorXd* x) {
+  release(&cs->position3d);
+  release(&cs->dual_barycentric);
+  release(&cs->conformal);
+  release(&cs->area_triangles);
+  release(&cs->circle_vertices);
+  release(&cs->boundary_edges);
+  release(&cs->all_edges);
+  release(&cs->boundary_angles);
+  release(&p->flip_triangles);
+  release(&p->boundary_loop);
+  release(&p->dual_prediction);
+  release(&p->coords);
+  *x = Eigen::VectorXd();
+}
+
 // Stage "minimise": from x (z its layout), H alone on a square system through the telescoped
 // system, else the minimiser (nothing when the start is folded: the safeguard restarts).
-StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem& problem, bool start_folded,
-                                  const MinimizeOptions& mo, const ProgressCallback& progress, Eigen::VectorXd* x,
+StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem& problem,
+                                  bool telescoped, bool start_folded, const MinimizeOptions& mo,
+                                  const ProgressCallback& progress, Eigen::VectorXd* x,
                                   std::vector<cplx>* z) {
   MinimizeResult run;
-  if (is_square_conformal_system(s.mesh, s.cs, problem)) {
+  if (telescoped) {
     // H alone on a square system (Proposition 1 (ii), or (iii) with the pins at the ends of one
     // boundary edge): H = 0 exactly, through the primal-only telescoped system.
-    auto zt = solve_square_conformal_system(s.mesh, s.cs, problem);
+    auto zt = solve_square_conformal_system(s.mesh, s.cs, problem, z);
     if (!zt.ok()) return zt.status();
-    *z = *zt;
+    *z = std::move(*zt);
     run.algorithm = "telescoped";
     run.termination = Termination::kLinearSolve;
     run.iterations = 1;
   } else if (!start_folded) {
     auto mr = minimize(problem, x, mo, progress);
     if (!mr.ok()) return mr.status();
-    if (mr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
+    if (mr->termination == Termination::kCancelled)
+      return Cancelled("cancelled by the progress callback");
     problem.to_z(*x, z);
     run = *mr;
   }
@@ -130,7 +175,8 @@ StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem&
 // so such a layout gets the 3D surface's area.
 Status finish_layout(const DiscSetup& s, std::vector<cplx>* z) {
   for (const auto& zz : *z)
-    if (!std::isfinite(zz.real()) || !std::isfinite(zz.imag())) return SolverFailed("the solution is not finite");
+    if (!std::isfinite(zz.real()) || !std::isfinite(zz.imag()))
+      return SolverFailed("the solution is not finite");
   if (s.use_auto_pins && s.pins.empty()) {
     const double a = uv_area(s.mesh, std::vector<cplx>(z->begin(), z->begin() + s.nv));
     if (a > 0)
@@ -151,7 +197,8 @@ void record_run(const MinimizeResult& run, Summary* summary) {
 
 }  // namespace
 
-StatusOr<Parameterization> parameterize(const PolygonMesh& input, const ParameterizeOptions& options,
+StatusOr<Parameterization> parameterize(const PolygonMesh& input,
+                                        const ParameterizeOptions& options,
                                         const ProgressCallback& progress) {
   const auto t_start = Clock::now();
   Parameterization result;
@@ -172,9 +219,10 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // structure
   if (!report(Stage::kStructure, 0, 0)) return Cancelled("cancelled");
   t = Clock::now();
-  StatusOr<ConformalStructure> cs_or = build_structure(input, options, mesh, choice, &summary.notes);
+  StatusOr<ConformalStructure> cs_or =
+      build_structure(input, options, mesh, choice, &summary.notes);
   if (!cs_or.ok()) return cs_or.status();
-  const ConformalStructure& cs = *cs_or;
+  ConformalStructure& cs = *cs_or;
   summary.structure = choice.digital ? "digital" : structure_name(choice.kind);
   summary.unknowns = cs.num_unknowns();
   summary.time_ms["structure"] = ms_since(t);
@@ -199,22 +247,28 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   LeastSquaresProblem problem;
   auto x_or = build_disc_problem(setup, uv, &problem);
   if (!x_or.ok()) return x_or.status();
-  Eigen::VectorXd x = *x_or;
+  Eigen::VectorXd x = std::move(*x_or);
   std::vector<cplx> z;
   problem.to_z(x, &z);
   summary.initial_energy = problem.energy(z);
   if (!report(Stage::kSolving, 0, summary.initial_energy.total)) return Cancelled("cancelled");
   const bool safeguard = options.solver.prevent_flips && options.solver.fold_safeguard &&
-                         options.boundary == BoundaryMode::kFree && setup.pins.size() < 3 && !problem.is_linear();
+                         options.boundary == BoundaryMode::kFree && setup.pins.size() < 3 &&
+                         !problem.is_linear();
   // Folds of the start and of the minimum matter only to the safeguard (not checked without it).
   const bool start_folded = safeguard && is_folded(problem, z, mesh);
-  auto run_or = minimise(setup, problem, start_folded, mo, progress, &x, &z);
+  // The telescoped system has H alone: a linear problem, no safeguard.
+  const bool telescoped = is_square_conformal_system(mesh, cs, problem);
+  if (telescoped) release_for_telescoped_solve(&cs, &problem, &x);
+  auto run_or = minimise(setup, problem, telescoped, start_folded, mo, progress, &x, &z);
   if (!run_or.ok()) return run_or.status();
   MinimizeResult run = *run_or;
 
   // safeguard
   if (safeguard && is_folded(problem, z, mesh)) {
-    if (Status st = run_fold_safeguard(setup, uv, start_folded, mo, progress, &run, &z, &summary); !st.ok()) return st;
+    if (Status st = run_fold_safeguard(setup, uv, start_folded, mo, progress, &run, &z, &summary);
+        !st.ok())
+      return st;
   }
   if (Status st = finish_layout(setup, &z); !st.ok()) return st;
   record_run(run, &summary);
@@ -222,7 +276,8 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   summary.time_ms["solve"] = ms_since(t);
 
   // metrics, on the input mesh.
-  if (!report(Stage::kMetrics, summary.iterations, summary.final_energy.total)) return Cancelled("cancelled");
+  if (!report(Stage::kMetrics, summary.iterations, summary.final_energy.total))
+    return Cancelled("cancelled");
   t = Clock::now();
   result.uv.assign(input.num_vertices(), Vec2d{0, 0});
   for (int v = 0; v < setup.nv; ++v) result.uv[mesh.to_input[v]] = {z[v].real(), z[v].imag()};

@@ -48,6 +48,12 @@ if(TARGET unfold-server AND Python3_Interpreter_FOUND)
   set_tests_properties(dockerfile_lint PROPERTIES TIMEOUT 120)
 endif()
 
+# parse_submission moves the upload's bytes to the decoder without a copy (submission_test.cc).
+if(TARGET unfold_http)
+  unfold_add_test(submission_test SOURCES submission_test.cc LIBS unfold_http)
+  unfold_link_thread_safe_blas(submission_test)
+endif()
+
 # The request-path fuzz target (request_fuzzer.cc): a replayer of the seeds in every build, and
 # with clang and UNFOLD_BUILD_FUZZERS=ON a libFuzzer binary that scripts/fuzz.sh runs.
 if(TARGET unfold_http)

@@ -19,15 +19,22 @@ void submit(const ApiContext& api, const Request& req, Response& res, bool synch
   JobInput input;
   std::string requested_format;
   MeshUpload upload;
-  if (auto problem = parse_submission(api.config, api.decode_slots, req, &input,
-                                      &requested_format, &upload)) {
+  // The upload's bytes are moved out of the request (parse_submission): httplib hands a handler
+  // a const Request, but it is the server's own non-const object for this request, and after
+  // the handler only the access log reads it (bytes_in falls back to Content-Length when the
+  // body is empty).
+  if (auto problem = parse_submission(api.config, api.decode_slots, const_cast<Request&>(req),
+                                      &input, &requested_format, &upload)) {
     reject(api.metrics, req, res, "invalid_" + std::to_string(problem->status), *problem);
     return;
   }
   input.synchronous = synchronous;
   if (synchronous) input.idempotency_key.clear();
   std::shared_ptr<Job> job;
-  switch (api.jobs.submit(std::move(input), &job, &upload)) {
+  const JobService::Submit submitted = api.jobs.submit(std::move(input), &job, &upload);
+  // Stored (or refused): the synchronous wait below does not hold the upload's bytes.
+  upload = MeshUpload{};
+  switch (submitted) {
     case JobService::Submit::kStorageFailed:
       res.set_header("Retry-After", "5");
       reject(api.metrics, req, res, "storage_failed",
@@ -140,8 +147,7 @@ void list_jobs(const ApiContext& api, const Request& req, Response& res, const s
   send_json(res, 200, doc);
 }
 
-void delete_job(const ApiContext& api, const Request& req, Response& res,
-                const std::string& id) {
+void delete_job(const ApiContext& api, const Request& req, Response& res, const std::string& id) {
   auto job = find_or_404(api.jobs, req, res, id);
   if (!job) return;
   if (api.jobs.cancel_or_delete(job)) {

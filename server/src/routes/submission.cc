@@ -4,6 +4,7 @@
 #include <cctype>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "alloc_counter.h"
 #include "routes/respond.h"
@@ -46,7 +47,7 @@ std::optional<Problem> over_budget(const ServerConfig& config, std::size_t estim
 }  // namespace
 
 std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots& decode_slots,
-                                        const httplib::Request& req, JobInput* input,
+                                        httplib::Request& req, JobInput* input,
                                         std::string* requested_format, MeshUpload* upload_out) {
   MeshUpload& upload = *upload_out;
   std::string options_text;
@@ -58,16 +59,16 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
       return MakeProblem(400, "missing-mesh", "Missing mesh",
                          "the multipart request has no part named 'mesh'");
     }
-    upload.bytes = mesh->second.content;
+    upload.bytes = std::move(mesh->second.content);
     upload.filename = mesh->second.filename;
     upload.content_type = media_type(mesh->second.content_type);
-    for (const auto& [name, part] : req.files) {
+    for (auto& [name, part] : req.files) {
       if (name == "mesh") continue;
       if (name == "options") {
         options_text = part.content;
         has_options = true;
       } else {
-        upload.resources[part.filename.empty() ? name : part.filename] = part.content;
+        upload.resources[part.filename.empty() ? name : part.filename] = std::move(part.content);
       }
     }
     if (req.has_param("options") && !has_options) {
@@ -88,7 +89,7 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     if (req.body.empty()) {
       return MakeProblem(400, "missing-mesh", "Missing mesh", "the request body is empty");
     }
-    upload.bytes = req.body;
+    upload.bytes = std::move(req.body);
     upload.content_type = type;
     if (req.has_param("filename")) upload.filename = req.get_param_value("filename");
     if (req.has_param("options")) {
@@ -122,10 +123,14 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
   const ParameterizeOptions& options = solve.parameterize;
   if (const std::size_t texture = estimate_texture_memory(solve);
       texture > config.max_job_memory_bytes()) {
-    Problem p = OptionsProblem(InvalidArgument(
-        "packing.resolution: a " + std::to_string(solve.atlas.packing.resolution) + "^2 atlas "
-        "needs about " + std::to_string(texture >> 20) + " MiB on its own; this server gives a "
-        "job at most " + std::to_string(config.max_job_memory_bytes() >> 20) + " MiB"));
+    Problem p = OptionsProblem(
+        InvalidArgument("packing.resolution: a " + std::to_string(solve.atlas.packing.resolution) +
+                        "^2 atlas "
+                        "needs about " +
+                        std::to_string(texture >> 20) +
+                        " MiB on its own; this server gives a "
+                        "job at most " +
+                        std::to_string(config.max_job_memory_bytes() >> 20) + " MiB"));
     p.extensions["estimate_bytes"] = texture;
     p.extensions["limit_bytes"] = config.max_job_memory_bytes();
     return p;
@@ -135,10 +140,10 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
   StatusOr<MeshCost> cost = probe_request_mesh(upload);
   if (!cost.ok()) return StatusProblem(cost.status());
   if (cost->faces > static_cast<std::size_t>(config.max_faces)) {
-    Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
-                            "the mesh has " + std::to_string(cost->faces) +
-                                " faces; this server accepts at most " +
-                                std::to_string(config.max_faces));
+    Problem p =
+        MakeProblem(413, "too-many-faces", "Mesh too large",
+                    "the mesh has " + std::to_string(cost->faces) +
+                        " faces; this server accepts at most " + std::to_string(config.max_faces));
     p.extensions["limit_faces"] = config.max_faces;
     return p;
   }
@@ -170,7 +175,8 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
       return p;
     }
   }
-  if (std::optional<Problem> p = over_budget(config, estimate_job_memory(MeshCost::Of(*decoded, upload), solve))) {
+  if (std::optional<Problem> p =
+          over_budget(config, estimate_job_memory(MeshCost::Of(*decoded, upload), solve))) {
     return p;
   }
   if (solve.open_floor && !decoded->is_voxel()) {
@@ -182,9 +188,9 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
         "options.overwrite: applies to glTF input (glb, gltf) only, not " + decoded->format));
   }
   if (solve.bake && (!decoded->is_gltf() || solve.repack.repack)) {
-    return OptionsProblem(InvalidArgument(
-        "options.bake: applies to glTF input (glb, gltf) unwrapped, not " +
-        (solve.repack.repack ? std::string("repacked") : decoded->format)));
+    return OptionsProblem(
+        InvalidArgument("options.bake: applies to glTF input (glb, gltf) unwrapped, not " +
+                        (solve.repack.repack ? std::string("repacked") : decoded->format)));
   }
   if (const Status s = check_repack_input(*decoded, solve); !s.ok()) {
     return s.code() == StatusCode::kInvalidArgument ? OptionsProblem(s) : StatusProblem(s);
@@ -200,16 +206,14 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     files_hash = files_hash * 1000003u ^ std::hash<std::string>()(name) ^
                  (std::hash<std::string>()(data) * 7u);
   }
-  input->payload_hash = std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
-                        (std::hash<std::string>()(dump(options_to_json(options)) +
-                                                  dump(atlas_options_to_json(solve.atlas)) +
-                                                  (solve.open_floor ? "f" : "") +
-                                                  (solve.overwrite ? "o" : "") + (solve.bake ? "b" : "") +
-                                                  (solve.atlas_resolution_given ? "r" : "") +
-                                                  (solve.repack.repack
-                                                       ? dump(repack_request_to_json(solve.repack))
-                                                       : std::string())) *
-                         31u);
+  input->payload_hash =
+      std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
+      (std::hash<std::string>()(
+           dump(options_to_json(options)) + dump(atlas_options_to_json(solve.atlas)) +
+           (solve.open_floor ? "f" : "") + (solve.overwrite ? "o" : "") + (solve.bake ? "b" : "") +
+           (solve.atlas_resolution_given ? "r" : "") +
+           (solve.repack.repack ? dump(repack_request_to_json(solve.repack)) : std::string())) *
+       31u);
   input->upload_bytes = upload.bytes.size();
   input->memory_estimate_bytes = estimate_job_memory(MeshCost::Of(*decoded, upload), solve);
   input->mesh = std::move(decoded).value();

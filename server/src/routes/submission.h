@@ -44,9 +44,12 @@ class DecodeSlots {
 
 // Fills *input (all but `synchronous`), *requested_format (?format=, "" = the default) and
 // *upload (the mesh and its resources, for the --data-dir store) from the request; the problem
-// to answer when the request is refused.
+// to answer when the request is refused. The mesh's bytes are moved out of the request, not
+// copied (a 1M-face OBJ is 42 MB): the raw body or the multipart parts ("mesh" and the
+// resources) are left empty, and the decode reads upload->bytes in place, so the body is held
+// once while it is decoded (tests/server/submission_test.cc).
 std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots& decode_slots,
-                                        const httplib::Request& req, JobInput* input,
+                                        httplib::Request& req, JobInput* input,
                                         std::string* requested_format, MeshUpload* upload);
 
 }  // namespace unfold::service

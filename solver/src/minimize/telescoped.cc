@@ -41,7 +41,10 @@ Kind kind_of(const LeastSquaresProblem& p, int u) {
   return Kind::kOther;
 }
 
-cplx fixed_value(const LeastSquaresProblem& p, int u) {
+// A fixed unknown's value: its coordinates' constants, or `layout`'s value when given (a layout
+// of the problem: to_z gives a fixed coordinate its constant exactly).
+cplx fixed_value(const LeastSquaresProblem& p, const std::vector<cplx>* layout, int u) {
+  if (layout) return (*layout)[u];
   return {p.coords[2 * u].constant, p.coords[2 * u + 1].constant};
 }
 
@@ -401,7 +404,10 @@ bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen:
 
 StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
                                                           const ConformalStructure& cs,
-                                                          const LeastSquaresProblem& p) {
+                                                          const LeastSquaresProblem& p,
+                                                          const std::vector<cplx>* layout) {
+  if (layout && static_cast<int>(layout->size()) != cs.num_unknowns())
+    return SolverFailed("internal: the telescoped system's layout has the wrong size");
   const int nv = cs.num_primal, first = cs.num_primal + cs.num_face_duals;
   std::vector<int> row(nv, -1);
   int n = 0;
@@ -409,7 +415,7 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
     if (kind_of(p, v) == Kind::kFree) row[v] = n++;
   std::vector<cplx> z(cs.num_unknowns(), 0.0);
   for (int v = 0; v < nv; ++v)
-    if (row[v] < 0) z[v] = fixed_value(p, v);
+    if (row[v] < 0) z[v] = fixed_value(p, layout, v);
   using SpC = Eigen::SparseMatrix<cplx>;
   std::vector<Eigen::Triplet<cplx>> trip;
   Eigen::VectorXcd rhs = Eigen::VectorXcd::Zero(n);
@@ -440,7 +446,7 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
         add(vert, me.i, 0.5 * sign);
         add(vert, me.j, 0.5 * sign);
       } else if (km == Kind::kFixed) {
-        rhs[row[vert]] -= sign * fixed_value(p, m);
+        rhs[row[vert]] -= sign * fixed_value(p, layout, m);
       } else {
         return SolverFailed("internal: a free boundary dual point touches a free vertex");
       }
@@ -452,6 +458,8 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
     {
       TraceTimer t1("primal assemble");
       A.setFromTriplets(trip.begin(), trip.end());
+      // Before the factorisation, the run's peak of memory (144 MB of triplets at 1M faces).
+      std::vector<Eigen::Triplet<cplx>>().swap(trip);
     }
     Eigen::VectorXcd x;
     // With circumcenters every rho is i w (w real, the cotan weights; up to rounding in the
@@ -500,7 +508,7 @@ StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh,
       z[m] = 0.5 * (z[cs.edge_dual_ends[k][0]] + z[cs.edge_dual_ends[k][1]]);
       known[m] = 1;
     } else if (km == Kind::kFixed) {
-      z[m] = fixed_value(p, m);
+      z[m] = fixed_value(p, layout, m);
       known[m] = 1;
     }
   }

@@ -6,12 +6,11 @@
 // points follow by integrating c_f - c_g = rho_e (z_j - z_i) across the dual graph.
 #pragma once
 
+#include <Eigen/SparseCore>
 #include <vector>
 
-#include <Eigen/SparseCore>
-
-#include "structure/conformal_structure.h"
 #include "energy/problem.h"
+#include "structure/conformal_structure.h"
 
 namespace unfold::internal {
 
@@ -26,12 +25,17 @@ bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen:
 // vertices fixed and every boundary-edge dual point at the midpoint of its edge (the one joining
 // the two fixed vertices, if they are neighbours, may be free). Proposition 1: with
 // circumcenters these are the cotan harmonic map and exactly LSCM.
-bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem);
+bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
+                                const LeastSquaresProblem& problem);
 
 // Solves that system for the primal vertices, then the dual points by least squares on H with
 // the primal vertices fixed (integrated along the dual graph, with a potential's gradient where
 // the pins leave a residual: telescoped.cc); returns every unknown, or an error when singular.
-StatusOr<std::vector<cplx>> solve_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
-                                                          const LeastSquaresProblem& problem);
+// The fixed unknowns' values come from problem.coords, or from `layout` when given (a layout of
+// the problem, e.g. to_z's of the start, whose fixed unknowns hold their values): then coords
+// may be released before the solve (parameterize.cc, at 1M faces 120 MB).
+StatusOr<std::vector<cplx>> solve_square_conformal_system(
+    const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem,
+    const std::vector<cplx>* layout = nullptr);
 
 }  // namespace unfold::internal
