@@ -24,7 +24,8 @@
 #
 # Columns: wall time, CPU time (user + system) and peak RSS of the whole process (/usr/bin/time -v:
 # reading the mesh, the solve, writing the OBJ; on a loaded machine the CPU time moves less than
-# the wall time), unfold's per-stage time_ms from --stats (validate, structure, initialize,
+# the wall time), the peak RSS per face (bytes: what a service plans a job's memory by),
+# unfold's per-stage time_ms from --stats (validate, structure, initialize,
 # solve, metrics; the atlas: repair, charts, parameterize, pack, metrics), the wall ratio to CGAL
 # LSCM's whole process on the same mesh, and the growth exponent of the wall time against the
 # previous disc size (log(t2/t1) / log(f2/f1)), and the 1-minute load average when the run
@@ -95,7 +96,7 @@ r = int(rss.group(1)) / 1e6 if rss else float("nan")
 user = re.search(r"User time \(seconds\): ([\d.]+)", text)
 syst = re.search(r"System time \(seconds\): ([\d.]+)", text)
 cpu = float(user.group(1)) + float(syst.group(1)) if user and syst else float("nan")
-print("%.2f %.2f %s %s/%.1f" % (w, r, sys.argv[2], sys.argv[3], cpu))
+print("%.2f %.3f %s %s/%.1f" % (w, r, sys.argv[2], sys.argv[3], cpu))
 PY
 }
 
@@ -129,8 +130,8 @@ declare -A CGAL_WALL
 echo "unfold: $UNFOLD${UNFOLD_BASE:+, base: $UNFOLD_BASE}"
 echo "machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg), $(date -u +%FT%TZ), $(git -C "$ROOT" rev-parse --short HEAD)"
 echo
-echo "| mesh | faces | run | wall s | cpu s | peak RSS GB | stages s (stats time_ms) | quality | / CGAL | growth | load |"
-echo "|---|---:|---|---:|---:|---:|---|---|---:|---:|---:|"
+echo "| mesh | faces | run | wall s | cpu s | peak RSS GB | bytes / face | stages s (stats time_ms) | quality | / CGAL | growth | load |"
+echo "|---|---:|---|---:|---:|---:|---:|---|---|---:|---:|---:|"
 prev_faces=""
 declare -A PREV_WALL
 row() {  # mesh faces run wall rss stages quality (and $load from the caller)
@@ -141,7 +142,11 @@ row() {  # mesh faces run wall rss stages quality (and $load from the caller)
   if [[ -n "$prev_faces" && -n "${PREV_WALL[$run]:-}" && "$mesh" != torus ]]; then
     growth="$(python3 -c "import math; print('%.2f' % (math.log($wall / ${PREV_WALL[$run]}) / math.log($faces / $prev_faces)))")"
   fi
-  echo "| $mesh | $faces | $run | $wall | ${load#*/} | $rss | $stages | $quality | $ratio | $growth | ${load%/*} |"
+  # Memory per unknown, as the service plans it (per face: a disc has about 1.5 complex unknowns
+  # per face): the whole process's peak RSS over the faces.
+  local per_face
+  per_face="$(python3 -c "import math; r = float('$rss') * 1e9 / $faces; print('-' if math.isnan(r) else '%.0f' % r)")"
+  echo "| $mesh | $faces | $run | $wall | ${load#*/} | $rss | $per_face | $stages | $quality | $ratio | $growth | ${load%/*} |"
 }
 
 for size in $SIZES; do
@@ -153,7 +158,7 @@ for size in $SIZES; do
     case "$run" in
       cgal)
         if [[ ! -x "$CGAL_TOOL" ]]; then
-          echo "| disc_$size | $faces | cgal_lscm | skipped: $CGAL_TOOL missing | | | | | | | |"
+          echo "| disc_$size | $faces | cgal_lscm | skipped: $CGAL_TOOL missing | | | | | | | | |"
           continue
         fi
         read -r wall rss rc load < <(timed "$log.time" "$CGAL_TOOL" "$mesh" --method lscm --reps 1)
