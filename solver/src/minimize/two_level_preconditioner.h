@@ -48,8 +48,7 @@ class TwoLevelPreconditioner {
   // keep: the coarse pairs (i < j) S keeps (the mesh's edges), sorted.
   TwoLevelPreconditioner(RSpMat q, std::vector<char> dual, std::vector<std::pair<int, int>> keep,
                          Options options)
-      : q_(std::move(q)),
-        qt_(q_.transpose()),
+      : coarse_n_(static_cast<int>(q.cols())),
         dual_(std::move(dual)),
         keep_(std::move(keep)),
         options_(options) {
@@ -57,9 +56,14 @@ class TwoLevelPreconditioner {
     llt_.cholmod().supernodal = CHOLMOD_SUPERNODAL;
     for (int k = 0; k < static_cast<int>(dual_.size()); ++k)
       if (dual_[k]) dual_list_.push_back(k);
-    qc_ = q_.cast<std::complex<double>>();
-    qtc_ = qt_.cast<std::complex<double>>();
-    adjacency_.resize(q_.cols());
+    // Only the complex Q and Q^T are kept (the real ones held 84 MB more at 1M faces).
+    {
+      const RSpMat qt = q.transpose();
+      qc_ = q.cast<std::complex<double>>();
+      qtc_ = qt.cast<std::complex<double>>();
+    }
+    q = RSpMat();
+    adjacency_.resize(coarse_n_);
     for (const auto& [i, j] : keep_) {
       adjacency_[i].push_back(j);
       adjacency_[j].push_back(i);
@@ -67,7 +71,7 @@ class TwoLevelPreconditioner {
     for (auto& a : adjacency_) std::sort(a.begin(), a.end());
   }
 
-  int coarse_size() const { return static_cast<int>(q_.cols()); }
+  int coarse_size() const { return coarse_n_; }
 
   // M given by its upper triangle. False when S is not positive definite.
   bool factorize(const CSpMat& upper) {
@@ -195,8 +199,8 @@ class TwoLevelPreconditioner {
     }
   }
 
-  RSpMat q_, qt_;
-  CSpMat qc_, qtc_;                          // the same, complex
+  int coarse_n_ = 0;                         // Q's columns
+  CSpMat qc_, qtc_;                          // Q and Q^T, complex
   std::vector<std::vector<int>> adjacency_;  // of keep_, per coarse variable, sorted
   std::vector<char> dual_;
   std::vector<int> dual_list_;
