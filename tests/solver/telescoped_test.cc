@@ -100,5 +100,46 @@ TEST(TelescopedDuals, PinsFarApartGiveTheLeastSquaresDualPoints) {
   EXPECT_LT(s.dual_gradient, 1e-6 * s.primal_gradient);
 }
 
+// parameterize() releases the problem's coordinate map before the telescoped solve and hands it
+// the start layout instead (its fixed unknowns hold their values): the solution must be the same,
+// bit for bit, as the one read from the map.
+TEST(TelescopedDuals, FixedValuesFromTheLayoutGiveTheSameSolution) {
+  const PolygonMesh m = curved_patch(8);
+  auto dm = internal::build_disc_mesh(m, internal::FaceMode::kTriangles);
+  ASSERT_TRUE(dm.ok());
+  auto cs = internal::build_conformal_structure(*dm, internal::StructureKind::kDual,
+                                                DualPoint::kCircumcenter);
+  ASSERT_TRUE(cs.ok());
+  const int a = dm->boundary[0], b = dm->boundary[dm->boundary.size() / 2];
+  internal::CoordinateSetup setup(cs->num_unknowns());
+  setup.fix(a, {0.3, -0.2});
+  setup.fix(b, {0.3 + (dm->X[a] - dm->X[b]).norm(), 0.1});
+  const int first = cs->num_primal + cs->num_face_duals;
+  for (int e = 0; e < cs->num_edge_duals; ++e)
+    setup.tie_to_midpoint(first + e, cs->edge_dual_ends[e][0], cs->edge_dual_ends[e][1]);
+  internal::LeastSquaresProblem p;
+  EnergyWeights h_only{1, 0, 0, 0, 0, 0};
+  internal::add_energy_blocks(
+      *cs, h_only, [&](int u) { return setup.is_fixed(u); }, &p);
+  // A start layout that is not the solution: every free coordinate at 0.25.
+  const Eigen::VectorXd x =
+      setup.apply(std::vector<internal::cplx>(cs->num_unknowns(), {0.25, 0.25}), &p);
+  ASSERT_TRUE(internal::is_square_conformal_system(*dm, *cs, p));
+  auto from_map = internal::solve_square_conformal_system(*dm, *cs, p);
+  ASSERT_TRUE(from_map.ok()) << from_map.status().ToString();
+  std::vector<internal::cplx> layout;
+  p.to_z(x, &layout);
+  std::vector<internal::CoordMap>().swap(p.coords);  // as parameterize() does
+  auto from_layout = internal::solve_square_conformal_system(*dm, *cs, p, &layout);
+  ASSERT_TRUE(from_layout.ok()) << from_layout.status().ToString();
+  ASSERT_EQ(from_layout->size(), from_map->size());
+  for (std::size_t u = 0; u < from_map->size(); ++u)
+    ASSERT_EQ((*from_layout)[u], (*from_map)[u]) << "unknown " << u;
+  EXPECT_EQ((*from_layout)[a], internal::cplx(0.3, -0.2));
+  // A layout of the wrong size is an error, not a read past its end.
+  layout.pop_back();
+  EXPECT_FALSE(internal::solve_square_conformal_system(*dm, *cs, p, &layout).ok());
+}
+
 }  // namespace
 }  // namespace unfold
