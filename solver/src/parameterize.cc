@@ -32,12 +32,9 @@ double ms_since(Clock::time_point t) {
 
 const char* structure_name(StructureKind k) {
   switch (k) {
-    case StructureKind::kDual:
-      return "dual";
-    case StructureKind::kTriangle:
-      return "triangle";
-    case StructureKind::kQuad:
-      return "quad";
+    case StructureKind::kDual: return "dual";
+    case StructureKind::kTriangle: return "triangle";
+    case StructureKind::kQuad: return "quad";
   }
   return "unknown";
 }
@@ -60,32 +57,21 @@ StructureChoice choose_structure(const PolygonMesh& input, const ParameterizeOpt
       c.digital = digital::is_digital_surface(input);
       c.kind = all_quads(input) ? StructureKind::kQuad : StructureKind::kDual;
       break;
-    case Structure::kDual:
-      c.kind = StructureKind::kDual;
-      break;
-    case Structure::kTriangle:
-      c.kind = StructureKind::kTriangle;
-      break;
-    case Structure::kQuad:
-      c.kind = StructureKind::kQuad;
-      break;
-    case Structure::kDigital:
-      c.kind = StructureKind::kQuad;
-      c.digital = true;
-      break;
+    case Structure::kDual: c.kind = StructureKind::kDual; break;
+    case Structure::kTriangle: c.kind = StructureKind::kTriangle; break;
+    case Structure::kQuad: c.kind = StructureKind::kQuad; break;
+    case Structure::kDigital: c.kind = StructureKind::kQuad; c.digital = true; break;
   }
   return c;
 }
 
 // Stage "validate": the working mesh (a disc).
 StatusOr<DiscMesh> validate(const PolygonMesh& input, const StructureChoice& choice) {
-  return build_disc_mesh(
-      input, choice.kind == StructureKind::kQuad ? FaceMode::kQuads : FaceMode::kTriangles);
+  return build_disc_mesh(input, choice.kind == StructureKind::kQuad ? FaceMode::kQuads : FaceMode::kTriangles);
 }
 
 // Stage "structure": quads and rho (§1-2), or the digital structure on the surfel normals.
-StatusOr<ConformalStructure> build_structure(const PolygonMesh& input,
-                                             const ParameterizeOptions& options,
+StatusOr<ConformalStructure> build_structure(const PolygonMesh& input, const ParameterizeOptions& options,
                                              const DiscMesh& mesh, const StructureChoice& choice,
                                              std::vector<std::string>* notes) {
   if (!choice.digital) return build_conformal_structure(mesh, choice.kind, options.dual_point);
@@ -163,8 +149,7 @@ StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem&
   } else if (!start_folded) {
     auto mr = minimize(problem, x, mo, progress);
     if (!mr.ok()) return mr.status();
-    if (mr->termination == Termination::kCancelled)
-      return Cancelled("cancelled by the progress callback");
+    if (mr->termination == Termination::kCancelled) return Cancelled("cancelled by the progress callback");
     problem.to_z(*x, z);
     run = *mr;
   }
@@ -175,8 +160,7 @@ StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem&
 // so such a layout gets the 3D surface's area.
 Status finish_layout(const DiscSetup& s, std::vector<cplx>* z) {
   for (const auto& zz : *z)
-    if (!std::isfinite(zz.real()) || !std::isfinite(zz.imag()))
-      return SolverFailed("the solution is not finite");
+    if (!std::isfinite(zz.real()) || !std::isfinite(zz.imag())) return SolverFailed("the solution is not finite");
   if (s.use_auto_pins && s.pins.empty()) {
     const double a = uv_area(s.mesh, std::vector<cplx>(z->begin(), z->begin() + s.nv));
     if (a > 0)
@@ -197,8 +181,7 @@ void record_run(const MinimizeResult& run, Summary* summary) {
 
 }  // namespace
 
-StatusOr<Parameterization> parameterize(const PolygonMesh& input,
-                                        const ParameterizeOptions& options,
+StatusOr<Parameterization> parameterize(const PolygonMesh& input, const ParameterizeOptions& options,
                                         const ProgressCallback& progress) {
   const auto t_start = Clock::now();
   Parameterization result;
@@ -219,8 +202,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input,
   // structure
   if (!report(Stage::kStructure, 0, 0)) return Cancelled("cancelled");
   t = Clock::now();
-  StatusOr<ConformalStructure> cs_or =
-      build_structure(input, options, mesh, choice, &summary.notes);
+  StatusOr<ConformalStructure> cs_or = build_structure(input, options, mesh, choice, &summary.notes);
   if (!cs_or.ok()) return cs_or.status();
   ConformalStructure& cs = *cs_or;
   summary.structure = choice.digital ? "digital" : structure_name(choice.kind);
@@ -253,8 +235,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input,
   summary.initial_energy = problem.energy(z);
   if (!report(Stage::kSolving, 0, summary.initial_energy.total)) return Cancelled("cancelled");
   const bool safeguard = options.solver.prevent_flips && options.solver.fold_safeguard &&
-                         options.boundary == BoundaryMode::kFree && setup.pins.size() < 3 &&
-                         !problem.is_linear();
+                         options.boundary == BoundaryMode::kFree && setup.pins.size() < 3 && !problem.is_linear();
   // Folds of the start and of the minimum matter only to the safeguard (not checked without it).
   const bool start_folded = safeguard && is_folded(problem, z, mesh);
   // The telescoped system has H alone: a linear problem, no safeguard.
@@ -266,9 +247,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input,
 
   // safeguard
   if (safeguard && is_folded(problem, z, mesh)) {
-    if (Status st = run_fold_safeguard(setup, uv, start_folded, mo, progress, &run, &z, &summary);
-        !st.ok())
-      return st;
+    if (Status st = run_fold_safeguard(setup, uv, start_folded, mo, progress, &run, &z, &summary); !st.ok()) return st;
   }
   if (Status st = finish_layout(setup, &z); !st.ok()) return st;
   record_run(run, &summary);
@@ -276,8 +255,7 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input,
   summary.time_ms["solve"] = ms_since(t);
 
   // metrics, on the input mesh.
-  if (!report(Stage::kMetrics, summary.iterations, summary.final_energy.total))
-    return Cancelled("cancelled");
+  if (!report(Stage::kMetrics, summary.iterations, summary.final_energy.total)) return Cancelled("cancelled");
   t = Clock::now();
   result.uv.assign(input.num_vertices(), Vec2d{0, 0});
   for (int v = 0; v < setup.nv; ++v) result.uv[mesh.to_input[v]] = {z[v].real(), z[v].imag()};

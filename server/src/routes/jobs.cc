@@ -147,7 +147,8 @@ void list_jobs(const ApiContext& api, const Request& req, Response& res, const s
   send_json(res, 200, doc);
 }
 
-void delete_job(const ApiContext& api, const Request& req, Response& res, const std::string& id) {
+void delete_job(const ApiContext& api, const Request& req, Response& res,
+                const std::string& id) {
   auto job = find_or_404(api.jobs, req, res, id);
   if (!job) return;
   if (api.jobs.cancel_or_delete(job)) {

@@ -123,14 +123,10 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
   const ParameterizeOptions& options = solve.parameterize;
   if (const std::size_t texture = estimate_texture_memory(solve);
       texture > config.max_job_memory_bytes()) {
-    Problem p = OptionsProblem(
-        InvalidArgument("packing.resolution: a " + std::to_string(solve.atlas.packing.resolution) +
-                        "^2 atlas "
-                        "needs about " +
-                        std::to_string(texture >> 20) +
-                        " MiB on its own; this server gives a "
-                        "job at most " +
-                        std::to_string(config.max_job_memory_bytes() >> 20) + " MiB"));
+    Problem p = OptionsProblem(InvalidArgument(
+        "packing.resolution: a " + std::to_string(solve.atlas.packing.resolution) + "^2 atlas "
+        "needs about " + std::to_string(texture >> 20) + " MiB on its own; this server gives a "
+        "job at most " + std::to_string(config.max_job_memory_bytes() >> 20) + " MiB"));
     p.extensions["estimate_bytes"] = texture;
     p.extensions["limit_bytes"] = config.max_job_memory_bytes();
     return p;
@@ -140,10 +136,10 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
   StatusOr<MeshCost> cost = probe_request_mesh(upload);
   if (!cost.ok()) return StatusProblem(cost.status());
   if (cost->faces > static_cast<std::size_t>(config.max_faces)) {
-    Problem p =
-        MakeProblem(413, "too-many-faces", "Mesh too large",
-                    "the mesh has " + std::to_string(cost->faces) +
-                        " faces; this server accepts at most " + std::to_string(config.max_faces));
+    Problem p = MakeProblem(413, "too-many-faces", "Mesh too large",
+                            "the mesh has " + std::to_string(cost->faces) +
+                                " faces; this server accepts at most " +
+                                std::to_string(config.max_faces));
     p.extensions["limit_faces"] = config.max_faces;
     return p;
   }
@@ -175,8 +171,7 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
       return p;
     }
   }
-  if (std::optional<Problem> p =
-          over_budget(config, estimate_job_memory(MeshCost::Of(*decoded, upload), solve))) {
+  if (std::optional<Problem> p = over_budget(config, estimate_job_memory(MeshCost::Of(*decoded, upload), solve))) {
     return p;
   }
   if (solve.open_floor && !decoded->is_voxel()) {
@@ -188,9 +183,9 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
         "options.overwrite: applies to glTF input (glb, gltf) only, not " + decoded->format));
   }
   if (solve.bake && (!decoded->is_gltf() || solve.repack.repack)) {
-    return OptionsProblem(
-        InvalidArgument("options.bake: applies to glTF input (glb, gltf) unwrapped, not " +
-                        (solve.repack.repack ? std::string("repacked") : decoded->format)));
+    return OptionsProblem(InvalidArgument(
+        "options.bake: applies to glTF input (glb, gltf) unwrapped, not " +
+        (solve.repack.repack ? std::string("repacked") : decoded->format)));
   }
   if (const Status s = check_repack_input(*decoded, solve); !s.ok()) {
     return s.code() == StatusCode::kInvalidArgument ? OptionsProblem(s) : StatusProblem(s);
@@ -206,14 +201,16 @@ std::optional<Problem> parse_submission(const ServerConfig& config, DecodeSlots&
     files_hash = files_hash * 1000003u ^ std::hash<std::string>()(name) ^
                  (std::hash<std::string>()(data) * 7u);
   }
-  input->payload_hash =
-      std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
-      (std::hash<std::string>()(
-           dump(options_to_json(options)) + dump(atlas_options_to_json(solve.atlas)) +
-           (solve.open_floor ? "f" : "") + (solve.overwrite ? "o" : "") + (solve.bake ? "b" : "") +
-           (solve.atlas_resolution_given ? "r" : "") +
-           (solve.repack.repack ? dump(repack_request_to_json(solve.repack)) : std::string())) *
-       31u);
+  input->payload_hash = std::hash<std::string>()(upload.bytes) ^ (files_hash * 131u) ^
+                        (std::hash<std::string>()(dump(options_to_json(options)) +
+                                                  dump(atlas_options_to_json(solve.atlas)) +
+                                                  (solve.open_floor ? "f" : "") +
+                                                  (solve.overwrite ? "o" : "") + (solve.bake ? "b" : "") +
+                                                  (solve.atlas_resolution_given ? "r" : "") +
+                                                  (solve.repack.repack
+                                                       ? dump(repack_request_to_json(solve.repack))
+                                                       : std::string())) *
+                         31u);
   input->upload_bytes = upload.bytes.size();
   input->memory_estimate_bytes = estimate_job_memory(MeshCost::Of(*decoded, upload), solve);
   input->mesh = std::move(decoded).value();

@@ -25,8 +25,7 @@ bool solve_hermitian_system(const Eigen::SparseMatrix<cplx>& upper, const Eigen:
 // vertices fixed and every boundary-edge dual point at the midpoint of its edge (the one joining
 // the two fixed vertices, if they are neighbours, may be free). Proposition 1: with
 // circumcenters these are the cotan harmonic map and exactly LSCM.
-bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs,
-                                const LeastSquaresProblem& problem);
+bool is_square_conformal_system(const DiscMesh& mesh, const ConformalStructure& cs, const LeastSquaresProblem& problem);
 
 // Solves that system for the primal vertices, then the dual points by least squares on H with
 // the primal vertices fixed (integrated along the dual graph, with a potential's gradient where
