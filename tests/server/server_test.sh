@@ -988,10 +988,11 @@ fi
 # FBX and COLLADA through the sandboxed decoder child (unfold-decode beside the server binary);
 # its test hook (UNFOLD_DECODE_TEST_FAULT=marker: an upload whose first line names a fault) makes
 # it abort, allocate without bound or hang; each is a 422 naming the format, and the server and
-# the next job are fine.
+# the next job are fine. The deadline leaves the unbounded allocation time to reach the memory
+# limit at load (touching 512 MiB took more than 2 s at load 7-9).
 if [[ -x "$(dirname "$BIN")/unfold-decode" ]]; then
   UNFOLD_DECODE_TEST_FAULT=marker start_server "$WORK/assimp.log" --workers 1 \
-    --decoder-timeout-s 2 --decoder-memory-mb 512
+    --decoder-timeout-s 5 --decoder-memory-mb 512
   BASE="http://127.0.0.1:$PORT"
   request POST "$BASE/v1/parameterize" -F "mesh=@$MESHES/assimp/box.fbx"
   check "fbx: 200" 200 "$STATUS"
@@ -1010,7 +1011,7 @@ if [[ -x "$(dirname "$BIN")/unfold-decode" ]]; then
   declare -A FAULT_DETAIL=(
     [abort]="the FBX decoder failed: killed by signal 6 (SIGABRT)"
     [alloc]="the FBX decoder failed: exceeded its memory limit of 512 MiB"
-    [hang]="the FBX decoder failed: timed out after 2 s")
+    [hang]="the FBX decoder failed: timed out after 5 s")
   for fault in abort alloc hang; do
     printf 'unfold-decode-test-fault: %s\n' "$fault" >"$WORK/fault_$fault.fbx"
     request POST "$BASE/v1/parameterize" -F "mesh=@$WORK/fault_$fault.fbx"
