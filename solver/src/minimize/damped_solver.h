@@ -108,18 +108,21 @@ class DampedSolver {
       TraceTimer t("complex cg");
       auto precondition = [&](const Eigen::VectorXd& r) { return complex_->solve(r); };
       // The kept factorisation first (from an earlier iterate), a fresh one if CG is too slow.
+      // With the two-level preconditioner the fresh one's CG goes on from the kept one's last
+      // iterate (its steps are not lost); the whole system's starts again from zero.
       for (int attempt = 0; attempt < 2; ++attempt) {
         if (complex_point_ < 0 || attempt == 1) {
           complex_ok_ = complex_->factorize(z_, lambda, D, eval_newton_);
           complex_point_ = point;
           if (!complex_ok_) break;
         }
-        // The two-level preconditioner: its factorisation is cheap, so a kept one that is slow
-        // (from another iterate or damping) is replaced sooner; a fresh one gets more steps.
+        // The two-level preconditioner: a fresh one gets all its steps; a kept one (from
+        // another iterate or damping) is replaced when it is still far from the target after
+        // kTwoLevelSlowCheck steps.
         const bool two_level = complex_->two_level();
         const int slow_check = !two_level ? 5 : complex_point_ == point ? -1 : kTwoLevelSlowCheck;
         if (pcg(apply_damped, precondition, g, two_level ? kMaxTwoLevelCg : kMaxComplexCg, dx,
-                slow_check))
+                slow_check, two_level && attempt == 1))
           return true;
         if (complex_point_ == point) {
           // Fresh and still too slow: the real residuals (C, L, or A at a high weight)
@@ -205,22 +208,40 @@ class DampedSolver {
     return e;
   }
 
-  // Preconditioned conjugate gradients from zero. False when it converges too slowly to beat
-  // a fresh factorisation.
+  // Preconditioned conjugate gradients from zero, or with `warm` from *dx (an earlier run's
+  // last iterate, the residual target still relative to g). False when it converges too slowly
+  // to beat a fresh factorisation; *dx then holds the last iterate.
   template <typename Apply, typename Precondition>
   bool pcg(const Apply& A, const Precondition& M, const Eigen::VectorXd& g, int max_it,
-           Eigen::VectorXd* dx, int slow_check = 5) const {
+           Eigen::VectorXd* dx, int slow_check = 5, bool warm = false) const {
     const double tol = forcing_;
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(g.size()), r = -g, z = M(r), p = z;
+    const double r0 = g.norm();
+    Eigen::VectorXd x, r;
+    // The decrease of the quadratic model, -(g^T x + x^T A x / 2), from x = 0.
+    double model_decrease = 0;
+    if (warm && dx->size() == g.size() && dx->allFinite()) {
+      x = *dx;
+      const Eigen::VectorXd Ax = A(x);
+      r = -g - Ax;
+      model_decrease = -(g.dot(x) + 0.5 * x.dot(Ax));
+      if (!(model_decrease > 0)) {  // not a descent: from zero
+        x.setZero(g.size());
+        r = -g;
+        model_decrease = 0;
+      }
+    } else {
+      x.setZero(g.size());
+      r = -g;
+    }
+    Eigen::VectorXd z = M(r), p = z;
     double rz = r.dot(z);
-    const double r0 = r.norm();
-    double model_decrease = 0;  // of the quadratic model, g^T x + x^T A x / 2, from x = 0
     double previous_step_decrease = 0;
     for (int k = 0; k < max_it; ++k) {
       const Eigen::VectorXd Ap = A(p);
       const double pAp = p.dot(Ap);
       if (!(pAp > 0)) {
         if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: pAp %g at step %d\n", pAp, k);
+        dx->setZero(g.size());
         return false;
       }
       const double a = rz / pAp;
@@ -253,6 +274,7 @@ class DampedSolver {
       rz = rz_new;
     }
     if (trace_enabled()) std::fprintf(stderr, "[unfold] cg: too slow\n");
+    *dx = x;
     return false;
   }
 
@@ -275,7 +297,11 @@ class DampedSolver {
   static constexpr int kMaxCg = 20;
   static constexpr int kMaxComplexCg = 40;
   static constexpr int kMaxTwoLevelCg = 200;
-  static constexpr int kTwoLevelSlowCheck = 11;
+  // Measured (default preset, one process each): on the 100k and 1M bumpy discs a kept
+  // two-level preconditioner judged too slow at step 11 needed as many steps as the fresh one
+  // (100k: 14), so its refactorisation (0.4 s at 100k, 7 s at 1M) and the 12 steps before it
+  // were lost.
+  static constexpr int kTwoLevelSlowCheck = 20;
   // Measured (one process each, default preset, the shared discs, load 8-10 on 2 cores): solve
   // ms full / two-level: snail (870 primal) 15 / 47, hemisphere (2k) 38 / 32, lilium (3.3k)
   // 72 / 79, spothead (4.5k) 249 / 133, face.obj (17k) 1147 / 709.
