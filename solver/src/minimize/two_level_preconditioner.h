@@ -120,7 +120,17 @@ class TwoLevelPreconditioner {
   Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const {
     Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
     for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
-    const Eigen::VectorXcd r = b - m_ * x;
+    // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
+    Eigen::VectorXcd r = b;
+    {
+      const int* outer = m_.outerIndexPtr();
+      const int* inner = m_.innerIndexPtr();
+      const std::complex<double>* val = m_.valuePtr();
+      for (int k : dual_list_) {
+        const std::complex<double> xk = x[k];
+        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) r[inner[idx]] -= val[idx] * xk;
+      }
+    }
     const Eigen::VectorXcd rc = qtc_ * r;
     const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
                                     ? Eigen::VectorXcd(simplicial_.solve(rc))
