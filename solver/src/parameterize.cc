@@ -130,6 +130,24 @@ void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p
   *x = Eigen::VectorXd();
 }
 
+// Before the minimiser (not the telescoped solve): the structure's vectors, which the
+// minimiser does not read (the problem's blocks are copies of its residuals) and which stay
+// allocated through its peak of memory (about 0.3 GB at 1M faces). The fold safeguard, which
+// builds problems of its own from the structure, gets it built again (the same values).
+void release_structure(ConformalStructure* cs) {
+  release(&cs->position3d);
+  release(&cs->dual_barycentric);
+  release(&cs->edge_dual_ends);
+  release(&cs->edge_dual_of_edge);
+  release(&cs->conformal);
+  release(&cs->edge_rho);
+  release(&cs->area_triangles);
+  release(&cs->circle_vertices);
+  release(&cs->boundary_edges);
+  release(&cs->all_edges);
+  release(&cs->boundary_angles);
+}
+
 // Stage "minimise": from x (z its layout), H alone on a square system through the telescoped
 // system, else the minimiser (nothing when the start is folded: the safeguard restarts).
 StatusOr<MinimizeResult> minimise(const DiscSetup& s, const LeastSquaresProblem& problem,
@@ -241,12 +259,20 @@ StatusOr<Parameterization> parameterize(const PolygonMesh& input, const Paramete
   // The telescoped system has H alone: a linear problem, no safeguard.
   const bool telescoped = is_square_conformal_system(mesh, cs, problem);
   if (telescoped) release_for_telescoped_solve(&cs, &problem, &x);
+  const bool structure_released = !telescoped && !start_folded;
+  if (structure_released) release_structure(&cs);
   auto run_or = minimise(setup, problem, telescoped, start_folded, mo, progress, &x, &z);
   if (!run_or.ok()) return run_or.status();
   MinimizeResult run = *run_or;
 
   // safeguard
   if (safeguard && is_folded(problem, z, mesh)) {
+    if (structure_released) {
+      std::vector<std::string> notes;  // already in the summary
+      StatusOr<ConformalStructure> again = build_structure(input, options, mesh, choice, &notes);
+      if (!again.ok()) return again.status();
+      cs = std::move(*again);
+    }
     if (Status st = run_fold_safeguard(setup, uv, start_folded, mo, progress, &run, &z, &summary); !st.ok()) return st;
   }
   if (Status st = finish_layout(setup, &z); !st.ok()) return st;
