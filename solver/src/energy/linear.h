@@ -3,6 +3,7 @@
 // boundary angles B of §5. No second derivatives: Gauss-Newton is exact on them.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "energy/problem.h"
@@ -13,11 +14,13 @@ struct LinearBlocks {
   static constexpr bool kHasSecondDerivatives = false;
 
   // Residual rows and their gradients w.r.t. the block's real coordinates.
-  static int eval(const Block& b, const std::vector<cplx>& z, double r[2], double g[2][8]) {
+  // coef: the block's coefficients (LeastSquaresProblem::coefs[b.coef]).
+  static int eval(const Block& b, const std::array<cplx, 4>& coef, const std::vector<cplx>& z,
+                  double r[2], double g[2][8]) {
     cplx s = 0;
     for (int k = 0; k < b.nz; ++k) {
-      s += b.coef[k] * z[b.var[k]];
-      const double a = b.coef[k].real(), c = b.coef[k].imag();
+      s += coef[k] * z[b.var[k]];
+      const double a = coef[k].real(), c = coef[k].imag();
       g[0][2 * k] = a;
       g[0][2 * k + 1] = -c;
       g[1][2 * k] = c;
@@ -27,9 +30,10 @@ struct LinearBlocks {
     r[1] = s.imag();
     return 2;
   }
-  static double energy(const Block& b, const std::vector<cplx>& z) {
+  static double energy(const Block& b, const std::array<cplx, 4>& coef,
+                       const std::vector<cplx>& z) {
     cplx s = 0;
-    for (int k = 0; k < b.nz; ++k) s += b.coef[k] * z[b.var[k]];
+    for (int k = 0; k < b.nz; ++k) s += coef[k] * z[b.var[k]];
     return std::norm(s);
   }
   template <typename F>
@@ -42,7 +46,9 @@ struct LinearBlocks {
     b.type = BlockType::kLinear;
     b.term = term;
     b.nz = static_cast<std::uint8_t>(r.n);
-    for (int k = 0; k < r.n; ++k) { b.var[k] = r.var[k]; b.coef[k] = r.coef[k]; }
+    for (int k = 0; k < r.n; ++k) b.var[k] = r.var[k];
+    b.coef = static_cast<int>(p->coefs.size());
+    p->coefs.push_back(r.coef);
     p->blocks.push_back(b);
   }
 };

@@ -27,7 +27,7 @@ void LeastSquaresProblem::to_z(const Eigen::VectorXd& x, std::vector<cplx>* z) c
 
 EnergyBreakdown LeastSquaresProblem::energy(const std::vector<cplx>& z) const {
   std::array<double, kNumTerms> e{};
-  for (const Block& b : blocks) e[b.term] += block_energy(b, z);
+  for (const Block& b : blocks) e[b.term] += block_energy(*this, b, z);
   EnergyBreakdown out;
   out.conformal = scale[kTermConformal] * e[kTermConformal];
   out.circle = scale[kTermCircle] * e[kTermCircle];
@@ -42,7 +42,7 @@ EnergyBreakdown LeastSquaresProblem::energy(const std::vector<cplx>& z) const {
 
 double LeastSquaresProblem::total_energy(const std::vector<cplx>& z) const {
   double e = 0;
-  for (const Block& b : blocks) e += scale[b.term] * block_energy(b, z);
+  for (const Block& b : blocks) e += scale[b.term] * block_energy(*this, b, z);
   return e;
 }
 
@@ -50,7 +50,7 @@ double energy_and_gradient(const LeastSquaresProblem& p, const std::vector<cplx>
   grad->setZero(p.num_dofs);
   double e = 0, r[2], g[2][8];
   for (const Block& b : p.blocks) {
-    const int rows = eval_block(b, z, r, g);
+    const int rows = eval_block(p, b, z, r, g);
     const double s = p.scale[b.term];
     for (int row = 0; row < rows; ++row) {
       e += s * r[row] * r[row];
@@ -69,7 +69,7 @@ void residuals_and_jacobian(const LeastSquaresProblem& p, const std::vector<cplx
   std::vector<Eigen::Triplet<double>> trip;
   double r[2], g[2][8];
   for (const Block& b : p.blocks) {
-    const int rows = eval_block(b, z, r, g);
+    const int rows = eval_block(p, b, z, r, g);
     const double s = std::sqrt(p.scale[b.term]);
     for (int row = 0; row < rows; ++row) {
       const int ri = static_cast<int>(rv.size());

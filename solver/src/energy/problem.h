@@ -33,12 +33,15 @@ enum class BlockType : std::uint8_t {
   kBarrier,  // target / Im(conj(z1 - z0)(z2 - z0)) - 1  (safeguard): 1 row, infinite at a flip
 };
 
+// 32 bytes: a complex-linear block's coefficients are kept beside the blocks
+// (LeastSquaresProblem::coefs), so that the other residuals (two thirds of the default preset's:
+// A's triangles) do not carry them (96 bytes a block before: 0.43 GB of blocks at 1M faces).
 struct Block {
   BlockType type = BlockType::kLinear;
   std::uint8_t term = 0;
   std::uint8_t nz = 0;
   std::array<int, 4> var{};
-  std::array<cplx, 4> coef{};
+  int coef = -1;  // kLinear: its coefficients, LeastSquaresProblem::coefs[coef]
   double target = 0;
 };
 
@@ -54,6 +57,7 @@ struct CoordMap {
 struct LeastSquaresProblem {
   int num_unknowns = 0;                 // complex unknowns z
   std::vector<Block> blocks;
+  std::vector<std::array<cplx, 4>> coefs;  // of the complex-linear blocks (Block::coef)
   std::array<double, kNumTerms> scale{};  // weight / normaliser per term
   std::vector<CoordMap> coords;         // 2 * num_unknowns
   // Per unknown, how `coords` came about: free, fixed, or tied to the midpoint of two vertices.

@@ -5,6 +5,7 @@
 // area.h, circle.h, length.h, barrier.h) plus its line in visit_block.
 #pragma once
 
+#include <type_traits>
 #include <vector>
 
 #include "energy/area.h"
@@ -29,15 +30,29 @@ decltype(auto) visit_block(const Block& b, const F& f) {
   return decltype(f(LinearBlocks{}))();
 }
 
-// Residual rows of a block and their gradients w.r.t. the block's real coordinates. Returns
-// the number of rows (1 or 2).
-inline int eval_block(const Block& b, const std::vector<cplx>& z, double r[2], double g[2][8]) {
-  return visit_block(b, [&](auto kind) { return decltype(kind)::eval(b, z, r, g); });
+// Residual rows of a block of p and their gradients w.r.t. the block's real coordinates.
+// Returns the number of rows (1 or 2).
+inline int eval_block(const LeastSquaresProblem& p, const Block& b, const std::vector<cplx>& z,
+                      double r[2], double g[2][8]) {
+  return visit_block(b, [&](auto kind) {
+    using Kind = decltype(kind);
+    if constexpr (std::is_same_v<Kind, LinearBlocks>)
+      return Kind::eval(b, p.coefs[b.coef], z, r, g);
+    else
+      return Kind::eval(b, z, r, g);
+  });
 }
 
-// The block's squared residuals, unscaled.
-inline double block_energy(const Block& b, const std::vector<cplx>& z) {
-  return visit_block(b, [&](auto kind) { return decltype(kind)::energy(b, z); });
+// The squared residuals of a block of p, unscaled.
+inline double block_energy(const LeastSquaresProblem& p, const Block& b,
+                           const std::vector<cplx>& z) {
+  return visit_block(b, [&](auto kind) {
+    using Kind = decltype(kind);
+    if constexpr (std::is_same_v<Kind, LinearBlocks>)
+      return Kind::energy(b, p.coefs[b.coef], z);
+    else
+      return Kind::energy(b, z);
+  });
 }
 
 inline bool has_second_derivatives(BlockType t) {

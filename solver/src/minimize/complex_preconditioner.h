@@ -281,7 +281,7 @@ class ComplexPreconditioner {
       const Block& b = p_.blocks[bi];
       const double s = p_.scale[b.term];
       if (s == 0) continue;
-      const int rows = eval_block(b, z, r, g);
+      const int rows = eval_block(p_, b, z, r, g);
       const int nd = local_begin_[bi + 1] - local_begin_[bi];
       for (int row = 0; row < rows; ++row) {
         for (int a = 0; a < nd; ++a) J[row][a][0] = J[row][a][1] = 0;

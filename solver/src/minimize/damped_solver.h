@@ -26,7 +26,7 @@ inline double real_residual_share(const LeastSquaresProblem& p, const std::vecto
   for (const Block& b : p.blocks) {
     const double s = p.scale[b.term];
     if (s == 0) continue;
-    const int rows = eval_block(b, z, r, g);
+    const int rows = eval_block(p, b, z, r, g);
     double t = 0;
     for (int row = 0; row < rows; ++row)
       for (int c = 0; c < 2 * b.nz; ++c) t += g[row][c] * g[row][c];

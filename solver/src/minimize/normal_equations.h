@@ -28,7 +28,7 @@ class NormalEquations {
     double energy = 0, r[2], g[2][8], jl[2][16], hl[16][16];
     for (std::size_t bi = 0; bi < p_.blocks.size(); ++bi) {
       const Block& b = p_.blocks[bi];
-      const int rows = eval_block(b, z, r, g);
+      const int rows = eval_block(p_, b, z, r, g);
       const double s = std::sqrt(p_.scale[b.term]);
       const int d0 = dof_begin_[bi], nd = dof_begin_[bi + 1] - d0;
       const bool second = newton && has_second_derivatives(b.type);

@@ -116,9 +116,11 @@ StatusOr<std::vector<cplx>> lscm_layout(const DiscMesh& mesh, int a, int b) {
     blk.type = BlockType::kLinear;
     blk.term = kTermConformal;
     blk.nz = 3;
+    blk.coef = static_cast<int>(p.coefs.size());
+    std::array<cplx, 4>& c4 = p.coefs.emplace_back();
     for (int c = 0; c < 3; ++c) {
       blk.var[c] = tri[t][c];
-      blk.coef[c] = coef[t][c];
+      c4[c] = coef[t][c];
     }
     p.blocks.push_back(blk);
   }
