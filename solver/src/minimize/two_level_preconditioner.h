@@ -127,8 +127,11 @@ class TwoLevelPreconditioner {
       const int* inner = m_.innerIndexPtr();
       const std::complex<double>* val = m_.valuePtr();
       for (int k : dual_list_) {
-        const std::complex<double> xk = x[k];
-        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) r[inner[idx]] -= val[idx] * xk;
+        const double xr = x[k].real(), xi = x[k].imag();
+        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+          const double vr = val[idx].real(), vi = val[idx].imag();
+          r[inner[idx]] -= std::complex<double>(vr * xr - vi * xi, vr * xi + vi * xr);
+        }
       }
     }
     const Eigen::VectorXcd rc = qtc_ * r;
@@ -203,9 +206,15 @@ class TwoLevelPreconditioner {
     const int n = static_cast<int>(dual_list_.size());
     for (int t = 0; t < n; ++t) {
       const int k = dual_list_[forward ? t : n - 1 - t];
-      std::complex<double> mx = 0;
-      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) mx += std::conj(val[idx]) * x[inner[idx]];
-      x[k] += (b[k] - mx) * diag_inv_[k];
+      // conj(M_ik) x_i in real arithmetic (std::complex's product checks every result for NaN).
+      double mr = 0, mi = 0;
+      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+        const double vr = val[idx].real(), vi = val[idx].imag();
+        const double xr = x[inner[idx]].real(), xi = x[inner[idx]].imag();
+        mr += vr * xr + vi * xi;
+        mi += vr * xi - vi * xr;
+      }
+      x[k] += (b[k] - std::complex<double>(mr, mi)) * diag_inv_[k];
     }
   }
 
