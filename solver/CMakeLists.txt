@@ -22,6 +22,7 @@ add_library(unfold_solver
   src/minimize/minimize.cc
   src/start/initialization.cc
   src/minimize/telescoped.cc
+  src/minimize/two_level_preconditioner.cc
   src/options.cc
   src/disc/disc_problem.cc
   src/disc/start_layout.cc

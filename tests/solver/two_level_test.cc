@@ -6,8 +6,10 @@
 // the preconditioner must be Hermitian positive definite (CG's requirement).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <random>
 
 #include "disc/disc_problem.h"
@@ -154,6 +156,133 @@ TEST(TwoLevel, SolvesTheWholeSystemsStepInFewCgSteps) {
       EXPECT_LE((x - exact).norm(), 1e-6 * exact.norm())
           << "newton " << newton << " lambda " << lambda;
     }
+}
+
+// The coarse matrix as TwoLevelPreconditioner built it before issue 21, kept as the reference:
+// S = Q^T (M Q) by Eigen's sparse products, its upper triangle, then (sparsify) every entry off
+// the kept pairs rerouted through the common neighbours of its ends (w = -Re > 0) or else put
+// onto both diagonals by its modulus, summed by setFromTriplets.
+Eigen::SparseMatrix<cplx> reference_coarse_matrix(const Eigen::SparseMatrix<cplx>& upper,
+                                                  const internal::TwoLevelPreconditioner& tl,
+                                                  bool sparsify) {
+  using CSpMat = Eigen::SparseMatrix<cplx>;
+  const CSpMat m = upper.selfadjointView<Eigen::Upper>();
+  const CSpMat& q = tl.coarse_space();
+  const CSpMat qt = q.transpose();
+  const CSpMat mq = m * q;
+  const CSpMat full = qt * mq;
+  CSpMat s = full.triangularView<Eigen::Upper>();
+  s.makeCompressed();
+  if (!sparsify) return s;
+  const auto& keep = tl.kept_pairs();
+  const int n = static_cast<int>(s.rows());
+  std::vector<std::vector<int>> adj(n);
+  for (const auto& [i, j] : keep) {
+    adj[i].push_back(j);
+    adj[j].push_back(i);
+  }
+  for (auto& a : adj) std::sort(a.begin(), a.end());
+  std::vector<Eigen::Triplet<cplx>> t;
+  std::vector<double> extra(n, 0.0);
+  for (int j = 0; j < s.outerSize(); ++j)
+    for (CSpMat::InnerIterator it(s, j); it; ++it) {
+      const int i = static_cast<int>(it.row());
+      if (i == j || std::binary_search(keep.begin(), keep.end(), std::make_pair(i, j))) {
+        t.emplace_back(i, j, it.value());
+        continue;
+      }
+      cplx rest = it.value();
+      const double w = -rest.real();
+      std::vector<int> common;
+      std::set_intersection(adj[i].begin(), adj[i].end(), adj[j].begin(), adj[j].end(),
+                            std::back_inserter(common));
+      if (w > 0 && !common.empty()) {
+        rest = cplx(0, rest.imag());
+        extra[i] -= w;
+        extra[j] -= w;
+        const double wc = 2 * w / static_cast<double>(common.size());
+        for (int c : common) {
+          extra[i] += wc;
+          extra[j] += wc;
+          extra[c] += 2 * wc;
+          t.emplace_back(std::min(i, c), std::max(i, c), -wc);
+          t.emplace_back(std::min(j, c), std::max(j, c), -wc);
+        }
+      }
+      extra[i] += std::abs(rest);
+      extra[j] += std::abs(rest);
+    }
+  for (int k = 0; k < n; ++k) t.emplace_back(k, k, extra[k]);
+  CSpMat sp(n, n);
+  sp.setFromTriplets(t.begin(), t.end());
+  return sp;
+}
+
+// |a - b| / |b| in the Frobenius norm, and the largest entry of |a - b| against b's largest.
+void expect_same_matrix(const Eigen::SparseMatrix<cplx>& a, const Eigen::SparseMatrix<cplx>& b,
+                        const char* what) {
+  ASSERT_EQ(a.rows(), b.rows()) << what;
+  ASSERT_EQ(a.cols(), b.cols()) << what;
+  const Eigen::SparseMatrix<cplx> d = a - b;
+  double dmax = 0, bmax = 0;
+  for (int j = 0; j < d.outerSize(); ++j)
+    for (Eigen::SparseMatrix<cplx>::InnerIterator it(d, j); it; ++it)
+      dmax = std::max(dmax, std::abs(it.value()));
+  for (int j = 0; j < b.outerSize(); ++j)
+    for (Eigen::SparseMatrix<cplx>::InnerIterator it(b, j); it; ++it)
+      bmax = std::max(bmax, std::abs(it.value()));
+  ASSERT_GT(b.norm(), 0.0) << what;
+  std::printf("%s: |S - S_ref| / |S_ref| %.2e, max entry %.2e of %.2e\n", what, d.norm() / b.norm(),
+              dmax, bmax);
+  EXPECT_LE(d.norm(), 1e-12 * b.norm()) << what;
+  EXPECT_LE(dmax, 1e-12 * bmax) << what;
+}
+
+// The coarse matrix computed on the patterns fixed at the first factorisation (issue 21) equals
+// the sparse-product construction, on two different z and both models (so the numeric-only path
+// runs again on one plan), with and without the rerouting onto the kept pattern.
+TEST(TwoLevel, CoarseMatrixEqualsTheSparseProductConstruction) {
+  DefaultProblem d;
+  build_default_problem(30, &d);  // 1,800 faces: fast under sanitizers too
+  const internal::LeastSquaresProblem& p = d.problem;
+  internal::ComplexPreconditioner two(p, true);
+  ASSERT_TRUE(two.two_level());
+  const internal::TwoLevelPreconditioner& tl = *two.two_level_preconditioner();
+  // The same coarse space without the rerouting, factorising the same matrices.
+  internal::TwoLevelPreconditioner::Options raw_options;
+  raw_options.sparsify = false;
+  internal::TwoLevelPreconditioner raw(Eigen::SparseMatrix<double>(tl.coarse_space().real()),
+                                       tl.dual(), tl.kept_pairs(), raw_options);
+  // A second point: the start moved by a few per cent of its spread, so that every value of M
+  // changes while its pattern does not.
+  std::vector<cplx> z2 = d.z;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> normal;
+  double spread = 0;
+  for (const cplx& v : d.z) spread = std::max(spread, std::abs(v - d.z[0]));
+  for (cplx& v : z2) v += 0.02 * spread * cplx(normal(rng), normal(rng));
+  Eigen::Index s_nnz = -1;
+  for (const auto& [z, newton] : {std::pair{&d.z, false}, std::pair{&z2, true}, std::pair{&z2, false}}) {
+    Eigen::VectorXd grad, diag;
+    two.assemble_real(*z, newton, &grad, &diag);
+    ASSERT_TRUE(two.factorize(*z, 1e-6, diag, newton));
+    const Eigen::SparseMatrix<cplx>& upper = two.matrix();
+    // M's both triangles, copied onto the plan's pattern: exactly the self-adjoint view's.
+    const Eigen::SparseMatrix<cplx> m = upper.selfadjointView<Eigen::Upper>();
+    ASSERT_EQ(tl.full_matrix().nonZeros(), m.nonZeros());
+    EXPECT_EQ(Eigen::SparseMatrix<cplx>(tl.full_matrix() - m).norm(), 0.0);
+    const Eigen::SparseMatrix<cplx> ref = reference_coarse_matrix(upper, tl, true);
+    const Eigen::SparseMatrix<cplx> ref_raw = reference_coarse_matrix(upper, tl, false);
+    ASSERT_GT(ref_raw.nonZeros(), ref.nonZeros()) << "entries off the kept pairs to reroute";
+    expect_same_matrix(tl.coarse_matrix(), ref, "sparsified");
+    // One pattern for every call (the plan's).
+    if (s_nnz >= 0) {
+      EXPECT_EQ(tl.coarse_matrix().nonZeros(), s_nnz);
+    }
+    s_nnz = tl.coarse_matrix().nonZeros();
+    raw.factorize(upper);
+    expect_same_matrix(raw.coarse_matrix(), ref_raw, "raw");
+  }
 }
 
 }  // namespace

@@ -157,6 +157,8 @@ class ComplexPreconditioner {
 
   bool exact() const { return exact_; }
   bool two_level() const { return two_level_ != nullptr; }
+  // For tests: the two-level preconditioner, null without one.
+  const TwoLevelPreconditioner* two_level_preconditioner() const { return two_level_.get(); }
 
   // The real J^T J (with `newton` also the second-order term, as NormalEquations::assemble) on
   // this pattern: a 2x2 block (x, y rows and columns) per entry of M. CG multiplies by it

@@ -7,12 +7,10 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <complex>
-#include <cstdio>
-#include <iterator>
+#include <utility>
 #include <vector>
 
 #include "minimize/cholmod_settings.h"
-#include "trace.h"
 
 namespace unfold::internal {
 
@@ -73,150 +71,31 @@ class TwoLevelPreconditioner {
 
   int coarse_size() const { return coarse_n_; }
 
-  // M given by its upper triangle. False when S is not positive definite.
-  bool factorize(const CSpMat& upper) {
-    {
-      TraceTimer t("two-level coarse matrix");
-      m_ = upper.selfadjointView<Eigen::Upper>();
-      const CSpMat mq = m_ * qc_;
-      const CSpMat s = qtc_ * mq;
-      s_ = s.triangularView<Eigen::Upper>();
-      s_.makeCompressed();
-      if (options_.sparsify) sparsify();
-    }
-    diag_inv_.assign(m_.rows(), 0.0);
-    for (int k : dual_list_) {
-      const double d = m_.coeff(k, k).real();
-      diag_inv_[k] = d > 0 ? 1.0 / d : 0.0;
-    }
-    const bool simplicial = s_.rows() < kSimplicialMaxUnknowns;
-    if (!analyzed_ || s_.nonZeros() != analyzed_nnz_) {
-      TraceTimer t("two-level analyze");
-      if (simplicial) {
-        simplicial_.analyzePattern(s_);
-      } else {
-        llt_.analyzePattern(s_);
-        if (trace_enabled())
-          std::fprintf(stderr, "[unfold] two-level coarse n %d nnz %ld nnz(L) %.0f flops %.3g\n",
-                       int(s_.rows()), long(s_.nonZeros()), llt_.cholmod().lnz, llt_.cholmod().fl);
-      }
-      analyzed_ = true;
-      analyzed_nnz_ = s_.nonZeros();
-    }
-    TraceTimer t("two-level factorize");
-    bool ok;
-    if (simplicial) {
-      simplicial_.factorize(s_);
-      ok = simplicial_.info() == Eigen::Success;
-    } else {
-      llt_.factorize(s_);
-      ok = llt_.info() == Eigen::Success;
-    }
-    if (trace_enabled() && !ok)
-      std::fprintf(stderr, "[unfold] two-level: coarse factorisation failed\n");
-    return ok;
-  }
+  // M given by its upper triangle. False when S is not positive definite. The first call (and
+  // one whose `upper` differs in size or entry count) builds the plan on upper's pattern; the
+  // later ones only compute values on it (upper's pattern must then be the same).
+  bool factorize(const CSpMat& upper);
 
-  Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const {
-    Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
-    for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
-    // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
-    Eigen::VectorXcd r = b;
-    {
-      const int* outer = m_.outerIndexPtr();
-      const int* inner = m_.innerIndexPtr();
-      const std::complex<double>* val = m_.valuePtr();
-      for (int k : dual_list_) {
-        const double xr = x[k].real(), xi = x[k].imag();
-        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
-          const double vr = val[idx].real(), vi = val[idx].imag();
-          r[inner[idx]] -= std::complex<double>(vr * xr - vi * xi, vr * xi + vi * xr);
-        }
-      }
-    }
-    const Eigen::VectorXcd rc = qtc_ * r;
-    const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
-                                    ? Eigen::VectorXcd(simplicial_.solve(rc))
-                                    : Eigen::VectorXcd(llt_.solve(rc));
-    x += qc_ * xc;
-    for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
-    if (trace_enabled() && !x.allFinite())
-      std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
-    return x;
-  }
+  Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const;
+
+  // For tests: M (both triangles) and S (upper triangle) of the last factorize(), the coarse
+  // space Q (complex copy of the real weights), the kept pairs and the dual flags given to the
+  // constructor.
+  const CSpMat& full_matrix() const { return m_; }
+  const CSpMat& coarse_matrix() const { return s_; }
+  const CSpMat& coarse_space() const { return qc_; }
+  const std::vector<std::pair<int, int>>& kept_pairs() const { return keep_; }
+  const std::vector<char>& dual() const { return dual_; }
 
  private:
-  // S on the kept pattern (the mesh's edges, from the dual points' prediction), by rerouting:
-  // an entry -w (w > 0) between the two opposite vertices k, l of an edge's faces (the only
-  // entries off that pattern: H's residual of the edge, whose dual difference holds z_k - z_l)
-  // is w |x_k - x_l|^2 less the diagonal w |x_k|^2 + w |x_l|^2; that edge term is replaced by
-  // the paths through the common neighbours c (n of them), sum_c (2 w / n) (|x_k - x_c|^2 +
-  // |x_c - x_l|^2) >= w |x_k - x_l|^2. The result is at least S (positive definite), keeps S's
-  // translations (its null space without damping) and has the cotan pattern. What is left of an
-  // entry (an imaginary part, a positive real part, no common neighbour) goes onto both
-  // diagonals by its modulus (also positive semi-definite).
-  void sparsify() {
-    const int n = static_cast<int>(s_.rows());
-    const std::vector<std::vector<int>>& adj = adjacency_;
-    std::vector<Eigen::Triplet<std::complex<double>>> t;
-    std::vector<double> extra(n, 0.0);
-    std::vector<int> common;
-    for (int j = 0; j < s_.outerSize(); ++j)
-      for (CSpMat::InnerIterator it(s_, j); it; ++it) {
-        const int i = static_cast<int>(it.row());
-        if (i == j || std::binary_search(keep_.begin(), keep_.end(), std::make_pair(i, j))) {
-          t.emplace_back(i, j, it.value());
-          continue;
-        }
-        std::complex<double> rest = it.value();
-        const double w = -rest.real();
-        common.clear();
-        std::set_intersection(adj[i].begin(), adj[i].end(), adj[j].begin(), adj[j].end(),
-                              std::back_inserter(common));
-        if (w > 0 && !common.empty()) {
-          rest = std::complex<double>(0, rest.imag());
-          extra[i] -= w;
-          extra[j] -= w;
-          const double wc = 2 * w / static_cast<double>(common.size());
-          for (int c : common) {
-            extra[i] += wc;
-            extra[j] += wc;
-            extra[c] += 2 * wc;
-            t.emplace_back(std::min(i, c), std::max(i, c), -wc);
-            t.emplace_back(std::min(j, c), std::max(j, c), -wc);
-          }
-        }
-        extra[i] += std::abs(rest);
-        extra[j] += std::abs(rest);
-      }
-    for (int k = 0; k < n; ++k) t.emplace_back(k, k, extra[k]);
-    CSpMat sp(n, n);
-    sp.setFromTriplets(t.begin(), t.end());
-    s_ = sp;
-    s_.makeCompressed();
-  }
-
-  // One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian: row k of M is the
-  // conjugate of column k).
-  void sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out, bool forward) const {
-    Eigen::VectorXcd& x = *x_out;
-    const int* outer = m_.outerIndexPtr();
-    const int* inner = m_.innerIndexPtr();
-    const std::complex<double>* val = m_.valuePtr();
-    const int n = static_cast<int>(dual_list_.size());
-    for (int t = 0; t < n; ++t) {
-      const int k = dual_list_[forward ? t : n - 1 - t];
-      // conj(M_ik) x_i in real arithmetic (std::complex's product checks every result for NaN).
-      double mr = 0, mi = 0;
-      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
-        const double vr = val[idx].real(), vi = val[idx].imag();
-        const double xr = x[inner[idx]].real(), xi = x[inner[idx]].imag();
-        mr += vr * xr + vi * xi;
-        mi += vr * xi - vi * xr;
-      }
-      x[k] += (b[k] - std::complex<double>(mr, mi)) * diag_inv_[k];
-    }
-  }
+  // The fixed patterns of m_, S and its off-pattern entries, from upper's pattern.
+  void build_plan(const CSpMat& upper);
+  // m_ = upper + upper^H - diag(upper) on m_'s pattern.
+  void fill_full(const CSpMat& upper);
+  // S = Q^T M Q on the patterns of s_ (and off_ when sparsifying), then sparsify().
+  void fill_coarse(const CSpMat& upper);
+  void sparsify();
+  void sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out, bool forward) const;
 
   int coarse_n_ = 0;                         // Q's columns
   CSpMat qc_, qtc_;                          // Q and Q^T, complex
@@ -226,6 +105,14 @@ class TwoLevelPreconditioner {
   std::vector<std::pair<int, int>> keep_;
   Options options_;
   CSpMat m_, s_;  // M (both triangles), S (upper)
+  // The plan (build_plan): the upper input's size and entry count it was built for; off_: the
+  // entries of Q^T M Q (upper) off s_'s pattern (sparsify: the opposite vertices of an edge's
+  // faces), each rerouted through the common neighbours of its two ends,
+  // common_[common_begin_[e]..common_begin_[e+1]) for the e-th entry of off_ (column-major).
+  // Positions in s_ are found by binary search in its short sorted columns, not stored.
+  Eigen::Index plan_rows_ = -1, plan_nnz_ = -1;
+  CSpMat off_;
+  std::vector<int> common_begin_, common_;
   std::vector<double> diag_inv_;
   // Below this many coarse unknowns Eigen's simplicial LL^H (no supernodal set-up; as the
   // telescoped system's kSimplicialMaxUnknowns), above CHOLMOD's supernodal one.

@@ -1,0 +1,334 @@
+// The two-level preconditioner (two_level_preconditioner.h). Its coarse matrix S = Q^T M Q is
+// computed numerically on patterns fixed at the first factorisation: the Eigen sparse*sparse
+// products it replaces redid their symbolic work and allocations on every call and took as long
+// as the numeric factorisation itself (docs/benchmarks.md, issue 21).
+#include "minimize/two_level_preconditioner.h"
+
+#include <cstdint>
+#include <cstdio>
+#include <iterator>
+
+#include "trace.h"
+
+namespace unfold::internal {
+namespace {
+
+using cplx = std::complex<double>;
+using CSpMat = TwoLevelPreconditioner::CSpMat;
+
+// The position of entry (row, col) in a compressed column-major matrix, -1 when not stored.
+inline std::int64_t find_entry(const CSpMat& a, int row, int col) {
+  const int* inner = a.innerIndexPtr();
+  const int* begin = inner + a.outerIndexPtr()[col];
+  const int* end = inner + a.outerIndexPtr()[col + 1];
+  const int* it = std::lower_bound(begin, end, row);
+  return it != end && *it == row ? it - inner : -1;
+}
+
+// A compressed column-major pattern (zero values) from sorted, duplicate-free row lists.
+CSpMat pattern_of(int rows, const std::vector<std::vector<int>>& cols) {
+  const int n = static_cast<int>(cols.size());
+  std::vector<int> outer(n + 1, 0), inner;
+  for (int j = 0; j < n; ++j) outer[j + 1] = outer[j] + static_cast<int>(cols[j].size());
+  inner.reserve(outer[n]);
+  for (const auto& c : cols) inner.insert(inner.end(), c.begin(), c.end());
+  const std::vector<cplx> values(inner.size(), cplx(0));
+  CSpMat a = Eigen::Map<const CSpMat>(rows, n, outer[n], outer.data(), inner.data(), values.data());
+  a.makeCompressed();
+  return a;
+}
+
+}  // namespace
+
+void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
+  TraceTimer t("two-level plan");
+  const int m = static_cast<int>(upper.rows());
+  // m_'s pattern: column c holds upper's column c (rows <= c), then the rows r > c whose column
+  // holds c, in increasing r (so fill_full() writes both parts in one pass over upper).
+  {
+    std::vector<int> count(m, 0);
+    for (int c = 0; c < upper.outerSize(); ++c)
+      for (CSpMat::InnerIterator it(upper, c); it; ++it) {
+        const int r = static_cast<int>(it.row());
+        if (r > c) continue;  // below the diagonal: not part of the upper triangle
+        ++count[c];
+        if (r < c) ++count[r];
+      }
+    std::vector<int> outer(m + 1, 0);
+    for (int c = 0; c < m; ++c) outer[c + 1] = outer[c] + count[c];
+    std::vector<int> inner(outer[m]), next(m);
+    for (int c = 0; c < m; ++c) next[c] = outer[c];
+    for (int c = 0; c < m; ++c)
+      for (CSpMat::InnerIterator it(upper, c); it; ++it) {
+        const int r = static_cast<int>(it.row());
+        if (r > c) continue;
+        inner[next[c]++] = r;
+        if (r < c) inner[next[r]++] = c;
+      }
+    const std::vector<cplx> values(inner.size(), cplx(0));
+    m_ = Eigen::Map<const CSpMat>(m, m, outer[m], outer.data(), inner.data(), values.data());
+    m_.makeCompressed();
+  }
+  // Q^T M Q's pattern (upper), symbolically: column j holds the coarse variables of the rows of
+  // Q of M's entries in the columns of Q's column j's rows.
+  const int n = coarse_n_;
+  std::vector<std::vector<int>> cols(n);
+  {
+    std::vector<int> mark(n, -1);
+    for (int j = 0; j < n; ++j) {
+      for (CSpMat::InnerIterator qj(qc_, j); qj; ++qj)
+        for (CSpMat::InnerIterator mk(m_, qj.row()); mk; ++mk)
+          for (CSpMat::InnerIterator qi(qtc_, mk.row()); qi; ++qi) {
+            const int i = static_cast<int>(qi.row());
+            if (i <= j && mark[i] != j) {
+              mark[i] = j;
+              cols[j].push_back(i);
+            }
+          }
+      std::sort(cols[j].begin(), cols[j].end());
+    }
+  }
+  off_ = CSpMat();
+  common_begin_.clear();
+  common_.clear();
+  if (!options_.sparsify) {
+    s_ = pattern_of(n, cols);
+  } else {
+    // s_ keeps the diagonal, the kept pairs and the paths' entries (in the kept pairs); off_
+    // holds the rest, with their common neighbours. The paths' entries are there whatever the
+    // values (a path unused by one call's values holds an explicit zero).
+    std::vector<std::vector<int>> kept(n), off(n);
+    for (int j = 0; j < n; ++j)
+      for (int i : cols[j]) {
+        if (i == j || std::binary_search(keep_.begin(), keep_.end(), std::make_pair(i, j)))
+          kept[j].push_back(i);
+        else
+          off[j].push_back(i);
+      }
+    cols.clear();
+    cols.shrink_to_fit();
+    common_begin_.push_back(0);
+    std::vector<int> common;
+    for (int j = 0; j < n; ++j)
+      for (int i : off[j]) {
+        common.clear();
+        std::set_intersection(adjacency_[i].begin(), adjacency_[i].end(), adjacency_[j].begin(),
+                              adjacency_[j].end(), std::back_inserter(common));
+        for (int c : common) {
+          kept[std::max(i, c)].push_back(std::min(i, c));
+          kept[std::max(j, c)].push_back(std::min(j, c));
+        }
+        common_.insert(common_.end(), common.begin(), common.end());
+        common_begin_.push_back(static_cast<int>(common_.size()));
+      }
+    for (int j = 0; j < n; ++j) {
+      auto& c = kept[j];
+      c.push_back(j);  // the diagonal, also where Q^T M Q has none
+      std::sort(c.begin(), c.end());
+      c.erase(std::unique(c.begin(), c.end()), c.end());
+    }
+    s_ = pattern_of(n, kept);
+    kept.clear();
+    kept.shrink_to_fit();
+    off_ = pattern_of(n, off);
+  }
+  plan_rows_ = upper.rows();
+  plan_nnz_ = upper.nonZeros();
+  analyzed_ = false;
+  if (trace_enabled())
+    std::fprintf(stderr, "[unfold] two-level plan: M nnz %ld, S nnz %ld, off-pattern %ld (%zu common)\n",
+                 long(m_.nonZeros()), long(s_.nonZeros()), long(off_.nonZeros()), common_.size());
+}
+
+void TwoLevelPreconditioner::fill_full(const CSpMat& upper) {
+  const int m = static_cast<int>(m_.rows());
+  const int* outer = m_.outerIndexPtr();
+  cplx* val = m_.valuePtr();
+  // next[c]: where column c's next entry below the diagonal goes (after its upper part).
+  std::vector<int> next(m);
+  for (int c = 0; c < m; ++c) {
+    int upper_part = 0;
+    for (CSpMat::InnerIterator it(upper, c); it; ++it) upper_part += it.row() <= c;
+    next[c] = outer[c] + upper_part;
+  }
+  for (int c = 0; c < m; ++c) {
+    int d = outer[c];
+    for (CSpMat::InnerIterator it(upper, c); it; ++it) {
+      const int r = static_cast<int>(it.row());
+      if (r > c) continue;
+      val[d++] = it.value();
+      if (r < c) val[next[r]++] = std::conj(it.value());
+    }
+  }
+}
+
+void TwoLevelPreconditioner::fill_coarse(const CSpMat& upper) {
+  std::fill(s_.valuePtr(), s_.valuePtr() + s_.nonZeros(), cplx(0));
+  if (off_.nonZeros() > 0) std::fill(off_.valuePtr(), off_.valuePtr() + off_.nonZeros(), cplx(0));
+  // S(a, b) for a <= b, into s_ or off_ (every pair is in one of them: their union is Q^T M Q's
+  // pattern).
+  auto add = [&](int a, int b, cplx v) {
+    std::int64_t pos = find_entry(s_, a, b);
+    if (pos >= 0) {
+      s_.valuePtr()[pos] += v;
+      return;
+    }
+    pos = find_entry(off_, a, b);
+    off_.valuePtr()[pos] += v;
+  };
+  // S = sum over M's entries (r, c) of M(r, c) Q(r, :)^T Q(c, :), from the upper triangle:
+  // an entry v at r < c also stands for conj(v) at (c, r). Q's rows (qtc_'s columns) hold at most
+  // 3 entries.
+  for (int c = 0; c < upper.outerSize(); ++c)
+    for (CSpMat::InnerIterator it(upper, c); it; ++it) {
+      const int r = static_cast<int>(it.row());
+      if (r > c) continue;
+      const cplx v = it.value();
+      if (r == c) {
+        for (CSpMat::InnerIterator qa(qtc_, r); qa; ++qa)
+          for (CSpMat::InnerIterator qb(qtc_, r); qb; ++qb) {
+            const int a = static_cast<int>(qa.row()), b = static_cast<int>(qb.row());
+            if (a <= b) add(a, b, v * (qa.value().real() * qb.value().real()));
+          }
+        continue;
+      }
+      for (CSpMat::InnerIterator qa(qtc_, r); qa; ++qa)
+        for (CSpMat::InnerIterator qb(qtc_, c); qb; ++qb) {
+          const int a = static_cast<int>(qa.row()), b = static_cast<int>(qb.row());
+          const double w = qa.value().real() * qb.value().real();
+          if (a < b)
+            add(a, b, v * w);
+          else if (a > b)
+            add(b, a, std::conj(v) * w);
+          else
+            add(a, a, 2 * v.real() * w);
+        }
+    }
+  if (options_.sparsify) sparsify();
+}
+
+bool TwoLevelPreconditioner::factorize(const CSpMat& upper) {
+  {
+    TraceTimer t("two-level coarse matrix");
+    if (upper.rows() != plan_rows_ || upper.nonZeros() != plan_nnz_) build_plan(upper);
+    fill_full(upper);
+    fill_coarse(upper);
+  }
+  diag_inv_.assign(m_.rows(), 0.0);
+  for (int k : dual_list_) {
+    const double d = m_.coeff(k, k).real();
+    diag_inv_[k] = d > 0 ? 1.0 / d : 0.0;
+  }
+  const bool simplicial = s_.rows() < kSimplicialMaxUnknowns;
+  if (!analyzed_ || s_.nonZeros() != analyzed_nnz_) {
+    TraceTimer t("two-level analyze");
+    if (simplicial) {
+      simplicial_.analyzePattern(s_);
+    } else {
+      llt_.analyzePattern(s_);
+      if (trace_enabled())
+        std::fprintf(stderr, "[unfold] two-level coarse n %d nnz %ld nnz(L) %.0f flops %.3g\n",
+                     int(s_.rows()), long(s_.nonZeros()), llt_.cholmod().lnz, llt_.cholmod().fl);
+    }
+    analyzed_ = true;
+    analyzed_nnz_ = s_.nonZeros();
+  }
+  TraceTimer t("two-level factorize");
+  bool ok;
+  if (simplicial) {
+    simplicial_.factorize(s_);
+    ok = simplicial_.info() == Eigen::Success;
+  } else {
+    llt_.factorize(s_);
+    ok = llt_.info() == Eigen::Success;
+  }
+  if (trace_enabled() && !ok)
+    std::fprintf(stderr, "[unfold] two-level: coarse factorisation failed\n");
+  return ok;
+}
+
+Eigen::VectorXcd TwoLevelPreconditioner::solve(const Eigen::VectorXcd& b) const {
+  Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
+  for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
+  // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
+  Eigen::VectorXcd r = b;
+  {
+    const int* outer = m_.outerIndexPtr();
+    const int* inner = m_.innerIndexPtr();
+    const cplx* val = m_.valuePtr();
+    for (int k : dual_list_) {
+      const cplx xk = x[k];
+      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) r[inner[idx]] -= val[idx] * xk;
+    }
+  }
+  const Eigen::VectorXcd rc = qtc_ * r;
+  const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
+                                  ? Eigen::VectorXcd(simplicial_.solve(rc))
+                                  : Eigen::VectorXcd(llt_.solve(rc));
+  x += qc_ * xc;
+  for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
+  if (trace_enabled() && !x.allFinite())
+    std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
+  return x;
+}
+
+// S on the kept pattern (the mesh's edges, from the dual points' prediction), by rerouting:
+// an entry -w (w > 0) between the two opposite vertices k, l of an edge's faces (the only
+// entries off that pattern: H's residual of the edge, whose dual difference holds z_k - z_l)
+// is w |x_k - x_l|^2 less the diagonal w |x_k|^2 + w |x_l|^2; that edge term is replaced by
+// the paths through the common neighbours c (n of them), sum_c (2 w / n) (|x_k - x_c|^2 +
+// |x_c - x_l|^2) >= w |x_k - x_l|^2. The result is at least S (positive definite), keeps S's
+// translations (its null space without damping) and has the cotan pattern. What is left of an
+// entry (an imaginary part, a positive real part, no common neighbour) goes onto both
+// diagonals by its modulus (also positive semi-definite). Here the off-pattern entries are
+// off_'s (fill_coarse() left the kept ones in s_) and their common neighbours the plan's.
+void TwoLevelPreconditioner::sparsify() {
+  const int n = static_cast<int>(s_.rows());
+  std::vector<double> extra(n, 0.0);
+  cplx* sv = s_.valuePtr();
+  int e = 0;  // off_'s entry, column-major
+  for (int j = 0; j < off_.outerSize(); ++j)
+    for (CSpMat::InnerIterator it(off_, j); it; ++it, ++e) {
+      const int i = static_cast<int>(it.row());
+      cplx rest = it.value();
+      const double w = -rest.real();
+      const int begin = common_begin_[e], end = common_begin_[e + 1];
+      if (w > 0 && end > begin) {
+        rest = cplx(0, rest.imag());
+        extra[i] -= w;
+        extra[j] -= w;
+        const double wc = 2 * w / static_cast<double>(end - begin);
+        for (int q = begin; q < end; ++q) {
+          const int c = common_[q];
+          extra[i] += wc;
+          extra[j] += wc;
+          extra[c] += 2 * wc;
+          sv[find_entry(s_, std::min(i, c), std::max(i, c))] -= wc;
+          sv[find_entry(s_, std::min(j, c), std::max(j, c))] -= wc;
+        }
+      }
+      extra[i] += std::abs(rest);
+      extra[j] += std::abs(rest);
+    }
+  // The diagonal is the last entry of each column of the upper triangle.
+  for (int k = 0; k < n; ++k) sv[s_.outerIndexPtr()[k + 1] - 1] += extra[k];
+}
+
+// One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian: row k of M is the
+// conjugate of column k).
+void TwoLevelPreconditioner::sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out,
+                                   bool forward) const {
+  Eigen::VectorXcd& x = *x_out;
+  const int* outer = m_.outerIndexPtr();
+  const int* inner = m_.innerIndexPtr();
+  const cplx* val = m_.valuePtr();
+  const int n = static_cast<int>(dual_list_.size());
+  for (int t = 0; t < n; ++t) {
+    const int k = dual_list_[forward ? t : n - 1 - t];
+    cplx mx = 0;
+    for (int idx = outer[k]; idx < outer[k + 1]; ++idx) mx += std::conj(val[idx]) * x[inner[idx]];
+    x[k] += (b[k] - mx) * diag_inv_[k];
+  }
+}
+
+}  // namespace unfold::internal
