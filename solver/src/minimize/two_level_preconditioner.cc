@@ -25,17 +25,15 @@ inline std::int64_t find_entry(const CSpMat& a, int row, int col) {
   return it != end && *it == row ? it - inner : -1;
 }
 
-// A compressed column-major pattern (zero values) from sorted, duplicate-free row lists.
-CSpMat pattern_of(int rows, const std::vector<std::vector<int>>& cols) {
-  const int n = static_cast<int>(cols.size());
-  std::vector<int> outer(n + 1, 0), inner;
-  for (int j = 0; j < n; ++j) outer[j + 1] = outer[j] + static_cast<int>(cols[j].size());
-  inner.reserve(outer[n]);
-  for (const auto& c : cols) inner.insert(inner.end(), c.begin(), c.end());
-  const std::vector<cplx> values(inner.size(), cplx(0));
-  CSpMat a = Eigen::Map<const CSpMat>(rows, n, outer[n], outer.data(), inner.data(), values.data());
-  a.makeCompressed();
-  return a;
+// A compressed column-major pattern with zero values, written in place (a Map's copy held the
+// pattern twice: 107 MB more for M at 400k faces).
+void set_pattern(int rows, const std::vector<int>& outer, const std::vector<int>& inner, CSpMat* a) {
+  const int cols = static_cast<int>(outer.size()) - 1;
+  *a = CSpMat(rows, cols);
+  a->resizeNonZeros(static_cast<Eigen::Index>(inner.size()));
+  std::copy(outer.begin(), outer.end(), a->outerIndexPtr());
+  std::copy(inner.begin(), inner.end(), a->innerIndexPtr());
+  std::fill(a->valuePtr(), a->valuePtr() + inner.size(), cplx(0));
 }
 
 }  // namespace
@@ -65,72 +63,58 @@ void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
         inner[next[c]++] = r;
         if (r < c) inner[next[r]++] = c;
       }
-    const std::vector<cplx> values(inner.size(), cplx(0));
-    m_ = Eigen::Map<const CSpMat>(m, m, outer[m], outer.data(), inner.data(), values.data());
-    m_.makeCompressed();
+    set_pattern(m, outer, inner, &m_);
   }
-  // Q^T M Q's pattern (upper), symbolically: column j holds the coarse variables of the rows of
-  // Q of M's entries in the columns of Q's column j's rows.
+  // Q^T M Q's pattern (upper), symbolically, column by column: column j holds the coarse
+  // variables of the rows of Q of M's entries in the columns of Q's column j's rows. With
+  // sparsify it is split into s_ (the diagonal and the kept pairs, all in it: a kept pair
+  // predicts a dual point k, so M(k, k) couples them) and off_ (the rest, rerouted by
+  // sparsify() through the common neighbours of its ends, listed here). The patterns are built
+  // in flat arrays (per-column vectors left the heap fragmented: +85 MB of RSS at 400k faces).
   const int n = coarse_n_;
-  std::vector<std::vector<int>> cols(n);
-  {
-    std::vector<int> mark(n, -1);
-    for (int j = 0; j < n; ++j) {
-      for (CSpMat::InnerIterator qj(qc_, j); qj; ++qj)
-        for (CSpMat::InnerIterator mk(m_, qj.row()); mk; ++mk)
-          for (CSpMat::InnerIterator qi(qtc_, mk.row()); qi; ++qi) {
-            const int i = static_cast<int>(qi.row());
-            if (i <= j && mark[i] != j) {
-              mark[i] = j;
-              cols[j].push_back(i);
-            }
-          }
-      std::sort(cols[j].begin(), cols[j].end());
-    }
+  if (options_.sparsify) {
+    std::vector<int> outer(n + 1, 0);
+    for (int j = 0; j < n; ++j) outer[j + 1] = 1;
+    for (const auto& [i, j] : keep_) ++outer[j + 1];
+    for (int j = 0; j < n; ++j) outer[j + 1] += outer[j];
+    std::vector<int> inner(outer[n]), next(outer.begin(), outer.end() - 1);
+    for (const auto& [i, j] : keep_) inner[next[j]++] = i;  // keep_ sorted: rows increase
+    for (int j = 0; j < n; ++j) inner[outer[j + 1] - 1] = j;  // the diagonal last
+    set_pattern(n, outer, inner, &s_);
   }
-  off_ = CSpMat();
+  std::vector<int> outer(n + 1, 0), inner, rows, mark(n, -1);
+  for (int j = 0; j < n; ++j) {
+    rows.clear();
+    for (CSpMat::InnerIterator qj(qc_, j); qj; ++qj)
+      for (CSpMat::InnerIterator mk(m_, qj.row()); mk; ++mk)
+        for (CSpMat::InnerIterator qi(qtc_, mk.row()); qi; ++qi) {
+          const int i = static_cast<int>(qi.row());
+          if (i <= j && mark[i] != j) {
+            mark[i] = j;
+            if (!options_.sparsify || find_entry(s_, i, j) < 0) rows.push_back(i);
+          }
+        }
+    std::sort(rows.begin(), rows.end());
+    inner.insert(inner.end(), rows.begin(), rows.end());
+    outer[j + 1] = static_cast<int>(inner.size());
+  }
   common_begin_.clear();
   common_.clear();
   if (!options_.sparsify) {
-    s_ = pattern_of(n, cols);
+    set_pattern(n, outer, inner, &s_);
+    off_ = CSpMat();
   } else {
-    // s_ keeps the diagonal, the kept pairs and the paths' entries (in the kept pairs); off_
-    // holds the rest, with their common neighbours. The paths' entries are there whatever the
-    // values (a path unused by one call's values holds an explicit zero).
-    std::vector<std::vector<int>> kept(n), off(n);
-    for (int j = 0; j < n; ++j)
-      for (int i : cols[j]) {
-        if (i == j || std::binary_search(keep_.begin(), keep_.end(), std::make_pair(i, j)))
-          kept[j].push_back(i);
-        else
-          off[j].push_back(i);
-      }
-    cols.clear();
-    cols.shrink_to_fit();
+    set_pattern(n, outer, inner, &off_);
+    common_begin_.reserve(off_.nonZeros() + 1);
     common_begin_.push_back(0);
-    std::vector<int> common;
     for (int j = 0; j < n; ++j)
-      for (int i : off[j]) {
-        common.clear();
+      for (CSpMat::InnerIterator it(off_, j); it; ++it) {
+        const int i = static_cast<int>(it.row());
         std::set_intersection(adjacency_[i].begin(), adjacency_[i].end(), adjacency_[j].begin(),
-                              adjacency_[j].end(), std::back_inserter(common));
-        for (int c : common) {
-          kept[std::max(i, c)].push_back(std::min(i, c));
-          kept[std::max(j, c)].push_back(std::min(j, c));
-        }
-        common_.insert(common_.end(), common.begin(), common.end());
+                              adjacency_[j].end(), std::back_inserter(common_));
         common_begin_.push_back(static_cast<int>(common_.size()));
       }
-    for (int j = 0; j < n; ++j) {
-      auto& c = kept[j];
-      c.push_back(j);  // the diagonal, also where Q^T M Q has none
-      std::sort(c.begin(), c.end());
-      c.erase(std::unique(c.begin(), c.end()), c.end());
-    }
-    s_ = pattern_of(n, kept);
-    kept.clear();
-    kept.shrink_to_fit();
-    off_ = pattern_of(n, off);
+    common_.shrink_to_fit();
   }
   plan_rows_ = upper.rows();
   plan_nnz_ = upper.nonZeros();
