@@ -25,8 +25,8 @@ inline std::int64_t find_entry(const CSpMat& a, int row, int col) {
   return it != end && *it == row ? it - inner : -1;
 }
 
-// A compressed column-major pattern with zero values, written in place (a Map's copy held the
-// pattern twice: 107 MB more for M at 400k faces).
+// A compressed column-major pattern with zero values, written in place (a Map's copy would hold
+// it twice: M's has 5.4M entries, about 108 MB, at 400k faces).
 void set_pattern(int rows, const std::vector<int>& outer, const std::vector<int>& inner, CSpMat* a) {
   const int cols = static_cast<int>(outer.size()) - 1;
   *a = CSpMat(rows, cols);
@@ -70,7 +70,8 @@ void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
   // sparsify it is split into s_ (the diagonal and the kept pairs, all in it: a kept pair
   // predicts a dual point k, so M(k, k) couples them) and off_ (the rest, rerouted by
   // sparsify() through the common neighbours of its ends, listed here). The patterns are built
-  // in flat arrays (per-column vectors left the heap fragmented: +85 MB of RSS at 400k faces).
+  // in flat arrays: with per-column vectors and Map copies the plan took 0.41-0.67 s and the
+  // 400k disc's max RSS rose 1.49 -> 1.57 GB; flat, 0.16 s and 1.49 GB.
   const int n = coarse_n_;
   if (options_.sparsify) {
     std::vector<int> outer(n + 1, 0);
