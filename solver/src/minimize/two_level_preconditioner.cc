@@ -232,31 +232,6 @@ bool TwoLevelPreconditioner::factorize(const CSpMat& upper) {
   return ok;
 }
 
-Eigen::VectorXcd TwoLevelPreconditioner::solve(const Eigen::VectorXcd& b) const {
-  Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
-  for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
-  // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
-  Eigen::VectorXcd r = b;
-  {
-    const int* outer = m_.outerIndexPtr();
-    const int* inner = m_.innerIndexPtr();
-    const cplx* val = m_.valuePtr();
-    for (int k : dual_list_) {
-      const cplx xk = x[k];
-      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) r[inner[idx]] -= val[idx] * xk;
-    }
-  }
-  const Eigen::VectorXcd rc = qtc_ * r;
-  const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
-                                  ? Eigen::VectorXcd(simplicial_.solve(rc))
-                                  : Eigen::VectorXcd(llt_.solve(rc));
-  x += qc_ * xc;
-  for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
-  if (trace_enabled() && !x.allFinite())
-    std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
-  return x;
-}
-
 // S on the kept pattern (the mesh's edges, from the dual points' prediction), by rerouting:
 // an entry -w (w > 0) between the two opposite vertices k, l of an edge's faces (the only
 // entries off that pattern: H's residual of the edge, whose dual difference holds z_k - z_l)
@@ -297,23 +272,6 @@ void TwoLevelPreconditioner::sparsify() {
     }
   // The diagonal is the last entry of each column of the upper triangle.
   for (int k = 0; k < n; ++k) sv[s_.outerIndexPtr()[k + 1] - 1] += extra[k];
-}
-
-// One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian: row k of M is the
-// conjugate of column k).
-void TwoLevelPreconditioner::sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out,
-                                   bool forward) const {
-  Eigen::VectorXcd& x = *x_out;
-  const int* outer = m_.outerIndexPtr();
-  const int* inner = m_.innerIndexPtr();
-  const cplx* val = m_.valuePtr();
-  const int n = static_cast<int>(dual_list_.size());
-  for (int t = 0; t < n; ++t) {
-    const int k = dual_list_[forward ? t : n - 1 - t];
-    cplx mx = 0;
-    for (int idx = outer[k]; idx < outer[k + 1]; ++idx) mx += std::conj(val[idx]) * x[inner[idx]];
-    x[k] += (b[k] - mx) * diag_inv_[k];
-  }
 }
 
 }  // namespace unfold::internal

@@ -7,10 +7,12 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <complex>
+#include <cstdio>
 #include <utility>
 #include <vector>
 
 #include "minimize/cholmod_settings.h"
+#include "trace.h"
 
 namespace unfold::internal {
 
@@ -76,7 +78,33 @@ class TwoLevelPreconditioner {
   // later ones only compute values on it (upper's pattern must then be the same).
   bool factorize(const CSpMat& upper);
 
-  Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const;
+  Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const {
+    Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
+    for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
+    // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
+    Eigen::VectorXcd r = b;
+    {
+      const int* outer = m_.outerIndexPtr();
+      const int* inner = m_.innerIndexPtr();
+      const std::complex<double>* val = m_.valuePtr();
+      for (int k : dual_list_) {
+        const double xr = x[k].real(), xi = x[k].imag();
+        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+          const double vr = val[idx].real(), vi = val[idx].imag();
+          r[inner[idx]] -= std::complex<double>(vr * xr - vi * xi, vr * xi + vi * xr);
+        }
+      }
+    }
+    const Eigen::VectorXcd rc = qtc_ * r;
+    const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
+                                    ? Eigen::VectorXcd(simplicial_.solve(rc))
+                                    : Eigen::VectorXcd(llt_.solve(rc));
+    x += qc_ * xc;
+    for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
+    if (trace_enabled() && !x.allFinite())
+      std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
+    return x;
+  }
 
   // For tests: M (both triangles) and S (upper triangle) of the last factorize(), the coarse
   // space Q (complex copy of the real weights), the kept pairs and the dual flags given to the
@@ -94,8 +122,30 @@ class TwoLevelPreconditioner {
   void fill_full(const CSpMat& upper);
   // S = Q^T M Q on the patterns of s_ (and off_ when sparsifying), then sparsify().
   void fill_coarse(const CSpMat& upper);
+  // S rerouted onto the kept pattern (two_level_preconditioner.cc says how).
   void sparsify();
-  void sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out, bool forward) const;
+
+  // One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian: row k of M is the
+  // conjugate of column k).
+  void sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out, bool forward) const {
+    Eigen::VectorXcd& x = *x_out;
+    const int* outer = m_.outerIndexPtr();
+    const int* inner = m_.innerIndexPtr();
+    const std::complex<double>* val = m_.valuePtr();
+    const int n = static_cast<int>(dual_list_.size());
+    for (int t = 0; t < n; ++t) {
+      const int k = dual_list_[forward ? t : n - 1 - t];
+      // conj(M_ik) x_i in real arithmetic (std::complex's product checks every result for NaN).
+      double mr = 0, mi = 0;
+      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+        const double vr = val[idx].real(), vi = val[idx].imag();
+        const double xr = x[inner[idx]].real(), xi = x[inner[idx]].imag();
+        mr += vr * xr + vi * xi;
+        mi += vr * xi - vi * xr;
+      }
+      x[k] += (b[k] - std::complex<double>(mr, mi)) * diag_inv_[k];
+    }
+  }
 
   int coarse_n_ = 0;                         // Q's columns
   CSpMat qc_, qtc_;                          // Q and Q^T, complex
