@@ -267,7 +267,8 @@ TEST(TwoLevel, CoarseMatrixEqualsTheSparseProductConstruction) {
     two.assemble_real(*z, newton, &grad, &diag);
     ASSERT_TRUE(two.factorize(*z, 1e-6, diag, newton));
     const Eigen::SparseMatrix<cplx>& upper = two.matrix();
-    // M's both triangles, copied onto the plan's pattern: exactly the self-adjoint view's.
+    // M's both triangles as the sweeps read them (upper's columns and rows): exactly the
+    // self-adjoint view's.
     const Eigen::SparseMatrix<cplx> m = upper.selfadjointView<Eigen::Upper>();
     ASSERT_EQ(tl.full_matrix().nonZeros(), m.nonZeros());
     EXPECT_EQ(Eigen::SparseMatrix<cplx>(tl.full_matrix() - m).norm(), 0.0);

@@ -41,29 +41,30 @@ void set_pattern(int rows, const std::vector<int>& outer, const std::vector<int>
 void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
   TraceTimer t("two-level plan");
   const int m = static_cast<int>(upper.rows());
-  // m_'s pattern: column c holds upper's column c (rows <= c), then the rows r > c whose column
-  // holds c, in increasing r (so fill_full() writes both parts in one pass over upper).
+  // upper's rows: row r's entries M(r, c), c > r, in increasing c (the order a full copy's
+  // column r held them, so the sweeps sum in the same order), and where each column's rows
+  // <= c end (upper holds no others, but they would be skipped).
   {
-    std::vector<int> count(m, 0);
-    for (int c = 0; c < upper.outerSize(); ++c)
-      for (CSpMat::InnerIterator it(upper, c); it; ++it) {
-        const int r = static_cast<int>(it.row());
-        if (r > c) continue;  // below the diagonal: not part of the upper triangle
-        ++count[c];
-        if (r < c) ++count[r];
-      }
-    std::vector<int> outer(m + 1, 0);
-    for (int c = 0; c < m; ++c) outer[c + 1] = outer[c] + count[c];
-    std::vector<int> inner(outer[m]), next(m);
-    for (int c = 0; c < m; ++c) next[c] = outer[c];
+    const int* outer = upper.outerIndexPtr();
+    const int* inner = upper.innerIndexPtr();
+    col_end_.assign(m, 0);
+    row_begin_.assign(m + 1, 0);
+    for (int c = 0; c < m; ++c) {
+      int idx = outer[c];
+      for (; idx < outer[c + 1] && inner[idx] <= c; ++idx)
+        if (inner[idx] < c) ++row_begin_[inner[idx] + 1];
+      col_end_[c] = idx;
+    }
+    for (int r = 0; r < m; ++r) row_begin_[r + 1] += row_begin_[r];
+    row_col_.assign(row_begin_[m], 0);
+    row_pos_.assign(row_begin_[m], 0);
+    std::vector<int> next(row_begin_.begin(), row_begin_.end() - 1);
     for (int c = 0; c < m; ++c)
-      for (CSpMat::InnerIterator it(upper, c); it; ++it) {
-        const int r = static_cast<int>(it.row());
-        if (r > c) continue;
-        inner[next[c]++] = r;
-        if (r < c) inner[next[r]++] = c;
-      }
-    set_pattern(m, outer, inner, &m_);
+      for (int idx = outer[c]; idx < col_end_[c]; ++idx)
+        if (inner[idx] < c) {
+          row_col_[next[inner[idx]]] = c;
+          row_pos_[next[inner[idx]]++] = idx;
+        }
   }
   // Q^T M Q's pattern (upper), symbolically, column by column: column j holds the coarse
   // variables of the rows of Q of M's entries in the columns of Q's column j's rows. With
@@ -86,15 +87,21 @@ void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
   std::vector<int> outer(n + 1, 0), inner, rows, mark(n, -1);
   for (int j = 0; j < n; ++j) {
     rows.clear();
+    // The rows k of M's column l (upper's column, then its row l).
+    auto each_row = [&](int l, auto&& f) {
+      for (int idx = upper.outerIndexPtr()[l]; idx < col_end_[l]; ++idx) f(upper.innerIndexPtr()[idx]);
+      for (int e = row_begin_[l]; e < row_begin_[l + 1]; ++e) f(row_col_[e]);
+    };
     for (CSpMat::InnerIterator qj(qc_, j); qj; ++qj)
-      for (CSpMat::InnerIterator mk(m_, qj.row()); mk; ++mk)
-        for (CSpMat::InnerIterator qi(qtc_, mk.row()); qi; ++qi) {
+      each_row(static_cast<int>(qj.row()), [&](int k) {
+        for (CSpMat::InnerIterator qi(qtc_, k); qi; ++qi) {
           const int i = static_cast<int>(qi.row());
           if (i <= j && mark[i] != j) {
             mark[i] = j;
             if (!options_.sparsify || find_entry(s_, i, j) < 0) rows.push_back(i);
           }
         }
+      });
     std::sort(rows.begin(), rows.end());
     inner.insert(inner.end(), rows.begin(), rows.end());
     outer[j + 1] = static_cast<int>(inner.size());
@@ -122,29 +129,22 @@ void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
   analyzed_ = false;
   if (trace_enabled())
     std::fprintf(stderr, "[unfold] two-level plan: M nnz %ld, S nnz %ld, off-pattern %ld (%zu common)\n",
-                 long(m_.nonZeros()), long(s_.nonZeros()), long(off_.nonZeros()), common_.size());
+                 long(upper.nonZeros()), long(s_.nonZeros()), long(off_.nonZeros()), common_.size());
 }
 
-void TwoLevelPreconditioner::fill_full(const CSpMat& upper) {
-  const int m = static_cast<int>(m_.rows());
-  const int* outer = m_.outerIndexPtr();
-  cplx* val = m_.valuePtr();
-  // next[c]: where column c's next entry below the diagonal goes (after its upper part).
-  std::vector<int> next(m);
-  for (int c = 0; c < m; ++c) {
-    int upper_part = 0;
-    for (CSpMat::InnerIterator it(upper, c); it; ++it) upper_part += it.row() <= c;
-    next[c] = outer[c] + upper_part;
+TwoLevelPreconditioner::CSpMat TwoLevelPreconditioner::full_matrix() const {
+  if (upper_ == nullptr) return CSpMat();
+  const int m = static_cast<int>(upper_->rows());
+  std::vector<Eigen::Triplet<cplx>> t;
+  for (int k = 0; k < m; ++k) {
+    for (int idx = upper_->outerIndexPtr()[k]; idx < col_end_[k]; ++idx)
+      t.emplace_back(upper_->innerIndexPtr()[idx], k, upper_->valuePtr()[idx]);
+    for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e)
+      t.emplace_back(row_col_[e], k, std::conj(upper_->valuePtr()[row_pos_[e]]));
   }
-  for (int c = 0; c < m; ++c) {
-    int d = outer[c];
-    for (CSpMat::InnerIterator it(upper, c); it; ++it) {
-      const int r = static_cast<int>(it.row());
-      if (r > c) continue;
-      val[d++] = it.value();
-      if (r < c) val[next[r]++] = std::conj(it.value());
-    }
-  }
+  CSpMat full(m, m);
+  full.setFromTriplets(t.begin(), t.end());
+  return full;
 }
 
 void TwoLevelPreconditioner::fill_coarse(const CSpMat& upper) {
@@ -196,12 +196,12 @@ bool TwoLevelPreconditioner::factorize(const CSpMat& upper) {
   {
     TraceTimer t("two-level coarse matrix");
     if (upper.rows() != plan_rows_ || upper.nonZeros() != plan_nnz_) build_plan(upper);
-    fill_full(upper);
+    upper_ = &upper;
     fill_coarse(upper);
   }
-  diag_inv_.assign(m_.rows(), 0.0);
+  diag_inv_.assign(upper.rows(), 0.0);
   for (int k : dual_list_) {
-    const double d = m_.coeff(k, k).real();
+    const double d = upper.coeff(k, k).real();
     diag_inv_[k] = d > 0 ? 1.0 / d : 0.0;
   }
   const bool simplicial = s_.rows() < kSimplicialMaxUnknowns;

@@ -81,17 +81,23 @@ class TwoLevelPreconditioner {
   Eigen::VectorXcd solve(const Eigen::VectorXcd& b) const {
     Eigen::VectorXcd x = Eigen::VectorXcd::Zero(b.size());
     for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, true);
-    // b - M x, x nonzero only on the dual variables yet: M's dual columns alone.
+    // b - M x, x nonzero only on the dual variables yet: M's dual columns alone, each the
+    // upper triangle's column (rows i <= k, M(i, k)) and then its row (columns c > k, M(c, k) =
+    // conj(M(k, c))).
     Eigen::VectorXcd r = b;
     {
-      const int* outer = m_.outerIndexPtr();
-      const int* inner = m_.innerIndexPtr();
-      const std::complex<double>* val = m_.valuePtr();
+      const int* outer = upper_->outerIndexPtr();
+      const int* inner = upper_->innerIndexPtr();
+      const std::complex<double>* val = upper_->valuePtr();
       for (int k : dual_list_) {
         const double xr = x[k].real(), xi = x[k].imag();
-        for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+        for (int idx = outer[k]; idx < col_end_[k]; ++idx) {
           const double vr = val[idx].real(), vi = val[idx].imag();
           r[inner[idx]] -= std::complex<double>(vr * xr - vi * xi, vr * xi + vi * xr);
+        }
+        for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e) {
+          const double vr = val[row_pos_[e]].real(), vi = val[row_pos_[e]].imag();
+          r[row_col_[e]] -= std::complex<double>(vr * xr + vi * xi, vr * xi - vi * xr);
         }
       }
     }
@@ -106,42 +112,47 @@ class TwoLevelPreconditioner {
     return x;
   }
 
-  // For tests: M (both triangles) and S (upper triangle) of the last factorize(), the coarse
-  // space Q (complex copy of the real weights), the kept pairs and the dual flags given to the
-  // constructor.
-  const CSpMat& full_matrix() const { return m_; }
+  // For tests: M (both triangles, from the upper triangle and its rows as the sweeps read
+  // them) and S (upper triangle) of the last factorize(), the coarse space Q (complex copy of
+  // the real weights), the kept pairs and the dual flags given to the constructor.
+  CSpMat full_matrix() const;
   const CSpMat& coarse_matrix() const { return s_; }
   const CSpMat& coarse_space() const { return qc_; }
   const std::vector<std::pair<int, int>>& kept_pairs() const { return keep_; }
   const std::vector<char>& dual() const { return dual_; }
 
  private:
-  // The fixed patterns of m_, S and its off-pattern entries, from upper's pattern.
+  // The fixed patterns of S and its off-pattern entries, and the rows of upper's pattern.
   void build_plan(const CSpMat& upper);
-  // m_ = upper + upper^H - diag(upper) on m_'s pattern.
-  void fill_full(const CSpMat& upper);
   // S = Q^T M Q on the patterns of s_ (and off_ when sparsifying), then sparsify().
   void fill_coarse(const CSpMat& upper);
   // S rerouted onto the kept pattern (two_level_preconditioner.cc says how).
   void sparsify();
 
-  // One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian: row k of M is the
-  // conjugate of column k).
+  // One Gauss-Seidel sweep over the dual variables on M x = b (M Hermitian): row k of M is
+  // conj(M(i, k)) over the upper triangle's column k (i <= k), then M(k, c) over its row k
+  // (c > k).
   void sweep(const Eigen::VectorXcd& b, Eigen::VectorXcd* x_out, bool forward) const {
     Eigen::VectorXcd& x = *x_out;
-    const int* outer = m_.outerIndexPtr();
-    const int* inner = m_.innerIndexPtr();
-    const std::complex<double>* val = m_.valuePtr();
+    const int* outer = upper_->outerIndexPtr();
+    const int* inner = upper_->innerIndexPtr();
+    const std::complex<double>* val = upper_->valuePtr();
     const int n = static_cast<int>(dual_list_.size());
     for (int t = 0; t < n; ++t) {
       const int k = dual_list_[forward ? t : n - 1 - t];
-      // conj(M_ik) x_i in real arithmetic (std::complex's product checks every result for NaN).
+      // The products in real arithmetic (std::complex's product checks every result for NaN).
       double mr = 0, mi = 0;
-      for (int idx = outer[k]; idx < outer[k + 1]; ++idx) {
+      for (int idx = outer[k]; idx < col_end_[k]; ++idx) {
         const double vr = val[idx].real(), vi = val[idx].imag();
         const double xr = x[inner[idx]].real(), xi = x[inner[idx]].imag();
         mr += vr * xr + vi * xi;
         mi += vr * xi - vi * xr;
+      }
+      for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e) {
+        const double vr = val[row_pos_[e]].real(), vi = val[row_pos_[e]].imag();
+        const double xr = x[row_col_[e]].real(), xi = x[row_col_[e]].imag();
+        mr += vr * xr - vi * xi;
+        mi += vr * xi + vi * xr;
       }
       x[k] += (b[k] - std::complex<double>(mr, mi)) * diag_inv_[k];
     }
@@ -154,7 +165,14 @@ class TwoLevelPreconditioner {
   std::vector<int> dual_list_;
   std::vector<std::pair<int, int>> keep_;
   Options options_;
-  CSpMat m_, s_;  // M (both triangles), S (upper)
+  // M: the upper triangle given to the last factorize() (ComplexPreconditioner's matrix, which
+  // keeps its values until the next one), read in place: a full copy of both triangles held
+  // 0.56 GB at 1M faces, the run's largest allocation. Its rows, for the lower triangle:
+  // row_col_/row_pos_[row_begin_[r]..row_begin_[r+1]) the columns c > r of row r and the
+  // positions of M(r, c) in its value array; col_end_[c], the end of column c's rows <= c.
+  const CSpMat* upper_ = nullptr;
+  std::vector<int> row_begin_, row_col_, row_pos_, col_end_;
+  CSpMat s_;  // S (upper)
   // The plan (build_plan): the upper input's size and entry count it was built for; off_: the
   // entries of Q^T M Q (upper) off s_'s pattern (sparsify: the opposite vertices of an edge's
   // faces), each rerouted through the common neighbours of its two ends,
