@@ -167,7 +167,7 @@ Eigen::SparseMatrix<cplx> reference_coarse_matrix(const Eigen::SparseMatrix<cplx
                                                   bool sparsify) {
   using CSpMat = Eigen::SparseMatrix<cplx>;
   const CSpMat m = upper.selfadjointView<Eigen::Upper>();
-  const CSpMat& q = tl.coarse_space();
+  const CSpMat q = tl.coarse_space().cast<cplx>();
   const CSpMat qt = q.transpose();
   const CSpMat mq = m * q;
   const CSpMat full = qt * mq;
@@ -251,7 +251,7 @@ TEST(TwoLevel, CoarseMatrixEqualsTheSparseProductConstruction) {
   // The same coarse space without the rerouting, factorising the same matrices.
   internal::TwoLevelPreconditioner::Options raw_options;
   raw_options.sparsify = false;
-  internal::TwoLevelPreconditioner raw(Eigen::SparseMatrix<double>(tl.coarse_space().real()),
+  internal::TwoLevelPreconditioner raw(Eigen::SparseMatrix<double>(tl.coarse_space()),
                                        tl.dual(), tl.kept_pairs(), raw_options);
   // A second point: the start moved by a few per cent of its spread, so that every value of M
   // changes while its pattern does not.

@@ -92,9 +92,9 @@ void TwoLevelPreconditioner::build_plan(const CSpMat& upper) {
       for (int idx = upper.outerIndexPtr()[l]; idx < col_end_[l]; ++idx) f(upper.innerIndexPtr()[idx]);
       for (int e = row_begin_[l]; e < row_begin_[l + 1]; ++e) f(row_col_[e]);
     };
-    for (CSpMat::InnerIterator qj(qc_, j); qj; ++qj)
+    for (RSpMat::InnerIterator qj(q_, j); qj; ++qj)
       each_row(static_cast<int>(qj.row()), [&](int k) {
-        for (CSpMat::InnerIterator qi(qtc_, k); qi; ++qi) {
+        for (RSpMat::InnerIterator qi(qt_, k); qi; ++qi) {
           const int i = static_cast<int>(qi.row());
           if (i <= j && mark[i] != j) {
             mark[i] = j;
@@ -162,7 +162,7 @@ void TwoLevelPreconditioner::fill_coarse(const CSpMat& upper) {
     off_.valuePtr()[pos] += v;
   };
   // S = sum over M's entries (r, c) of M(r, c) Q(r, :)^T Q(c, :), from the upper triangle:
-  // an entry v at r < c also stands for conj(v) at (c, r). Q's rows (qtc_'s columns) hold at most
+  // an entry v at r < c also stands for conj(v) at (c, r). Q's rows (qt_'s columns) hold at most
   // 3 entries.
   for (int c = 0; c < upper.outerSize(); ++c)
     for (CSpMat::InnerIterator it(upper, c); it; ++it) {
@@ -170,17 +170,17 @@ void TwoLevelPreconditioner::fill_coarse(const CSpMat& upper) {
       if (r > c) continue;
       const cplx v = it.value();
       if (r == c) {
-        for (CSpMat::InnerIterator qa(qtc_, r); qa; ++qa)
-          for (CSpMat::InnerIterator qb(qtc_, r); qb; ++qb) {
+        for (RSpMat::InnerIterator qa(qt_, r); qa; ++qa)
+          for (RSpMat::InnerIterator qb(qt_, r); qb; ++qb) {
             const int a = static_cast<int>(qa.row()), b = static_cast<int>(qb.row());
-            if (a <= b) add(a, b, v * (qa.value().real() * qb.value().real()));
+            if (a <= b) add(a, b, v * (qa.value() * qb.value()));
           }
         continue;
       }
-      for (CSpMat::InnerIterator qa(qtc_, r); qa; ++qa)
-        for (CSpMat::InnerIterator qb(qtc_, c); qb; ++qb) {
+      for (RSpMat::InnerIterator qa(qt_, r); qa; ++qa)
+        for (RSpMat::InnerIterator qb(qt_, c); qb; ++qb) {
           const int a = static_cast<int>(qa.row()), b = static_cast<int>(qb.row());
-          const double w = qa.value().real() * qb.value().real();
+          const double w = qa.value() * qb.value();
           if (a < b)
             add(a, b, v * w);
           else if (a > b)

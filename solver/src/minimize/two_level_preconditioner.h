@@ -56,13 +56,9 @@ class TwoLevelPreconditioner {
     llt_.cholmod().supernodal = CHOLMOD_SUPERNODAL;
     for (int k = 0; k < static_cast<int>(dual_.size()); ++k)
       if (dual_[k]) dual_list_.push_back(k);
-    // Only the complex Q and Q^T are kept (the real ones held 84 MB more at 1M faces).
-    {
-      const RSpMat qt = q.transpose();
-      qc_ = q.cast<std::complex<double>>();
-      qtc_ = qt.cast<std::complex<double>>();
-    }
-    q = RSpMat();
+    // Real Q and Q^T (complex copies held 0.24 GB at 1M faces; the products below are loops).
+    qt_ = q.transpose();
+    q_ = std::move(q);
     adjacency_.resize(coarse_n_);
     for (const auto& [i, j] : keep_) {
       adjacency_[i].push_back(j);
@@ -101,11 +97,22 @@ class TwoLevelPreconditioner {
         }
       }
     }
-    const Eigen::VectorXcd rc = qtc_ * r;
+    // Q^T r, by Q's columns (each sum in increasing rows, as the product by Q^T).
+    Eigen::VectorXcd rc(coarse_n_);
+    for (int j = 0; j < coarse_n_; ++j) {
+      std::complex<double> sum = 0;
+      for (RSpMat::InnerIterator it(q_, j); it; ++it) sum += it.value() * r[it.row()];
+      rc[j] = sum;
+    }
     const Eigen::VectorXcd xc = s_.rows() < kSimplicialMaxUnknowns
                                     ? Eigen::VectorXcd(simplicial_.solve(rc))
                                     : Eigen::VectorXcd(llt_.solve(rc));
-    x += qc_ * xc;
+    {
+      Eigen::VectorXcd qx = Eigen::VectorXcd::Zero(x.size());
+      for (int j = 0; j < coarse_n_; ++j)
+        for (RSpMat::InnerIterator it(q_, j); it; ++it) qx[it.row()] += it.value() * xc[j];
+      x += qx;
+    }
     for (int s = 0; s < options_.sweeps; ++s) sweep(b, &x, false);
     if (trace_enabled() && !x.allFinite())
       std::fprintf(stderr, "[unfold] two-level: non-finite solve\n");
@@ -117,7 +124,7 @@ class TwoLevelPreconditioner {
   // the real weights), the kept pairs and the dual flags given to the constructor.
   CSpMat full_matrix() const;
   const CSpMat& coarse_matrix() const { return s_; }
-  const CSpMat& coarse_space() const { return qc_; }
+  const RSpMat& coarse_space() const { return q_; }
   const std::vector<std::pair<int, int>>& kept_pairs() const { return keep_; }
   const std::vector<char>& dual() const { return dual_; }
 
@@ -159,7 +166,7 @@ class TwoLevelPreconditioner {
   }
 
   int coarse_n_ = 0;                         // Q's columns
-  CSpMat qc_, qtc_;                          // Q and Q^T, complex
+  RSpMat q_, qt_;                            // Q and Q^T
   std::vector<std::vector<int>> adjacency_;  // of keep_, per coarse variable, sorted
   std::vector<char> dual_;
   std::vector<int> dual_list_;
