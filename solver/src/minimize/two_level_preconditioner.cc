@@ -140,7 +140,7 @@ TwoLevelPreconditioner::CSpMat TwoLevelPreconditioner::full_matrix() const {
     for (int idx = upper_->outerIndexPtr()[k]; idx < col_end_[k]; ++idx)
       t.emplace_back(upper_->innerIndexPtr()[idx], k, upper_->valuePtr()[idx]);
     for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e)
-      t.emplace_back(row_col_[e], k, std::conj(upper_->valuePtr()[row_pos_[e]]));
+      t.emplace_back(row_col_[e], k, std::conj(row_val_[e]));
   }
   CSpMat full(m, m);
   full.setFromTriplets(t.begin(), t.end());
@@ -197,6 +197,8 @@ bool TwoLevelPreconditioner::factorize(const CSpMat& upper) {
     TraceTimer t("two-level coarse matrix");
     if (upper.rows() != plan_rows_ || upper.nonZeros() != plan_nnz_) build_plan(upper);
     upper_ = &upper;
+    row_val_.resize(row_pos_.size());
+    for (std::size_t e = 0; e < row_pos_.size(); ++e) row_val_[e] = upper.valuePtr()[row_pos_[e]];
     fill_coarse(upper);
   }
   diag_inv_.assign(upper.rows(), 0.0);

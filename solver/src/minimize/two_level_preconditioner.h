@@ -92,7 +92,7 @@ class TwoLevelPreconditioner {
           r[inner[idx]] -= std::complex<double>(vr * xr - vi * xi, vr * xi + vi * xr);
         }
         for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e) {
-          const double vr = val[row_pos_[e]].real(), vi = val[row_pos_[e]].imag();
+          const double vr = row_val_[e].real(), vi = row_val_[e].imag();
           r[row_col_[e]] -= std::complex<double>(vr * xr + vi * xi, vr * xi - vi * xr);
         }
       }
@@ -156,7 +156,7 @@ class TwoLevelPreconditioner {
         mi += vr * xi - vi * xr;
       }
       for (int e = row_begin_[k]; e < row_begin_[k + 1]; ++e) {
-        const double vr = val[row_pos_[e]].real(), vi = val[row_pos_[e]].imag();
+        const double vr = row_val_[e].real(), vi = row_val_[e].imag();
         const double xr = x[row_col_[e]].real(), xi = x[row_col_[e]].imag();
         mr += vr * xr - vi * xi;
         mi += vr * xi + vi * xr;
@@ -173,12 +173,15 @@ class TwoLevelPreconditioner {
   std::vector<std::pair<int, int>> keep_;
   Options options_;
   // M: the upper triangle given to the last factorize() (ComplexPreconditioner's matrix, which
-  // keeps its values until the next one), read in place: a full copy of both triangles held
-  // 0.56 GB at 1M faces, the run's largest allocation. Its rows, for the lower triangle:
-  // row_col_/row_pos_[row_begin_[r]..row_begin_[r+1]) the columns c > r of row r and the
-  // positions of M(r, c) in its value array; col_end_[c], the end of column c's rows <= c.
+  // keeps its values until the next one), its columns read in place; its rows (the lower
+  // triangle) copied in row order: row_col_/row_val_[row_begin_[r]..row_begin_[r+1]) the columns
+  // c > r of row r and M(r, c), from row_pos_ (their positions in upper's value array);
+  // col_end_[c], the end of column c's rows <= c. A full copy of both triangles held 0.56 GB at
+  // 1M faces (the run's largest allocation); reading the rows through row_pos_ instead of a copy
+  // made every CG step 20% slower there (cache misses: 332 -> 416 ms a step).
   const CSpMat* upper_ = nullptr;
   std::vector<int> row_begin_, row_col_, row_pos_, col_end_;
+  std::vector<std::complex<double>> row_val_;
   CSpMat s_;  // S (upper)
   // The plan (build_plan): the upper input's size and entry count it was built for; off_: the
   // entries of Q^T M Q (upper) off s_'s pattern (sparsify: the opposite vertices of an edge's
