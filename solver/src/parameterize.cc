@@ -113,8 +113,8 @@ void release(std::vector<T>* v) {
 // layout z (not from the coordinate map); the final energy reads the problem's blocks (copies of
 // the structure's H residuals); the metrics, the input mesh. At 1M faces the released vectors
 // held about 0.5 GB (docs/benchmarks.md, Large meshes).
-void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p,
-                                  Eigen::VectorXd* x) {
+// The structure's per-element vectors that neither the telescoped solve nor the minimiser read.
+void release_element_vectors(ConformalStructure* cs) {
   release(&cs->position3d);
   release(&cs->dual_barycentric);
   release(&cs->conformal);
@@ -123,6 +123,11 @@ void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p
   release(&cs->boundary_edges);
   release(&cs->all_edges);
   release(&cs->boundary_angles);
+}
+
+void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p,
+                                  Eigen::VectorXd* x) {
+  release_element_vectors(cs);
   release(&p->flip_triangles);
   release(&p->boundary_loop);
   release(&p->dual_prediction);
@@ -135,17 +140,10 @@ void release_for_telescoped_solve(ConformalStructure* cs, LeastSquaresProblem* p
 // allocated through its peak of memory (about 0.3 GB at 1M faces). The fold safeguard, which
 // builds problems of its own from the structure, gets it built again (the same values).
 void release_structure(ConformalStructure* cs) {
-  release(&cs->position3d);
-  release(&cs->dual_barycentric);
+  release_element_vectors(cs);
   release(&cs->edge_dual_ends);
   release(&cs->edge_dual_of_edge);
-  release(&cs->conformal);
   release(&cs->edge_rho);
-  release(&cs->area_triangles);
-  release(&cs->circle_vertices);
-  release(&cs->boundary_edges);
-  release(&cs->all_edges);
-  release(&cs->boundary_angles);
 }
 
 // Stage "minimise": from x (z its layout), H alone on a square system through the telescoped

@@ -120,8 +120,8 @@ class TwoLevelPreconditioner {
   }
 
   // For tests: M (both triangles, from the upper triangle and its rows as the sweeps read
-  // them) and S (upper triangle) of the last factorize(), the coarse space Q (complex copy of
-  // the real weights), the kept pairs and the dual flags given to the constructor.
+  // them) and S (upper triangle) of the last factorize(), the coarse space Q, the kept pairs
+  // and the dual flags given to the constructor.
   CSpMat full_matrix() const;
   const CSpMat& coarse_matrix() const { return s_; }
   const RSpMat& coarse_space() const { return q_; }
